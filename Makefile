@@ -1,0 +1,42 @@
+# Two commands do all the set-up on a fresh clone:
+#   make demo   -- bootstrap .venv, run the oncoming scenario, write a bag and a plot
+#   make test   -- bootstrap .venv, lint, and run the whole test suite
+# Both are idempotent and work offline once .venv is installed.
+
+SHELL := /bin/bash
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+OUT ?= out
+PYTHON ?= $(shell for p in python3.13 python3.12 python3.11 python3.10 python3; do \
+	  if command -v $$p >/dev/null 2>&1 && $$p -c 'import sys; sys.exit(sys.version_info < (3, 10))'; \
+	  then echo $$p; break; fi; done)
+PKGS := src/pcpg_msgs_py src/pcpg_planner src/pcpg_sim
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+export PYTHONWARNINGS ?= ignore::DeprecationWarning
+
+.PHONY: all venv demo test lint study clean
+
+all: test
+
+$(STAMP): requirements.txt constraints.txt $(foreach p,$(PKGS),$(p)/setup.py)
+	@if [ -z "$(PYTHON)" ]; then echo "error: no Python >= 3.10 on PATH" >&2; exit 1; fi
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet -r requirements.txt -c constraints.txt
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation $(foreach p,$(PKGS),-e $(p))
+	@touch $(STAMP)
+
+venv: $(STAMP)
+
+demo: $(STAMP)
+	@mkdir -p $(OUT)
+	$(BIN)/pcpg demo --out $(OUT)
+
+lint: $(STAMP)
+	$(BIN)/ruff check src tests
+
+test: $(STAMP) lint
+	$(BIN)/python -m pytest -n 2 -q tests
+
+clean:
+	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache .hypothesis

@@ -1,0 +1,100 @@
+"""The planner's parameter schema (section ``planner`` of ``config/*.yaml``).
+
+Every constant the paper leaves open is here, with its unit, range and the reason for its
+default. The values in ``config/*.yaml`` are the ones studies use; these defaults match
+``config/oncoming.yaml``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from .errors import ConfigError
+from .params import param
+
+__all__ = ["PlannerConfig"]
+
+
+@dataclasses.dataclass(frozen=True)
+class PlannerConfig:
+    """Game, cost, safety and solver parameters shared by predictor and corrector."""
+
+    dt: float = param(0.5, unit="s", lo=0.01, hi=2.0,
+                      doc="Sampling time of eq. 33; the paper uses 0.5 s.")
+    horizon_steps: int = param(4, lo=1, hi=20,
+                               doc="Horizon T in steps; paper: 2 s at 0.5 s = 4 steps.")
+    accel_max: float = param(3.0, unit="m/s^2", lo=0.1, hi=10.0,
+                             doc="Box bound on every action component: paper's [-3, 3].")
+    comfort_distance: float = param(
+        15.0, unit="m", lo=0.1, hi=100.0,
+        doc="d_d of eq. 36. 15 m: 1.5 s at the 10 m/s closing speed of the oncoming "
+            "scenario, so the interaction is felt early enough to swerve at 3 m/s^2.")
+    delta: float = param(
+        1.0, unit="m^2", lo=1e-6, hi=100.0,
+        doc="delta of eq. 36; keeps J_ij finite at contact, caps it at d_d^2/delta per step.")
+    q_lat: float = param(
+        0.1, unit="1/m^2", lo=0.0, hi=1e3,
+        doc="Q on lateral deviation from the lane reference: pulls back to the lane centre "
+            "without dominating a 2 m swerve (0.4 per step against ~4 of J_ij at 6 m).")
+    q_lon: float = param(0.0, unit="1/m^2", lo=0.0, hi=1e3,
+                         doc="Q on longitudinal position: 0, no agent wants a fixed spot.")
+    r_lon: float = param(
+        1.0, unit="s^2/m^2", lo=1e-6, hi=1e3,
+        doc="R on longitudinal speed error (eq. 35): drivers hold their speed and prefer to "
+            "steer round an obstacle rather than stop, so r_lon > r_lat.")
+    r_lat: float = param(
+        0.05, unit="s^2/m^2", lo=1e-6, hi=1e3,
+        doc="R on lateral speed (eq. 35): small, a 1 m/s lateral drift costs 0.05 per step.")
+    theta_ego: float = param(1.0, lo=1e-3, hi=1e3, doc="theta_1 of eq. 34: the ego is typical.")
+    ego_desired_speed: float = param(5.0, unit="m/s", lo=0.0, hi=60.0,
+                                     doc="The ego's desired speed along its lane (paper: 5).")
+    assumed_theta: float = param(
+        1.0, lo=1e-3, hi=1e3, doc="theta the ego assumes for every other agent (paper: 1).")
+    assumed_speed_mode: str = param(
+        "fixed", choices=("fixed", "current"),
+        doc="Desired speed assumed for others: 'fixed' uses assumed_desired_speed (paper's "
+            "synthetic studies), 'current' their observed speed (naturalistic traffic).")
+    assumed_desired_speed: float = param(
+        5.0, unit="m/s", lo=0.0, hi=60.0,
+        doc="Desired speed the ego assumes for others in 'fixed' mode (paper: 5 m/s).")
+    safe_distance: float = param(
+        4.0, unit="m", lo=0.0, hi=50.0,
+        doc="d_safe: centre distance below which two 2 m safety circles overlap.")
+    k1: float = param(
+        2.94, unit="m/s^3", lo=0.0, hi=100.0,
+        doc="K1 of Theorem 2: 2.94 m/s^3 is the six-sigma highway jerk bound the paper cites "
+            "(99.9% of jerk within 1.47).")
+    k2: float = param(
+        2.94, unit="m/s^3", lo=0.0, hi=100.0,
+        doc="K2 of Theorem 2, chosen equal to K1 as the paper suggests; enforced in the "
+            "predictor as a rate limit on the others' predicted actions.")
+    enforce_k2: bool = param(
+        True, doc="Restrict each other agent's predicted action to within K2*dt of its last "
+                  "prediction, so eq. 20 holds by construction.")
+    safety_margin: bool = param(
+        True, doc="Theorem 3 safety-conscious corrector: keep d_safe from the whole reachable "
+                  "set of the others (false = 'pcpg-nominal').")
+    seeds: int = param(24, lo=0, hi=10000,
+                       doc="Random seeds screened per predictor solve besides the warm start.")
+    local_solves: int = param(2, lo=1, hi=64,
+                              doc="Best screened seeds refined by the local SQP solver.")
+    max_iter: int = param(40, lo=1, hi=1000, doc="SQP iteration cap per local solve.")
+    time_budget: float = param(
+        0.2, unit="s", lo=1e-4, hi=10.0,
+        doc="Wall-time budget of one decision; when spent, the best answer so far is "
+            "returned and flagged.")
+
+    def check(self) -> None:
+        """Cross-field checks."""
+        if self.assumed_speed_mode not in ("fixed", "current"):
+            raise ConfigError(f"assumed_speed_mode {self.assumed_speed_mode!r} is unknown.")
+
+    @property
+    def error_bound(self) -> float:
+        """C = K1 + K2 of Theorem 2 [m/s^3]."""
+        return self.k1 + self.k2
+
+    @property
+    def horizon(self) -> float:
+        """Horizon length [s]."""
+        return self.dt * self.horizon_steps

@@ -1,0 +1,159 @@
+"""Algorithm 3, the corrector: action deviations (eq. 16), the corrected prediction
+(eq. 18) and the ego's safety-conscious best response (eq. 17 with Theorem 3).
+
+The ego's decision is 2-D (planar) or 1-D (path), so its best response is found globally:
+a grid screen of the whole action box in one vectorised evaluation, then a constrained SQP
+polish from the best feasible grid points. The safety constraints keep the ego at least
+``d_safe`` from every position each other agent can reach under the Theorem 2 bound
+(``|p_e,k - p_j,k| >= d_safe + r_j,k``, k = 2..T). When no grid point and no polished
+point satisfies them, no safe strategy was found: the ego takes the *minimum-loss*
+strategy, the one that minimises ``J_i`` plus a steep penalty on the constraint
+violation, and the result says ``safe=False``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from .game import AgentState, CostParams, FloatArray, Game, Model
+from .nlp import ProblemCache
+
+__all__ = ["SafeResponse", "corrected_actions", "observed_actions", "safe_best_response"]
+
+#: weight of the squared constraint violation [1/m^2] in the minimum-loss objective
+VIOLATION_WEIGHT = 1e4
+
+
+def observed_actions(v_prev: FloatArray, v_now: FloatArray, dt: float) -> FloatArray:
+    """``a*(t-1) = (v(t) - v(t-1)) / dt``: the action an agent took, from its velocities."""
+    return (np.asarray(v_now, float) - np.asarray(v_prev, float)) / dt
+
+
+def corrected_actions(predicted: FloatArray, omega: FloatArray, lower: FloatArray,
+                      upper: FloatArray) -> FloatArray:
+    """Eq. 18 for constant strategies: ``a+(t) + omega(t-1)``, clipped to the action box."""
+    return np.clip(np.asarray(predicted, float) + np.asarray(omega, float), lower, upper)
+
+
+@dataclasses.dataclass(frozen=True)
+class SafeResponse:
+    """The ego's best response to a fixed prediction of the others."""
+
+    action: FloatArray  #: the ego's action (its own components)
+    cost: float  #: J_i at the action
+    safe: bool  #: the Theorem 3 constraints hold at the action
+    margin: float  #: min over others, k >= 2 of |p_e - p_j| - d_safe - r_j,k [m]
+    iterations: int
+    fallback_used: bool
+    solve_time: float
+
+
+def _ego_grid(model: Model, amax: float, points: int) -> FloatArray:
+    axis = np.linspace(-amax, amax, points)
+    if model is Model.PATH:
+        return axis[:, None]
+    return np.stack(np.meshgrid(axis, axis, indexing="ij"), axis=-1).reshape(-1, 2)
+
+
+def safe_best_response(
+    ego: AgentState,
+    ego_cost: CostParams,
+    others_positions: FloatArray,
+    radii: FloatArray,
+    *,
+    game_like: Game,
+    cache: ProblemCache,
+    safe_distance: float,
+    use_constraints: bool,
+    grid_points: int = 25,
+    local_solves: int = 2,
+) -> SafeResponse:
+    """Ego best response to others' predicted positions ``(M, T, 2)``.
+
+    ``radii`` are the reachable-set radii ``(M, T)`` (zeros for a nominal response).
+    ``game_like`` supplies dt, horizon, d_d, delta and the ego's action bounds (its first
+    ``ego.model.dim`` entries).
+    """
+    t0 = time.perf_counter()
+    steps = game_like.horizon_steps
+    dim = ego.model.dim
+    lo, hi = game_like.lower[:dim], game_like.upper[:dim]
+    solo = Game(agents=(ego,), costs=(ego_cost,), dt=game_like.dt, horizon_steps=steps,
+                comfort_distance=game_like.comfort_distance, delta=game_like.delta,
+                lower=lo, upper=hi)
+    m = others_positions.shape[0]
+    amax = float(np.max(np.abs(np.concatenate([lo, hi]))))
+    cand = np.clip(_ego_grid(ego.model, amax, grid_points), lo, hi)
+
+    def evaluate(actions: FloatArray) -> tuple[FloatArray, FloatArray]:
+        pos, _ = solo.rollout(actions)  # (B, T, 1, 2)
+        pe = pos[:, :, 0, :]
+        cost = ego_cost.theta * solo.self_costs(actions)[:, 0]
+        if m == 0:
+            return cost, np.full(actions.shape[0], np.inf)
+        diff = pe[:, None, :, :] - others_positions[None]  # (B, M, T, 2)
+        d2 = np.einsum("bmtd,bmtd->bmt", diff, diff)
+        cost = cost + (solo.comfort_distance**2 / (d2 + solo.delta)).sum(axis=(1, 2))
+        gap = np.sqrt(d2) - safe_distance - radii[None]
+        margin = gap[:, :, 1:].min(axis=(1, 2)) if steps > 1 else np.full(actions.shape[0], np.inf)
+        return cost, margin
+
+    cost, margin = evaluate(cand)
+    feasible = margin >= 0.0 if use_constraints else np.ones_like(cost, dtype=bool)
+    iters = 0
+    fallback = False
+    if m > 0:
+        prob = cache.get(("safe", ego.model, m, steps))
+        p = np.concatenate([
+            solo.params.reshape(-1), others_positions.reshape(-1), radii.reshape(-1),
+            [solo.dt, solo.comfort_distance**2, solo.delta, safe_distance,
+             1.0 if use_constraints else 0.0],
+        ])
+        lbg = np.zeros(prob.n_g)
+        ubg = np.full(prob.n_g, np.inf)
+    if feasible.any():
+        idx = np.flatnonzero(feasible)
+        order = idx[np.argsort(cost[idx], kind="stable")]
+        best_x, best_f = cand[order[0]].copy(), float(cost[order[0]])
+        starts = [cand[order[0]]]
+        for k in order[1:]:
+            if len(starts) >= local_solves:
+                break
+            if np.max(np.abs(cand[k] - starts[0])) > 2 * amax / (grid_points - 1) * 2:
+                starts.append(cand[k])
+        if m > 0:
+            for x0 in starts:
+                x, _, ok, it, fb = prob.solve(x0, p, lo, hi, lbg=lbg, ubg=ubg)
+                iters += it
+                fallback = fallback or fb
+                x = np.clip(x, lo, hi)
+                f, mg = evaluate(x[None])
+                ok_x = (mg[0] >= -1e-7) if use_constraints else True
+                if ok and ok_x and f[0] < best_f:
+                    best_x, best_f = x, float(f[0])
+        f, mg = evaluate(best_x[None])
+        safe = bool(mg[0] >= -1e-7) if m > 0 else True
+        return SafeResponse(action=best_x, cost=float(f[0]), safe=safe, margin=float(mg[0]),
+                            iterations=iters, fallback_used=fallback,
+                            solve_time=time.perf_counter() - t0)
+    # no safe strategy on the grid: minimum-loss strategy (soft constraints)
+    loss = cost + VIOLATION_WEIGHT * np.minimum(margin, 0.0) ** 2
+    k = int(np.argmin(loss))
+    best_x = cand[k].copy()
+    if m > 0:  # the grid may have missed a thin feasible region: try the constrained SQP
+        x, _, ok, it, fb = prob.solve(best_x, p, lo, hi, lbg=lbg, ubg=ubg)
+        iters += it
+        fallback = fallback or fb
+        x = np.clip(x, lo, hi)
+        _, mg = evaluate(x[None])
+        if ok and mg[0] >= -1e-7:
+            best_x = x
+    f, mg = evaluate(best_x[None])
+    return SafeResponse(action=best_x, cost=float(f[0]), safe=bool(mg[0] >= -1e-7),
+                        margin=float(mg[0]),
+                        iterations=iters, fallback_used=fallback,
+                        solve_time=time.perf_counter() - t0)
+

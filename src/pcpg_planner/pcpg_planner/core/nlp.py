@@ -1,0 +1,281 @@
+"""CasADi problems, built once per structure and reused with the state as parameters.
+
+Three problem families, all SX expressions solved by ``sqpmethod`` with the dense ``qrqp``
+QP solver (about 0.1-0.3 ms for these sizes), with IPOPT kept as the fallback when the fast
+path reports failure:
+
+* :func:`potential_problem` -- Algorithm 2: minimise ``F`` over the joint action.
+* :func:`best_response_problem` -- one agent's ``J_i`` with the others' actions fixed
+  (Algorithm 1's inner step).
+* :func:`safe_response_problem` -- the corrector's ego best response to a fixed (corrected)
+  prediction, with the Theorem 3 constraints ``|p_e,k - p_j,k| >= d_safe + r_j,k``.
+
+The symbolic expressions mirror :class:`~pcpg_planner.core.game.Game` line by line; a test
+checks both give the same numbers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+from collections.abc import Sequence
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .game import N_PARAM, Model
+
+__all__ = [
+    "LocalProblem",
+    "ProblemCache",
+    "best_response_problem",
+    "potential_problem",
+    "safe_response_problem",
+]
+
+_SQP_OPTS: dict[str, Any] = {
+    "qpsol": "qrqp",
+    "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+    "print_header": False,
+    "print_iteration": False,
+    "print_status": False,
+    "print_time": False,
+    "error_on_fail": False,
+    "hessian_approximation": "exact",
+    "tol_pr": 1e-9,
+    "tol_du": 1e-9,
+    "min_step_size": 1e-12,
+}
+_IPOPT_OPTS: dict[str, Any] = {
+    "print_time": False,
+    "error_on_fail": False,
+    "ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-10, "max_iter": 500},
+}
+
+
+@dataclasses.dataclass
+class LocalProblem:
+    """A built NLP: the fast SQP solver, its IPOPT fallback, and evaluation functions."""
+
+    n_x: int
+    n_p: int
+    n_g: int
+    sqp: ca.Function
+    ipopt: ca.Function
+    objective: ca.Function  # (x, p) -> f
+    max_iter: int
+
+    def solve(
+        self,
+        x0: np.ndarray,
+        p: np.ndarray,
+        lbx: np.ndarray,
+        ubx: np.ndarray,
+        *,
+        lbg: np.ndarray | None = None,
+        ubg: np.ndarray | None = None,
+        fallback: bool = True,
+    ) -> tuple[np.ndarray, float, bool, int, bool]:
+        """Local solve; returns ``(x, f, success, iterations, used_fallback)``."""
+        args: dict[str, Any] = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx}
+        if self.n_g:
+            args["lbg"] = lbg
+            args["ubg"] = ubg
+        sol = self.sqp(**args)
+        stats = self.sqp.stats()
+        ok = bool(stats.get("success", False))
+        iters = int(stats.get("iter_count", 0))
+        x = np.asarray(sol["x"]).reshape(-1)
+        f = float(sol["f"])
+        if ok and np.all(np.isfinite(x)) and np.isfinite(f):
+            return x, f, True, iters, False
+        if not fallback:
+            return x, f, False, iters, False
+        sol = self.ipopt(**args)
+        stats = self.ipopt.stats()
+        ok = bool(stats.get("success", False))
+        x2 = np.asarray(sol["x"]).reshape(-1)
+        f2 = float(sol["f"])
+        iters += int(stats.get("iter_count", 0))
+        return x2, f2, ok, iters, True
+
+
+def _world_accel(model: Model, xs: ca.SX, u: ca.SX) -> ca.SX:
+    if model is Model.PLANAR:
+        return xs
+    return xs[0] * u
+
+
+def _rollout(p0: ca.SX, v0: ca.SX, acc: ca.SX, dt: ca.SX, steps: int) -> list[tuple[ca.SX, ca.SX]]:
+    out = []
+    for k in range(1, steps + 1):
+        pos = p0 + k * dt * v0 + dt * dt * (k * (k - 1) / 2) * acc
+        vel = v0 + k * dt * acc
+        out.append((pos, vel))
+    return out
+
+
+def _self_cost(row: ca.SX, traj: list[tuple[ca.SX, ca.SX]]) -> ca.SX:
+    u = row[4:6]
+    n = ca.vertcat(-u[1], u[0])
+    pd, vd = row[6:8], row[8]
+    q_lon, q_lat, r_lon, r_lat = row[10], row[11], row[12], row[13]
+    total = 0
+    for pos, vel in traj:
+        dp = pos - pd
+        lon = ca.dot(dp, u)
+        lat = ca.dot(dp, n)
+        vlon = ca.dot(vel, u) - vd
+        vlat = ca.dot(vel, n)
+        total = total + q_lon * lon**2 + q_lat * lat**2 + r_lon * vlon**2 + r_lat * vlat**2
+    return total
+
+
+def _pair_cost(ta: list[tuple[ca.SX, ca.SX]], tb: list[tuple[ca.SX, ca.SX]],
+               dd2: ca.SX, delta: ca.SX) -> ca.SX:
+    total = 0
+    for (pa, _), (pb, _) in zip(ta, tb):
+        d = pa - pb
+        total = total + dd2 / (ca.dot(d, d) + delta)
+    return total
+
+
+def _joint(
+    models: Sequence[Model], steps: int
+) -> tuple[ca.SX, ca.SX, list[ca.SX], list[Any], ca.SX, ca.SX]:
+    n = len(models)
+    n_x = sum(m.dim for m in models)
+    x = ca.SX.sym("a", n_x)
+    par = ca.SX.sym("P", n * N_PARAM)
+    glob = ca.SX.sym("g", 3)  # dt, d_d^2, delta
+    dt, dd2, delta = glob[0], glob[1], glob[2]
+    rows = [par[i * N_PARAM:(i + 1) * N_PARAM] for i in range(n)]
+    trajs = []
+    start = 0
+    for m, row in zip(models, rows):
+        xs = x[start:start + m.dim]
+        start += m.dim
+        acc = _world_accel(m, xs, row[4:6])
+        trajs.append(_rollout(row[0:2], row[2:4], acc, dt, steps))
+    return x, ca.vertcat(par, glob), rows, trajs, dd2, delta
+
+
+def symbolic_costs(models: Sequence[Model], steps: int) -> tuple[ca.SX, ca.SX, ca.SX, list[ca.SX]]:
+    """``(x, p, F, [J_i])``: the potential and every agent's cost as SX expressions."""
+    x, p, rows, trajs, dd2, delta = _joint(models, steps)
+    n = len(models)
+    selfs = [row[9] * _self_cost(row, tr) for row, tr in zip(rows, trajs)]
+    pairs = {}
+    for i in range(n):
+        for j in range(i + 1, n):
+            pairs[(i, j)] = _pair_cost(trajs[i], trajs[j], dd2, delta)
+    f = sum(selfs) + sum(pairs.values()) if pairs else sum(selfs)
+    costs = []
+    for i in range(n):
+        ji = selfs[i]
+        for j in range(n):
+            if j != i:
+                ji = ji + pairs[(min(i, j), max(i, j))]
+        costs.append(ji)
+    return x, p, f, costs
+
+
+def _build(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX | None, max_iter: int) -> LocalProblem:
+    nlp: dict[str, Any] = {"x": x, "p": p, "f": f}
+    if g is not None:
+        nlp["g"] = g
+    sqp = ca.nlpsol("sqp", "sqpmethod", nlp, {**_SQP_OPTS, "max_iter": max_iter})
+    ipopt = ca.nlpsol("ipopt", "ipopt", nlp, _IPOPT_OPTS)
+    obj = ca.Function("f", [x, p], [f])
+    return LocalProblem(n_x=int(x.numel()), n_p=int(p.numel()),
+                        n_g=0 if g is None else int(g.numel()),
+                        sqp=sqp, ipopt=ipopt, objective=obj, max_iter=max_iter)
+
+
+def potential_problem(models: Sequence[Model], steps: int, max_iter: int) -> LocalProblem:
+    """Algorithm 2's NLP: ``min_a F(a)`` in a box; p = agent rows then (dt, d_d^2, delta)."""
+    x, p, f, _ = symbolic_costs(models, steps)
+    return _build(x, p, f, None, max_iter)
+
+
+def best_response_problem(models: Sequence[Model], steps: int, agent: int,
+                          max_iter: int) -> LocalProblem:
+    """Agent ``agent``'s best response: ``min_{a_i} J_i``; p = (joint params, full joint action).
+
+    The decision variable is agent ``agent``'s action; the others' actions are parameters
+    (the agent's own entries of that parameter vector are ignored).
+    """
+    x, p, _, costs = symbolic_costs(models, steps)
+    dims = [m.dim for m in models]
+    start = sum(dims[:agent])
+    xi = ca.SX.sym("ai", dims[agent])
+    xfix = ca.SX.sym("afix", x.numel())
+    parts = []
+    for k in range(x.numel()):
+        if start <= k < start + dims[agent]:
+            parts.append(xi[k - start])
+        else:
+            parts.append(xfix[k])
+    substituted = ca.substitute(costs[agent], x, ca.vertcat(*parts))
+    return _build(xi, ca.vertcat(p, xfix), substituted, None, max_iter)
+
+
+def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int) -> LocalProblem:
+    """The corrector's ego best response to a fixed prediction (eq. 17) with safety (eq. 25).
+
+    Parameters, in order: the ego's parameter row; the others' predicted positions
+    ``(M, T, 2)`` flattened row-major; the reachable-set radii ``(M, T)``; then
+    ``(dt, d_d^2, delta, d_safe, use_constraints)``. Constraints ``g >= 0`` are
+    ``|p_e,k - p_j,k|^2 - (d_safe + r_j,k)^2`` for k = 2..T (the step-1 position does not
+    depend on the action), multiplied by ``use_constraints`` (0 turns them off).
+    """
+    xe = ca.SX.sym("ae", model.dim)
+    row = ca.SX.sym("P", N_PARAM)
+    others = ca.SX.sym("o", n_others * steps * 2)
+    radii = ca.SX.sym("r", n_others * steps)
+    glob = ca.SX.sym("g", 5)
+    dt, dd2, delta, dsafe, use = glob[0], glob[1], glob[2], glob[3], glob[4]
+    acc = _world_accel(model, xe, row[4:6])
+    traj = _rollout(row[0:2], row[2:4], acc, dt, steps)
+    f = row[9] * _self_cost(row, traj)
+    g = []
+    for j in range(n_others):
+        for k, (pos, _) in enumerate(traj):
+            base = (j * steps + k) * 2
+            d = pos - others[base:base + 2]
+            d2 = ca.dot(d, d)
+            f = f + dd2 / (d2 + delta)
+            if k >= 1:
+                rad = dsafe + radii[j * steps + k]
+                g.append(use * (d2 - rad * rad))
+    p = ca.vertcat(row, others, radii, glob)
+    return _build(xe, p, f, ca.vertcat(*g) if g else None, max_iter)
+
+
+class ProblemCache:
+    """Built problems keyed by structure; build once, reuse every tick. Thread-safe."""
+
+    def __init__(self, max_iter: int) -> None:
+        self.max_iter = max_iter
+        self._items: dict[tuple[Any, ...], LocalProblem] = {}
+        self._lock = threading.Lock()
+
+    def get(self, key: tuple[Any, ...]) -> LocalProblem:
+        with self._lock:
+            prob = self._items.get(key)
+            if prob is None:
+                kind = key[0]
+                if kind == "potential":
+                    prob = potential_problem(key[1], key[2], self.max_iter)
+                elif kind == "best_response":
+                    prob = best_response_problem(key[1], key[2], key[3], self.max_iter)
+                elif kind == "safe":
+                    prob = safe_response_problem(key[1], key[2], key[3], self.max_iter)
+                else:  # pragma: no cover
+                    raise KeyError(key)
+                self._items[key] = prob
+            return prob
+
+    def __len__(self) -> int:
+        return len(self._items)

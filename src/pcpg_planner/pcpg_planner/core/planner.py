@@ -1,0 +1,353 @@
+"""The ROS-free facade: ``PCPGPlanner(config).step(stamp, ego, others) -> Decision``.
+
+One call runs one tick of the paper's loop for one decision maker:
+
+1. beliefs: each agent's lane reference (direction and lateral reference point) is latched
+   the first time it is seen (the paper's agents keep the lateral position they start
+   with); the others get the *assumed* typical cost (``assumed_theta``, assumed speed);
+2. observed actions ``a*(t-1) = (v(t) - v(t-1)) / dt`` and deviations
+   ``omega = a*(t-1) - a+(t-1)`` (eq. 16); an agent seen for the first time has omega 0;
+3. predictor (Algorithm 2): global minimiser ``a+(t)`` of the potential; with
+   ``enforce_k2`` each other agent's prediction stays within ``K2 dt`` of its last one;
+4. corrector (Algorithm 3): ``a_hat = clip(a+ + omega)`` (eq. 18), reachable sets from
+   ``C = K1 + K2`` (Theorem 2), and the ego's safety-conscious best response (eq. 17,
+   Theorem 3) -- or, for method ``pg``, the predictor's own ego action;
+5. a runtime monitor of the Theorem 2 bound.
+
+Any exception inside a solve is caught: the ego then brakes along its lane (the stated
+safe command) and the decision says why. The same object is used by the ROS nodes and
+the batch studies, so both give the same numbers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from .config import PlannerConfig
+from .corrector import SafeResponse, corrected_actions, observed_actions, safe_best_response
+from .game import AgentState, CostParams, FloatArray, Game, Model
+from .nlp import ProblemCache
+from .safety import BoundMonitor, max_box_error, reach_radii
+from .solver import PotentialSolver
+
+__all__ = ["Decision", "Diagnostics", "Observation", "PCPGPlanner", "Prediction"]
+
+METHODS = ("pg", "pcpg", "pcpg-nominal")
+
+
+@dataclasses.dataclass(frozen=True)
+class Observation:
+    """What is observed of one agent at one instant (world frame, SI units).
+
+    ``heading`` is the agent's lane direction where known (for example from its
+    odometry orientation); otherwise the direction of its velocity is latched.
+    """
+
+    id: str
+    position: FloatArray
+    velocity: FloatArray
+    heading: FloatArray | None = None
+    length: float = 4.4
+    width: float = 1.8
+
+
+@dataclasses.dataclass(frozen=True)
+class Prediction:
+    """A joint prediction: per agent constant action and the states of steps 1..T."""
+
+    ids: tuple[str, ...]
+    actions: dict[str, FloatArray]  #: each agent's action components
+    positions: FloatArray  #: (T, N, 2)
+    velocities: FloatArray  #: (T, N, 2)
+    accelerations: FloatArray  #: (N, 2) world accelerations (constant over the horizon)
+
+
+@dataclasses.dataclass(frozen=True)
+class Diagnostics:
+    """Per-decision figures for ``diagnostics`` and the studies."""
+
+    predictor_time: float = 0.0
+    corrector_time: float = 0.0
+    iterations: int = 0
+    local_solves: int = 0
+    potential: float = math.nan
+    converged: bool = False
+    players: int = 0
+    omega_norm: float = 0.0
+    safe: bool = True
+    margin: float = math.inf
+    fallback: str = ""  #: "" or why the safe fallback command was used
+    solver_fallback: bool = False  #: IPOPT was needed
+    budget_exceeded: bool = False
+    bound_held: bool = True
+    bound_violations: int = 0
+    bound_ticks: int = 0
+    empirical_c: float = 0.0
+
+    @property
+    def total_time(self) -> float:
+        return self.predictor_time + self.corrector_time
+
+
+@dataclasses.dataclass(frozen=True)
+class Decision:
+    """One tick's output: the ego command and what it was based on."""
+
+    stamp: float
+    command: FloatArray  #: ego world acceleration (ax, ay) [m/s^2]
+    ego_action: FloatArray  #: the ego's action components
+    prediction: Prediction  #: the predictor's PSNE a+(t)
+    corrected: Prediction  #: corrected prediction of others + ego response
+    diagnostics: Diagnostics
+
+
+@dataclasses.dataclass
+class _Memory:
+    stamp: float | None = None
+    velocities: dict[str, FloatArray] = dataclasses.field(default_factory=dict)
+    predicted: dict[str, FloatArray] = dataclasses.field(default_factory=dict)
+    omega: dict[str, FloatArray] = dataclasses.field(default_factory=dict)
+    tick: int = 0
+    last_command: FloatArray | None = None
+
+
+class PCPGPlanner:
+    """Predictor-corrector potential game for one decision maker (by default the ego).
+
+    ``self_cost`` is the decision maker's own (true) cost; the others get typical costs.
+    ``model`` is the agent model of every agent (planar for oncoming and merge, path for
+    the intersection). ``self_rate_limit`` [m/s^3], if given, limits how fast the decision
+    maker's own action may change (used for simulated human drivers).
+    """
+
+    def __init__(
+        self,
+        config: PlannerConfig,
+        *,
+        method: str = "pcpg",
+        model: Model = Model.PLANAR,
+        self_cost: CostParams | None = None,
+        self_rate_limit: float | None = None,
+        cache: ProblemCache | None = None,
+    ) -> None:
+        if method not in METHODS:
+            raise ValueError(f"Unknown method {method!r}; use one of {', '.join(METHODS)}.")
+        self.config = config
+        self.method = method
+        self.model = model
+        self.self_cost = self_cost or CostParams.typical(
+            config, theta=config.theta_ego, desired_speed=config.ego_desired_speed)
+        self.self_rate_limit = self_rate_limit
+        self.cache = cache if cache is not None else ProblemCache(config.max_iter)
+        self.solver = PotentialSolver(config, self.cache)
+        self.lanes: dict[str, tuple[FloatArray, FloatArray]] = {}
+        self.monitor = BoundMonitor(config.error_bound, config.dt, config.horizon_steps)
+        self._mem = _Memory()
+
+    # -- beliefs -----------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget all history (lanes, velocities, predictions, monitor)."""
+        self.lanes.clear()
+        self.monitor = BoundMonitor(self.config.error_bound, self.config.dt,
+                                    self.config.horizon_steps)
+        self._mem = _Memory()
+
+    def set_lane(self, agent_id: str, point: Sequence[float], heading: Sequence[float]) -> None:
+        """Fix an agent's lane reference (a point on its lane centre and its direction)."""
+        h = np.asarray(heading, float)
+        self.lanes[agent_id] = (np.asarray(point, float), h / np.linalg.norm(h))
+
+    def _state(self, obs: Observation) -> AgentState:
+        lane = self.lanes.get(obs.id)
+        if lane is None:
+            if obs.heading is not None and np.linalg.norm(obs.heading) > 1e-9:
+                h = np.asarray(obs.heading, float)
+            elif np.linalg.norm(obs.velocity) > 0.1:
+                h = np.asarray(obs.velocity, float)
+            else:
+                h = np.array([0.0, 1.0])
+            lane = (np.asarray(obs.position, float).copy(), h / np.linalg.norm(h))
+            self.lanes[obs.id] = lane
+        vel = np.asarray(obs.velocity, float)
+        if self.model is Model.PATH:  # a path agent's velocity is along its path
+            vel = float(vel @ lane[1]) * lane[1]
+        return AgentState(id=obs.id, position=obs.position, velocity=vel, heading=lane[1],
+                          lane_point=lane[0], model=self.model, length=obs.length,
+                          width=obs.width)
+
+    def _typical_cost(self, state: AgentState) -> CostParams:
+        cfg = self.config
+        speed = (cfg.assumed_desired_speed if cfg.assumed_speed_mode == "fixed"
+                 else max(0.0, state.speed_along))
+        return CostParams.typical(cfg, theta=cfg.assumed_theta, desired_speed=speed)
+
+    # -- one tick ----------------------------------------------------------------------
+    def step(self, stamp: float, ego: Observation, others: Sequence[Observation],
+             *, deadline: float | None = None) -> Decision:
+        """Plan one tick. ``ego`` is the decision maker; ``others`` its surroundings."""
+        t_start = time.perf_counter()
+        cfg = self.config
+        if deadline is None:
+            deadline = t_start + cfg.time_budget
+        states = [self._state(ego)] + [self._state(o) for o in others]
+        costs = [self.self_cost] + [self._typical_cost(s) for s in states[1:]]
+        ids = tuple(s.id for s in states)
+        dim = self.model.dim
+        mem = self._mem
+
+        # observed actions of step t-1 and deviations (eq. 16)
+        elapsed = None if mem.stamp is None else stamp - mem.stamp
+        fresh = elapsed is not None and 0.0 < elapsed <= 3.0 * cfg.dt + 1e-9
+        actual: dict[str, FloatArray] = {}
+        omega: dict[str, FloatArray] = {}
+        for s in states[1:]:
+            w = np.zeros(dim)
+            if fresh and s.id in mem.velocities:
+                acc = observed_actions(mem.velocities[s.id], s.velocity, float(elapsed))
+                act = acc if dim == 2 else np.array([acc @ s.heading])
+                actual[s.id] = act
+                if s.id in mem.predicted:
+                    w = act - mem.predicted[s.id]
+            omega[s.id] = w
+        bound_held = self.monitor.check(mem.tick, actual) if actual else True
+
+        # action box, with the K2 rate limit on others and the own rate limit
+        lo = np.full(len(states) * dim, -cfg.accel_max)
+        hi = np.full(len(states) * dim, cfg.accel_max)
+        width = cfg.k2 * cfg.dt / math.sqrt(dim)
+        for i, s in enumerate(states):
+            prev = mem.predicted.get(s.id) if fresh else None
+            if prev is None:
+                continue
+            if i > 0 and cfg.enforce_k2:
+                limit = width
+            elif i == 0 and self.self_rate_limit is not None:
+                limit = self.self_rate_limit * cfg.dt / math.sqrt(dim)
+            else:
+                continue
+            sl = slice(i * dim, (i + 1) * dim)
+            lo[sl] = np.maximum(lo[sl], np.minimum(prev - limit, cfg.accel_max))
+            hi[sl] = np.minimum(hi[sl], np.maximum(prev + limit, -cfg.accel_max))
+        game = Game.build(states, costs, cfg, lower=lo, upper=hi)
+        warm = np.concatenate([mem.predicted.get(s.id, np.zeros(dim)) for s in states])
+
+        fallback = ""
+        try:
+            result = self.solver.solve(game, warm_start=warm,
+                                       deadline=t_start + 0.8 * (deadline - t_start))
+        except Exception as exc:
+            result = None
+            fallback = f"predictor failed: {type(exc).__name__}: {exc}"
+        t_pred = time.perf_counter()
+        if result is None:
+            return self._fallback(stamp, states, game, fallback, t_start, bound_held)
+
+        a_plus = {s.id: result.actions[i * dim:(i + 1) * dim].copy()
+                  for i, s in enumerate(states)}
+        box_lo, box_hi = np.full(dim, -cfg.accel_max), np.full(dim, cfg.accel_max)
+        a_hat = {s.id: corrected_actions(a_plus[s.id], omega[s.id], box_lo, box_hi)
+                 if i > 0 else a_plus[s.id] for i, s in enumerate(states)}
+        if self.method == "pg":
+            a_hat = {k: (v if k == ids[0] else a_plus[k]) for k, v in a_hat.items()}
+        response: SafeResponse | None = None
+        if self.method != "pg" and len(states) > 1:
+            try:
+                response = self._respond(game, states, costs, a_hat)
+            except Exception as exc:
+                fallback = f"corrector failed: {type(exc).__name__}: {exc}"
+        if fallback:
+            return self._fallback(stamp, states, game, fallback, t_start, bound_held)
+        ego_action = response.action if response is not None else a_plus[ids[0]]
+        a_hat[ids[0]] = np.asarray(ego_action, float)
+        t_corr = time.perf_counter()
+
+        # bookkeeping for the next tick
+        mem.velocities = {s.id: s.velocity.copy() for s in states}
+        mem.predicted = a_plus
+        mem.omega = omega
+        mem.stamp = stamp
+        self.monitor.record(mem.tick, {k: v for k, v in a_hat.items() if k != ids[0]})
+        mem.tick += 1
+
+        prediction = self._prediction(game, ids, a_plus)
+        corrected = self._prediction(game, ids, a_hat)
+        command = corrected.accelerations[0].copy()
+        mem.last_command = command
+        diag = Diagnostics(
+            predictor_time=t_pred - t_start, corrector_time=t_corr - t_pred,
+            iterations=result.iterations + (response.iterations if response else 0),
+            local_solves=result.local_solves, potential=result.value,
+            converged=result.success, players=len(states),
+            omega_norm=max((float(np.linalg.norm(w)) for w in omega.values()), default=0.0),
+            safe=response.safe if response else True,
+            margin=response.margin if response else math.inf,
+            solver_fallback=result.fallback_used or bool(response and response.fallback_used),
+            budget_exceeded=result.budget_exceeded or time.perf_counter() > deadline,
+            bound_held=bound_held, bound_violations=self.monitor.violations,
+            bound_ticks=self.monitor.ticks, empirical_c=self.monitor.max_ratio)
+        return Decision(stamp=stamp, command=command, ego_action=np.asarray(ego_action, float),
+                        prediction=prediction, corrected=corrected, diagnostics=diag)
+
+    # -- helpers -------------------------------------------------------------------------
+    def _respond(self, game: Game, states: list[AgentState], costs: list[CostParams],
+                 a_hat: dict[str, FloatArray]) -> SafeResponse:
+        cfg = self.config
+        dim = self.model.dim
+        joint = np.concatenate([a_hat[s.id] for s in states])
+        pos, _ = game.rollout(joint)
+        others_pos = np.transpose(pos[0, :, 1:, :], (1, 0, 2))  # (M, T, 2)
+        use = self.method == "pcpg"
+        radii = np.zeros((len(states) - 1, cfg.horizon_steps))
+        if use:
+            box_lo = np.full(dim, -cfg.accel_max)
+            box_hi = np.full(dim, cfg.accel_max)
+            for j, s in enumerate(states[1:]):
+                emax = max_box_error(a_hat[s.id], box_lo, box_hi)
+                radii[j] = reach_radii(cfg.error_bound, cfg.dt, cfg.horizon_steps, emax)
+        ego_game = Game.build(states, costs, cfg)  # the ego's full box, no rate limit
+        return safe_best_response(states[0], costs[0], others_pos, radii, game_like=ego_game,
+                                  cache=self.cache, safe_distance=cfg.safe_distance,
+                                  use_constraints=use)
+
+    def _prediction(self, game: Game, ids: tuple[str, ...],
+                    actions: dict[str, FloatArray]) -> Prediction:
+        joint = np.concatenate([actions[i] for i in ids])
+        pos, vel = game.rollout(joint)
+        acc = game.world_accel(joint)[0]
+        return Prediction(ids=ids, actions={k: v.copy() for k, v in actions.items()},
+                          positions=pos[0], velocities=vel[0], accelerations=acc)
+
+    def _fallback(self, stamp: float, states: list[AgentState], game: Game, why: str,
+                  t_start: float, bound_held: bool) -> Decision:
+        """Braking along the lane, bounded by the action box: the stated safe command."""
+        cfg = self.config
+        dim = self.model.dim
+        ids = tuple(s.id for s in states)
+        ego = states[0]
+        brake = np.zeros(dim)
+        if dim == 2:
+            v = ego.velocity
+            speed = float(np.linalg.norm(v))
+            if speed > 1e-6:
+                a = -min(cfg.accel_max, speed / cfg.dt) * v / speed
+                brake = np.clip(a, -cfg.accel_max, cfg.accel_max)
+        else:
+            brake = np.array([-min(cfg.accel_max, max(0.0, ego.speed_along) / cfg.dt)])
+        actions = {s.id: np.zeros(dim) for s in states}
+        actions[ids[0]] = brake
+        self._mem.stamp = stamp
+        self._mem.velocities = {s.id: s.velocity.copy() for s in states}
+        self._mem.predicted = {}
+        self._mem.tick += 1
+        pred = self._prediction(game, ids, actions)
+        diag = Diagnostics(predictor_time=time.perf_counter() - t_start, players=len(states),
+                           converged=False, safe=False, fallback=why, bound_held=bound_held,
+                           bound_violations=self.monitor.violations,
+                           bound_ticks=self.monitor.ticks, empirical_c=self.monitor.max_ratio)
+        return Decision(stamp=stamp, command=pred.accelerations[0].copy(), ego_action=brake,
+                        prediction=pred, corrected=pred, diagnostics=diag)

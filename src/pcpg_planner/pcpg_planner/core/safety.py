@@ -1,0 +1,90 @@
+"""Section V: the error bound of Theorem 2, the reachable sets of eq. 21, and a runtime
+monitor of the bound.
+
+Theorem 2 (with the index of eq. 19; DESIGN.md section 7 notes the typo in eq. 20): the
+prediction error of step ``tau`` of a horizon planned at ``t`` satisfies
+``|e(tau)| <= C (tau - t + 1) dt`` with ``C = K1 + K2``. Per other agent we use the
+Euclidean norm of that agent's action error (a ball of that radius).
+
+With constant-action strategies, an error sequence ``e_m`` (m = 0..T-1) moves a predicted
+position at step ``k`` by ``dt^2 sum_{m<k} (k - 1 - m) e_m`` (eq. 33), so the set of
+positions the agent can reach is a ball around the corrected prediction of radius
+``r_k = dt^2 sum_{m<k} (k - 1 - m) min(C (m + 1) dt, e_max)``, where ``e_max`` is the
+largest error the action box still allows (the paper's "limit the maximum acceleration to
+further narrow the error bounds"). ``r_1 = 0``: the next position does not depend on the
+action.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .game import FloatArray
+
+__all__ = ["BoundMonitor", "max_box_error", "reach_radii"]
+
+
+def reach_radii(bound: float, dt: float, steps: int, e_max: float = np.inf) -> FloatArray:
+    """Radii ``r_k`` (k = 1..T) of the reachable-position balls around a prediction [m]."""
+    e = np.minimum(bound * dt * np.arange(1, steps + 1), e_max)  # e_m, m = 0..T-1
+    radii = np.zeros(steps)
+    for k in range(1, steps + 1):
+        m = np.arange(k)
+        radii[k - 1] = dt * dt * float(np.sum((k - 1 - m) * e[:k]))
+    return radii
+
+
+def max_box_error(action: FloatArray, lower: FloatArray, upper: FloatArray) -> float:
+    """Largest Euclidean distance from ``action`` to any point of the box [m/s^2]."""
+    far = np.maximum(np.abs(action - lower), np.abs(upper - action))
+    return float(np.hypot.reduce(far)) if far.size > 1 else float(far[0])
+
+
+@dataclasses.dataclass
+class BoundMonitor:
+    """Counts ticks where an observed prediction error broke the Theorem 2 bound.
+
+    Each tick the corrector's corrected actions are recorded (:meth:`record`); when the
+    agent's actual action of the previous step is observed (:meth:`check`), it is compared
+    with every still-live prediction of that step: the one made ``s`` ticks earlier must be
+    within ``C s dt``. The largest ratio ``|e| / (s dt)`` seen is the empirical C.
+    """
+
+    bound: float
+    dt: float
+    steps: int
+    ticks: int = 0
+    violations: int = 0
+    max_ratio: float = 0.0
+    max_error: float = 0.0
+    _history: list[tuple[int, dict[str, FloatArray]]] = dataclasses.field(default_factory=list)
+
+    def record(self, tick: int, actions: dict[str, FloatArray]) -> None:
+        self._history.append((tick, {k: np.asarray(v, float) for k, v in actions.items()}))
+        self._history = [(t, a) for t, a in self._history if tick - t < self.steps]
+
+    def check(self, tick: int, actual: dict[str, FloatArray]) -> bool:
+        """Check the actions of step ``tick - 1``; returns whether the bound held."""
+        held = True
+        seen = False
+        for made, preds in self._history:
+            s = tick - made  # the prediction made at `made` covered step tick-1 as its s-th
+            if s < 1 or s > self.steps:
+                continue
+            for aid, act in actual.items():
+                if aid not in preds:
+                    continue
+                seen = True
+                err = float(np.linalg.norm(np.asarray(act) - preds[aid]))
+                self.max_error = max(self.max_error, err)
+                ratio = err / (s * self.dt)
+                self.max_ratio = max(self.max_ratio, ratio)
+                if err > self.bound * s * self.dt + 1e-9:
+                    held = False
+        if seen:
+            self.ticks += 1
+            if not held:
+                self.violations += 1
+        return held

@@ -1,0 +1,251 @@
+"""Potential minimisation (Algorithm 2), best-response dynamics (Algorithm 1), and the
+exhaustive-grid reference minimiser the tests and the benchmark compare against.
+
+``F`` is nonconvex (which side two vehicles pass on is a discrete choice), so a local
+solver alone is not enough for the global minimiser the theory relies on. The fast path:
+
+1. screen a fixed set of candidate joint actions with one vectorised NumPy evaluation of
+   ``F``: the warm start (last tick's answer), zero, lateral-split seeds (each pair passing
+   on either side) and deterministic pseudo-random points of the box;
+2. refine the best ``local_solves`` distinct candidates with CasADi SQP (qrqp);
+3. return the best, within the decision's time budget (flagged when it ran out).
+
+Seeds are deterministic, so the same game always gives the same answer.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import time
+
+import numpy as np
+
+from .config import PlannerConfig
+from .game import FloatArray, Game, Model
+from .nlp import ProblemCache
+
+__all__ = [
+    "BestResponseResult",
+    "PotentialSolver",
+    "SolveResult",
+    "best_response",
+    "best_response_dynamics",
+    "reference_minimum",
+]
+
+
+@dataclasses.dataclass(frozen=True)
+class SolveResult:
+    """Outcome of one potential minimisation."""
+
+    actions: FloatArray  #: joint action (flat)
+    value: float  #: potential F at ``actions``
+    success: bool  #: the best local solve converged
+    iterations: int  #: SQP iterations summed over local solves
+    local_solves: int
+    fallback_used: bool  #: IPOPT was needed for some local solve
+    budget_exceeded: bool  #: the time budget ran out before all planned solves
+    solve_time: float  #: wall time [s]
+
+
+def _glob(game: Game) -> list[float]:
+    return [game.dt, game.comfort_distance**2, game.delta]
+
+
+def _seed_table(n_actions: int, count: int) -> FloatArray:
+    """Deterministic points of [0, 1]^n (the same for every call)."""
+    rng = np.random.default_rng(20240613 + n_actions)
+    return rng.random((count, n_actions))
+
+
+def _structured_seeds(game: Game, amax: float) -> list[FloatArray]:
+    """Zero, all-brake, and lateral splits: pairs passing on either side."""
+    seeds = [np.zeros(game.n_actions)]
+    brake = np.zeros(game.n_actions)
+    for a, sl in zip(game.agents, game.slices()):
+        if a.model is Model.PLANAR:
+            brake[sl] = -amax * a.heading
+        else:
+            brake[sl] = -amax
+    seeds.append(brake)
+    planar = [i for i, a in enumerate(game.agents) if a.model is Model.PLANAR]
+    slices = game.slices()
+    for i, j in itertools.combinations(planar, 2):
+        ai, aj = game.agents[i], game.agents[j]
+        rel = aj.position - ai.position
+        dist = float(np.hypot(*rel))
+        if dist < 1e-9:
+            continue
+        perp = np.array([-rel[1], rel[0]]) / dist
+        for sign in (1.0, -1.0):
+            s = np.zeros(game.n_actions)
+            s[slices[i]] = sign * amax * perp
+            s[slices[j]] = -sign * amax * perp
+            seeds.append(s)
+    return seeds
+
+
+class PotentialSolver:
+    """Algorithm 2 with a global strategy; problems are built once per structure."""
+
+    def __init__(self, config: PlannerConfig, cache: ProblemCache | None = None) -> None:
+        self.config = config
+        self.cache = cache if cache is not None else ProblemCache(config.max_iter)
+
+    def candidates(self, game: Game, warm_start: FloatArray | None) -> FloatArray:
+        cfg = self.config
+        seeds = _structured_seeds(game, cfg.accel_max)
+        if warm_start is not None and warm_start.shape == (game.n_actions,):
+            seeds.insert(0, np.asarray(warm_start, float))
+        table = _seed_table(game.n_actions, cfg.seeds)
+        rand = game.lower + table * (game.upper - game.lower)
+        cand = np.vstack([np.vstack(seeds), rand]) if cfg.seeds else np.vstack(seeds)
+        return game.clip(cand)
+
+    def solve(self, game: Game, warm_start: FloatArray | None = None,
+              deadline: float | None = None) -> SolveResult:
+        t0 = time.perf_counter()
+        if deadline is None:
+            deadline = t0 + self.config.time_budget
+        cand = self.candidates(game, warm_start)
+        values = game.potential(cand)
+        order = np.argsort(values, kind="stable")
+        chosen: list[FloatArray] = []
+        for idx in order:
+            c = cand[idx]
+            if all(np.max(np.abs(c - o)) > 1e-3 for o in chosen):
+                chosen.append(c)
+            if len(chosen) >= self.config.local_solves:
+                break
+        best_x = cand[order[0]].copy()
+        best_f = float(values[order[0]])
+        prob = self.cache.get(("potential", game.models, game.horizon_steps))
+        p = np.concatenate([game.params.reshape(-1), _glob(game)])
+        iters = solves = 0
+        success = False
+        fallback = False
+        exceeded = False
+        for x0 in chosen:
+            if time.perf_counter() >= deadline:
+                exceeded = True
+                break
+            x, f, ok, it, fb = prob.solve(x0, p, game.lower, game.upper)
+            solves += 1
+            iters += it
+            fallback = fallback or fb
+            x = game.clip(x)
+            f = float(game.potential(x)[0])
+            if ok and f <= best_f + 1e-12:
+                best_x, best_f, success = x, f, True
+            elif ok and not success:
+                success = f <= best_f + 1e-9
+        return SolveResult(actions=best_x, value=best_f, success=success, iterations=iters,
+                           local_solves=solves, fallback_used=fallback,
+                           budget_exceeded=exceeded, solve_time=time.perf_counter() - t0)
+
+
+def _grid(lower: FloatArray, upper: FloatArray, points: int) -> list[FloatArray]:
+    return [np.linspace(lo, hi, points) for lo, hi in zip(lower, upper)]
+
+
+def reference_minimum(game: Game, solver: PotentialSolver, *, points: int = 11,
+                      polish: int = 12, chunk: int = 200_000) -> tuple[FloatArray, float]:
+    """Exhaustive-grid reference: evaluate ``F`` on a full grid of the box, polish the best
+    ``polish`` grid points (distinct local minima of the grid first) with the local solver,
+    return the best. Costs ``points ** n_actions`` evaluations: for small games only."""
+    axes = _grid(game.lower, game.upper, points)
+    n = game.n_actions
+    total = points**n
+    best_vals: list[tuple[float, FloatArray]] = []
+    for start in range(0, total, chunk):
+        idx = np.arange(start, min(total, start + chunk))
+        digits = np.stack(np.unravel_index(idx, (points,) * n), axis=1)
+        pts = np.stack([axes[d][digits[:, d]] for d in range(n)], axis=1)
+        vals = game.potential(pts)
+        keep = np.argsort(vals)[: polish * 4]
+        best_vals.extend((float(vals[k]), pts[k]) for k in keep)
+    best_vals.sort(key=lambda t: t[0])
+    step = (game.upper - game.lower) / max(points - 1, 1)
+    chosen: list[FloatArray] = []
+    for _, x in best_vals:
+        if all(np.any(np.abs(x - o) > 1.5 * step) for o in chosen):
+            chosen.append(x)
+        if len(chosen) >= polish:
+            break
+    bx, bf = best_vals[0][1], best_vals[0][0]
+    prob = solver.cache.get(("potential", game.models, game.horizon_steps))
+    p = np.concatenate([game.params.reshape(-1), _glob(game)])
+    for x0 in chosen:
+        x, _, _ok, _, _ = prob.solve(x0, p, game.lower, game.upper)
+        x = game.clip(x)
+        f = float(game.potential(x)[0])
+        if f < bf:
+            bx, bf = x, f
+    return bx, bf
+
+
+@dataclasses.dataclass(frozen=True)
+class BestResponseResult:
+    """Outcome of best-response dynamics (Algorithm 1)."""
+
+    actions: FloatArray
+    converged: bool  #: the Nash condition held after the last sweep
+    sweeps: int
+    optimizations: int  #: single-agent optimisations performed
+    solve_time: float
+
+
+def best_response(game: Game, solver: PotentialSolver, agent: int, actions: FloatArray,
+                  *, points: int = 13) -> tuple[FloatArray, float]:
+    """Agent ``agent``'s global best response to the others' ``actions``: a grid screen of
+    its own (1-D or 2-D) box, then SQP from the best grid point. Returns (its action, J_i)."""
+    sl = game.slices()[agent]
+    axes = _grid(game.lower[sl], game.upper[sl], points)
+    mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, sl.stop - sl.start)
+    batch = np.repeat(actions[None, :], mesh.shape[0], axis=0)
+    batch[:, sl] = mesh
+    costs = game.agent_costs(batch)[:, agent]
+    # also consider the current action so a best response never makes things worse
+    cur = game.agent_costs(actions)[0, agent]
+    start = mesh[int(np.argmin(costs))]
+    prob = solver.cache.get(("best_response", game.models, game.horizon_steps, agent))
+    p = np.concatenate([game.params.reshape(-1), _glob(game), actions])
+    x, _, _ok, _, _ = prob.solve(start, p, game.lower[sl], game.upper[sl])
+    x = np.clip(x, game.lower[sl], game.upper[sl])
+    trial = actions.copy()
+    trial[sl] = x
+    f = float(game.agent_costs(trial)[0, agent])
+    best = min([(f, x), (float(costs.min()), start), (float(cur), actions[sl].copy())],
+               key=lambda t: t[0])
+    return np.asarray(best[1]), best[0]
+
+
+def best_response_dynamics(game: Game, solver: PotentialSolver,
+                           start: FloatArray | None = None, *, max_sweeps: int = 50,
+                           tol: float = 1e-7) -> BestResponseResult:
+    """Algorithm 1: each agent in turn plays its best response until none can improve its
+    own cost by more than ``tol`` (the Nash condition), or ``max_sweeps`` is reached."""
+    t0 = time.perf_counter()
+    a = game.clip(np.zeros(game.n_actions) if start is None else np.asarray(start, float))
+    opt = 0
+    converged = False
+    sweeps = 0
+    for sweeps in range(1, max_sweeps + 1):
+        for i, sl in enumerate(game.slices()):
+            ai, _ = best_response(game, solver, i, a)
+            opt += 1
+            a = a.copy()
+            a[sl] = ai
+        # Nash condition: no agent improves its own cost by deviating alone
+        costs = game.agent_costs(a)[0]
+        gains = []
+        for i, sl in enumerate(game.slices()):
+            ai, fi = best_response(game, solver, i, a)
+            opt += 1
+            gains.append(costs[i] - fi)
+        if max(gains) <= tol * max(1.0, float(np.abs(costs).max())):
+            converged = True
+            break
+    return BestResponseResult(actions=a, converged=converged, sweeps=sweeps,
+                              optimizations=opt, solve_time=time.perf_counter() - t0)

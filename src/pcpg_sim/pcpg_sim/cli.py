@@ -1,0 +1,173 @@
+"""``pcpg``: the project's command line.
+
+  pcpg study oncoming --runs 100 --methods pg,pcpg --seed 0 [--json] [--workers W]
+  pcpg sim oncoming --seed 0 --run 0 --method pcpg [--plot run.png] [--json]
+  pcpg demo [--out out]
+  pcpg params oncoming          print the parameter schema (key, default, unit, range, reason)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from pcpg_planner.core.errors import PCPGError
+from pcpg_planner.core.params import describe
+
+from .core.loader import load_scenario
+from .core.runner import simulate
+from .core.scenarios import SCENARIOS
+from .core.study import run_study, summarize, write_csv
+
+METHODS = ("pg", "pcpg", "pcpg-nominal")
+TABLE_ROWS = (
+    ("Collisions", lambda s: f"{s['collisions']}/{s['runs']}"),
+    ("Min distance (m)", lambda s: f"{s['min_distance_min']:.2f}"),
+    ("Ave/Max longitudinal speed deviation (m/s)",
+     lambda s: f"{s['speed_dev_avg']:.2f}/{s['speed_dev_max']:.2f}"),
+    ("Ave/Max heading angle deviation (deg)",
+     lambda s: f"{s['heading_dev_avg_deg']:.2f}/{s['heading_dev_max_deg']:.2f}"),
+    ("Ave/Max time per decision (ms)",
+     lambda s: f"{1e3 * s['decision_time_avg_s']:.2f}/{1e3 * s['decision_time_max_s']:.2f}"),
+    ("Ticks with no safe strategy", lambda s: str(s["unsafe_ticks"])),
+    ("Theorem 2 bound broken (ticks)", lambda s: f"{s['bound_violations']}/{s['bound_ticks']}"),
+    ("Empirical C (m/s^3)", lambda s: f"{s['empirical_c_max']:.2f}"),
+)
+
+
+def _methods(text: str) -> list[str]:
+    methods = [m.strip() for m in text.split(",") if m.strip()]
+    bad = [m for m in methods if m not in METHODS]
+    if bad:
+        raise argparse.ArgumentTypeError(
+            f"unknown method {bad[0]!r}; choose from {', '.join(METHODS)}")
+    return methods
+
+
+def markdown_table(summary: dict[str, dict], methods: Sequence[str]) -> str:
+    cols = [m for m in methods if m in summary]
+    lines = ["| | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
+    for name, fmt in TABLE_ROWS:
+        lines.append(f"| {name} | " + " | ".join(fmt(summary[m]) for m in cols) + " |")
+    return "\n".join(lines)
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    t0 = time.perf_counter()
+    rows = run_study(args.scenario, runs=args.runs, methods=args.methods, seed=args.seed,
+                     workers=args.workers, config_path=args.config,
+                     progress=(not args.json and sys.stderr.isatty()) or args.progress)
+    summary = summarize(rows, args.methods)
+    wall = time.perf_counter() - t0
+    doc = {"scenario": args.scenario, "runs": args.runs, "seed": args.seed,
+           "methods": summary, "wall_time_s": wall}
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        write_csv(rows, out / "runs.csv")
+        (out / "summary.json").write_text(json.dumps(doc, indent=2))
+        (out / "table.md").write_text(markdown_table(summary, args.methods) + "\n")
+    if args.json:
+        print(json.dumps(doc, indent=2))
+    else:
+        print(f"{args.scenario}: {args.runs} runs per method, seed {args.seed}, "
+              f"{wall:.1f} s wall")
+        print(markdown_table(summary, args.methods))
+    return 0
+
+
+def cmd_sim(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario, args.config)
+    sample = scenario.sample(np.random.default_rng([args.seed, args.run]))
+    trace, metrics = simulate(scenario, sample, args.method)
+    doc = {"scenario": args.scenario, "seed": args.seed, "run": args.run,
+           "method": args.method, "sample": sample, "metrics": metrics.__dict__}
+    if args.plot:
+        from .plot import plot_run
+
+        title = f"{args.scenario} {args.method} seed {args.seed} run {args.run}: " + \
+            ", ".join(f"{k}={v:.2f}" for k, v in sample.items())
+        plot_run(trace, args.plot, title=title)
+    if args.json:
+        print(json.dumps(doc, indent=2, default=float))
+    else:
+        print(json.dumps(doc, indent=2, default=float))
+        if args.plot:
+            print(f"plot: {args.plot}")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    ns = argparse.Namespace(scenario="oncoming", config=None, seed=0, run=0, method="pcpg",
+                            plot=str(out / "oncoming_pcpg.png"), json=False)
+    return cmd_sim(ns)
+
+
+def cmd_params(args: argparse.Namespace) -> int:
+    from pcpg_planner.core.config import PlannerConfig
+
+    _, cfg_cls = SCENARIOS[args.scenario]
+    for section, cls in (("planner", PlannerConfig), ("scenario", cfg_cls)):
+        for info in describe(cls):
+            rng = ("one of " + ", ".join(info.choices)) if info.choices else \
+                f"[{info.lo}, {info.hi}]"
+            print(f"{section}.{info.name} = {info.default!r} [{info.unit}] {rng}: {info.doc}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="pcpg", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="command", required=True)
+    s = sub.add_parser("study", help="seeded Monte-Carlo study, laid out like Table I")
+    s.add_argument("scenario", choices=sorted(SCENARIOS))
+    s.add_argument("--runs", type=int, default=100, help="runs per method (default 100)")
+    s.add_argument("--methods", type=_methods, default=["pg", "pcpg"],
+                   help=f"comma-separated, from {', '.join(METHODS)} (default pg,pcpg)")
+    s.add_argument("--seed", type=int, default=0, help="study seed (default 0)")
+    s.add_argument("--workers", type=int, default=None,
+                   help="worker processes (default: all cores)")
+    s.add_argument("--config", default=None, help="parameter file (default config/<scenario>.yaml)")
+    s.add_argument("--out", default=None, help="write runs.csv, summary.json, table.md here")
+    s.add_argument("--json", action="store_true", help="print one JSON document")
+    s.add_argument("--progress", action="store_true", help="force the progress bar")
+    s.set_defaults(func=cmd_study)
+    r = sub.add_parser("sim", help="one ROS-free closed-loop run, with a summary and a plot")
+    r.add_argument("scenario", choices=sorted(SCENARIOS))
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--run", type=int, default=0, help="run index within the seed")
+    r.add_argument("--method", choices=METHODS, default="pcpg")
+    r.add_argument("--config", default=None)
+    r.add_argument("--plot", default=None, help="PNG path for the Fig. 6-style plot")
+    r.add_argument("--json", action="store_true")
+    r.set_defaults(func=cmd_sim)
+    d = sub.add_parser("demo", help="the main job on the embedded default (make demo)")
+    d.add_argument("--out", default="out")
+    d.set_defaults(func=cmd_demo)
+    pr = sub.add_parser("params", help="print a scenario's parameter schema")
+    pr.add_argument("scenario", choices=sorted(SCENARIOS))
+    pr.set_defaults(func=cmd_params)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except PCPGError as exc:
+        print(f"pcpg: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

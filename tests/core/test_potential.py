@@ -1,0 +1,86 @@
+"""Item 3: the potential of Theorem 1 (eq. 10): dJ_i/da_i = dF/da_i for every agent,
+on random states and agent counts (hypothesis), and the CasADi and NumPy expressions
+of F and J_i agree."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pcpg_planner.core.game import AgentState, CostParams, Game, Model
+from pcpg_planner.core.nlp import symbolic_costs
+
+from .helpers import CFG
+
+coord = st.floats(-30, 30, allow_nan=False)
+speed = st.floats(-10, 10, allow_nan=False)
+
+
+@st.composite
+def games(draw):
+    n = draw(st.integers(2, 5))
+    model = draw(st.sampled_from([Model.PLANAR, Model.PATH]))
+    agents, costs = [], []
+    for i in range(n):
+        ang = draw(st.floats(0, 2 * np.pi))
+        h = np.array([np.cos(ang), np.sin(ang)])
+        v = h * draw(speed) if model is Model.PATH else np.array([draw(speed), draw(speed)])
+        agents.append(AgentState(id=f"a{i}", position=[draw(coord), draw(coord)], velocity=v,
+                                 heading=h, model=model))
+        costs.append(CostParams(theta=draw(st.floats(0.1, 100)),
+                                desired_speed=draw(st.floats(0, 15)),
+                                q_lon=draw(st.floats(0, 1)), q_lat=draw(st.floats(0, 1)),
+                                r_lon=draw(st.floats(0.01, 2)), r_lat=draw(st.floats(0.01, 2))))
+    return Game.build(agents, costs, CFG)
+
+
+def _gradient_functions(game):
+    x, p, f, costs = symbolic_costs(game.models, game.horizon_steps)
+    grad_f = ca.Function("gf", [x, p], [ca.gradient(f, x)])
+    grad_j = [ca.Function(f"gj{i}", [x, p], [ca.gradient(j, x)]) for i, j in enumerate(costs)]
+    fun_f = ca.Function("f", [x, p], [f])
+    fun_j = ca.Function("j", [x, p], [ca.vertcat(*costs)])
+    return grad_f, grad_j, fun_f, fun_j
+
+
+@settings(max_examples=60, deadline=None)
+@given(games(), st.data())
+def test_potential_property_on_random_games(game, data):
+    a = np.array([data.draw(st.floats(-3, 3)) for _ in range(game.n_actions)])
+    grad_f, grad_j, _, _ = _gradient_functions(game)
+    p = np.concatenate([game.params.reshape(-1), [game.dt, game.comfort_distance**2, game.delta]])
+    gf = np.asarray(grad_f(a, p)).reshape(-1)
+    for i, sl in enumerate(game.slices()):
+        gj = np.asarray(grad_j[i](a, p)).reshape(-1)
+        scale = 1.0 + np.max(np.abs(gf[sl]))
+        assert np.max(np.abs(gj[sl] - gf[sl])) <= 1e-9 * scale
+
+
+def test_the_check_detects_a_cost_with_no_potential():
+    """The check is not vacuous: if agent 0 weighs the pair term twice (J_01 != J_10 in
+    effect), F of eq. 10 is no longer a potential and the gradients differ."""
+    from .helpers import oncoming_game
+
+    g = oncoming_game(offset=0.5, gap=8.0)
+    a = np.array([0.5, -0.3, -0.2, 0.1])
+    x, p, f, costs = symbolic_costs(g.models, g.horizon_steps)
+    pair = costs[0] + costs[1] - f  # J_01 for two agents
+    pv = np.concatenate([g.params.reshape(-1), [g.dt, g.comfort_distance**2, g.delta]])
+    good = ca.Function("g", [x, p], [ca.gradient(costs[0], x) - ca.gradient(f, x)])
+    bad = ca.Function("b", [x, p], [ca.gradient(costs[0] + pair, x) - ca.gradient(f, x)])
+    assert np.max(np.abs(np.asarray(good(a, pv))[:2])) < 1e-9
+    assert np.max(np.abs(np.asarray(bad(a, pv))[:2])) > 1e-3
+
+
+@settings(max_examples=40, deadline=None)
+@given(games(), st.data())
+def test_numpy_and_casadi_expressions_agree(game, data):
+    a = np.array([data.draw(st.floats(-3, 3)) for _ in range(game.n_actions)])
+    _, _, fun_f, fun_j = _gradient_functions(game)
+    p = np.concatenate([game.params.reshape(-1), [game.dt, game.comfort_distance**2, game.delta]])
+    f_np = game.potential(a)[0]
+    assert abs(float(fun_f(a, p)) - f_np) <= 1e-9 * (1 + abs(f_np))
+    np.testing.assert_allclose(np.asarray(fun_j(a, p)).reshape(-1), game.agent_costs(a)[0],
+                               rtol=1e-9, atol=1e-9)
