@@ -3,6 +3,7 @@
 # tools (pcpg study/sim) through one typed schema (pcpg_planner.core.config,
 # pcpg_sim.core.scenarios); a bad value is refused with its key and allowed range.
 # The reason for every value the paper leaves open is written beside it.
+# Regenerate with: .venv/bin/python tools/render_config.py > config/oncoming.yaml
 /**:
   ros__parameters:
     planner:
@@ -13,23 +14,23 @@
       # Box bound on every action component: paper's [-3, 3]. Unit: m/s^2; range [0.1,
       # 10].
       accel_max: 3.0
-      # d_d of eq. 36. 15 m: 1.5 s at the 10 m/s closing speed of the oncoming scenario,
-      # so the interaction is felt early enough to swerve at 3 m/s^2. Unit: m; range
-      # [0.1, 100].
+      # d_d of eq. 36. 15 m: 1.5 s at the 10 m/s closing speed of the oncoming
+      # scenario, so the interaction is felt early enough to swerve at 3 m/s^2. Unit:
+      # m; range [0.1, 100].
       comfort_distance: 15.0
-      # delta of eq. 36; keeps J_ij finite at contact, caps it at d_d^2/delta per step.
-      # Unit: m^2; range [1e-06, 100].
+      # delta of eq. 36; keeps J_ij finite at contact, caps it at d_d^2/delta per
+      # step. Unit: m^2; range [1e-06, 100].
       delta: 1.0
       # Q on lateral deviation from the lane reference: pulls back to the lane centre
-      # without dominating a 2 m swerve (0.4 per step against ~4 of J_ij at 6 m). Unit:
-      # 1/m^2; range [0, 1000].
+      # without dominating a 2 m swerve (0.4 per step against ~4 of J_ij at 6 m).
+      # Unit: 1/m^2; range [0, 1000].
       q_lat: 0.1
       # Q on longitudinal position: 0, no agent wants a fixed spot. Unit: 1/m^2; range
       # [0, 1000].
       q_lon: 0.0
       # R on longitudinal speed error (eq. 35): drivers hold their speed and prefer to
-      # steer round an obstacle rather than stop, so r_lon > r_lat. Unit: s^2/m^2; range
-      # [1e-06, 1000].
+      # steer round an obstacle rather than stop, so r_lon > r_lat. Unit: s^2/m^2;
+      # range [1e-06, 1000].
       r_lon: 1.0
       # R on lateral speed (eq. 35): small, a 1 m/s lateral drift costs 0.05 per step.
       # Unit: s^2/m^2; range [1e-06, 1000].
@@ -42,8 +43,8 @@
       # 1000].
       assumed_theta: 1.0
       # Desired speed assumed for others: 'fixed' uses assumed_desired_speed (paper's
-      # synthetic studies), 'current' their observed speed (naturalistic traffic). Unit:
-      # -; range one of fixed, current.
+      # synthetic studies), 'current' their observed speed (naturalistic traffic).
+      # Unit: -; range one of fixed, current.
       assumed_speed_mode: "fixed"
       # Desired speed the ego assumes for others in 'fixed' mode (paper: 5 m/s). Unit:
       # m/s; range [0, 60].
@@ -51,8 +52,8 @@
       # d_safe: centre distance below which two 2 m safety circles overlap. Unit: m;
       # range [0, 50].
       safe_distance: 4.0
-      # K1 of Theorem 2: 2.94 m/s^3 is the six-sigma highway jerk bound the paper cites
-      # (99.9% of jerk within 1.47). Unit: m/s^3; range [0, 100].
+      # K1 of Theorem 2: 2.94 m/s^3 is the six-sigma highway jerk bound the paper
+      # cites (99.9% of jerk within 1.47). Unit: m/s^3; range [0, 100].
       k1: 2.94
       # K2 of Theorem 2, chosen equal to K1 as the paper suggests; enforced in the
       # predictor as a rate limit on the others' predicted actions. Unit: m/s^3; range
@@ -64,25 +65,29 @@
       # Theorem 3 safety-conscious corrector: keep d_safe from the whole reachable set
       # of the others (false = 'pcpg-nominal'). Unit: -; range true/false.
       safety_margin: true
-      # Random seeds screened per predictor solve besides the warm start. Unit: -; range
-      # [0, 10000].
+      # Random seeds screened per predictor solve besides the warm start. Unit: -;
+      # range [0, 10000].
       seeds: 24
       # Best screened seeds refined by the local SQP solver. Unit: -; range [1, 64].
       local_solves: 2
+      # Grid points per action axis of the unilateral-deviation screen run after the
+      # local solves (0 = off): any agent that gains alone lowers F, so this catches
+      # basins the seeds missed. Unit: -; range [0, 51].
+      nash_screen_points: 7
       # SQP iteration cap per local solve. Unit: -; range [1, 1000].
       max_iter: 40
-      # Wall-time budget of one decision; when spent, the best answer so far is returned
-      # and flagged. Unit: s; range [0.0001, 10].
+      # Wall-time budget of one decision; when spent, the best answer so far is
+      # returned and flagged. Unit: s; range [0.0001, 10].
       time_budget: 0.2
     scenario:
       # Run length (paper: 15 s). Unit: s; range [0.5, 600].
       duration: 15.0
-      # Initial and desired speed of both vehicles (paper: 5 m/s). Unit: m/s; range [0,
-      # 40].
+      # Initial and desired speed of both vehicles (paper: 5 m/s). Unit: m/s; range
+      # [0, 40].
       speed: 5.0
-      # Initial longitudinal distance. 60 m at a 10 m/s closing speed puts the encounter
-      # at about 6 s, where the paper's PG run collides (6.2 s). Unit: m; range [5,
-      # 1000].
+      # Initial longitudinal distance. 60 m at a 10 m/s closing speed puts the
+      # encounter at about 6 s, where the paper's PG run collides (6.2 s). Unit: m;
+      # range [5, 1000].
       initial_gap: 60.0
       # Lower end of x2(0) - x1(0) ~ U[0.2, 2] (paper). Unit: m; range [0, 10].
       offset_min: 0.2
@@ -93,6 +98,6 @@
       # Upper end of theta2 (paper). Unit: -; range [0.001, 1000].
       theta_max: 10.0
       # How fast a simulated human may change its action: K1's six-sigma highway jerk.
-      # The decision makers are human drivers, and humans are jerk-limited. Unit: m/s^3;
-      # range [0, 1000].
+      # The decision makers are human drivers, and humans are jerk-limited. Unit:
+      # m/s^3; range [0, 1000].
       jerk_limit: 2.94

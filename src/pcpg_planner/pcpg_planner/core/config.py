@@ -78,6 +78,11 @@ class PlannerConfig:
                        doc="Random seeds screened per predictor solve besides the warm start.")
     local_solves: int = param(2, lo=1, hi=64,
                               doc="Best screened seeds refined by the local SQP solver.")
+    nash_screen_points: int = param(
+        7, lo=0, hi=51,
+        doc="Grid points per action axis of the unilateral-deviation screen run after the "
+            "local solves (0 = off): any agent that gains alone lowers F, so this catches "
+            "basins the seeds missed.")
     max_iter: int = param(40, lo=1, hi=1000, doc="SQP iteration cap per local solve.")
     time_budget: float = param(
         0.2, unit="s", lo=1e-4, hi=10.0,

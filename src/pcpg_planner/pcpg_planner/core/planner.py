@@ -17,6 +17,15 @@ One call runs one tick of the paper's loop for one decision maker:
 Any exception inside a solve is caught: the ego then brakes along its lane (the stated
 safe command) and the decision says why. The same object is used by the ROS nodes and
 the batch studies, so both give the same numbers.
+
+``step`` is ``predict`` (3) then ``correct`` (2, 4, 5), and the two halves keep separate
+memories, so they can run in two processes (the predictor and corrector nodes): the
+predictor remembers its own last ``a+`` (warm start, K2 box); the corrector remembers the
+velocities it last observed and the ``a+`` it was last given (from the previous
+``pcpg/prediction`` message), which is all eq. 16 needs. Split or not, the decision is
+the same, with one exception: after a tick whose *corrector* failed, ``step`` also drops
+the predictor's last ``a+`` (the next box is the full box), which a predictor in another
+process cannot know.
 """
 
 from __future__ import annotations
@@ -33,9 +42,10 @@ from .corrector import SafeResponse, corrected_actions, observed_actions, safe_b
 from .game import AgentState, CostParams, FloatArray, Game, Model
 from .nlp import ProblemCache
 from .safety import BoundMonitor, max_box_error, reach_radii
-from .solver import PotentialSolver
+from .solver import PotentialSolver, SolveResult
 
-__all__ = ["Decision", "Diagnostics", "Observation", "PCPGPlanner", "Prediction"]
+__all__ = ["Decision", "Diagnostics", "Observation", "PCPGPlanner", "Prediction",
+           "PredictorResult"]
 
 METHODS = ("pg", "pcpg", "pcpg-nominal")
 
@@ -106,8 +116,27 @@ class Decision:
     diagnostics: Diagnostics
 
 
+@dataclasses.dataclass(frozen=True)
+class PredictorResult:
+    """What :meth:`PCPGPlanner.predict` returns: the predictor's ``a+(t)`` and its solve."""
+
+    stamp: float
+    prediction: Prediction | None  #: a+(t); None when the predictor failed
+    solve: SolveResult | None  #: the potential minimisation (None: failed or not known)
+    time: float  #: predictor wall time [s]
+    fallback: str = ""  #: why the predictor failed ("" when it did not)
+
+
+@dataclasses.dataclass
+class _PredictorMemory:
+    stamp: float | None = None
+    predicted: dict[str, FloatArray] = dataclasses.field(default_factory=dict)  #: a+(t-1)
+
+
 @dataclasses.dataclass
 class _Memory:
+    """The corrector's memory: last tick's observed velocities and the a+ it was given."""
+
     stamp: float | None = None
     velocities: dict[str, FloatArray] = dataclasses.field(default_factory=dict)
     predicted: dict[str, FloatArray] = dataclasses.field(default_factory=dict)
@@ -148,6 +177,7 @@ class PCPGPlanner:
         self.lanes: dict[str, tuple[FloatArray, FloatArray]] = {}
         self.monitor = BoundMonitor(config.error_bound, config.dt, config.horizon_steps)
         self._mem = _Memory()
+        self._pmem = _PredictorMemory()
 
     # -- beliefs -----------------------------------------------------------------------
     def reset(self) -> None:
@@ -156,6 +186,7 @@ class PCPGPlanner:
         self.monitor = BoundMonitor(self.config.error_bound, self.config.dt,
                                     self.config.horizon_steps)
         self._mem = _Memory()
+        self._pmem = _PredictorMemory()
 
     def set_lane(self, agent_id: str, point: Sequence[float], heading: Sequence[float]) -> None:
         """Fix an agent's lane reference (a point on its lane centre and its direction)."""
@@ -189,11 +220,96 @@ class PCPGPlanner:
     # -- one tick ----------------------------------------------------------------------
     def step(self, stamp: float, ego: Observation, others: Sequence[Observation],
              *, deadline: float | None = None) -> Decision:
-        """Plan one tick. ``ego`` is the decision maker; ``others`` its surroundings."""
+        """Plan one tick. ``ego`` is the decision maker; ``others`` its surroundings.
+
+        The same as :meth:`predict` then :meth:`correct` on this object, with one tick
+        budget shared by both.
+        """
+        if deadline is None:
+            deadline = time.perf_counter() + self.config.time_budget
+        predicted = self.predict(stamp, ego, others, deadline=deadline)
+        decision = self.correct(stamp, ego, others, predicted, deadline=deadline)
+        if decision.diagnostics.fallback:  # a failed tick leaves no a+ for the next box
+            self._pmem.predicted = {}
+        return decision
+
+    def predict(self, stamp: float, ego: Observation, others: Sequence[Observation],
+                *, deadline: float | None = None) -> PredictorResult:
+        """Algorithm 2 for one tick: the global minimiser ``a+(t)`` of the potential.
+
+        Uses only the predictor's own memory (its last ``a+`` for the warm start and the
+        K2 and own rate limits), so a predictor in one process and a corrector in another
+        give the same decision as :meth:`step`.
+        """
         t_start = time.perf_counter()
         cfg = self.config
         if deadline is None:
             deadline = t_start + cfg.time_budget
+        states = [self._state(ego)] + [self._state(o) for o in others]
+        costs = [self.self_cost] + [self._typical_cost(s) for s in states[1:]]
+        dim = self.model.dim
+        pm = self._pmem
+        fresh = self._fresh(pm.stamp, stamp)
+
+        # action box, with the K2 rate limit on others and the own rate limit
+        lo = np.full(len(states) * dim, -cfg.accel_max)
+        hi = np.full(len(states) * dim, cfg.accel_max)
+        width = cfg.k2 * cfg.dt / math.sqrt(dim)
+        for i, s in enumerate(states):
+            prev = pm.predicted.get(s.id) if fresh else None
+            if prev is None:
+                continue
+            if i > 0 and cfg.enforce_k2:
+                limit = width
+            elif i == 0 and self.self_rate_limit is not None:
+                limit = self.self_rate_limit * cfg.dt / math.sqrt(dim)
+            else:
+                continue
+            sl = slice(i * dim, (i + 1) * dim)
+            lo[sl] = np.maximum(lo[sl], np.minimum(prev - limit, cfg.accel_max))
+            hi[sl] = np.minimum(hi[sl], np.maximum(prev + limit, -cfg.accel_max))
+        game = Game.build(states, costs, cfg, lower=lo, upper=hi)
+        warm = np.concatenate([pm.predicted.get(s.id, np.zeros(dim)) for s in states])
+
+        pm.stamp = stamp
+        try:
+            result = self.solver.solve(game, warm_start=warm,
+                                       deadline=t_start + 0.8 * (deadline - t_start))
+        except Exception as exc:
+            pm.predicted = {}
+            return PredictorResult(stamp=stamp, prediction=None, solve=None,
+                                   time=time.perf_counter() - t_start,
+                                   fallback=f"predictor failed: {type(exc).__name__}: {exc}")
+        t_pred = time.perf_counter()
+        a_plus = {s.id: result.actions[i * dim:(i + 1) * dim].copy()
+                  for i, s in enumerate(states)}
+        pm.predicted = {k: v.copy() for k, v in a_plus.items()}
+        prediction = self._prediction(game, tuple(s.id for s in states), a_plus)
+        return PredictorResult(stamp=stamp, prediction=prediction, solve=result,
+                               time=t_pred - t_start)
+
+    def correct(self, stamp: float, ego: Observation, others: Sequence[Observation],
+                predicted: PredictorResult | Prediction | None,
+                *, deadline: float | None = None) -> Decision:
+        """Algorithm 3 for one tick, given the predictor's ``a+(t)`` (``predicted``).
+
+        ``predicted`` is what :meth:`predict` returned, or a bare :class:`Prediction`
+        (for example decoded from another process's ``pcpg/prediction``; its ``actions``
+        may then be empty: they are read from its world accelerations), or None when the
+        predictor has no answer for this tick (the ego then takes the safe fallback).
+        The deviations ``omega = a*(t-1) - a+(t-1)`` use the observed velocities of this
+        and the last corrected tick and the ``a+`` this corrector was given last tick.
+        """
+        t_start = time.perf_counter()
+        cfg = self.config
+        if deadline is None:
+            deadline = t_start + cfg.time_budget
+        if predicted is None:
+            predicted = PredictorResult(stamp=stamp, prediction=None, solve=None, time=0.0,
+                                        fallback="predictor failed: no prediction for this tick")
+        elif isinstance(predicted, Prediction):
+            predicted = PredictorResult(stamp=stamp, prediction=predicted, solve=None,
+                                        time=0.0)
         states = [self._state(ego)] + [self._state(o) for o in others]
         costs = [self.self_cost] + [self._typical_cost(s) for s in states[1:]]
         ids = tuple(s.id for s in states)
@@ -202,7 +318,7 @@ class PCPGPlanner:
 
         # observed actions of step t-1 and deviations (eq. 16)
         elapsed = None if mem.stamp is None else stamp - mem.stamp
-        fresh = elapsed is not None and 0.0 < elapsed <= 3.0 * cfg.dt + 1e-9
+        fresh = self._fresh(mem.stamp, stamp)
         actual: dict[str, FloatArray] = {}
         omega: dict[str, FloatArray] = {}
         for s in states[1:]:
@@ -216,39 +332,18 @@ class PCPGPlanner:
             omega[s.id] = w
         bound_held = self.monitor.check(mem.tick, actual) if actual else True
 
-        # action box, with the K2 rate limit on others and the own rate limit
-        lo = np.full(len(states) * dim, -cfg.accel_max)
-        hi = np.full(len(states) * dim, cfg.accel_max)
-        width = cfg.k2 * cfg.dt / math.sqrt(dim)
-        for i, s in enumerate(states):
-            prev = mem.predicted.get(s.id) if fresh else None
-            if prev is None:
-                continue
-            if i > 0 and cfg.enforce_k2:
-                limit = width
-            elif i == 0 and self.self_rate_limit is not None:
-                limit = self.self_rate_limit * cfg.dt / math.sqrt(dim)
-            else:
-                continue
-            sl = slice(i * dim, (i + 1) * dim)
-            lo[sl] = np.maximum(lo[sl], np.minimum(prev - limit, cfg.accel_max))
-            hi[sl] = np.minimum(hi[sl], np.maximum(prev + limit, -cfg.accel_max))
-        game = Game.build(states, costs, cfg, lower=lo, upper=hi)
-        warm = np.concatenate([mem.predicted.get(s.id, np.zeros(dim)) for s in states])
-
-        fallback = ""
-        try:
-            result = self.solver.solve(game, warm_start=warm,
-                                       deadline=t_start + 0.8 * (deadline - t_start))
-        except Exception as exc:
-            result = None
-            fallback = f"predictor failed: {type(exc).__name__}: {exc}"
+        game = Game.build(states, costs, cfg)  # rollouts only: they do not use the box
+        if predicted.prediction is None:
+            return self._fallback(stamp, states, game, predicted.fallback, t_start,
+                                  bound_held)
+        a_plus = self._actions(predicted.prediction, states)
+        if a_plus is None:
+            why = (f"prediction for {list(predicted.prediction.ids)} does not match the "
+                   f"observed agents {list(ids)}")
+            return self._fallback(stamp, states, game, why, t_start, bound_held)
+        result = predicted.solve
         t_pred = time.perf_counter()
-        if result is None:
-            return self._fallback(stamp, states, game, fallback, t_start, bound_held)
-
-        a_plus = {s.id: result.actions[i * dim:(i + 1) * dim].copy()
-                  for i, s in enumerate(states)}
+        fallback = ""
         box_lo, box_hi = np.full(dim, -cfg.accel_max), np.full(dim, cfg.accel_max)
         a_hat = {s.id: corrected_actions(a_plus[s.id], omega[s.id], box_lo, box_hi)
                  if i > 0 else a_plus[s.id] for i, s in enumerate(states)}
@@ -274,26 +369,58 @@ class PCPGPlanner:
         self.monitor.record(mem.tick, {k: v for k, v in a_hat.items() if k != ids[0]})
         mem.tick += 1
 
-        prediction = self._prediction(game, ids, a_plus)
+        prediction = (predicted.prediction if predicted.solve is not None
+                      else self._prediction(game, ids, a_plus))
         corrected = self._prediction(game, ids, a_hat)
         command = corrected.accelerations[0].copy()
         mem.last_command = command
         diag = Diagnostics(
-            predictor_time=t_pred - t_start, corrector_time=t_corr - t_pred,
-            iterations=result.iterations + (response.iterations if response else 0),
-            local_solves=result.local_solves, potential=result.value,
-            converged=result.success, players=len(states),
+            predictor_time=predicted.time, corrector_time=t_corr - t_pred,
+            iterations=(result.iterations if result else 0)
+            + (response.iterations if response else 0),
+            local_solves=result.local_solves if result else 0,
+            potential=result.value if result else math.nan,
+            converged=result.success if result else False, players=len(states),
             omega_norm=max((float(np.linalg.norm(w)) for w in omega.values()), default=0.0),
             safe=response.safe if response else True,
             margin=response.margin if response else math.inf,
-            solver_fallback=result.fallback_used or bool(response and response.fallback_used),
-            budget_exceeded=result.budget_exceeded or time.perf_counter() > deadline,
+            solver_fallback=bool(result and result.fallback_used)
+            or bool(response and response.fallback_used),
+            budget_exceeded=bool(result and result.budget_exceeded)
+            or time.perf_counter() > deadline,
             bound_held=bound_held, bound_violations=self.monitor.violations,
             bound_ticks=self.monitor.ticks, empirical_c=self.monitor.max_ratio)
         return Decision(stamp=stamp, command=command, ego_action=np.asarray(ego_action, float),
                         prediction=prediction, corrected=corrected, diagnostics=diag)
 
     # -- helpers -------------------------------------------------------------------------
+    def _fresh(self, last: float | None, stamp: float) -> bool:
+        """Whether the last tick (at ``last``) is recent enough to carry its memory over."""
+        elapsed = None if last is None else stamp - last
+        return elapsed is not None and 0.0 < elapsed <= 3.0 * self.config.dt + 1e-9
+
+    def _actions(self, prediction: Prediction,
+                 states: list[AgentState]) -> dict[str, FloatArray] | None:
+        """Each agent's action components in ``prediction`` (None: other agents).
+
+        Its ``actions`` are used as they are when complete; otherwise (a prediction read
+        from a message) they are read from its world accelerations: as they are for a
+        planar agent (exact), along the lane for a path agent.
+        """
+        ids = tuple(s.id for s in states)
+        if tuple(prediction.ids) != ids:
+            return None
+        dim = self.model.dim
+        given = prediction.actions
+        if all(k in given and np.shape(given[k]) == (dim,) for k in ids):
+            return {k: np.asarray(given[k], float).copy() for k in ids}
+        acc = np.asarray(prediction.accelerations, float)
+        if acc.shape != (len(ids), 2):
+            return None
+        if dim == 2:
+            return {k: acc[j].copy() for j, k in enumerate(ids)}
+        return {s.id: np.array([float(acc[j] @ s.heading)]) for j, s in enumerate(states)}
+
     def _respond(self, game: Game, states: list[AgentState], costs: list[CostParams],
                  a_hat: dict[str, FloatArray]) -> SafeResponse:
         cfg = self.config
@@ -342,7 +469,7 @@ class PCPGPlanner:
         actions[ids[0]] = brake
         self._mem.stamp = stamp
         self._mem.velocities = {s.id: s.velocity.copy() for s in states}
-        self._mem.predicted = {}
+        self._mem.predicted = {}  # no a+ of a failed tick: the next omega is 0
         self._mem.tick += 1
         pred = self._prediction(game, ids, actions)
         diag = Diagnostics(predictor_time=time.perf_counter() - t_start, players=len(states),

@@ -112,9 +112,10 @@ class PotentialSolver:
         values = game.potential(cand)
         order = np.argsort(values, kind="stable")
         chosen: list[FloatArray] = []
+        spread = 0.25 * float(np.max(game.upper - game.lower))
         for idx in order:
             c = cand[idx]
-            if all(np.max(np.abs(c - o)) > 1e-3 for o in chosen):
+            if all(np.max(np.abs(c - o)) > spread for o in chosen):
                 chosen.append(c)
             if len(chosen) >= self.config.local_solves:
                 break
@@ -126,7 +127,10 @@ class PotentialSolver:
         success = False
         fallback = False
         exceeded = False
-        for x0 in chosen:
+        queue = list(chosen)
+        rounds = 0
+        while queue:
+            x0 = queue.pop(0)
             if time.perf_counter() >= deadline:
                 exceeded = True
                 break
@@ -140,9 +144,38 @@ class PotentialSolver:
                 best_x, best_f, success = x, f, True
             elif ok and not success:
                 success = f <= best_f + 1e-9
+            if not queue and rounds < 2:
+                # Nash screen: in a potential game an agent that gains by deviating alone
+                # lowers F by the same amount, so a unilateral grid search per agent finds
+                # a better basin the seeds missed; refine from it.
+                rounds += 1
+                better = self._unilateral_improvement(game, best_x, best_f)
+                if better is not None:
+                    queue.append(better)
         return SolveResult(actions=best_x, value=best_f, success=success, iterations=iters,
                            local_solves=solves, fallback_used=fallback,
                            budget_exceeded=exceeded, solve_time=time.perf_counter() - t0)
+
+
+    def _unilateral_improvement(self, game: Game, x: FloatArray, fx: float) -> FloatArray | None:
+        """The best single-agent deviation of ``x`` on a coarse grid, if it lowers F."""
+        pts = self.config.nash_screen_points
+        if pts < 2:
+            return None
+        rows = []
+        for sl in game.slices():
+            axes = _grid(game.lower[sl], game.upper[sl], pts)
+            mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+            mesh = mesh.reshape(-1, sl.stop - sl.start)
+            batch = np.repeat(x[None, :], mesh.shape[0], axis=0)
+            batch[:, sl] = mesh
+            rows.append(batch)
+        cand = np.vstack(rows)
+        vals = game.potential(cand)
+        k = int(np.argmin(vals))
+        if vals[k] < fx - 1e-9 * max(1.0, abs(fx)):
+            return cand[k]
+        return None
 
 
 def _grid(lower: FloatArray, upper: FloatArray, points: int) -> list[FloatArray]:

@@ -1,0 +1,53 @@
+"""Regenerate config/oncoming.yaml from the typed schema (reasons become comments).
+
+    .venv/bin/python tools/render_config.py > config/oncoming.yaml
+"""
+
+import textwrap
+
+from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.core.params import describe
+from pcpg_sim.core.scenarios import OncomingConfig
+
+HEADER = """\
+# Oncoming-traffic scenario (paper section VI-A) -- a ROS 2 parameter file.
+# Read by the nodes (--ros-args --params-file config/oncoming.yaml) and by the ROS-free
+# tools (pcpg study/sim) through one typed schema (pcpg_planner.core.config,
+# pcpg_sim.core.scenarios); a bad value is refused with its key and allowed range.
+# The reason for every value the paper leaves open is written beside it.
+# Regenerate with: .venv/bin/python tools/render_config.py > config/oncoming.yaml
+/**:
+  ros__parameters:"""
+
+
+def _range(info):
+    if info.type is bool:
+        return "true/false"
+    if info.choices:
+        return "one of " + ", ".join(info.choices)
+    lo = "-inf" if info.lo is None else f"{info.lo:g}"
+    hi = "inf" if info.hi is None else f"{info.hi:g}"
+    return f"[{lo}, {hi}]"
+
+
+def _value(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    return repr(v)
+
+
+def section(name, cls, indent=4):
+    out = [" " * indent + f"{name}:"]
+    for info in describe(cls):
+        text = f"{info.doc} Unit: {info.unit}; range {_range(info)}."
+        out += [" " * (indent + 2) + "# " + line for line in textwrap.wrap(text, 82 - indent)]
+        out.append(" " * (indent + 2) + f"{info.name}: {_value(info.default)}")
+    return "\n".join(out)
+
+
+if __name__ == "__main__":
+    print(HEADER)
+    print(section("planner", PlannerConfig))
+    print(section("scenario", OncomingConfig))
