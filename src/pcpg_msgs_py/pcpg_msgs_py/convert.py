@@ -1,0 +1,231 @@
+"""Conversions between the value types and the standard messages of the contract.
+
+``nav_msgs/Odometry`` <-> :class:`Observation`
+    ``header.stamp`` = stamp, ``header.frame_id`` = world frame (``map``),
+    ``child_frame_id`` = agent id, ``pose.pose.position`` x, y (z = 0),
+    ``pose.pose.orientation`` = yaw about z. Velocity goes in ``twist.twist.linear`` x, y
+    **in the world frame** (DESIGN.md 4; REP-105 would put it in the child frame: pass
+    ``twist_in_body_frame=True`` to read such messages). Unknown yaw is sent as the
+    identity quaternion with ``pose.covariance[35]`` (yaw variance) = -1, the
+    sensor_msgs/Imu convention for "not provided"; an all-zero quaternion also reads as
+    unknown. Vehicle size is not carried: Odometry has no field for it, and hiding it in
+    a covariance would be misread by other tools. The reader takes it from ``sizes``
+    (agent id -> (length, width), for example from the scenario or NGSIM data), else the
+    defaults 4.4 m x 1.8 m.
+``trajectory_msgs/MultiDOFJointTrajectory`` <-> :class:`PredictionData`
+    ``header.stamp`` = t, ``joint_names`` = ids (ego first); point k has
+    ``time_from_start`` = (k+1) dt and, per joint i, ``transforms[i].translation`` x, y,
+    ``velocities[i].linear`` x, y, ``accelerations[i].linear`` x, y (see PredictionData
+    for what step k means). Rotations are identity: headings are not predicted.
+``geometry_msgs/AccelStamped`` <-> :class:`EgoCommand`
+    ``accel.linear`` x, y in the world frame; ``header.stamp`` = the tick it answers.
+``rosgraph_msgs/Clock`` <-> float seconds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import AccelStamped, Transform, Twist
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+
+from .diagnostics import make_diagnostics
+from .errors import MsgsError
+from .markers import make_markers
+from .stamps import (
+    from_time,
+    ns_to_duration,
+    ns_to_seconds,
+    seconds_to_ns,
+    time_to_ns,
+    to_time,
+)
+from .types import (
+    DEFAULT_FRAME,
+    DEFAULT_LENGTH,
+    DEFAULT_WIDTH,
+    EgoCommand,
+    Observation,
+    PredictionData,
+)
+
+__all__ = [
+    "YAW_UNKNOWN_INDEX",
+    "from_accel",
+    "from_clock",
+    "from_odometry",
+    "from_time",
+    "from_trajectory",
+    "make_diagnostics",
+    "make_markers",
+    "to_accel",
+    "to_clock",
+    "to_odometry",
+    "to_time",
+    "to_trajectory",
+]
+
+YAW_UNKNOWN_INDEX = 35
+"""Index of the yaw variance in ``pose.covariance``; -1 there means yaw not provided."""
+SPACING_TOLERANCE_NS = 1000
+"""How far [ns] a trajectory point may sit from (k+1) dt."""
+
+
+def to_odometry(obs: Observation) -> Odometry:
+    """Return ``obs`` as nav_msgs/Odometry (world-frame twist; size is not carried)."""
+    msg = Odometry()
+    msg.header.stamp = to_time(obs.stamp)
+    msg.header.frame_id = obs.frame_id
+    msg.child_frame_id = obs.agent_id
+    msg.pose.pose.position.x, msg.pose.pose.position.y = obs.position
+    if obs.yaw is None:
+        msg.pose.covariance[YAW_UNKNOWN_INDEX] = -1.0
+    else:
+        msg.pose.pose.orientation.z = math.sin(0.5 * obs.yaw)
+        msg.pose.pose.orientation.w = math.cos(0.5 * obs.yaw)
+    msg.twist.twist.linear.x, msg.twist.twist.linear.y = obs.velocity
+    return msg
+
+
+def _yaw(msg: Odometry) -> float | None:
+    q = msg.pose.pose.orientation
+    if msg.pose.covariance[YAW_UNKNOWN_INDEX] < 0.0 or q.x == q.y == q.z == q.w == 0.0:
+        return None
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def from_odometry(
+    msg: Odometry,
+    *,
+    sizes: Mapping[str, tuple[float, float]] | None = None,
+    twist_in_body_frame: bool = False,
+) -> Observation:
+    """Return nav_msgs/Odometry as an Observation (values are not validated here).
+
+    ``sizes`` maps agent id to (length, width) [m]; ids not in it get the defaults.
+    ``twist_in_body_frame`` rotates a REP-105 child-frame twist into the world frame.
+    """
+    yaw = _yaw(msg)
+    vx, vy = msg.twist.twist.linear.x, msg.twist.twist.linear.y
+    if twist_in_body_frame:
+        if yaw is None:
+            text = f"Odometry of {msg.child_frame_id!r} has a body-frame twist but no yaw."
+            raise MsgsError(text)
+        c, s = math.cos(yaw), math.sin(yaw)
+        vx, vy = c * vx - s * vy, s * vx + c * vy
+    length, width = (sizes or {}).get(msg.child_frame_id, (DEFAULT_LENGTH, DEFAULT_WIDTH))
+    return Observation(
+        agent_id=msg.child_frame_id,
+        stamp=from_time(msg.header.stamp),
+        position=(msg.pose.pose.position.x, msg.pose.pose.position.y),
+        velocity=(vx, vy),
+        yaw=yaw,
+        length=length,
+        width=width,
+        frame_id=msg.header.frame_id,
+    )
+
+
+def to_trajectory(
+    pred: PredictionData, *, frame_id: str = DEFAULT_FRAME
+) -> MultiDOFJointTrajectory:
+    """Return ``pred`` as trajectory_msgs/MultiDOFJointTrajectory."""
+    msg = MultiDOFJointTrajectory()
+    msg.header.stamp = to_time(pred.stamp)
+    msg.header.frame_id = frame_id
+    msg.joint_names = list(pred.ids)
+    dt_ns = seconds_to_ns(pred.dt)
+    points = []
+    for k in range(pred.steps):
+        point = MultiDOFJointTrajectoryPoint()
+        point.time_from_start = ns_to_duration((k + 1) * dt_ns)
+        for (px, py), (vx, vy), (ax, ay) in zip(
+            pred.positions[k].tolist(),
+            pred.velocities[k].tolist(),
+            pred.accelerations[k].tolist(),
+            strict=True,
+        ):
+            transform = Transform()
+            transform.translation.x, transform.translation.y = px, py
+            point.transforms.append(transform)
+            velocity, acceleration = Twist(), Twist()
+            velocity.linear.x, velocity.linear.y = vx, vy
+            acceleration.linear.x, acceleration.linear.y = ax, ay
+            point.velocities.append(velocity)
+            point.accelerations.append(acceleration)
+        points.append(point)
+    msg.points = points
+    return msg
+
+
+def _xy(items: list[Transform] | list[Twist], n: int, what: str, k: int) -> list[list[float]]:
+    if not items:  # velocities and accelerations are optional in trajectory_msgs
+        return [[math.nan, math.nan]] * n
+    if len(items) != n:
+        text = f"Point {k} has {len(items)} {what} for {n} joint names."
+        raise MsgsError(text)
+    vectors = [t.translation if isinstance(t, Transform) else t.linear for t in items]
+    return [[v.x, v.y] for v in vectors]
+
+
+def from_trajectory(msg: MultiDOFJointTrajectory) -> PredictionData:
+    """Return trajectory_msgs/MultiDOFJointTrajectory as PredictionData.
+
+    The points must be evenly spaced at (k+1) dt (to 1 us); missing velocities or
+    accelerations decode as NaN.
+    """
+    if not msg.points:
+        text = f"The trajectory for {list(msg.joint_names)} has no points, so no dt."
+        raise MsgsError(text)
+    n = len(msg.joint_names)
+    dt_ns = time_to_ns(msg.points[0].time_from_start)
+    positions, velocities, accelerations = [], [], []
+    for k, point in enumerate(msg.points):
+        offset = time_to_ns(point.time_from_start)
+        if dt_ns <= 0 or abs(offset - (k + 1) * dt_ns) > SPACING_TOLERANCE_NS:
+            text = (
+                f"Point {k} is at {offset} ns from start; evenly spaced points need "
+                f"{(k + 1) * dt_ns} ns (dt = {dt_ns} ns, from point 0)."
+            )
+            raise MsgsError(text)
+        positions.append(_xy(list(point.transforms), n, "transforms", k))
+        velocities.append(_xy(list(point.velocities), n, "velocities", k))
+        accelerations.append(_xy(list(point.accelerations), n, "accelerations", k))
+    return PredictionData(
+        stamp=from_time(msg.header.stamp),
+        ids=tuple(msg.joint_names),
+        dt=ns_to_seconds(dt_ns),
+        positions=np.array(positions, dtype=np.float64).reshape(len(msg.points), n, 2),
+        velocities=np.array(velocities, dtype=np.float64).reshape(len(msg.points), n, 2),
+        accelerations=np.array(accelerations, dtype=np.float64).reshape(len(msg.points), n, 2),
+    )
+
+
+def to_accel(cmd: EgoCommand, *, frame_id: str = DEFAULT_FRAME) -> AccelStamped:
+    """Return the ego command as geometry_msgs/AccelStamped (world frame)."""
+    msg = AccelStamped()
+    msg.header.stamp = to_time(cmd.stamp)
+    msg.header.frame_id = frame_id
+    msg.accel.linear.x, msg.accel.linear.y = cmd.acceleration
+    return msg
+
+
+def from_accel(msg: AccelStamped) -> EgoCommand:
+    """Return geometry_msgs/AccelStamped as an EgoCommand."""
+    return EgoCommand(from_time(msg.header.stamp), (msg.accel.linear.x, msg.accel.linear.y))
+
+
+def to_clock(seconds: float) -> Clock:
+    """Return sim time ``seconds`` as rosgraph_msgs/Clock."""
+    return Clock(clock=to_time(seconds))
+
+
+def from_clock(msg: Clock) -> float:
+    """Return rosgraph_msgs/Clock as float seconds."""
+    clock: Time = msg.clock
+    return from_time(clock)

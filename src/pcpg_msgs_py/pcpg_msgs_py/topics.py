@@ -1,0 +1,152 @@
+"""Topic names, their message types, and their QoS profiles (the contract of DESIGN.md 4).
+
+Names are relative (remappable, namespace-able) except ``/clock``. QoS is described here
+by plain :class:`QosSpec` values; :func:`qos_profile` builds the rclpy profile and imports
+rclpy only when called, and :func:`bag_qos` builds the rosbags profile stored in bags.
+
+Every profile is RELIABLE + KEEP_LAST + VOLATILE unless noted. Depths are sized so that a
+subscriber that falls a few ticks behind loses nothing: ``agents/odom`` carries one message
+per agent per tick, so its depth 256 holds four ticks of the maximum 64 agents.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import TYPE_CHECKING
+
+from .errors import MsgsError
+
+if TYPE_CHECKING:
+    from rclpy.qos import QoSProfile
+    from rosbags.interfaces import Qos
+
+__all__ = [
+    "AGENTS_ODOM",
+    "CLOCK",
+    "CMD",
+    "CORRECTED",
+    "DIAGNOSTICS",
+    "EGO_ODOM",
+    "MARKERS",
+    "MAX_AGENTS",
+    "MESSAGE_TYPES",
+    "PARAMETERS",
+    "PREDICTION",
+    "QOS",
+    "QosSpec",
+    "bag_qos",
+    "message_type",
+    "qos_profile",
+]
+
+CLOCK = "/clock"
+EGO_ODOM = "ego/odom"
+AGENTS_ODOM = "agents/odom"
+PREDICTION = "pcpg/prediction"
+CORRECTED = "pcpg/corrected_prediction"
+CMD = "ego/cmd_accel"
+DIAGNOSTICS = "diagnostics"
+MARKERS = "pcpg/markers"
+PARAMETERS = "pcpg/parameters"
+"""Parameters of a run as YAML (std_msgs/String), latched; written once into each bag."""
+
+MAX_AGENTS = 64
+"""Largest number of surrounding agents per tick the QoS depths are sized for."""
+
+MESSAGE_TYPES: dict[str, str] = {
+    CLOCK: "rosgraph_msgs/msg/Clock",
+    EGO_ODOM: "nav_msgs/msg/Odometry",
+    AGENTS_ODOM: "nav_msgs/msg/Odometry",
+    PREDICTION: "trajectory_msgs/msg/MultiDOFJointTrajectory",
+    CORRECTED: "trajectory_msgs/msg/MultiDOFJointTrajectory",
+    CMD: "geometry_msgs/msg/AccelStamped",
+    DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
+    MARKERS: "visualization_msgs/msg/MarkerArray",
+    PARAMETERS: "std_msgs/msg/String",
+}
+"""ROS type name (``pkg/msg/Type``) of each topic."""
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class QosSpec:
+    """A ROS-free QoS description: keep-last ``depth``, reliability and durability."""
+
+    depth: int
+    reliable: bool = True
+    transient_local: bool = False
+
+
+QOS: dict[str, QosSpec] = {
+    CLOCK: QosSpec(depth=10),  # rclpy's time source subscribes best-effort: compatible
+    EGO_ODOM: QosSpec(depth=10),
+    AGENTS_ODOM: QosSpec(depth=4 * MAX_AGENTS),
+    PREDICTION: QosSpec(depth=10),
+    CORRECTED: QosSpec(depth=10),
+    CMD: QosSpec(depth=10),
+    DIAGNOSTICS: QosSpec(depth=10),
+    MARKERS: QosSpec(depth=5),
+    PARAMETERS: QosSpec(depth=1, transient_local=True),  # late joiners still get it
+}
+"""QoS of each topic."""
+
+
+def _key(topic: str, table: dict[str, object]) -> str:
+    """Find ``topic`` in ``table``, also as an absolute name (``/ego/odom``)."""
+    for key in (topic, topic.lstrip("/")):
+        if key in table:
+            return key
+    msg = f"Unknown topic {topic!r}; the known topics are {sorted(table)}."
+    raise MsgsError(msg)
+
+
+def message_type(topic: str) -> str:
+    """Return the ROS type name of a contract topic (leading '/' optional)."""
+    return MESSAGE_TYPES[_key(topic, dict(MESSAGE_TYPES))]
+
+
+def qos_profile(topic: str) -> QoSProfile:
+    """Return the rclpy QoSProfile of a contract topic (imports rclpy on first use)."""
+    from rclpy.qos import (
+        DurabilityPolicy,
+        HistoryPolicy,
+        QoSProfile,
+        ReliabilityPolicy,
+    )
+
+    spec = QOS[_key(topic, dict(QOS))]
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=spec.depth,
+        reliability=ReliabilityPolicy.RELIABLE if spec.reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=(
+            DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local else DurabilityPolicy.VOLATILE
+        ),
+    )
+
+
+def bag_qos(topic: str) -> Qos:
+    """Return the rosbags Qos recorded as a topic's offered profile in bag metadata."""
+    from rosbags.interfaces import (
+        Qos,
+        QosDurability,
+        QosHistory,
+        QosLiveliness,
+        QosReliability,
+        QosTime,
+    )
+
+    spec = QOS[_key(topic, dict(QOS))]
+    zero = QosTime(sec=0, nsec=0)
+    return Qos(
+        history=QosHistory.KEEP_LAST,
+        depth=spec.depth,
+        reliability=QosReliability.RELIABLE if spec.reliable else QosReliability.BEST_EFFORT,
+        durability=(
+            QosDurability.TRANSIENT_LOCAL if spec.transient_local else QosDurability.VOLATILE
+        ),
+        deadline=zero,
+        lifespan=zero,
+        liveliness=QosLiveliness.AUTOMATIC,
+        liveliness_lease_duration=zero,
+        avoid_ros_namespace_conventions=False,
+    )
