@@ -109,7 +109,7 @@ def test_bad_yaml_file_is_refused(tmp_path):
     bad.write_text("/**:\n  ros__parameters:\n    planner: {dt: 9.0}\n")
     from pcpg_sim.core.loader import load_scenario
 
-    with pytest.raises(ConfigError, match="planner.dt"):
+    with pytest.raises(ConfigError, match=r"planner\.dt"):
         load_scenario("oncoming", bad)
     bad.write_text("just: [a list\n")
     with pytest.raises(ConfigError, match="not valid YAML"):
