@@ -140,9 +140,7 @@ class _Memory:
     stamp: float | None = None
     velocities: dict[str, FloatArray] = dataclasses.field(default_factory=dict)
     predicted: dict[str, FloatArray] = dataclasses.field(default_factory=dict)
-    omega: dict[str, FloatArray] = dataclasses.field(default_factory=dict)
     tick: int = 0
-    last_command: FloatArray | None = None
 
 
 class PCPGPlanner:
@@ -364,7 +362,6 @@ class PCPGPlanner:
         # bookkeeping for the next tick
         mem.velocities = {s.id: s.velocity.copy() for s in states}
         mem.predicted = a_plus
-        mem.omega = omega
         mem.stamp = stamp
         self.monitor.record(mem.tick, {k: v for k, v in a_hat.items() if k != ids[0]})
         mem.tick += 1
@@ -373,7 +370,6 @@ class PCPGPlanner:
                       else self._prediction(game, ids, a_plus))
         corrected = self._prediction(game, ids, a_hat)
         command = corrected.accelerations[0].copy()
-        mem.last_command = command
         diag = Diagnostics(
             predictor_time=predicted.time, corrector_time=t_corr - t_pred,
             iterations=(result.iterations if result else 0)
