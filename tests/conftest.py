@@ -1,11 +1,22 @@
-"""Shared test set-up: an isolated ROS domain per pytest-xdist worker, localhost only."""
+"""Shared test set-up: an isolated ROS domain per pytest-xdist worker, localhost only.
+
+The xdist controller imports this file first and its workers inherit its environment, so
+the domain is *assigned* (never ``setdefault``) from the session (the controller's pid,
+which is a worker's parent) plus the worker index: workers of one session differ, and two
+sessions on one machine most likely do too.
+"""
 
 from __future__ import annotations
 
 import os
 
-_worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
-_index = int(_worker[2:]) if _worker.startswith("gw") and _worker[2:].isdigit() else 0
-# 0..101 are valid domain ids on Linux with the default port mapping; keep clear of 0
-os.environ.setdefault("ROS_DOMAIN_ID", str(40 + (os.getpid() % 7) * 8 + _index % 8))
+
+def worker_domain() -> int:
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+    index = int(worker[2:]) if worker.startswith("gw") and worker[2:].isdigit() else -1
+    session = os.getppid() if index >= 0 else os.getpid()
+    return 40 + (session % 7) * 8 + (index + 1) % 8
+
+
+os.environ["ROS_DOMAIN_ID"] = str(worker_domain())
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"

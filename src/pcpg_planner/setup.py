@@ -18,4 +18,10 @@ setup(
     description="Predictor-corrector potential game planner (core and nodes).",
     license="BSD-3-Clause",
     python_requires=">=3.10",
+    entry_points={
+        "console_scripts": [
+            "pcpg-predictor = pcpg_planner.nodes.predictor_node:main",
+            "pcpg-corrector = pcpg_planner.nodes.corrector_node:main",
+        ],
+    },
 )

@@ -21,6 +21,7 @@ setup(
     entry_points={
         "console_scripts": [
             "pcpg = pcpg_sim.cli:main",
+            "pcpg-sim = pcpg_sim.nodes.sim_node:main",
         ],
     },
 )

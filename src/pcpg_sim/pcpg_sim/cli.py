@@ -2,7 +2,10 @@
 
   pcpg study oncoming --runs 100 --methods pg,pcpg --seed 0 [--json] [--workers W]
   pcpg sim oncoming --seed 0 --run 0 --method pcpg [--plot run.png] [--json]
-  pcpg demo [--out out]
+  pcpg run oncoming [--seed S] [--run R] [--method M] [--record DIR] [--free-run]
+                    [--config PATH] [--plot PNG] [--json]
+                                the ROS graph: sim, predictor, corrector in one process
+  pcpg demo [--out out]         pcpg run oncoming --record out/demo_bag --plot out/demo.png
   pcpg params oncoming          print the parameter schema (key, default, unit, range, reason)
 """
 
@@ -103,12 +106,60 @@ def cmd_sim(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_title(args: argparse.Namespace, sample: dict[str, float]) -> str:
+    return (f"{args.scenario} {args.method} seed {args.seed} run {args.run} (ROS): "
+            + ", ".join(f"{k}={v:.2f}" for k, v in sample.items()))
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .ros_run import run_ros
+
+    out = run_ros(args.scenario, seed=args.seed, run=args.run, method=args.method,
+                  config=args.config, free_run=args.free_run, speed=args.speed,
+                  timeout=args.timeout, record=args.record,
+                  executor=args.executor)
+    doc = dict(out.summary)
+    if args.record:
+        doc["bag"] = str(out.bag)
+    if args.plot:
+        from .plot import plot_run
+
+        plot_run(out.trace, args.plot, title=_run_title(args, out.summary["sample"]))
+        doc["plot"] = args.plot
+    if args.json:
+        print(json.dumps(doc, indent=2, default=float))
+        return 0
+    m = out.metrics
+    print(f"{args.scenario} {args.method} seed {args.seed} run {args.run}: "
+          f"{doc['mode']}, {doc['ticks']} ticks in {doc['wall_time_s']:.2f} s wall "
+          f"(ROS graph, one process)")
+    hit = f"yes at {m.collision_time:.1f} s" if m.collision else "no"
+    print(f"  collision: {hit}, min distance {m.min_distance:.2f} m")
+    print(f"  speed deviation avg/max {m.speed_dev_avg:.2f}/{m.speed_dev_max:.2f} m/s, "
+          f"heading deviation avg/max {m.heading_dev_avg_deg:.2f}/{m.heading_dev_max_deg:.2f} deg")
+    print(f"  decision time avg/max {1e3 * m.decision_time_avg_s:.1f}/"
+          f"{1e3 * m.decision_time_max_s:.1f} ms, tick round trip median "
+          f"{doc['round_trip_ms_median']:.1f} ms, unanswered ticks {doc['unanswered_ticks']}")
+    if args.record:
+        print(f"bag: {out.bag}")
+    if args.plot:
+        print(f"plot: {args.plot}")
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
+    import shutil
+
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    bag = out / "demo_bag"
+    if bag.is_dir() and ((bag / "metadata.yaml").exists() or any(bag.glob("*.mcap"))):
+        shutil.rmtree(bag)  # the demo's own bag of an earlier demo
     ns = argparse.Namespace(scenario="oncoming", config=None, seed=0, run=0, method="pcpg",
-                            plot=str(out / "oncoming_pcpg.png"), json=False)
-    return cmd_sim(ns)
+                            free_run=False, speed=1.0, timeout=2.0, executor="single",
+                            record=str(bag),
+                            plot=str(out / "demo.png"), json=False)
+    return cmd_run(ns)
 
 
 def cmd_params(args: argparse.Namespace) -> int:
@@ -149,7 +200,29 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--plot", default=None, help="PNG path for the Fig. 6-style plot")
     r.add_argument("--json", action="store_true")
     r.set_defaults(func=cmd_sim)
-    d = sub.add_parser("demo", help="the main job on the embedded default (make demo)")
+    rr = sub.add_parser("run", help="one closed-loop run through the ROS nodes, in one "
+                        "process (sim, predictor, corrector)")
+    rr.add_argument("scenario", choices=sorted(SCENARIOS))
+    rr.add_argument("--seed", type=int, default=0)
+    rr.add_argument("--run", type=int, default=0, help="run index within the seed")
+    rr.add_argument("--method", choices=METHODS, default="pcpg")
+    rr.add_argument("--config", default=None,
+                    help="parameter file (default config/<scenario>.yaml)")
+    rr.add_argument("--record", default=None, metavar="DIR",
+                    help="write a rosbag2 MCAP of every contract topic and the parameters")
+    rr.add_argument("--free-run", action="store_true",
+                    help="step on a wall timer (dt / --speed) instead of lockstep")
+    rr.add_argument("--speed", type=float, default=1.0, help="free-run speed factor (default 1)")
+    rr.add_argument("--timeout", type=float, default=2.0,
+                    help="lockstep: seconds to wait for a tick's command (default 2)")
+    rr.add_argument("--executor", choices=("single", "multi"), default="single",
+                    help="rclpy executor of the composed nodes (default single; see "
+                    "pcpg_sim.ros_run for why)")
+    rr.add_argument("--plot", default=None, help="PNG path for the Fig. 6-style plot")
+    rr.add_argument("--json", action="store_true")
+    rr.set_defaults(func=cmd_run)
+    d = sub.add_parser("demo", help="the main job on the embedded default (make demo): "
+                       "pcpg run oncoming --record OUT/demo_bag --plot OUT/demo.png")
     d.add_argument("--out", default="out")
     d.set_defaults(func=cmd_demo)
     pr = sub.add_parser("params", help="print a scenario's parameter schema")

@@ -1,0 +1,294 @@
+"""What the nodes share: adapters between the message layer's value types and the core's,
+the odometry input (snapshot assembly with a grace flush), the diagnostics each node
+publishes, and the executables' ``main``.
+
+The adapters are here rather than in ``pcpg_msgs_py`` because that layer does not import
+the core: it speaks its own plain types (``Observation`` with a yaw, ``PredictionData``
+with per-step accelerations), and the core speaks heading vectors and constant actions.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+
+from pcpg_msgs_py import (
+    AGENTS_ODOM,
+    EGO_ODOM,
+    MsgsError,
+    PredictionData,
+    Snapshot,
+    SnapshotAssembler,
+    from_odometry,
+    qos_profile,
+)
+from pcpg_msgs_py import Observation as MsgObservation
+from pcpg_planner.core.errors import PCPGError
+from pcpg_planner.core.planner import (
+    Decision,
+    Diagnostics,
+    Observation,
+    Prediction,
+    PredictorResult,
+)
+
+__all__ = [
+    "CORRECTOR_STATUS",
+    "PREDICTOR_STATUS",
+    "OdometryInput",
+    "core_prediction",
+    "corrector_values",
+    "decision_diagnostics",
+    "heading_of",
+    "message_observation",
+    "prediction_data",
+    "predictor_values",
+    "run_node",
+    "steady_clock",
+    "to_core",
+]
+
+PREDICTOR_STATUS = "pcpg_predictor"
+"""DiagnosticStatus name of the predictor's figures."""
+CORRECTOR_STATUS = "pcpg_corrector"
+"""DiagnosticStatus name of the corrector's figures."""
+
+
+def steady_clock() -> Clock:
+    """A wall (steady) clock for timers that must run while sim time stands still."""
+    return Clock(clock_type=ClockType.STEADY_TIME)
+
+
+# -- value adapters ----------------------------------------------------------------------
+_SNAP = 1e-15
+
+
+def heading_of(yaw: float) -> np.ndarray:
+    """The unit heading of ``yaw`` [rad], with the ~1e-16 residues of cos(pi/2) and
+    sin(pi) set to 0, so an axis-aligned lane is exactly axis-aligned, as the ROS-free
+    world's heading vectors are (that keeps a ROS run bit-identical to ``simulate()``)."""
+    h = np.array([math.cos(yaw), math.sin(yaw)])
+    h[np.abs(h) < _SNAP] = 0.0
+    return h
+
+
+def to_core(obs: MsgObservation) -> Observation:
+    """The core's observation of one agent (the lane heading from the odometry's yaw)."""
+    heading = None if obs.yaw is None else heading_of(obs.yaw)
+    return Observation(id=obs.agent_id, position=np.array(obs.position, float),
+                       velocity=np.array(obs.velocity, float), heading=heading,
+                       length=obs.length, width=obs.width)
+
+
+def message_observation(obs: Observation, stamp: float) -> MsgObservation:
+    """The message layer's observation of a core observation (yaw from its heading)."""
+    yaw = None if obs.heading is None else math.atan2(obs.heading[1], obs.heading[0])
+    return MsgObservation(agent_id=obs.id, stamp=stamp, position=tuple(obs.position),
+                          velocity=tuple(obs.velocity), yaw=yaw, length=obs.length,
+                          width=obs.width)
+
+
+def snapshot_to_core(snapshot: Snapshot) -> tuple[Observation, list[Observation]]:
+    """(ego, others) of a snapshot that has its ego."""
+    if snapshot.ego is None:
+        raise MsgsError(f"The snapshot at {snapshot.stamp} s has no ego.")
+    return to_core(snapshot.ego), [to_core(a) for a in snapshot.agents]
+
+
+def prediction_data(stamp: float, dt: float, pred: Prediction) -> PredictionData:
+    """A core prediction (constant actions) as the message layer's per-step trajectory."""
+    steps = pred.positions.shape[0]
+    acc = np.broadcast_to(pred.accelerations[None], (steps, *pred.accelerations.shape))
+    return PredictionData(stamp=stamp, ids=pred.ids, dt=dt, positions=pred.positions,
+                          velocities=pred.velocities, accelerations=acc)
+
+
+def core_prediction(data: PredictionData) -> Prediction:
+    """A decoded ``pcpg/prediction`` as a core prediction; its actions are left for the
+    corrector to read from the (constant) world accelerations of step 0."""
+    return Prediction(ids=data.ids, actions={}, positions=np.array(data.positions),
+                      velocities=np.array(data.velocities),
+                      accelerations=np.array(data.accelerations[0]))
+
+
+# -- diagnostics -------------------------------------------------------------------------
+def _drops(counts: Mapping[str, int]) -> dict[str, object]:
+    return {"dropped_inputs": sum(counts.values()),
+            **{f"dropped.{k}": v for k, v in counts.items()}}
+
+
+def predictor_values(result: PredictorResult, drops: Mapping[str, int]) -> tuple[str, str, dict]:
+    """(level, message, values) of one predictor tick."""
+    s = result.solve
+    values: dict[str, object] = {
+        "solve_time_s": result.time, "players": 0 if result.prediction is None
+        else len(result.prediction.ids), "iterations": s.iterations if s else 0,
+        "local_solves": s.local_solves if s else 0, "potential": s.value if s else math.nan,
+        "converged": bool(s and s.success), "budget_exceeded": bool(s and s.budget_exceeded),
+        "solver_fallback": bool(s and s.fallback_used), "fallback": result.fallback,
+        **_drops(drops)}
+    if result.fallback:
+        return "ERROR", result.fallback, values
+    if s is not None and (not s.success or s.budget_exceeded):
+        return "WARN", "not converged" if not s.success else "time budget spent", values
+    return "OK", "a+ found", values
+
+
+def corrector_values(decision: Decision, drops: Mapping[str, int],
+                     skipped: int) -> tuple[str, str, dict]:
+    """(level, message, values) of one corrector tick."""
+    d = decision.diagnostics
+    values: dict[str, object] = {
+        "corrector_time_s": d.corrector_time, "players": d.players,
+        "iterations": d.iterations, "omega_norm": d.omega_norm, "safe": d.safe,
+        "margin_m": d.margin, "fallback": d.fallback, "bound_held": d.bound_held,
+        "bound_violations": d.bound_violations, "bound_ticks": d.bound_ticks,
+        "empirical_c": d.empirical_c, "solver_fallback": d.solver_fallback,
+        "skipped_ticks": skipped, **_drops(drops)}
+    if d.fallback:
+        return "ERROR", d.fallback, values
+    if not d.safe:
+        return "WARN", "no safe strategy: minimum-loss command", values
+    if not d.bound_held:
+        return "WARN", "Theorem 2 bound broken", values
+    return "OK", "command sent", values
+
+
+def decision_diagnostics(pred: Mapping[str, str], corr: Mapping[str, str]) -> Diagnostics:
+    """The core's Diagnostics of one tick from the two nodes' status values (text)."""
+
+    def num(table: Mapping[str, str], key: str, default: float = 0.0) -> float:
+        return float(table[key]) if key in table else default
+
+    def flag(table: Mapping[str, str], key: str, default: bool) -> bool:
+        return table[key] == "true" if key in table else default
+
+    return Diagnostics(
+        predictor_time=num(pred, "solve_time_s"), corrector_time=num(corr, "corrector_time_s"),
+        iterations=int(num(pred, "iterations") + num(corr, "iterations")),
+        local_solves=int(num(pred, "local_solves")),
+        potential=num(pred, "potential", math.nan), converged=flag(pred, "converged", False),
+        players=int(num(corr, "players", num(pred, "players"))),
+        omega_norm=num(corr, "omega_norm"), safe=flag(corr, "safe", True),
+        margin=num(corr, "margin_m", math.inf),
+        fallback=corr.get("fallback", "") or pred.get("fallback", ""),
+        solver_fallback=flag(pred, "solver_fallback", False)
+        or flag(corr, "solver_fallback", False),
+        budget_exceeded=flag(pred, "budget_exceeded", False),
+        bound_held=flag(corr, "bound_held", True),
+        bound_violations=int(num(corr, "bound_violations")),
+        bound_ticks=int(num(corr, "bound_ticks")), empirical_c=num(corr, "empirical_c"))
+
+
+# -- odometry input ----------------------------------------------------------------------
+class OdometryInput:
+    """``ego/odom`` + ``agents/odom`` -> complete snapshots, oldest first, to a callback.
+
+    A snapshot that has its ego but may still miss agents (the first tick, or after an
+    agent left) is flushed after ``grace`` seconds of wall time, as the assembler advises
+    (checked by a steady timer that is never cancelled from another callback: rclpy
+    raises if a timer found ready is cancelled before it is taken). Dropped inputs are
+    logged (throttled) and counted in ``drops``.
+    """
+
+    def __init__(self, node: Node, on_snapshot: Callable[[Snapshot], None], *,
+                 grace: float) -> None:
+        self._node = node
+        self._on_snapshot = on_snapshot
+        self._grace = grace
+        self.assembler = SnapshotAssembler()
+        self._waiting: tuple[float, float] | None = None  # (stamp, wall time first seen)
+        node.create_subscription(Odometry, EGO_ODOM, self._ego, qos_profile(EGO_ODOM))
+        node.create_subscription(Odometry, AGENTS_ODOM, self._agent, qos_profile(AGENTS_ODOM))
+        node.create_timer(max(grace / 4.0, 0.005), self._check, clock=steady_clock())
+
+    @property
+    def drops(self) -> dict[str, int]:
+        return self.assembler.drops.counts
+
+    def _ego(self, msg: Odometry) -> None:
+        self._feed(self.assembler.add_ego, msg)
+
+    def _agent(self, msg: Odometry) -> None:
+        self._feed(self.assembler.add_agent, msg)
+
+    def _feed(self, add: Callable[[MsgObservation], str | None], msg: Odometry) -> None:
+        try:
+            reason = add(from_odometry(msg))
+        except MsgsError as exc:
+            reason = str(exc)
+        if reason is not None:
+            self._node.get_logger().warning(
+                f"Dropped the odometry of {msg.child_frame_id!r} stamped "
+                f"{msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d} s: {reason}.",
+                throttle_duration_sec=5.0)
+        self._drain()
+
+    def _drain(self) -> None:
+        for snapshot in self.assembler.pop_ready():
+            self._on_snapshot(snapshot)
+        stamp = self.assembler.waiting()
+        if stamp is None:
+            self._waiting = None
+        elif self._waiting is None or self._waiting[0] != stamp:
+            self._waiting = (stamp, time.monotonic())
+
+    def _check(self) -> None:
+        if self._waiting is not None and time.monotonic() - self._waiting[1] >= self._grace:
+            self.assembler.flush(self._waiting[0])
+            self._drain()
+
+
+# -- executables -------------------------------------------------------------------------
+def _user_args(argv: Sequence[str]) -> list[str]:
+    from rclpy.utilities import remove_ros_args
+
+    return list(remove_ros_args(args=["prog", *argv])[1:])
+
+
+def run_node(prog: str, usage: str, factory: Callable[[], Node], args: list[str] | None,
+             *, after: Callable[[Any], int] | None = None) -> int:
+    """``main`` of a node executable: ``--help`` before init, errors as one sentence,
+    a quiet end on Ctrl-C. Spins until the node's ``finished`` future (if any) is done,
+    then returns ``after(node)`` (or 0)."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    argv = sys.argv[1:] if args is None else list(args)
+    extra = _user_args(argv)
+    if "-h" in extra or "--help" in extra:
+        print(usage)
+        return 0
+    if extra:
+        print(f"{prog}: error: unknown argument {extra[0]!r}; see {prog} --help.",
+              file=sys.stderr)
+        return 2
+    rclpy.init(args=[prog, *argv])
+    node = None
+    try:
+        node = factory()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        finished = getattr(node, "finished", None)
+        if finished is None:
+            executor.spin()
+        else:
+            executor.spin_until_future_complete(finished)
+        return after(node) if after is not None else 0
+    except (PCPGError, MsgsError) as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

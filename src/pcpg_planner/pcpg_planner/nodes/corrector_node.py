@@ -1,0 +1,163 @@
+"""``pcpg-corrector``: snapshot + prediction -> omega -> ego best response -> ``ego/cmd_accel``.
+
+Pairs each complete odometry snapshot of stamp t with the ``pcpg/prediction`` of the same
+stamp and runs :meth:`PCPGPlanner.correct` (Algorithm 3): omega from the observed
+velocities of t-1 and t and the a+(t-1) of the previous prediction it was given, the
+corrected prediction, the safety-conscious best response. Publishes the command on
+``ego/cmd_accel`` (stamped t, the tick it answers), the corrected prediction of the others
+with the ego's response on ``pcpg/corrected_prediction``, diagnostics and markers. A tick
+whose partner never comes is skipped (counted, warned) once a newer pair is complete.
+``ego/cmd_accel`` is advertised only once a ``pcpg/prediction`` publisher is matched.
+"""
+
+from __future__ import annotations
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import AccelStamped
+from rclpy.event_handler import QoSSubscriptionMatchedInfo, SubscriptionEventCallbacks
+from rclpy.node import Node
+from rclpy.publisher import Publisher
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from pcpg_msgs_py import (
+    CMD,
+    CORRECTED,
+    DIAGNOSTICS,
+    MARKERS,
+    PREDICTION,
+    EgoCommand,
+    MsgsError,
+    Snapshot,
+    from_time,
+    from_trajectory,
+    make_diagnostics,
+    make_markers,
+    qos_profile,
+    seconds_to_ns,
+    to_accel,
+    to_trajectory,
+)
+from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.core.planner import PCPGPlanner, Prediction
+
+from .common import (
+    CORRECTOR_STATUS,
+    OdometryInput,
+    core_prediction,
+    corrector_values,
+    prediction_data,
+    run_node,
+    snapshot_to_core,
+)
+from .params import METHOD, declare_node_params, declare_section, help_text
+from .predictor_node import NODE_PARAMS as _INPUT_PARAMS
+
+__all__ = ["NODE_PARAMS", "CorrectorNode", "main"]
+
+NODE_PARAMS = (METHOD, *_INPUT_PARAMS)
+_MAX_PENDING = 32
+
+
+class CorrectorNode(Node):
+    """The corrector of the PCPG loop as an rclpy node (translation only)."""
+
+    def __init__(self, name: str = "pcpg_corrector", **kwargs: object) -> None:
+        super().__init__(name, **kwargs)
+        self.config = declare_section(self, "planner", PlannerConfig)
+        opts = declare_node_params(self, NODE_PARAMS)
+        self.planner = PCPGPlanner(self.config, method=opts["method"])
+        self.markers = bool(opts["publish_markers"])
+        self.snapshots: dict[int, Snapshot] = {}
+        self.predictions: dict[int, MultiDOFJointTrajectory] = {}
+        self.last: int | None = None  # ns of the last tick answered
+        self.skipped = 0
+        self.pub_cmd: Publisher | None = None  # advertised once a predictor is matched
+        self.pub_corrected = self.create_publisher(MultiDOFJointTrajectory, CORRECTED,
+                                                   qos_profile(CORRECTED))
+        self.pub_diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS,
+                                                     qos_profile(DIAGNOSTICS))
+        self.pub_markers = self.create_publisher(MarkerArray, MARKERS, qos_profile(MARKERS))
+        self.create_subscription(
+            MultiDOFJointTrajectory, PREDICTION, self.on_prediction, qos_profile(PREDICTION),
+            event_callbacks=SubscriptionEventCallbacks(matched=self.on_matched))
+        self.input = OdometryInput(self, self.on_snapshot, grace=opts["snapshot_grace"])
+        self.get_logger().info(f"Corrector ready: method {opts['method']}.")
+
+    def on_matched(self, info: QoSSubscriptionMatchedInfo) -> None:
+        """Advertise ``ego/cmd_accel`` once a prediction source is matched, so a lockstep
+        sim that waits for a command publisher knows the whole pipeline is connected."""
+        if self.pub_cmd is None and info.current_count > 0:
+            self.pub_cmd = self.create_publisher(AccelStamped, CMD, qos_profile(CMD))
+            self.get_logger().info("Prediction source matched: ego/cmd_accel advertised.")
+
+    def on_snapshot(self, snapshot: Snapshot) -> None:
+        self._offer(self.snapshots, seconds_to_ns(snapshot.stamp), snapshot)
+
+    def on_prediction(self, msg: MultiDOFJointTrajectory) -> None:
+        self._offer(self.predictions, seconds_to_ns(from_time(msg.header.stamp)), msg)
+
+    def _offer(self, table: dict, ns: int, item: object) -> None:
+        if self.last is not None and ns <= self.last:
+            return  # a repeat or a late partner of a tick already answered or skipped
+        table[ns] = item
+        for old in sorted(table)[:-_MAX_PENDING]:
+            del table[old]
+        for tick in sorted(set(self.snapshots) & set(self.predictions)):
+            self._answer(tick, self.snapshots.pop(tick), self.predictions.pop(tick))
+
+    def _answer(self, ns: int, snapshot: Snapshot, msg: MultiDOFJointTrajectory) -> None:
+        for table in (self.snapshots, self.predictions):
+            for old in [k for k in table if k < ns]:
+                del table[old]
+                self.skipped += 1
+                self.get_logger().warning(f"Tick {old * 1e-9:.3f} s skipped: its snapshot "
+                                          "or prediction never came.")
+        self.last = ns
+        prediction: Prediction | None = None
+        data = None
+        if msg.points:  # no points: the predictor failed for this tick
+            try:
+                data = from_trajectory(msg)
+                prediction = core_prediction(data)
+            except MsgsError as exc:
+                self.get_logger().warning(f"Unreadable prediction at {snapshot.stamp} s: {exc}")
+        ego, others = snapshot_to_core(snapshot)
+        decision = self.planner.correct(snapshot.stamp, ego, others, prediction)
+        command = EgoCommand(snapshot.stamp, tuple(decision.command))
+        if self.pub_cmd is None:  # a prediction came before its matched event
+            self.pub_cmd = self.create_publisher(AccelStamped, CMD, qos_profile(CMD))
+        self.pub_cmd.publish(to_accel(command))
+        corrected = prediction_data(snapshot.stamp, self.config.dt, decision.corrected)
+        self.pub_corrected.publish(to_trajectory(corrected))
+        level, text, values = corrector_values(decision, self.input.drops, self.skipped)
+        if decision.diagnostics.fallback:
+            self.get_logger().warning(f"t={snapshot.stamp:.3f} s: safe fallback: {text}")
+        self.pub_diagnostics.publish(make_diagnostics(
+            snapshot.stamp, [(CORRECTOR_STATUS, level, text, values)],
+            hardware_id=self.get_fully_qualified_name()))
+        if self.markers and self.pub_markers.get_subscription_count() > 0:  # lazy
+            self.pub_markers.publish(make_markers(
+                snapshot, prediction=data, corrected=corrected,
+                safety_radius=0.5 * self.config.safe_distance))
+
+
+USAGE = f"""usage: pcpg-corrector [--help] [--ros-args ...]
+
+The PCPG corrector node (Algorithm 3): subscribes ego/odom, agents/odom and
+pcpg/prediction, publishes ego/cmd_accel (geometry_msgs/AccelStamped, stamped with the
+tick it answers), pcpg/corrected_prediction, diagnostics and pcpg/markers.
+
+  pcpg-corrector --ros-args --params-file config/oncoming.yaml -p method:=pcpg
+  pcpg-corrector --ros-args -r ego/cmd_accel:=/vehicle/accel_cmd
+
+parameters:
+{help_text([("planner", PlannerConfig)], NODE_PARAMS)}"""
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node("pcpg-corrector", USAGE, CorrectorNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,163 @@
+"""ROS parameters from the typed schemas: one definition for nodes and ROS-free tools.
+
+Every field of a schema dataclass (``PlannerConfig``, a scenario config) becomes a ROS
+parameter ``<section>.<field>`` with a :class:`ParameterDescriptor`: its type, its range
+(``FloatingPointRange``/``IntegerRange``) or choices, and a description with its unit and
+the reason for its default. Values are read back through
+:func:`~pcpg_planner.core.params.load_section`, so a value means the same thing in a
+parameter file read by a node (``--ros-args --params-file``) and by ``pcpg study``.
+
+Overrides are checked *before* they are declared, so a bad value is refused with the
+schema's sentence (key, value, allowed range) rather than rclpy's; an unknown
+``<section>.*`` override (a typo that rclpy would silently ignore) is refused too. A whole
+number given for a float parameter (``dt: 1``) is accepted, as the ROS-free loader does.
+Schema parameters are read-only: the solver problems are built for them at start.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import textwrap
+from collections.abc import Sequence
+from typing import Any, TypeVar
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from pcpg_planner.core.params import ParamInfo, describe, load_section, param, to_mapping
+
+__all__ = [
+    "METHOD",
+    "METHODS",
+    "NodeParam",
+    "declare_node_params",
+    "declare_section",
+    "help_text",
+]
+
+T = TypeVar("T")
+
+METHODS = ("pcpg", "pg", "pcpg-nominal")
+_TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
+          float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}
+_INT64 = 2**63 - 1
+
+
+class NodeParam:
+    """A node's own (non-schema) parameter: name, default, unit, range and reason."""
+
+    def __init__(self, name: str, default: Any, doc: str, *, unit: str = "-",
+                 lo: float | None = None, hi: float | None = None,
+                 choices: tuple[str, ...] | None = None) -> None:
+        self.info = ParamInfo(name=name, type=type(default), default=default, unit=unit,
+                              lo=lo, hi=hi, choices=choices, doc=doc)
+
+
+METHOD = NodeParam(
+    "method", "pcpg",
+    "Decision rule of the corrector: 'pcpg' (safety-conscious best response, Theorem 3), "
+    "'pg' (the predictor's own ego action, no correction) or 'pcpg-nominal' (best "
+    "response to the corrected prediction without the reachable-set margin).",
+    choices=METHODS)
+"""The ``method`` parameter of the corrector (and of ``pcpg run``)."""
+
+
+def _range_text(info: ParamInfo) -> str:
+    if info.choices is not None:
+        return "one of " + ", ".join(info.choices)
+    if info.type is bool:
+        return "true or false"
+    if info.lo is None and info.hi is None:
+        return "any"
+    lo = "-inf" if info.lo is None else f"{info.lo:g}"
+    hi = "inf" if info.hi is None else f"{info.hi:g}"
+    return f"[{lo}, {hi}]"
+
+
+def _descriptor(key: str, info: ParamInfo, *, read_only: bool) -> ParameterDescriptor:
+    desc = ParameterDescriptor(
+        name=key, type=_TYPES[info.type], read_only=read_only,
+        description=f"{info.doc} Unit: {info.unit}; allowed: {_range_text(info)}.")
+    if info.choices is not None:
+        desc.additional_constraints = "one of: " + ", ".join(info.choices)
+    elif info.type is float and (info.lo is not None or info.hi is not None):
+        desc.floating_point_range = [FloatingPointRange(
+            from_value=-math.inf if info.lo is None else float(info.lo),
+            to_value=math.inf if info.hi is None else float(info.hi), step=0.0)]
+    elif info.type is int and (info.lo is not None or info.hi is not None):
+        desc.integer_range = [IntegerRange(
+            from_value=-_INT64 if info.lo is None else int(info.lo),
+            to_value=_INT64 if info.hi is None else int(info.hi), step=1)]
+    return desc
+
+
+def _overrides(node: Node, prefix: str) -> dict[str, Any]:
+    """The parameter-file / ``-p`` / constructor overrides whose names start with prefix.
+
+    rclpy keeps them in ``Node._parameter_overrides`` (no public accessor exists); it is
+    read here, before declaring, to refuse bad values with the schema's message.
+    """
+    table = getattr(node, "_parameter_overrides", {})
+    return {name[len(prefix):]: p.value for name, p in table.items() if name.startswith(prefix)}
+
+
+def _widen_ints(node: Node, prefix: str, infos: Sequence[ParamInfo],
+                values: dict[str, Any]) -> None:
+    """Turn whole-number overrides of float parameters into floats (``dt: 1`` is 1.0)."""
+    table = getattr(node, "_parameter_overrides", {})
+    for info in infos:
+        value = values.get(info.name)
+        if info.type is float and isinstance(value, int) and not isinstance(value, bool):
+            key = prefix + info.name
+            table[key] = Parameter(key, Parameter.Type.DOUBLE, float(value))
+
+
+def _declare(node: Node, prefix: str, cls: type[T], given: dict[str, Any], *,
+             read_only: bool) -> T:
+    infos = describe(cls)
+    where = prefix.rstrip(".")
+    load_section(cls, given, where=where)  # refuse unknown keys, types, ranges first
+    _widen_ints(node, prefix, infos, given)
+    node.declare_parameters("", [
+        (prefix + i.name, i.default, _descriptor(prefix + i.name, i, read_only=read_only))
+        for i in infos])
+    values = {i.name: node.get_parameter(prefix + i.name).value for i in infos}
+    return load_section(cls, values, where=where)
+
+
+def declare_section(node: Node, section: str, cls: type[T]) -> T:
+    """Declare ``section.<field>`` for every field of schema ``cls``; return its value.
+
+    Raises :class:`ConfigError` naming the key for an unknown ``section.*`` key, a wrong
+    type or a value out of range (checked before rclpy sees it).
+    """
+    prefix = f"{section}."
+    return _declare(node, prefix, cls, _overrides(node, prefix), read_only=True)
+
+
+def declare_node_params(node: Node, params: Sequence[NodeParam]) -> dict[str, Any]:
+    """Declare a node's own top-level parameters (checked like schema fields)."""
+    cls = dataclasses.make_dataclass("NodeParameters", [
+        (p.info.name, p.info.type, param(p.info.default, unit=p.info.unit, lo=p.info.lo,
+                                         hi=p.info.hi, choices=p.info.choices, doc=p.info.doc))
+        for p in params], frozen=True)
+    names = {p.info.name for p in params}
+    given = {k: v for k, v in _overrides(node, "").items() if k in names}
+    return to_mapping(_declare(node, "", cls, given, read_only=False))
+
+
+def help_text(sections: Sequence[tuple[str, type]], params: Sequence[NodeParam]) -> str:
+    """The parameter list for ``--help``: name, type, default, unit, range and reason."""
+    lines = []
+    rows = [(p.info.name, p.info) for p in params]
+    for section, cls in sections:
+        rows += [(f"{section}.{i.name}", i) for i in describe(cls)]
+    for key, info in rows:
+        lines.append(f"  {key} ({info.type.__name__}, default {info.default!r}, "
+                     f"unit {info.unit}, {_range_text(info)})")
+        lines.append(textwrap.fill(info.doc, width=88, initial_indent=" " * 6,
+                                   subsequent_indent=" " * 6))
+    return "\n".join(lines)
+

@@ -1,0 +1,111 @@
+"""``pcpg-predictor``: odometry snapshot -> potential game (Algorithm 2) -> ``pcpg/prediction``.
+
+Subscribes ``ego/odom`` and ``agents/odom``; per complete snapshot of stamp t it runs
+:meth:`PCPGPlanner.predict` and publishes the joint PSNE a+(t) on ``pcpg/prediction``
+(stamped t; a trajectory with no points when the predictor failed, which tells the
+corrector to take the safe fallback), its figures on ``diagnostics`` and the agents and
+predicted paths on ``pcpg/markers``.
+"""
+
+from __future__ import annotations
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from pcpg_msgs_py import (
+    DIAGNOSTICS,
+    MARKERS,
+    PREDICTION,
+    Snapshot,
+    make_diagnostics,
+    make_markers,
+    qos_profile,
+    to_time,
+    to_trajectory,
+)
+from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.core.planner import PCPGPlanner
+
+from .common import (
+    PREDICTOR_STATUS,
+    OdometryInput,
+    prediction_data,
+    predictor_values,
+    run_node,
+    snapshot_to_core,
+)
+from .params import NodeParam, declare_node_params, declare_section, help_text
+
+__all__ = ["NODE_PARAMS", "PredictorNode", "main"]
+
+NODE_PARAMS = (
+    NodeParam("snapshot_grace", 0.1, "Wall time a snapshot that has its ego waits for more "
+              "agents before it is planned as it is (first tick, or an agent left).",
+              unit="s", lo=0.0, hi=10.0),
+    NodeParam("publish_markers", True, "Publish pcpg/markers (agents, safety circles, "
+              "predicted paths) for RViz/Foxglove; they are built only while someone "
+              "subscribes."),
+)
+
+
+class PredictorNode(Node):
+    """The predictor of the PCPG loop as an rclpy node (translation only)."""
+
+    def __init__(self, name: str = "pcpg_predictor", **kwargs: object) -> None:
+        super().__init__(name, **kwargs)
+        self.config = declare_section(self, "planner", PlannerConfig)
+        opts = declare_node_params(self, NODE_PARAMS)
+        self.planner = PCPGPlanner(self.config)
+        self.markers = bool(opts["publish_markers"])
+        self.pub_prediction = self.create_publisher(MultiDOFJointTrajectory, PREDICTION,
+                                                    qos_profile(PREDICTION))
+        self.pub_diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS,
+                                                     qos_profile(DIAGNOSTICS))
+        self.pub_markers = self.create_publisher(MarkerArray, MARKERS, qos_profile(MARKERS))
+        self.input = OdometryInput(self, self.on_snapshot, grace=opts["snapshot_grace"])
+        self.get_logger().info(f"Predictor ready: dt {self.config.dt} s, horizon "
+                               f"{self.config.horizon_steps} steps.")
+
+    def on_snapshot(self, snapshot: Snapshot) -> None:
+        ego, others = snapshot_to_core(snapshot)
+        result = self.planner.predict(snapshot.stamp, ego, others)
+        if result.prediction is None:
+            msg = MultiDOFJointTrajectory(joint_names=list(snapshot.ids))
+            msg.header.stamp = to_time(snapshot.stamp)
+            msg.header.frame_id = "map"
+            data = None
+            self.get_logger().warning(f"t={snapshot.stamp:.3f} s: {result.fallback}")
+        else:
+            data = prediction_data(snapshot.stamp, self.config.dt, result.prediction)
+            msg = to_trajectory(data)
+        self.pub_prediction.publish(msg)
+        level, text, values = predictor_values(result, self.input.drops)
+        self.pub_diagnostics.publish(make_diagnostics(
+            snapshot.stamp, [(PREDICTOR_STATUS, level, text, values)],
+            hardware_id=self.get_fully_qualified_name()))
+        if self.markers and self.pub_markers.get_subscription_count() > 0:  # lazy
+            self.pub_markers.publish(make_markers(
+                snapshot, prediction=data, safety_radius=0.5 * self.config.safe_distance))
+
+
+USAGE = f"""usage: pcpg-predictor [--help] [--ros-args ...]
+
+The PCPG predictor node (Algorithm 2): subscribes ego/odom and agents/odom
+(nav_msgs/Odometry, agent id in child_frame_id), publishes pcpg/prediction
+(trajectory_msgs/MultiDOFJointTrajectory), diagnostics and pcpg/markers.
+
+  pcpg-predictor --ros-args --params-file config/oncoming.yaml -p use_sim_time:=true
+  pcpg-predictor --ros-args -r __ns:=/car1 -r ego/odom:=/car1/odometry
+
+parameters:
+{help_text([("planner", PlannerConfig)], NODE_PARAMS)}"""
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node("pcpg-predictor", USAGE, PredictorNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,177 @@
+"""The sim node's world loop, ROS-free: a tick's observations out, one ego command in,
+and what is recorded of the run, turned into the ``RunTrace`` and metrics of ``simulate()``.
+
+The world's states and the applied ego commands are the sim's own; the decisions (the
+predictor's and corrector's trajectories and figures) are what the planner nodes
+published for each tick, so ``run_metrics`` and ``plot_run`` work on a ROS run as on a
+``simulate()`` run. The order of the world's calls is ``simulate()``'s.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import statistics
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from pcpg_msgs_py import PredictionData, seconds_to_ns
+from pcpg_planner.core.game import FloatArray
+from pcpg_planner.core.nlp import ProblemCache
+from pcpg_planner.core.planner import Decision, Observation, Prediction
+from pcpg_planner.nodes.common import core_prediction, decision_diagnostics
+
+from ..core.world import RunMetrics, RunTrace, World, run_metrics
+
+__all__ = ["SimLoop", "TickRecord", "TraceRecorder"]
+
+
+@dataclasses.dataclass(frozen=True)
+class TickRecord:
+    """One applied tick: its stamp, the command applied and how it was obtained."""
+
+    stamp: float  #: [s]
+    command: FloatArray  #: ego world acceleration applied [m/s^2]
+    answered: bool  #: a command answering this tick arrived in time
+    round_trip: float  #: wall time from publishing the tick to its command [s] (nan: none)
+    others_time: float  #: wall time of the other agents' own decisions [s]
+
+
+class TraceRecorder:
+    """Collects the world's states per tick and the planner nodes' outputs per stamp."""
+
+    def __init__(self, world: World) -> None:
+        self.ids = tuple(a.id for a in world.agents)
+        self.dt = world.dt
+        self.positions = [np.stack([a.position for a in world.agents])]
+        self.velocities = [np.stack([a.velocity for a in world.agents])]
+        self.ticks: list[TickRecord] = []
+        self.predictions: dict[int, PredictionData] = {}
+        self.corrected: dict[int, PredictionData] = {}
+        self.status: dict[tuple[int, str], dict[str, str]] = {}
+
+    def step(self, world: World, record: TickRecord) -> None:
+        """Record the state after ``world`` stepped with ``record.command``."""
+        self.ticks.append(record)
+        self.positions.append(np.stack([a.position for a in world.agents]))
+        self.velocities.append(np.stack([a.velocity for a in world.agents]))
+
+    def add_prediction(self, data: PredictionData, *, corrected: bool) -> None:
+        table = self.corrected if corrected else self.predictions
+        table[seconds_to_ns(data.stamp)] = data
+
+    def add_status(self, stamp: float, name: str, values: Mapping[str, str]) -> None:
+        self.status[(seconds_to_ns(stamp), name)] = dict(values)
+
+    def has_outputs(self, stamp: float, names: tuple[str, ...]) -> bool:
+        """Whether the corrected prediction and every named status of ``stamp`` are in."""
+        ns = seconds_to_ns(stamp)
+        return ns in self.corrected and all((ns, n) in self.status for n in names)
+
+    def _decision(self, tick: TickRecord, names: tuple[str, str]) -> Decision:
+        ns = seconds_to_ns(tick.stamp)
+        empty = Prediction(ids=self.ids, actions={}, positions=np.full((1, len(self.ids), 2),
+                           math.nan), velocities=np.full((1, len(self.ids), 2), math.nan),
+                           accelerations=np.full((len(self.ids), 2), math.nan))
+        pred = core_prediction(self.predictions[ns]) if ns in self.predictions else empty
+        corr = core_prediction(self.corrected[ns]) if ns in self.corrected else empty
+        diag = decision_diagnostics(self.status.get((ns, names[0]), {}),
+                                    self.status.get((ns, names[1]), {}))
+        return Decision(stamp=tick.stamp, command=tick.command, ego_action=tick.command,
+                        prediction=pred, corrected=corr, diagnostics=diag)
+
+    def trace(self, names: tuple[str, str]) -> RunTrace:
+        """The run as a RunTrace; ``names`` = (predictor, corrector) status names."""
+        return RunTrace(ids=self.ids, dt=self.dt, positions=np.stack(self.positions),
+                        velocities=np.stack(self.velocities),
+                        commands=np.stack([t.command for t in self.ticks]),
+                        decisions=[self._decision(t, names) for t in self.ticks])
+
+    def metrics(self, trace: RunTrace, scenario: Any) -> RunMetrics:
+        pc = scenario.planner_config
+        return run_metrics(trace, heading=scenario.ego_heading,
+                           desired_speed=pc.ego_desired_speed, safe_distance=pc.safe_distance)
+
+    def timing(self, names: tuple[str, str]) -> dict[str, float | int]:
+        """Wall-time figures of the ticks [ms] and how many went unanswered.
+
+        ``decision_ms_median`` is the planner's own time per tick (the predictor's solve
+        plus the corrector's, as they report it); ``overhead_ms_median`` is the median of
+        round trip minus that, per tick: transport, conversions, executor work, and, when
+        all nodes share one thread (``pcpg run``), the other agents' own decisions
+        (``others_time_ms_median``), which separate processes make in parallel."""
+        trips = [t.round_trip for t in self.ticks if not math.isnan(t.round_trip)]
+        others = [t.others_time for t in self.ticks]
+        decided, overhead = [], []
+        for t in self.ticks:
+            ns = seconds_to_ns(t.stamp)
+            pred = self.status.get((ns, names[0]), {})
+            corr = self.status.get((ns, names[1]), {})
+            if "solve_time_s" in pred and "corrector_time_s" in corr:
+                decided.append(float(pred["solve_time_s"]) + float(corr["corrector_time_s"]))
+                if not math.isnan(t.round_trip):
+                    overhead.append(t.round_trip - decided[-1])
+
+        def ms(values: list[float], f: Any) -> float:
+            return 1e3 * f(values) if values else math.nan
+
+        return {"ticks": len(self.ticks),
+                "unanswered_ticks": sum(1 for t in self.ticks if not t.answered),
+                "round_trip_ms_median": ms(trips, statistics.median),
+                "round_trip_ms_max": ms(trips, max),
+                "decision_ms_median": ms(decided, statistics.median),
+                "overhead_ms_median": ms(overhead, statistics.median),
+                "others_time_ms_median": ms(others, statistics.median)}
+
+
+class SimLoop:
+    """One scenario sample's world, stepped one tick at a time by the sim node."""
+
+    def __init__(self, scenario: Any, sample: dict[str, float]) -> None:
+        self.scenario = scenario
+        cache = ProblemCache(scenario.planner_config.max_iter)
+        self.world = scenario.build(sample, "pcpg", cache)  # the ego's policy is unused
+        self.recorder = TraceRecorder(self.world)
+        self.last = np.zeros(2)  #: the command held when none answers a tick
+        self.sent = 0.0  #: wall time the current tick went out
+        self._others: dict[str, FloatArray] = {}
+        self._others_time = 0.0
+
+    @property
+    def stamp(self) -> float:
+        """Sim time of the current tick [s]."""
+        return self.world.time
+
+    @property
+    def done(self) -> bool:
+        return self.world.tick >= self.scenario.steps
+
+    def observations(self) -> list[Observation]:
+        """The current tick's observations (ego first); the tick counts as sent now."""
+        self.sent = time.perf_counter()
+        return self.world.observations()
+
+    def decide_others(self) -> None:
+        """The other agents decide at this tick with their own (true) policies."""
+        start = time.perf_counter()
+        self._others = self.world.others_commands()
+        self._others_time = time.perf_counter() - start
+
+    def apply(self, command: FloatArray | None) -> None:
+        """Step the world with the ego ``command`` (None: none came, hold the last)."""
+        answered = command is not None
+        cmd = np.array(command if answered else self.last, float)
+        trip = time.perf_counter() - self.sent if answered else math.nan
+        stamp = self.world.time
+        self.world.step(cmd, self._others)
+        self.last = cmd
+        self.recorder.step(self.world, TickRecord(stamp, cmd, answered, trip,
+                                                  self._others_time))
+
+    def result(self, names: tuple[str, str]) -> tuple[RunTrace, RunMetrics, dict[str, Any]]:
+        """The run's trace, metrics and timing figures."""
+        trace = self.recorder.trace(names)
+        return trace, self.recorder.metrics(trace, self.scenario), self.recorder.timing(names)

@@ -1,0 +1,246 @@
+"""``pcpg-sim``: a scenario world as an rclpy node.
+
+Each tick t it publishes ``/clock`` = t, one ``agents/odom`` per surrounding agent and
+``ego/odom``, all stamped t; the other agents decide with their own (true) policies inside
+the world; the ego's acceleration comes from ``ego/cmd_accel``. Lockstep (default): the
+world steps when the command answering t arrives, or after ``timeout`` s of wall time with
+a warning, holding the last command. Free-run: it steps on a wall timer every
+dt / ``speed`` s with the newest command. The first tick waits until ``subscribers``
+odometry subscribers and a command publisher are matched. After the scenario's duration
+it stops and reports the run's metrics (``summary``, printed as JSON by ``pcpg-sim``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import AccelStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from pcpg_msgs_py import (
+    AGENTS_ODOM,
+    CLOCK,
+    CMD,
+    CORRECTED,
+    DIAGNOSTICS,
+    EGO_ODOM,
+    PREDICTION,
+    MsgsError,
+    from_accel,
+    from_time,
+    from_trajectory,
+    qos_profile,
+    read_diagnostics,
+    seconds_to_ns,
+    to_clock,
+    to_odometry,
+)
+from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.nodes.common import (
+    CORRECTOR_STATUS,
+    PREDICTOR_STATUS,
+    message_observation,
+    run_node,
+    steady_clock,
+)
+from pcpg_planner.nodes.params import NodeParam, declare_node_params, declare_section, help_text
+
+from ..core.scenarios import SCENARIOS
+from ..core.world import RunTrace
+from .loop import SimLoop
+
+__all__ = ["NODE_PARAMS", "SimNode", "main"]
+
+_STATUS = (PREDICTOR_STATUS, CORRECTOR_STATUS)
+NODE_PARAMS = (
+    NodeParam("scenario_name", "oncoming", "Scenario world to run.",
+              choices=tuple(sorted(SCENARIOS))),
+    NodeParam("seed", 0, "Seed of the scenario's random parameters (as pcpg sim --seed).",
+              lo=0, hi=2**31 - 1),
+    NodeParam("run", 0, "Run index within the seed (as pcpg sim --run).", lo=0, hi=2**31 - 1),
+    NodeParam("lockstep", True, "Step when the command of the tick arrives (true) or on a "
+              "wall timer every dt/speed (false, free-run)."),
+    NodeParam("timeout", 2.0, "Lockstep: wall time to wait for a tick's command before "
+              "stepping with the last command (and a warning).", unit="s", lo=1e-3, hi=3600.0),
+    NodeParam("speed", 1.0, "Free-run: sim seconds per wall second.", lo=0.01, hi=1000.0),
+    NodeParam("subscribers", 2, "Odometry subscribers (predictor, corrector, recorders) "
+              "to wait for before the first tick.", lo=0, hi=64),
+    NodeParam("collect_decisions", True, "Subscribe to the planner's predictions and "
+              "diagnostics, so the summary has decision times and the trace can be plotted."),
+    NodeParam("drain_timeout", 1.0, "Wall time to wait after the last step for the "
+              "planner's outputs of the last tick.", unit="s", lo=0.0, hi=60.0),
+)
+
+
+class SimNode(Node):
+    """The scenario world; commands in, clock and odometry out (translation only)."""
+
+    def __init__(self, name: str = "pcpg_sim", **kwargs: Any) -> None:
+        super().__init__(name, **kwargs)
+        self.opts = opts = declare_node_params(self, NODE_PARAMS)
+        cls, cfg_cls = SCENARIOS[opts["scenario_name"]]
+        planner = declare_section(self, "planner", PlannerConfig)
+        self.scenario = cls(declare_section(self, "scenario", cfg_cls), planner)
+        self.sample = self.scenario.sample(np.random.default_rng([opts["seed"], opts["run"]]))
+        self.loop = SimLoop(self.scenario, self.sample)
+        self.finished: Future = Future()
+        self.summary: dict[str, Any] | None = None
+        self.trace: RunTrace | None = None
+        self._latest: np.ndarray | None = None  # the command answering the current tick
+        self._running = self._done = False
+        self._t0 = self._wall = self._done_at = 0.0
+        self.pub_clock = self.create_publisher(Clock, CLOCK, qos_profile(CLOCK))
+        self.pub_ego = self.create_publisher(Odometry, EGO_ODOM, qos_profile(EGO_ODOM))
+        self.pub_agents = self.create_publisher(Odometry, AGENTS_ODOM, qos_profile(AGENTS_ODOM))
+        self.sub_cmd = self.create_subscription(AccelStamped, CMD, self.on_cmd, qos_profile(CMD))
+        if opts["collect_decisions"]:
+            for topic, corrected in ((PREDICTION, False), (CORRECTED, True)):
+                self.create_subscription(MultiDOFJointTrajectory, topic,
+                                         lambda m, c=corrected: self.on_trajectory(m, c),
+                                         qos_profile(topic))
+            self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics,
+                                     qos_profile(DIAGNOSTICS))
+        # Timers are never cancelled from another callback (rclpy raises if a timer found
+        # ready is cancelled before it is taken): a watchdog checks the deadlines instead.
+        steady = steady_clock()
+        watch = max(1e-3, min(0.05, opts["timeout"] / 4, opts["drain_timeout"] / 4 or 0.05))
+        self.create_timer(watch, self.on_watchdog, clock=steady)
+        self.step_timer = self.create_timer(planner.dt / opts["speed"], self.on_step,
+                                            clock=steady, autostart=False)  # free-run
+        self.start_timer = self.create_timer(0.01, self.on_start, clock=steady)
+        self._waited = time.monotonic()
+
+    # -- ticks ---------------------------------------------------------------------------
+    def on_start(self) -> None:
+        subs = min(self.pub_ego.get_subscription_count(), self.pub_agents.get_subscription_count())
+        if subs >= self.opts["subscribers"] and self.sub_cmd.get_publisher_count() >= 1:
+            self.start_timer.cancel()  # its own callback: safe
+            self.get_logger().info(f"Graph connected; running {self.scenario.name} "
+                                   f"{'lockstep' if self.opts['lockstep'] else 'free-run'}, "
+                                   f"sample {self.sample}.")
+            self._running, self._t0 = True, time.perf_counter()
+            self.publish_tick()
+            if not self.opts["lockstep"]:
+                self.step_timer.reset()
+        elif time.monotonic() - self._waited > 5.0:
+            self._waited = time.monotonic()
+            self.get_logger().warning(
+                f"Waiting for {self.opts['subscribers']} subscribers of {EGO_ODOM} and "
+                f"{AGENTS_ODOM} (have {subs}) and a publisher of {CMD} "
+                f"(have {self.sub_cmd.get_publisher_count()}).")
+
+    def publish_tick(self) -> None:
+        t = self.loop.stamp
+        self._latest = None
+        self.pub_clock.publish(to_clock(t))
+        obs = self.loop.observations()
+        for o in obs[1:]:
+            self.pub_agents.publish(to_odometry(message_observation(o, t)))
+        self.pub_ego.publish(to_odometry(message_observation(obs[0], t)))
+        self.loop.decide_others()  # while the planner works on t
+
+    def on_cmd(self, msg: AccelStamped) -> None:
+        cmd = from_accel(msg)
+        if self._done or seconds_to_ns(cmd.stamp) != seconds_to_ns(self.loop.stamp):
+            return  # not the tick being waited for (late, or a repeat)
+        self._latest = np.array(cmd.acceleration, float)
+        if self.opts["lockstep"]:
+            self.advance(self._latest)
+
+    def on_step(self) -> None:  # free-run: every dt / speed of wall time
+        if not self._done:
+            if self._latest is None:
+                self._warn_unanswered(self.step_timer.timer_period_ns * 1e-9)
+            self.advance(self._latest)
+
+    def on_watchdog(self) -> None:
+        now = time.perf_counter()
+        if self._done and now - self._done_at >= self.opts["drain_timeout"]:
+            self.finish()
+        elif (self._running and not self._done and self.opts["lockstep"]
+              and now - self.loop.sent >= self.opts["timeout"]):
+            self._warn_unanswered(self.opts["timeout"])
+            self.advance(None)
+
+    def _warn_unanswered(self, waited: float) -> None:
+        self.get_logger().warning(f"No command for t={self.loop.stamp:.3f} s within "
+                                  f"{waited:.3f} s; holding the last command.",
+                                  throttle_duration_sec=5.0)
+
+    def advance(self, command: np.ndarray | None) -> None:
+        self.loop.apply(command)
+        if not self.loop.done:
+            self.publish_tick()
+            return
+        self._done, self._done_at = True, time.perf_counter()
+        self._wall = self._done_at - self._t0
+        self._maybe_finish()
+
+    # -- the planner's outputs, for the trace ----------------------------------------------
+    def on_trajectory(self, msg: MultiDOFJointTrajectory, corrected: bool) -> None:
+        if msg.points:
+            try:
+                self.loop.recorder.add_prediction(from_trajectory(msg), corrected=corrected)
+            except MsgsError as exc:
+                self.get_logger().warning(f"Unreadable trajectory: {exc}")
+        self._maybe_finish()
+
+    def on_diagnostics(self, msg: DiagnosticArray) -> None:
+        stamp = from_time(msg.header.stamp)
+        for name, (_, _, values) in read_diagnostics(msg).items():
+            if name in _STATUS:
+                self.loop.recorder.add_status(stamp, name, values)
+        self._maybe_finish()
+
+    def _maybe_finish(self) -> None:
+        if self._done and (not self.opts["collect_decisions"] or self.loop.recorder.has_outputs(
+                self.loop.recorder.ticks[-1].stamp, _STATUS)):
+            self.finish()
+
+    def finish(self) -> None:
+        if self.finished.done():
+            return
+        self.trace, metrics, timing = self.loop.result(_STATUS)
+        self.summary = {
+            "scenario": self.scenario.name, "seed": self.opts["seed"], "run": self.opts["run"],
+            "mode": "lockstep" if self.opts["lockstep"] else "free-run",
+            "sample": self.sample, "steps": self.scenario.steps, "wall_time_s": self._wall,
+            **timing, "metrics": dataclasses.asdict(metrics)}
+        self.get_logger().info(f"Run finished: {timing['ticks']} ticks, collision "
+                               f"{metrics.collision}, min distance {metrics.min_distance:.2f} m.")
+        self.finished.set_result(self.summary)
+
+
+USAGE = f"""usage: pcpg-sim [--help] [--ros-args ...]
+
+The scenario simulator node: publishes /clock, ego/odom and agents/odom each tick,
+applies ego/cmd_accel, prints a JSON summary of the run's metrics at the end.
+
+  pcpg-sim --ros-args --params-file config/oncoming.yaml -p seed:=3
+  pcpg-sim --ros-args -p lockstep:=false -p speed:=2.0
+
+parameters:
+{help_text([("planner", PlannerConfig)] + [("scenario", c) for _, c in SCENARIOS.values()],
+           NODE_PARAMS)}"""
+
+
+def _print_summary(node: SimNode) -> int:
+    print(json.dumps(node.summary, default=float), flush=True)
+    return 0
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node("pcpg-sim", USAGE, SimNode, args, after=_print_summary)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

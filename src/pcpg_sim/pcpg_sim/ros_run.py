@@ -1,0 +1,181 @@
+"""``pcpg run``: the sim, predictor and corrector nodes composed in one process.
+
+The nodes (and, with ``record``, a recorder node) share one rclpy context and one
+executor; no launch system. They talk over DDS exactly as three processes would (same
+topics, QoS and parameters), so the run is the ROS graph, and its ego trajectory equals
+``simulate()``'s for the same scenario, parameters and seed.
+
+The executor is a ``SingleThreadedExecutor`` by default, on purpose: with rclpy's
+``MultiThreadedExecutor`` (Jazzy, rclpy 7.1) an entity whose task is queued but not yet
+running is put into the next wait set again and found ready again, so the spinning thread
+loops while holding the GIL and starves the worker threads; measured on oncoming, a 30-tick
+lockstep run took 15-33 s of wall time instead of 0.8 s, with 2-4 ticks timing out. The
+GIL gives threads no parallelism here anyway. ``executor="multi"`` keeps the other one.
+
+The parameters come from the scenario's parameter file (``config/<scenario>.yaml`` or
+``config``), checked by the same schema as ``pcpg sim``; with ``record`` the bag gets every
+contract topic and, first, the parameters used (``pcpg/parameters``). The run uses the
+current ``ROS_DOMAIN_ID``: two runs at once on one domain would see each other's topics.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from rclpy.context import Context
+from rclpy.executors import Executor, MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from pcpg_msgs_py import (
+    MESSAGE_TYPES,
+    PARAMETERS,
+    BagWriter,
+    from_time,
+    message_type,
+    qos_profile,
+    seconds_to_ns,
+)
+from pcpg_planner.core.errors import ConfigError, PCPGError
+from pcpg_planner.core.params import load_yaml_sections, to_mapping
+from pcpg_planner.nodes.corrector_node import CorrectorNode
+from pcpg_planner.nodes.predictor_node import PredictorNode
+
+from .core.loader import default_config_path, load_scenario
+from .core.world import RunMetrics, RunTrace
+from .nodes.sim_node import SimNode
+
+__all__ = ["EXECUTORS", "Recorder", "RosRun", "run_ros"]
+
+EXECUTORS = ("single", "multi")
+
+
+@dataclasses.dataclass
+class RosRun:
+    """The outcome of one ``pcpg run``."""
+
+    summary: dict[str, Any]  #: the sim's summary (metrics, timing) plus the method
+    trace: RunTrace
+    metrics: RunMetrics
+    parameters: dict[str, Any]  #: what was recorded as the run's parameters
+    bag: Path | None
+
+
+def _import_type(name: str) -> type:
+    import importlib
+
+    package, kind, cls = name.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), cls)
+
+
+class Recorder(Node):
+    """Writes every contract topic into a rosbag2 MCAP bag, stamped with sim time."""
+
+    def __init__(self, writer: BagWriter, parameters: Mapping[str, Any], **kwargs: Any) -> None:
+        super().__init__("pcpg_recorder", **kwargs)
+        self.writer = writer
+        self.count = 0
+        self._clock_ns = 0
+        writer.write_parameters(parameters)
+        for topic in MESSAGE_TYPES:
+            if topic == PARAMETERS:
+                continue  # written above, once
+            sub = self.create_subscription(_import_type(message_type(topic)), topic,
+                                           lambda m, t=topic: self._write(t, m),
+                                           qos_profile(topic))
+            self.get_logger().debug(f"recording {sub.topic_name}")
+        self._names = {t: self.resolve_topic_name(t) for t in MESSAGE_TYPES}
+
+    def _write(self, topic: str, msg: Any) -> None:
+        if hasattr(msg, "clock"):
+            self._clock_ns = seconds_to_ns(from_time(msg.clock))
+        header = getattr(msg, "header", None)
+        if header is None and getattr(msg, "markers", None):
+            header = msg.markers[0].header
+        stamp = self._clock_ns if header is None else seconds_to_ns(from_time(header.stamp))
+        self.writer.write(self._names[topic], msg, stamp)
+        self.count += 1
+
+
+def _drain(spinner: Executor, recorder: Recorder, *, idle: float = 0.2,
+           limit: float = 5.0) -> None:
+    """Spin until the recorder got nothing new for ``idle`` s (at most ``limit`` s)."""
+    start = last_change = time.monotonic()
+    count = recorder.count
+    while time.monotonic() - last_change < idle and time.monotonic() - start < limit:
+        spinner.spin_once(timeout_sec=idle / 4)
+        if recorder.count != count:
+            count, last_change = recorder.count, time.monotonic()
+
+
+def _overrides(values: Mapping[str, Any]) -> list[Parameter]:
+    return [Parameter(k, value=v) for k, v in values.items()]
+
+
+def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: str = "pcpg",
+            config: str | Path | None = None, free_run: bool = False, speed: float = 1.0,
+            timeout: float = 2.0, record: str | Path | None = None,
+            markers: bool = True, executor: str = "single") -> RosRun:
+    """Run ``scenario`` through the three nodes in this process; return its outcome.
+
+    ``executor`` is ``"single"`` (one SingleThreadedExecutor, the default) or ``"multi"``
+    (rclpy's MultiThreadedExecutor, one thread per node and one spare); see the module
+    notes for why the default is single.
+    """
+    if executor not in EXECUTORS:
+        raise ConfigError(f"Unknown executor {executor!r}; use one of {', '.join(EXECUTORS)}.")
+    path = Path(config) if config is not None else default_config_path(scenario)
+    checked = load_scenario(scenario, path)  # refuse bad parameters before any node starts
+    sections = load_yaml_sections(path)
+    schema = {f"{section}.{k}": v for section in ("planner", "scenario")
+              for k, v in sections.get(section, {}).items()}
+    planning = {**{f"planner.{k}": v for k, v in sections.get("planner", {}).items()},
+                "use_sim_time": True, "publish_markers": markers}
+    sim_params = {**schema, "scenario_name": scenario, "seed": seed, "run": run,
+                  "lockstep": not free_run, "speed": speed, "timeout": timeout,
+                  "subscribers": 3 if record else 2}
+    parameters = {
+        "planner": to_mapping(checked.planner_config), "scenario": to_mapping(checked.config),
+        "run": {"scenario_name": scenario, "seed": seed, "run": run, "method": method,
+                "lockstep": not free_run, "speed": speed, "timeout": timeout,
+                "config": str(path)}}
+    if record is not None and Path(record).exists():
+        raise ConfigError(f"The bag folder {str(record)!r} exists already; choose a new one.")
+    with contextlib.ExitStack() as stack:  # unwinds: nodes, context, then the bag
+        writer = stack.enter_context(BagWriter(record)) if record is not None else None
+        context = Context()
+        context.init(args=[])
+        stack.callback(context.try_shutdown)
+        nodes: list[Node] = []
+        stack.callback(lambda: [node.destroy_node() for node in nodes])
+        nodes.append(PredictorNode(context=context, parameter_overrides=_overrides(planning)))
+        nodes.append(CorrectorNode(context=context, parameter_overrides=_overrides(
+            {**planning, "method": method})))
+        recorder = None
+        if writer is not None:
+            recorder = Recorder(writer, parameters, context=context)
+            nodes.append(recorder)
+        sim = SimNode(context=context, parameter_overrides=_overrides(sim_params))
+        nodes.append(sim)
+        spinner = (SingleThreadedExecutor(context=context) if executor == "single"
+                   else MultiThreadedExecutor(num_threads=len(nodes) + 1, context=context))
+        stack.callback(spinner.shutdown)
+        for node in nodes:
+            spinner.add_node(node)
+        per_tick = timeout if not free_run else checked.planner_config.dt / speed
+        limit = 30.0 + checked.steps * per_tick
+        started = time.monotonic()
+        while not sim.finished.done() and time.monotonic() - started < limit:
+            spinner.spin_until_future_complete(sim.finished, timeout_sec=1.0)
+        if not sim.finished.done():
+            raise PCPGError(f"The run did not finish within {limit:.0f} s of wall time.")
+        if recorder is not None:  # let the last tick's messages reach the bag
+            _drain(spinner, recorder)
+    summary = {**(sim.summary or {}), "method": method, "transport": "ros-in-process"}
+    return RosRun(summary=summary, trace=sim.trace, metrics=RunMetrics(**summary["metrics"]),
+                  parameters=parameters, bag=Path(record) if record is not None else None)

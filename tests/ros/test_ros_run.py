@@ -1,0 +1,146 @@
+"""``pcpg run``: the nodes composed in one process give the ROS-free study's trajectory."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import rclpy
+from geometry_msgs.msg import AccelStamped
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from pcpg_msgs_py import CMD, qos_profile
+from pcpg_planner.core.errors import ConfigError
+from pcpg_planner.nodes.corrector_node import CorrectorNode
+from pcpg_planner.nodes.predictor_node import PredictorNode
+from pcpg_sim.cli import main as cli_main
+from pcpg_sim.core.loader import load_scenario
+from pcpg_sim.core.runner import simulate
+from pcpg_sim.nodes.sim_node import SimNode
+from pcpg_sim.ros_run import run_ros
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.mark.parametrize(("method", "seed"), [("pcpg", 0), ("pg", 1)])
+def test_ros_run_equals_the_ros_free_simulation(method, seed):
+    ros = run_ros("oncoming", seed=seed, method=method)
+    scenario = load_scenario("oncoming")
+    sample = scenario.sample(np.random.default_rng([seed, 0]))
+    trace, metrics = simulate(scenario, sample, method)
+    assert ros.summary["sample"] == sample
+    assert ros.summary["unanswered_ticks"] == 0
+    np.testing.assert_allclose(ros.trace.positions[:, 0], trace.positions[:, 0], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ros.trace.velocities[:, 0], trace.velocities[:, 0], rtol=0,
+                               atol=1e-9)
+    np.testing.assert_allclose(ros.trace.positions, trace.positions, rtol=0, atol=1e-9)
+    assert ros.metrics.collision == metrics.collision
+    assert ros.metrics.min_distance == pytest.approx(metrics.min_distance, abs=1e-9)
+    # the decisions published by the nodes are the core's decisions
+    for got, want in zip(ros.trace.decisions, trace.decisions):
+        np.testing.assert_allclose(got.corrected.positions, want.corrected.positions, atol=1e-9)
+        np.testing.assert_allclose(got.prediction.accelerations, want.prediction.accelerations,
+                                   atol=1e-9)
+        assert got.diagnostics.safe == want.diagnostics.safe
+
+
+def test_free_run_steps_on_the_wall_timer():
+    ros = run_ros("oncoming", seed=0, free_run=True, speed=10.0)  # 50 ms per tick
+    assert ros.summary["mode"] == "free-run"
+    assert ros.summary["ticks"] == 30
+    assert ros.summary["wall_time_s"] >= 29 * 0.05 * 0.9
+    # a late command is not waited for: the tick holds the last one (the first tick
+    # also builds the solver problems); most ticks are answered in time
+    assert ros.summary["unanswered_ticks"] < 15
+
+
+def test_cli_run_prints_a_json_summary(capsys):
+    assert cli_main(["run", "oncoming", "--seed", "0", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["ticks"] == 30
+    assert doc["metrics"]["collision"] is False
+    assert doc["method"] == "pcpg"
+
+
+def test_cli_run_refuses_a_bad_config(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/**:\n  ros__parameters:\n    planner:\n      horizon_steps: 0\n")
+    assert cli_main(["run", "oncoming", "--config", str(bad)]) == 2
+    assert "'planner.horizon_steps' = 0 is out of range" in capsys.readouterr().err
+
+
+@pytest.fixture
+def context():
+    ctx = Context()
+    ctx.init(args=[])
+    yield ctx
+    ctx.try_shutdown()
+
+
+def test_lockstep_timeout_holds_the_last_command_and_warns(context):
+    """A command source that never answers: every tick times out, the run still ends."""
+    mute = Node("mute_corrector", context=context)
+    mute.create_publisher(AccelStamped, CMD, qos_profile(CMD))
+    sim = SimNode(context=context, parameter_overrides=[
+        Parameter("timeout", value=0.02), Parameter("subscribers", value=0),
+        Parameter("scenario.duration", value=2.0)])
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(mute)
+    executor.add_node(sim)
+    executor.spin_until_future_complete(sim.finished, timeout_sec=30)
+    assert sim.finished.done()
+    summary = sim.summary
+    assert summary["ticks"] == 4 and summary["unanswered_ticks"] == 4
+    np.testing.assert_array_equal(sim.trace.commands, 0.0)
+    for node in (mute, sim):
+        node.destroy_node()
+
+
+def test_parameters_are_declared_with_descriptors(context):
+    node = PredictorNode(context=context, parameter_overrides=[
+        Parameter("planner.dt", value=1)])  # a whole number for a float: accepted
+    assert node.config.dt == 1.0
+    desc = node.describe_parameter("planner.dt")
+    assert desc.type == Parameter.Type.DOUBLE.value
+    assert desc.read_only
+    assert (desc.floating_point_range[0].from_value, desc.floating_point_range[0].to_value) == (
+        0.01, 2.0)
+    assert "Unit: s" in desc.description
+    steps = node.describe_parameter("planner.horizon_steps")
+    assert (steps.integer_range[0].from_value, steps.integer_range[0].to_value) == (1, 20)
+    mode = node.describe_parameter("planner.assumed_speed_mode")
+    assert "fixed" in mode.additional_constraints
+    result = node.set_parameters([Parameter("planner.dt", value=0.25)])[0]
+    assert not result.successful  # read-only: the solver problems are built for it
+    node.destroy_node()
+
+
+@pytest.mark.parametrize(("overrides", "message"), [
+    ([Parameter("planner.k1", value=-1.0)], "'planner.k1' = -1.0 is out of range"),
+    ([Parameter("planner.bogus", value=1.0)], "Unknown parameter 'planner.bogus'"),
+    ([Parameter("planner.enforce_k2", value="yes")], "'planner.enforce_k2' must be a bool"),
+    ([Parameter("method", value="magic")], "'method' = 'magic' is not allowed"),
+])
+def test_bad_parameters_raise_a_config_error_naming_the_key(context, overrides, message):
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(")):
+        CorrectorNode(context=context, parameter_overrides=overrides)
+
+
+def test_rclpy_is_not_left_initialised():
+    assert not rclpy.ok()
+
+
+def test_remaps_and_namespaces_apply_to_every_contract_topic(context):
+    node = CorrectorNode(context=context, cli_args=[
+        "--ros-args", "-r", "__ns:=/car1", "-r", "ego/odom:=/vehicle/odometry",
+        "-r", "ego/cmd_accel:=/vehicle/accel_cmd"])
+    subs = {s.topic_name for s in node.subscriptions}
+    assert {"/vehicle/odometry", "/car1/agents/odom", "/car1/pcpg/prediction"} <= subs
+    pubs = {p.topic_name for p in node.publishers}
+    assert {"/car1/pcpg/corrected_prediction", "/car1/diagnostics"} <= pubs
+    assert node.resolve_topic_name("ego/cmd_accel") == "/vehicle/accel_cmd"
+    node.destroy_node()
