@@ -228,6 +228,9 @@ def build_parser() -> argparse.ArgumentParser:
     pr = sub.add_parser("params", help="print a scenario's parameter schema")
     pr.add_argument("scenario", choices=sorted(SCENARIOS))
     pr.set_defaults(func=cmd_params)
+    from .commands import register_all
+
+    register_all(sub)
     return p
 
 
