@@ -15,7 +15,7 @@ PKGS := src/pcpg_msgs_py src/pcpg_planner src/pcpg_sim
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export PYTHONWARNINGS ?= ignore::DeprecationWarning
 
-.PHONY: all venv demo test lint study clean
+.PHONY: all venv demo test lint study clean bags
 
 all: test
 
@@ -37,6 +37,10 @@ lint: $(STAMP)
 
 test: $(STAMP) lint
 	$(BIN)/python -m pytest -n 2 -q tests
+
+# Re-record the golden runs of bags/ (after a deliberate behaviour change; prints what changed)
+bags: $(STAMP)
+	$(BIN)/python -m pcpg_sim.replay --regenerate-golden
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache .hypothesis
