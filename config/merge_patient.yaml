@@ -1,0 +1,170 @@
+# A more patient variant of merge.yaml, kept to document the trade-off in docs/results.md
+# (merge section): 2 s horizon, q_lat 0.5, accel_max 1.2, d_d 6, K1 = K2 = 2.94,
+# desired speed from the traffic alone. Everything else and every reason as in merge.yaml
+# (the comments below are merge.yaml's and describe its values, not these).
+#   .venv/bin/pcpg merge-study --config config/merge_patient.yaml
+# Merging with naturalistic traffic: NGSIM US-101 on-ramp merges (paper section VI-C,
+# Table II) -- a ROS 2 parameter file read through the same typed schema as oncoming.yaml
+# (pcpg_planner.core.config, pcpg_sim.core.merge.MergeConfig).
+# Used by: pcpg merge-study (bags/ngsim/). Values differing from the oncoming defaults
+# carry the merge reason; the others keep the schema's reason.
+# Regenerate with: .venv/bin/python tools/render_merge_config.py > config/merge.yaml
+/**:
+  ros__parameters:
+    planner:
+      # Sampling time of eq. 33; the paper uses 0.5 s. Unit: s; range [0.01, 2].
+      dt: 0.5
+      # 1.5 s at dt 0.5 s: the Theorem 2 reachable-set radius grows as dt^3 C k^3 and
+      # reaches 3.4 m at the 4th step with C = 2.94, which next to a car in the next
+      # lane leaves no safe strategy at all; at 3 steps it is 1.5 m, and the 0.1 s
+      # replanning sees further anyway. Unit: -; range [1, 20].
+      horizon_steps: 4
+      # In the lane frame of merge.yaml's scenario.longitudinal_scale (kappa = 2.5):
+      # lateral acceleration within 1.4 m/s^2 (a brisk but ordinary lane change) and
+      # longitudinal within kappa * 1.4 = 3.5 m/s^2. Unit: m/s^2; range [0.1, 10].
+      accel_max: 1.2
+      # d_d of eq. 36 in the lane frame: 8 m across and 20 m along the lane (kappa =
+      # 2.5), i.e. 1.3 s at 15 m/s, where a driver starts to feel the car ahead or
+      # behind. Unit: m; range [0.1, 100].
+      comfort_distance: 6.0
+      # delta of eq. 36; keeps J_ij finite at contact, caps it at d_d^2/delta per
+      # step. Unit: m^2; range [1e-06, 100].
+      delta: 1.0
+      # Pull to the target lane (lane 5) centre: 3.7 m off costs ~14 per step, several
+      # times the pair cost of a car 10 m ahead, so the ego merges inside windows as
+      # short as 3.3 s (27_1 v340 merges 0.3 s before its end). Unit: 1/m^2; range [0,
+      # 1000].
+      q_lat: 0.5
+      # Q on longitudinal position: 0, no agent wants a fixed spot. Unit: 1/m^2; range
+      # [0, 1000].
+      q_lon: 0.0
+      # R on the speed error in the lane frame: the frame divides speeds along the
+      # lane by kappa = 2.5, so 6.25 = kappa^2 is the oncoming value 1 s^2/m^2 in real
+      # units. Unit: s^2/m^2; range [1e-06, 1000].
+      r_lon: 6.25
+      # R on lateral speed (eq. 35): small, a 1 m/s lateral drift costs 0.05 per step.
+      # Unit: s^2/m^2; range [1e-06, 1000].
+      r_lat: 0.05
+      # theta_1 of eq. 34: the ego is typical. Unit: -; range [0.001, 1000].
+      theta_ego: 1.0
+      # Not used in a merge episode (scenario.desired_speed_mode sets it every tick);
+      # 15 m/s is the typical speed of these windows. Unit: m/s; range [0, 60].
+      ego_desired_speed: 15.0
+      # theta the ego assumes for every other agent (paper: 1). Unit: -; range [0.001,
+      # 1000].
+      assumed_theta: 1.0
+      # Naturalistic traffic: each other vehicle is assumed to hold the speed it is
+      # observed at. Unit: -; range one of fixed, current.
+      assumed_speed_mode: "current"
+      # Desired speed the ego assumes for others in 'fixed' mode (paper: 5 m/s). Unit:
+      # m/s; range [0, 60].
+      assumed_desired_speed: 5.0
+      # d_safe in the lane frame: an ellipse 3 m across (lane centres are 3.7 m apart,
+      # a car is 1.8 m wide) and kappa * 3 = 7.5 m along the lane (a 4.4 m car plus 3
+      # m), before the reachable-set radii. Unit: m; range [0, 50].
+      safe_distance: 3.0
+      # K1 of Theorem 2: the paper's 99.9% highway jerk bound (1.47 m/s^3); its six-
+      # sigma 2.94 makes the reachable sets wider than the 3.7 m lane spacing within
+      # the horizon. Unit: m/s^3; range [0, 100].
+      k1: 2.94
+      # K2 = K1, as the paper suggests; enforced on the predictor. Unit: m/s^3; range
+      # [0, 100].
+      k2: 2.94
+      # Restrict each other agent's predicted action to within K2*dt of its last
+      # prediction, so eq. 20 holds by construction. Unit: -; range true/false.
+      enforce_k2: true
+      # Theorem 3 safety-conscious corrector: keep d_safe from the whole reachable set
+      # of the others (false = 'pcpg-nominal'). Unit: -; range true/false.
+      safety_margin: true
+      # Random seeds screened per predictor solve besides the warm start. Unit: -;
+      # range [0, 10000].
+      seeds: 24
+      # Best screened seeds refined by the local SQP solver. Unit: -; range [1, 64].
+      local_solves: 2
+      # Grid points per action axis of the unilateral-deviation screen run after the
+      # local solves (0 = off): any agent that gains alone lowers F, so this catches
+      # basins the seeds missed. Unit: -; range [0, 51].
+      nash_screen_points: 7
+      # SQP iteration cap per local solve. Unit: -; range [1, 1000].
+      max_iter: 40
+      # Wall-time budget of one decision; when spent, the best answer so far is
+      # returned and flagged. Unit: s; range [0.0001, 10].
+      time_budget: 0.2
+      # Time constant of the exponential filter on omega in method 'pcpg-filtered'
+      # (gain 1 - exp(-dt/tau) per tick): 1 s (two ticks) averages white observation
+      # noise over about three samples while still following a driver's real change of
+      # action, which the K1 jerk bound lets grow by at most 2.94 m/s^2 per s. Unit:
+      # s; range [0.001, 100].
+      omega_filter_tau: 1.0
+      # l0 of PCCA's relative-degree-two CBF (eq. 38: h'' + l1 h' + l0 h >= 0, h =
+      # |X12|^2 - d_safe^2). The paper takes it from Santillo and Jankovic without a
+      # number; l0 = 1, l1 = 2 put a double pole at -1/s: critically damped, and a 1 s
+      # time constant is twice dt, so the sampled constraint still acts in time. Unit:
+      # 1/s^2; range [0, 100].
+      pcca_l0: 1.0
+      # l1 of PCCA's CBF (see pcca_l0): 2 l0^(1/2), critically damped. Unit: 1/s;
+      # range [0, 100].
+      pcca_l1: 2.0
+      # PCCA's LQR nominal controller a10: weight on the lateral offset from the lane
+      # reference, the same as the game's q_lat so both methods want the same lane.
+      # Unit: 1/m^2; range [0, 1000].
+      pcca_q_pos: 0.1
+      # LQR weight on the speed error, along the lane (to the desired speed) and
+      # across it (to 0): the game's r_lon, so the nominal tracks the desired speed.
+      # Unit: s^2/m^2; range [0, 1000].
+      pcca_q_speed: 1.0
+      # LQR weight on the acceleration: equal to pcca_q_speed gives a speed-error gain
+      # of about 0.8/s at dt = 0.5 s, a driver's gentle return to speed. Unit:
+      # s^4/m^2; range [1e-06, 1000].
+      pcca_r_accel: 1.0
+      # CasADi conic plugin solving PCCA's QP: 'qrqp' (active set, exact at the
+      # solution, bundled) or 'osqp' (operator splitting, approximate). Unit: -; range
+      # one of qrqp, osqp.
+      pcca_qp_solver: "qrqp"
+    scenario:
+      # dT of the TTC rule |T_j1 - T_1j| <= dT: 3 s is about twice the 1.5 s time
+      # headway of dense freeway traffic, so the leader and follower of the gap the
+      # ego aims for are players and vehicles well ahead or behind are not. Unit: s;
+      # range [0, 60].
+      delta_t: 3.0
+      # Cap on the surrounding players: the paper's merge study used 3, highway games
+      # up to 6; 4 covers the lane-5 leader and follower plus the lane-6 leader and
+      # one more. Unit: -; range [0, 10].
+      max_players: 4
+      # Field of view for player selection: 80 m is over 5 s at the 15 m/s speeds of
+      # these windows. Unit: m; range [1, 1000].
+      max_range: 80.0
+      # Lateral offset under which parallel paths share a lane: 2/3 of the 3.7 m lane
+      # width, so a car in the next lane is not 'in the lane' but one half-way through
+      # a lane change is. Unit: m; range [0.1, 10].
+      lateral_threshold: 2.5
+      # The vehicles ahead of the ego within this distance, in lane 5 and in the
+      # ramp/auxiliary lane, set its desired speed (the traffic it follows and merges
+      # into): 50 m is about 3 s ahead at 15 m/s. Unit: m; range [1, 1000].
+      speed_window: 50.0
+      # kappa of the lane-aligned planning frame (s / kappa, d): the planner's circles
+      # of radius r become ellipses kappa*r long and r wide on the road, so d_safe = 3
+      # m keeps 7.5 m between centres along the lane (a 4.4 m car plus 3 m) but only 3
+      # m across (lane centres are 3.7 m apart). The double integrator is linear, so
+      # the scaled frame is exact; the action box accel_max then bounds lateral
+      # acceleration by accel_max and longitudinal by kappa * accel_max. Unit: -;
+      # range [1, 10].
+      longitudinal_scale: 2.5
+      # The ego's desired speed: 'traffic' = mean speed of the vehicles ahead (see
+      # speed_window), re-read each tick; 'initial' = the merger's own recorded speed
+      # at step 0 (the speed it chose to drive); 'max' = the larger of the two: a
+      # driver keeps its own pace unless the traffic it joins is faster (with
+      # 'traffic' alone the ego fell 14-16% below the humans who drove faster than
+      # lane 5, e.g. 19_1 v452). Unit: -; range one of traffic, initial, max.
+      desired_speed_mode: "traffic"
+      # A human merge is safety-critical when its minimum longitudinal distance is
+      # below this: 15 m is a 1 s headway at 15 m/s (the paper used 40 m on I-80).
+      # Unit: m; range [0, 1000].
+      critical_gap: 15.0
+      # An episode has a real merge window when the human needed at least this long
+      # from the episode start to enter lane 5: a lane change takes 1.5-4 s, so a
+      # merger already crossing at the start leaves nothing to plan. Unit: s; range
+      # [0, 60].
+      min_window: 1.5
+      # Agent id of the PCPG ego in the game. Unit: -; range [-inf, inf].
+      ego_id: "ego"

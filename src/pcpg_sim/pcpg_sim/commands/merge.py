@@ -1,0 +1,209 @@
+"""``pcpg merge-study [--episodes ...] [--json] [--out DIR]``: Table II on NGSIM US-101.
+
+Reads the episode bags of ``bags/ngsim/`` (so it runs on a fresh clone), replaces each
+human merger by the PCPG ego and replays the others as recorded
+(:func:`pcpg_sim.core.merge.run_episode`), and prints a table laid out like the paper's
+Table II; ``--out DIR`` also writes one plot per episode (human and PCPG paths over the
+recorded traffic) and ``merge.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["default_bags_dir", "load_merge_config", "markdown_table", "plot_episode",
+           "register", "run_study"]
+
+
+def default_bags_dir() -> Path:
+    """``bags/ngsim`` of the checkout (or ``$PCPG_NGSIM_BAGS``)."""
+    env = os.environ.get("PCPG_NGSIM_BAGS")
+    if env:
+        return Path(env)
+    for parent in Path(__file__).resolve().parents:
+        cand = parent / "bags" / "ngsim"
+        if cand.is_dir():
+            return cand
+    return Path("bags/ngsim")
+
+
+def load_merge_config(path: str | Path | None = None) -> tuple[Any, Any]:
+    """The planner and merge configs of ``config/merge.yaml`` (or ``path``)."""
+    from pcpg_planner.core.config import PlannerConfig
+    from pcpg_planner.core.errors import ConfigError
+    from pcpg_planner.core.params import load_section, load_yaml_sections
+
+    from ..core.loader import default_config_path
+    from ..core.merge import MergeConfig
+
+    sections = load_yaml_sections(path or default_config_path("merge"))
+    extra = set(sections) - {"planner", "scenario", ""}
+    if extra:
+        raise ConfigError(f"Unknown parameter section {sorted(extra)[0]!r} in the merge "
+                          "config; use 'planner' or 'scenario'.")
+    return (load_section(PlannerConfig, sections.get("planner"), where="planner"),
+            load_section(MergeConfig, sections.get("scenario"), where="scenario"))
+
+
+def run_study(bags: Path, episodes: list[str] | None, *, config: str | None = None,
+              method: str = "pcpg") -> list[Any]:
+    """Run the chosen episodes (all in ``bags`` when None); returns their MergeRuns."""
+    from pcpg_planner.core.nlp import ProblemCache
+
+    from ..core.merge import run_episode
+    from ..importer import read_episode
+
+    planner_cfg, merge_cfg = load_merge_config(config)
+    found = sorted(p for p in bags.iterdir() if (p / "metadata.yaml").exists())
+    if episodes:
+        by_name = {p.name: p for p in found}
+        missing = [e for e in episodes if e not in by_name]
+        if missing:
+            raise SystemExit(f"error: no episode {missing[0]!r} in {bags}; known: "
+                             f"{', '.join(sorted(by_name))}")
+        found = [by_name[e] for e in episodes]
+    cache = ProblemCache(planner_cfg.max_iter)
+    runs = []
+    for path in found:
+        runs.append(run_episode(read_episode(path), planner_cfg, merge_cfg, method=method,
+                                cache=cache))
+    return runs
+
+
+def _f(x: float | None, digits: int = 2) -> str:
+    return "-" if x is None or not np.isfinite(x) else f"{x:.{digits}f}"
+
+
+def markdown_table(runs: list[Any], merge_cfg: Any) -> str:
+    """Table II layout: min inter-vehicle distance and average speed, human vs PCPG."""
+    from ..core.merge import real_window
+
+    head = ("| episode | merge window | merged (step) human / PCPG | collision human / PCPG "
+            "| min long. distance (m) human / PCPG | min box gap (m) human / PCPG "
+            "| ave speed (m/s) human / PCPG | speed diff |")
+    lines = [head, "|" + "---|" * 8]
+    for r in runs:
+        h, p = r.human, r.pcpg
+        window = f"{r.episode.merge_step * r.episode.dt:.1f} s" + (
+            "" if real_window(r.episode, merge_cfg) else " (none)")
+        crit = " *" if h.min_distance < merge_cfg.critical_gap else ""
+        diff = 100.0 * (p.avg_speed - h.avg_speed) / h.avg_speed
+        lines.append(
+            f"| {r.episode.id}{crit} | {window} | {h.merge_step} / "
+            f"{p.merge_step if p.merged else 'no'} | {'yes' if h.collision else 'no'} / "
+            f"{'yes' if p.collision else 'no'} | {_f(h.min_distance)} / {_f(p.min_distance)} "
+            f"| {_f(h.min_box_gap)} / {_f(p.min_box_gap)} | {_f(h.avg_speed)} / "
+            f"{_f(p.avg_speed)} | {diff:+.1f}% |")
+    return "\n".join(lines)
+
+
+def _frenet(points: np.ndarray, line: np.ndarray) -> np.ndarray:
+    """(s, d) of points ``(..., 2)`` along a polyline: arc length and left offset [m]."""
+    pts = np.asarray(points, float).reshape(-1, 2)
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    seg = np.hypot(ab[:, 0], ab[:, 1])
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    rel = pts[:, None, :] - a[None]
+    t = np.clip(np.einsum("pnd,nd->pn", rel, ab) / seg**2, 0.0, 1.0)
+    near = a[None] + t[..., None] * ab[None]
+    dist = np.hypot(*(pts[:, None, :] - near).transpose(2, 0, 1))
+    k = np.nanargmin(np.where(np.isfinite(dist), dist, np.inf), axis=1)
+    idx = np.arange(len(pts))
+    u = ab[k] / seg[k, None]
+    r = pts - near[idx, k]
+    out = np.stack([arc[k] + t[idx, k] * seg[k], u[:, 0] * r[:, 1] - u[:, 1] * r[:, 0]], 1)
+    out[~np.isfinite(pts).all(axis=1)] = np.nan
+    return out.reshape(np.shape(points))
+
+
+def plot_episode(run: Any, path: str | Path) -> Path:
+    """Lane-aligned view (s along lane 5, d across, lateral scale stretched): lane bounds,
+    the recorded traffic (grey), the human merger (orange) and the PCPG ego (purple)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ep = run.episode
+    path = Path(path)
+    line = ep.target_centre
+    fig, ax = plt.subplots(figsize=(10, 4.2), dpi=90)
+    colours = {"main5": "tab:blue", "aux": "tab:orange", "ramp": "tab:red"}
+    for lane in ep.lanes:
+        for bound in (lane.left, lane.right):
+            sd = _frenet(bound, line)
+            ax.plot(sd[:, 0], sd[:, 1], color=colours.get(lane.role, "0.7"), lw=0.6,
+                    zorder=0)
+    for j in range(len(ep.other_ids)):
+        sd = _frenet(ep.positions[:, j], line)
+        ax.plot(sd[:, 0], sd[:, 1], color="0.55", lw=0.8, zorder=1)
+    human = _frenet(ep.human_positions, line)
+    pcpg = _frenet(run.positions, line)
+    ax.plot(human[:, 0], human[:, 1], color="tab:orange", lw=2.2,
+            label=f"human {ep.human_id}", zorder=3)
+    ax.plot(pcpg[:, 0], pcpg[:, 1], color="tab:purple", lw=2, ls="--", label="PCPG",
+            zorder=4)
+    for k, sd in ((ep.merge_step, human), (run.pcpg.merge_step, pcpg)):
+        if k is not None:
+            ax.plot(*sd[k], "o", color="k", ms=4, zorder=5)
+    s_all = np.concatenate([human[:, 0], pcpg[:, 0]])
+    ax.set_xlim(np.nanmin(s_all) - 30, np.nanmax(s_all) + 30)
+    ax.set_ylim(-9, 12)
+    ax.set_xlabel("s along lane 5 [m]")
+    ax.set_ylabel("d from lane-5 centre [m] (left +)")
+    ax.set_title(f"{ep.id}: merged {run.pcpg.merged} (step {run.pcpg.merge_step}; human "
+                 f"{ep.merge_step}), collision {run.pcpg.collision}, min long. distance "
+                 f"human {_f(run.human.min_distance)} / PCPG {_f(run.pcpg.min_distance)} m; "
+                 "dots: merge", fontsize=8)
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def cmd_merge_study(args: argparse.Namespace) -> int:
+    bags = Path(args.bags) if args.bags else default_bags_dir()
+    if not bags.is_dir():
+        print(f"error: no episode folder {bags}; import with pcpg import-commonroad",
+              file=sys.stderr)
+        return 2
+    episodes = [e for chunk in (args.episodes or []) for e in chunk.split(",") if e]
+    runs = run_study(bags, episodes or None, config=args.config, method=args.method)
+    _, merge_cfg = load_merge_config(args.config)
+    doc = {"episodes": [r.as_dict() for r in runs]}
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        for r in runs:
+            plot_episode(r, out / f"merge_{r.episode.id}.png")
+        (out / "merge.json").write_text(json.dumps(doc, indent=2) + "\n", "utf8")
+    if args.json:
+        print(json.dumps(doc, indent=2))
+    else:
+        print(markdown_table(runs, merge_cfg))
+        print(f"\n* human minimum longitudinal distance below {merge_cfg.critical_gap:g} m "
+              "(safety-critical)")
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = subparsers.add_parser(
+        "merge-study",
+        help="NGSIM US-101 merges: PCPG vs the human merger, laid out like Table II")
+    p.add_argument("--episodes", nargs="*", help="episode names (default: all in --bags)")
+    p.add_argument("--bags", help="episode folder (default: the checkout's bags/ngsim)")
+    p.add_argument("--config", help="parameter file (default config/merge.yaml)")
+    p.add_argument("--method", default="pcpg", choices=("pg", "pcpg", "pcpg-nominal"))
+    p.add_argument("--json", action="store_true", help="print the per-episode JSON")
+    p.add_argument("--out", help="write one PNG per episode and merge.json here")
+    p.set_defaults(func=cmd_merge_study)
