@@ -14,6 +14,8 @@ violation, and the result says ``safe=False``.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import math
 import time
 
 import numpy as np
@@ -21,7 +23,16 @@ import numpy as np
 from .game import AgentState, CostParams, FloatArray, Game, Model
 from .nlp import ProblemCache
 
-__all__ = ["SafeResponse", "corrected_actions", "observed_actions", "safe_best_response"]
+__all__ = ["FAST_PATH", "SafeResponse", "corrected_actions", "observed_actions",
+           "safe_best_response"]
+
+#: Skip polishing later grid starts that cannot plausibly beat the first polished one
+#: (False: polish every start, the exhaustive behaviour the tests compare against).
+FAST_PATH = True
+#: A later start is polished only if ``J(start) - J_best <= SKIP_FACTOR * gain_1 + SKIP_ABS
+#: * max(1, |J_best|)``, ``gain_1`` being what the first polish gained.
+SKIP_FACTOR = 4.0
+SKIP_ABS = 0.02
 
 #: weight of the squared constraint violation [1/m^2] in the minimum-loss objective
 VIOLATION_WEIGHT = 1e4
@@ -51,11 +62,16 @@ class SafeResponse:
     solve_time: float
 
 
+@functools.lru_cache(maxsize=32)
 def _ego_grid(model: Model, amax: float, points: int) -> FloatArray:
+    """The ego's action grid (cached per model, bound and size; read-only)."""
     axis = np.linspace(-amax, amax, points)
     if model is Model.PATH:
-        return axis[:, None]
-    return np.stack(np.meshgrid(axis, axis, indexing="ij"), axis=-1).reshape(-1, 2)
+        grid = axis[:, None]
+    else:
+        grid = np.stack(np.meshgrid(axis, axis, indexing="ij"), axis=-1).reshape(-1, 2)
+    grid.setflags(write=False)
+    return grid
 
 
 def safe_best_response(
@@ -88,17 +104,28 @@ def safe_best_response(
     amax = float(np.max(np.abs(np.concatenate([lo, hi]))))
     cand = np.clip(_ego_grid(ego.model, amax, grid_points), lo, hi)
 
+    # the ego's positions are affine in its action: p_k(a) = p0_k + c_k * (a @ amap)
+    consts = solo._roll
+    amap, cpos = consts.amap, consts.cpos  # (dim, 2), (T,)
+    pe0 = consts.pos0[:, 0, :]  # (T, 2)
+    theta = ego_cost.theta
+    dd2 = solo.comfort_distance**2
+    if m:
+        rel0 = pe0[None] - others_positions  # (M, T, 2)
+        need = safe_distance + radii  # (M, T)
+
     def evaluate(actions: FloatArray) -> tuple[FloatArray, FloatArray]:
-        pos, _ = solo.rollout(actions)  # (B, T, 1, 2)
-        pe = pos[:, :, 0, :]
-        cost = ego_cost.theta * solo.self_costs(actions)[:, 0]
+        cost = theta * solo._self_costs_from(actions)[:, 0]
         if m == 0:
             return cost, np.full(actions.shape[0], np.inf)
-        diff = pe[:, None, :, :] - others_positions[None]  # (B, M, T, 2)
-        d2 = np.einsum("bmtd,bmtd->bmt", diff, diff)
-        cost = cost + (solo.comfort_distance**2 / (d2 + solo.delta)).sum(axis=(1, 2))
-        gap = np.sqrt(d2) - safe_distance - radii[None]
-        margin = gap[:, :, 1:].min(axis=(1, 2)) if steps > 1 else np.full(actions.shape[0], np.inf)
+        acc = actions @ amap  # (B, 2)
+        d = rel0[None] + cpos[None, None, :, None] * acc[:, None, None, :]  # (B, M, T, 2)
+        d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
+        cost = cost + (dd2 / (d2 + solo.delta)).sum(axis=(1, 2))
+        if steps > 1:
+            margin = (np.sqrt(d2[:, :, 1:]) - need[None, :, 1:]).min(axis=(1, 2))
+        else:
+            margin = np.full(actions.shape[0], np.inf)
         return cost, margin
 
     cost, margin = evaluate(cand)
@@ -125,13 +152,24 @@ def safe_best_response(
             if np.max(np.abs(cand[k] - starts[0])) > 2 * amax / (grid_points - 1) * 2:
                 starts.append(cand[k])
         if m > 0:
+            gain = None
             for x0 in starts:
+                if FAST_PATH and gain is not None:
+                    # a later start is polished only if it could plausibly end below the
+                    # best: its grid cost would have to fall by more than SKIP_FACTOR
+                    # times what the first polish gained (the grid spacing is fine, so a
+                    # polish moves little; measured by the collision test and the bench)
+                    f0, _ = evaluate(x0[None])
+                    if f0[0] - best_f > SKIP_FACTOR * gain + SKIP_ABS * max(1.0, abs(best_f)):
+                        continue
                 x, _, ok, it, fb = prob.solve(x0, p, lo, hi, lbg=lbg, ubg=ubg)
                 iters += it
                 fallback = fallback or fb
                 x = np.clip(x, lo, hi)
                 f, mg = evaluate(x[None])
                 ok_x = (mg[0] >= -1e-7) if use_constraints else True
+                if gain is None:
+                    gain = max(0.0, best_f - float(f[0])) if ok and ok_x else math.inf
                 if ok and ok_x and f[0] < best_f:
                     best_x, best_f = x, float(f[0])
         f, mg = evaluate(best_x[None])

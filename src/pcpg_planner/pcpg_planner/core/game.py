@@ -27,7 +27,10 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
+import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -62,10 +65,10 @@ class Model(str, enum.Enum):
         return 2 if self is Model.PLANAR else 1
 
 
-def _vec2(value: Sequence[float] | FloatArray, what: str) -> FloatArray:
+def _vec2(value: Sequence[float] | FloatArray, what: str, owner: str) -> FloatArray:
     arr = np.asarray(value, dtype=float).reshape(-1)
     if arr.shape != (2,):
-        raise PCPGError(f"{what} must have 2 components, got {arr.shape[0]}.")
+        raise PCPGError(f"{what} of {owner!r} must have 2 components, got {arr.shape[0]}.")
     return arr
 
 
@@ -88,16 +91,18 @@ class AgentState:
     width: float = 1.8
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "position", _vec2(self.position, f"position of {self.id!r}"))
-        object.__setattr__(self, "velocity", _vec2(self.velocity, f"velocity of {self.id!r}"))
-        h = _vec2(self.heading, f"heading of {self.id!r}")
-        norm = float(np.hypot(*h))
-        if not np.isfinite(norm) or norm < 1e-9:
+        pos = _vec2(self.position, "position", self.id)
+        vel = _vec2(self.velocity, "velocity", self.id)
+        object.__setattr__(self, "position", pos)
+        object.__setattr__(self, "velocity", vel)
+        h = _vec2(self.heading, "heading", self.id)
+        norm = math.hypot(float(h[0]), float(h[1]))
+        if not math.isfinite(norm) or norm < 1e-9:
             raise PCPGError(f"heading of {self.id!r} must be a non-zero vector, got {h}.")
         object.__setattr__(self, "heading", h / norm)
-        lp = self.position if self.lane_point is None else self.lane_point
-        object.__setattr__(self, "lane_point", _vec2(lp, f"lane_point of {self.id!r}"))
-        if not (np.all(np.isfinite(self.position)) and np.all(np.isfinite(self.velocity))):
+        lp = pos if self.lane_point is None else self.lane_point
+        object.__setattr__(self, "lane_point", _vec2(lp, "lane_point", self.id))
+        if not math.isfinite(float(pos[0]) + float(pos[1]) + float(vel[0]) + float(vel[1])):
             raise PCPGError(f"state of {self.id!r} is not finite: p={self.position}, "
                             f"v={self.velocity}.")
 
@@ -177,15 +182,15 @@ class Game:
     def n_agents(self) -> int:
         return len(self.agents)
 
-    @property
+    @functools.cached_property
     def models(self) -> tuple[Model, ...]:
         return tuple(a.model for a in self.agents)
 
-    @property
+    @functools.cached_property
     def dims(self) -> tuple[int, ...]:
         return tuple(a.model.dim for a in self.agents)
 
-    @property
+    @functools.cached_property
     def n_actions(self) -> int:
         return sum(self.dims)
 
@@ -197,30 +202,39 @@ class Game:
             start += d
         return out
 
-    @property
+    @functools.cached_property
     def params(self) -> FloatArray:
-        """``(N, N_PARAM)`` numeric parameters in :data:`PARAM_COLUMNS` order."""
+        """``(N, N_PARAM)`` numeric parameters in :data:`PARAM_COLUMNS` order (read-only,
+        computed once per game)."""
         rows = []
         for a, c in zip(self.agents, self.costs):
             rows.append([*a.position, *a.velocity, *a.heading, *a.lane_point,
                          c.desired_speed, c.theta, c.q_lon, c.q_lat, c.r_lon, c.r_lat])
-        return np.asarray(rows, dtype=float)
+        out = np.asarray(rows, dtype=float)
+        out.setflags(write=False)
+        return out
 
     def action_map(self) -> FloatArray:
         """``(n_actions, N, 2)`` linear map from a joint action to world accelerations."""
-        m = np.zeros((self.n_actions, self.n_agents, 2))
-        for i, (a, sl) in enumerate(zip(self.agents, self.slices())):
-            if a.model is Model.PLANAR:
-                m[sl.start, i, 0] = 1.0
-                m[sl.start + 1, i, 1] = 1.0
-            else:
-                m[sl.start, i, :] = a.heading
-        return m
+        return self._roll.amap.reshape(self.n_actions, self.n_agents, 2).copy()
+
+    @functools.cached_property
+    def _roll(self) -> _Roll:
+        """Per-game constants of the closed-form rollout (computed once, on first use)."""
+        return _roll_of(self)
+
+    @functools.cached_property
+    def _selfq(self) -> _SelfQuad:
+        return _self_quad_of(self)
+
+    @functools.cached_property
+    def _pairc(self) -> _PairConsts:
+        return _pair_consts_of(self)
 
     def world_accel(self, actions: FloatArray) -> FloatArray:
         """World accelerations ``(B, N, 2)`` of joint actions ``(B, n_actions)``."""
         x = np.atleast_2d(np.asarray(actions, dtype=float))
-        return np.einsum("bn,nid->bid", x, self.action_map())
+        return (x @ self._roll.amap).reshape(x.shape[0], self.n_agents, 2)
 
     def clip(self, actions: FloatArray) -> FloatArray:
         return np.clip(actions, self.lower, self.upper)
@@ -228,53 +242,170 @@ class Game:
     # -- evaluation ----------------------------------------------------------------------
     def rollout(self, actions: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Predicted positions and velocities ``(B, T, N, 2)`` at steps k = 1..T."""
-        acc = self.world_accel(actions)  # (B, N, 2)
-        par = self.params
-        p0, v0 = par[:, 0:2], par[:, 2:4]
-        k = np.arange(1, self.horizon_steps + 1, dtype=float)[:, None, None]  # (T,1,1)
-        dt = self.dt
-        pos = (p0 + k * dt * v0)[None] + (dt * dt * k * (k - 1) / 2)[None] * acc[:, None]
-        vel = v0[None, None] + (k * dt)[None] * acc[:, None]
+        c = self._roll
+        acc = self.world_accel(actions)[:, None]  # (B, 1, N, 2)
+        pos = c.pos0[None] + c.cpos[None, :, None, None] * acc
+        vel = c.vel0[None] + c.cvel[None, :, None, None] * acc
         return pos, vel
+
+    def _self_costs_from(self, x: FloatArray) -> FloatArray:
+        """``J_self`` ``(B, N)``: each agent's is an exact quadratic in the projections
+        ``s = a.u`` and ``l = a.n`` of its world acceleration (``quad`` holds, per agent,
+        ``A_s, B_s, A_l, B_l, C``: ``J = A_s s^2 + B_s s + A_l l^2 + B_l l + C``)."""
+        c = self._selfq
+        proj = x @ c.proj  # (B, 2N): a.u of every agent, then a.n
+        n = self.n_agents
+        s, lat = proj[:, :n], proj[:, n:]
+        q = c.quad
+        return (q[0] * s + q[1]) * s + (q[2] * lat + q[3]) * lat + q[4]
+
+    def _pair_terms(self, x: FloatArray) -> FloatArray:
+        """``J_ij`` of each unordered pair ``i < j``, ``(B, P)``."""
+        c = self._pairc
+        if not c.pi.size:
+            return np.zeros((x.shape[0], 0))
+        acc = x @ self._roll.amap  # (B, 2N)
+        rel_a = (acc @ c.pair_diff).reshape(x.shape[0], 1, -1, 2)  # (B, 1, P, 2)
+        d = c.rel0[None] + self._roll.cpos[None, :, None, None] * rel_a  # (B, T, P, 2)
+        d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
+        return (self.comfort_distance**2 / (d2 + self.delta)).sum(axis=1)
 
     def self_costs(self, actions: FloatArray) -> FloatArray:
         """``J_self`` of eq. 35 for every agent, ``(B, N)`` (without theta)."""
-        pos, vel = self.rollout(actions)
-        par = self.params
-        u = par[:, 4:6]
-        n = np.stack([-u[:, 1], u[:, 0]], axis=1)
-        dp = pos - par[:, 6:8]
-        lon = np.einsum("btnd,nd->btn", dp, u)
-        lat = np.einsum("btnd,nd->btn", dp, n)
-        vlon = np.einsum("btnd,nd->btn", vel, u) - par[:, 8]
-        vlat = np.einsum("btnd,nd->btn", vel, n)
-        q_lon, q_lat, r_lon, r_lat = par[:, 10], par[:, 11], par[:, 12], par[:, 13]
-        per = q_lon * lon**2 + q_lat * lat**2 + r_lon * vlon**2 + r_lat * vlat**2
-        return per.sum(axis=1)
+        return self._self_costs_from(np.atleast_2d(np.asarray(actions, dtype=float)))
 
     def pair_costs(self, actions: FloatArray) -> FloatArray:
         """``J_ij`` of eq. 36 for every pair, ``(B, N, N)``, zero on the diagonal."""
-        pos, _ = self.rollout(actions)
-        diff = pos[:, :, :, None, :] - pos[:, :, None, :, :]
-        d2 = np.einsum("btijd,btijd->btij", diff, diff)
-        cost = (self.comfort_distance**2 / (d2 + self.delta)).sum(axis=1)
-        idx = np.arange(self.n_agents)
-        cost[:, idx, idx] = 0.0
+        x = np.atleast_2d(np.asarray(actions, dtype=float))
+        c = self._pairc
+        cost = np.zeros((x.shape[0], self.n_agents, self.n_agents))
+        if c.pi.size:
+            terms = self._pair_terms(x)
+            cost[:, c.pi, c.pj] = terms
+            cost[:, c.pj, c.pi] = terms
         return cost
 
     def agent_costs(self, actions: FloatArray) -> FloatArray:
         """Each agent's own cost ``J_i`` of eq. 34, ``(B, N)``."""
+        x = np.atleast_2d(np.asarray(actions, dtype=float))
         theta = self.params[:, 9]
-        return theta * self.self_costs(actions) + self.pair_costs(actions).sum(axis=2)
+        return theta * self._self_costs_from(x) + self.pair_costs(x).sum(axis=2)
 
     def potential(self, actions: FloatArray) -> FloatArray:
         """The potential ``F`` of eq. 10 for a batch of joint actions, ``(B,)``."""
+        x = np.atleast_2d(np.asarray(actions, dtype=float))
         theta = self.params[:, 9]
-        pair = self.pair_costs(actions)
-        return (theta * self.self_costs(actions)).sum(axis=1) + 0.5 * pair.sum(axis=(1, 2))
+        return self._self_costs_from(x) @ theta + self._pair_terms(x).sum(axis=1)
 
     def distances(self, actions: FloatArray) -> FloatArray:
         """Predicted pairwise centre distances ``(B, T, N, N)``."""
         pos, _ = self.rollout(actions)
         diff = pos[:, :, :, None, :] - pos[:, :, None, :, :]
-        return np.sqrt(np.einsum("btijd,btijd->btij", diff, diff))
+        return np.sqrt((diff * diff).sum(axis=-1))
+
+
+class _Roll(NamedTuple):
+    """Closed-form rollout constants: with ``c_k = dt^2 k (k - 1) / 2`` and ``e_k = k dt``,
+    ``p_k = p_0 + k dt v_0 + c_k a`` and ``v_k = v_0 + e_k a`` (k = 1..T)."""
+
+    amap: FloatArray  #: (n_actions, 2N) joint action -> flat world accelerations
+    cpos: FloatArray  #: (T,) c_k
+    cvel: FloatArray  #: (T,) e_k
+    pos0: FloatArray  #: (T, N, 2) positions with zero action
+    vel0: FloatArray  #: (T, N, 2) velocities with zero action
+
+
+class _SelfQuad(NamedTuple):
+    """``J_self`` of every agent as an exact quadratic in ``s = a.u`` and ``l = a.n``."""
+
+    proj: FloatArray  #: (n_actions, 2N) action -> (a.u of every agent, a.n of every agent)
+    quad: FloatArray  #: (5, N) A_s, B_s, A_l, B_l, C (see Game._self_costs_from)
+
+
+class _PairConsts(NamedTuple):
+    pi: NDArray[np.intp]  #: (P,) first agent of each pair i < j
+    pj: NDArray[np.intp]  #: (P,) second agent
+    pair_diff: FloatArray  #: (2N, 2P) flat accelerations -> a_i - a_j of every pair
+    rel0: FloatArray  #: (T, P, 2) zero-action p_i - p_j
+
+
+def _roll_of(game: Game) -> _Roll:
+    n, na = game.n_agents, game.n_actions
+    par = game.params
+    amap = np.zeros((na, n, 2))
+    start = 0
+    for i, a in enumerate(game.agents):
+        if a.model is Model.PLANAR:
+            amap[start, i, 0] = 1.0
+            amap[start + 1, i, 1] = 1.0
+            start += 2
+        else:
+            amap[start, i, :] = a.heading
+            start += 1
+    k, cpos, cvel = _steps(game.horizon_steps, game.dt)
+    v0 = par[:, 2:4]
+    pos0 = par[None, :, 0:2] + (k * game.dt)[:, None, None] * v0[None]
+    vel0 = np.repeat(v0[None], k.size, axis=0)
+    return _Roll(amap.reshape(na, 2 * n), cpos, cvel, pos0, vel0)
+
+
+def _self_quad_of(game: Game) -> _SelfQuad:
+    r = game._roll
+    par = game.params
+    n = game.n_agents
+    amap = r.amap.reshape(-1, n, 2)
+    u = par[:, 4:6]
+    nrm = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    proj = np.concatenate([(amap * u[None]).sum(axis=2), (amap * nrm[None]).sum(axis=2)],
+                          axis=1)
+    dp0 = r.pos0 - par[None, :, 6:8]
+    lon0 = dp0[..., 0] * u[:, 0] + dp0[..., 1] * u[:, 1]  # (T, N) zero-action terms
+    lat0 = dp0[..., 0] * nrm[:, 0] + dp0[..., 1] * nrm[:, 1]
+    v0 = par[:, 2:4]
+    vlon0 = (v0 * u).sum(axis=1) - par[:, 8]  # (N,): constant over the horizon
+    vlat0 = (v0 * nrm).sum(axis=1)
+    q_lon, q_lat, r_lon, r_lat = par[:, 10], par[:, 11], par[:, 12], par[:, 13]
+    cpos, cvel = r.cpos, r.cvel
+    s_cp2, s_cv2, s_cv = float(cpos @ cpos), float(cvel @ cvel), float(cvel.sum())
+    steps = cpos.size
+    # sum_k w (z0_k + c_k s)^2 = s^2 w sum c_k^2 + s 2 w sum c_k z0_k + w sum z0_k^2
+    quad = np.stack([
+        q_lon * s_cp2 + r_lon * s_cv2,
+        2.0 * (q_lon * (cpos @ lon0) + r_lon * s_cv * vlon0),
+        q_lat * s_cp2 + r_lat * s_cv2,
+        2.0 * (q_lat * (cpos @ lat0) + r_lat * s_cv * vlat0),
+        q_lon * (lon0 * lon0).sum(axis=0) + q_lat * (lat0 * lat0).sum(axis=0)
+        + steps * (r_lon * vlon0 * vlon0 + r_lat * vlat0 * vlat0),
+    ])
+    return _SelfQuad(proj, quad)
+
+
+def _pair_consts_of(game: Game) -> _PairConsts:
+    pi, pj, pair_diff = _pairs(game.n_agents)
+    pos0 = game._roll.pos0
+    return _PairConsts(pi, pj, pair_diff, pos0[:, pi] - pos0[:, pj])
+
+
+@functools.lru_cache(maxsize=64)
+def _steps(steps: int, dt: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    k = np.arange(1, steps + 1, dtype=float)
+    out = (k, dt * dt * k * (k - 1) / 2, k * dt)
+    for arr in out:
+        arr.setflags(write=False)
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _pairs(n: int) -> tuple[NDArray[np.intp], NDArray[np.intp], FloatArray]:
+    """Pairs ``i < j`` of ``n`` agents and the ``(2N, 2P)`` map from flat world
+    accelerations to the pairs' relative accelerations (structural, cached per ``n``)."""
+    pi, pj = np.triu_indices(n, 1)
+    diff = np.zeros((n, 2, pi.size, 2))
+    q = np.arange(pi.size)
+    for d in range(2):
+        diff[pi, d, q, d] = 1.0
+        diff[pj, d, q, d] = -1.0
+    diff = diff.reshape(2 * n, 2 * pi.size)
+    for arr in (pi, pj, diff):
+        arr.setflags(write=False)
+    return pi, pj, diff

@@ -17,6 +17,7 @@ checks both give the same numbers.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import threading
 from collections.abc import Sequence
 from typing import Any
@@ -27,12 +28,16 @@ import numpy as np
 from .game import N_PARAM, Model
 
 __all__ = [
+    "SQP_MAX_VARS",
     "LocalProblem",
     "ProblemCache",
     "best_response_problem",
     "potential_problem",
     "safe_response_problem",
 ]
+
+#: Largest problem (decision variables) solved by SQP first; larger ones go to IPOPT.
+SQP_MAX_VARS = 12
 
 _SQP_OPTS: dict[str, Any] = {
     "qpsol": "qrqp",
@@ -65,6 +70,10 @@ class LocalProblem:
     ipopt: ca.Function
     objective: ca.Function  # (x, p) -> f
     max_iter: int
+    #: the SQP solver behind one packed input ``[x0; p; lbx; ubx; lbg; ubg]`` and one
+    #: packed output ``[x; f]``: converting a NumPy array to a CasADi DM costs tens of
+    #: microseconds, so one conversion per call instead of six is most of a fast solve
+    packed: ca.Function | None = None
 
     def solve(
         self,
@@ -77,28 +86,46 @@ class LocalProblem:
         ubg: np.ndarray | None = None,
         fallback: bool = True,
     ) -> tuple[np.ndarray, float, bool, int, bool]:
-        """Local solve; returns ``(x, f, success, iterations, used_fallback)``."""
-        args: dict[str, Any] = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx}
-        if self.n_g:
-            args["lbg"] = lbg
-            args["ubg"] = ubg
-        sol = self.sqp(**args)
-        stats = self.sqp.stats()
+        """Local solve; returns ``(x, f, success, iterations, used_fallback)``.
+
+        Above :data:`SQP_MAX_VARS` decision variables IPOPT is the solver (not a fallback):
+        there, SQP with qrqp on the indefinite exact Hessian often fails after many
+        iterations and IPOPT is faster outright (``pcpg bench``, docs/performance.md)."""
+        if self.n_x > SQP_MAX_VARS:
+            return self._ipopt(x0, p, lbx, ubx, lbg, ubg, 0, used_fallback=False)
+        if self.packed is not None:
+            parts = [x0, p, lbx, ubx] + ([lbg, ubg] if self.n_g else [])
+            z = np.concatenate([np.asarray(v, float).reshape(-1) for v in parts])
+            out = np.array(self.packed.call([ca.DM(z)])[0].nonzeros())
+            stats = self.packed.stats()
+            x, f = out[:self.n_x], float(out[self.n_x])
+        else:
+            sol = self.sqp(x0=x0, p=p, lbx=lbx, ubx=ubx,
+                           **({"lbg": lbg, "ubg": ubg} if self.n_g else {}))
+            stats = self.sqp.stats()
+            x, f = np.asarray(sol["x"]).reshape(-1), float(sol["f"])
         ok = bool(stats.get("success", False))
         iters = int(stats.get("iter_count", 0))
-        x = np.asarray(sol["x"]).reshape(-1)
-        f = float(sol["f"])
         if ok and np.all(np.isfinite(x)) and np.isfinite(f):
             return x, f, True, iters, False
         if not fallback:
             return x, f, False, iters, False
+        return self._ipopt(x0, p, lbx, ubx, lbg, ubg, iters, used_fallback=True)
+
+    def _ipopt(self, x0: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
+               lbg: np.ndarray | None, ubg: np.ndarray | None, iters: int, *,
+               used_fallback: bool) -> tuple[np.ndarray, float, bool, int, bool]:
+        args: dict[str, Any] = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx}
+        if self.n_g:
+            args["lbg"] = lbg
+            args["ubg"] = ubg
         sol = self.ipopt(**args)
         stats = self.ipopt.stats()
         ok = bool(stats.get("success", False))
         x2 = np.asarray(sol["x"]).reshape(-1)
         f2 = float(sol["f"])
         iters += int(stats.get("iter_count", 0))
-        return x2, f2, ok, iters, True
+        return x2, f2, ok, iters, used_fallback
 
 
 def _world_accel(model: Model, xs: ca.SX, u: ca.SX) -> ca.SX:
@@ -185,12 +212,27 @@ def _build(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX | None, max_iter: int) -> Loca
     nlp: dict[str, Any] = {"x": x, "p": p, "f": f}
     if g is not None:
         nlp["g"] = g
-    sqp = ca.nlpsol("sqp", "sqpmethod", nlp, {**_SQP_OPTS, "max_iter": max_iter})
+    opts = {**_SQP_OPTS, "max_iter": max_iter}
+    if int(x.numel()) == 1:
+        # CasADi 3.8.2's qrqp corrupts the heap on some 1-D QPs with a negative Hessian
+        # (reproduced: a path agent's best response from a start on its lower bound
+        # aborts with "free(): invalid next size"); a convexified Hessian avoids them
+        opts["convexify_strategy"] = "regularize"
+    sqp = ca.nlpsol("sqp", "sqpmethod", nlp, opts)
     ipopt = ca.nlpsol("ipopt", "ipopt", nlp, _IPOPT_OPTS)
     obj = ca.Function("f", [x, p], [f])
-    return LocalProblem(n_x=int(x.numel()), n_p=int(p.numel()),
-                        n_g=0 if g is None else int(g.numel()),
-                        sqp=sqp, ipopt=ipopt, objective=obj, max_iter=max_iter)
+    n_x, n_p = int(x.numel()), int(p.numel())
+    n_g = 0 if g is None else int(g.numel())
+    z = ca.MX.sym("z", 3 * n_x + n_p + 2 * n_g)
+    cut = np.cumsum([0, n_x, n_p, n_x, n_x, n_g, n_g])
+    piece = [z[int(a):int(b)] for a, b in itertools.pairwise(cut)]
+    call: dict[str, Any] = {"x0": piece[0], "p": piece[1], "lbx": piece[2], "ubx": piece[3]}
+    if n_g:
+        call["lbg"], call["ubg"] = piece[4], piece[5]
+    res = sqp(**call)
+    packed = ca.Function("sqp_packed", [z], [ca.vertcat(res["x"], res["f"])])
+    return LocalProblem(n_x=n_x, n_p=n_p, n_g=n_g, sqp=sqp, ipopt=ipopt, objective=obj,
+                        max_iter=max_iter, packed=packed)
 
 
 def potential_problem(models: Sequence[Model], steps: int, max_iter: int) -> LocalProblem:

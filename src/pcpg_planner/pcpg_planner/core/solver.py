@@ -26,6 +26,7 @@ from .game import FloatArray, Game, Model
 from .nlp import ProblemCache
 
 __all__ = [
+    "FAST_PATH",
     "BestResponseResult",
     "PotentialSolver",
     "SolveResult",
@@ -33,6 +34,16 @@ __all__ = [
     "best_response_dynamics",
     "reference_minimum",
 ]
+
+
+#: Skip local solves whose screened start cannot plausibly beat the best local minimum
+#: found so far (see :meth:`PotentialSolver.solve`). False restores the exhaustive
+#: behaviour (every chosen start refined); tests compare the two.
+FAST_PATH = True
+#: A start is refined only if ``F(start) - F_best <= SKIP_FACTOR * gain_1 + SKIP_ABS *
+#: max(1, |F_best|)``, where ``gain_1`` is how much the first local solve lowered F.
+SKIP_FACTOR = 4.0
+SKIP_ABS = 0.05
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,7 +82,13 @@ def _structured_seeds(game: Game, amax: float) -> list[FloatArray]:
     seeds.append(brake)
     planar = [i for i, a in enumerate(game.agents) if a.model is Model.PLANAR]
     slices = game.slices()
-    for i, j in itertools.combinations(planar, 2):
+    pairs = list(itertools.combinations(planar, 2))
+    cap = 2 * game.n_agents
+    if len(pairs) > cap:  # large games: the 2N closest pairs (the others barely interact)
+        gap = [float(np.hypot(*(game.agents[j].position - game.agents[i].position)))
+               for i, j in pairs]
+        pairs = [pairs[k] for k in np.argsort(gap, kind="stable")[:cap]]
+    for i, j in pairs:
         ai, aj = game.agents[i], game.agents[j]
         rel = aj.position - ai.position
         dist = float(np.hypot(*rel))
@@ -106,8 +123,6 @@ class PotentialSolver:
     def solve(self, game: Game, warm_start: FloatArray | None = None,
               deadline: float | None = None) -> SolveResult:
         t0 = time.perf_counter()
-        if deadline is None:
-            deadline = t0 + self.config.time_budget
         cand = self.candidates(game, warm_start)
         values = game.potential(cand)
         order = np.argsort(values, kind="stable")
@@ -122,6 +137,8 @@ class PotentialSolver:
         best_x = cand[order[0]].copy()
         best_f = float(values[order[0]])
         prob = self.cache.get(("potential", game.models, game.horizon_steps))
+        if deadline is None:  # the default budget starts once the problem is built
+            deadline = time.perf_counter() + self.config.time_budget
         p = np.concatenate([game.params.reshape(-1), _glob(game)])
         iters = solves = 0
         success = False
@@ -129,29 +146,42 @@ class PotentialSolver:
         exceeded = False
         queue = list(chosen)
         rounds = 0
-        while queue:
+        fast = FAST_PATH
+        first_gain = None
+        optional = {id(c) for c in chosen[1:]}  # seeds that may be skipped; Nash-screen
+        while queue or (rounds < 2 and solves and not exceeded):  # improvements never are
+            if not queue:
+                # Nash screen: in a potential game an agent that gains by deviating alone
+                # lowers F by the same amount, so a unilateral grid search per agent finds
+                # a better basin the seeds missed; refine from it.
+                rounds += 1
+                better = self._unilateral_improvement(game, best_x, best_f)
+                if better is None:
+                    break
+                queue.append(better)
             x0 = queue.pop(0)
             if time.perf_counter() >= deadline:
                 exceeded = True
                 break
+            if fast and first_gain is not None and success and id(x0) in optional:
+                # skip a start that cannot plausibly end below the best local minimum: its
+                # screened F would have to fall by more than SKIP_FACTOR times what the
+                # first local solve gained (measured by the hit rate of `pcpg bench`)
+                f0 = float(game.potential(x0)[0])
+                if f0 - best_f > SKIP_FACTOR * first_gain + SKIP_ABS * max(1.0, abs(best_f)):
+                    continue
             x, f, ok, it, fb = prob.solve(x0, p, game.lower, game.upper)
             solves += 1
             iters += it
             fallback = fallback or fb
             x = game.clip(x)
             f = float(game.potential(x)[0])
+            if first_gain is None:
+                first_gain = max(0.0, float(values[order[0]]) - f)
             if ok and f <= best_f + 1e-12:
                 best_x, best_f, success = x, f, True
             elif ok and not success:
                 success = f <= best_f + 1e-9
-            if not queue and rounds < 2:
-                # Nash screen: in a potential game an agent that gains by deviating alone
-                # lowers F by the same amount, so a unilateral grid search per agent finds
-                # a better basin the seeds missed; refine from it.
-                rounds += 1
-                better = self._unilateral_improvement(game, best_x, best_f)
-                if better is not None:
-                    queue.append(better)
         return SolveResult(actions=best_x, value=best_f, success=success, iterations=iters,
                            local_solves=solves, fallback_used=fallback,
                            budget_exceeded=exceeded, solve_time=time.perf_counter() - t0)

@@ -1,0 +1,510 @@
+"""``pcpg bench``: time per decision, global-optimum hit rate, best-response dynamics and
+memory on seeded synthetic scenes; with ``ros``, the ROS graph's per-tick overhead.
+
+A benchmark, not a test: it measures and reports, it asserts nothing about time.
+
+Scenes (seeded, one generator per size and model):
+
+* ``planar`` (oncoming/merge models): the ego drives +y at 5 m/s from the origin; the
+  others are oncoming vehicles in the ego's lane or the next (lateral offset
+  U[-2, 2] m or +-3.5 m, 25-70 m ahead, 3-7 m/s) and same-direction vehicles in the
+  adjacent lanes (+-3.5 m, 10-40 m ahead or behind, 4-6 m/s);
+* ``path`` (intersection model): the ego comes from the south (+y); the others come from
+  all four approaches, 12-45 m from the centre, 4-12 m/s, offset 1.75 m to their right.
+
+Each episode runs ``episode_ticks`` closed-loop ticks: the ego is a ``pcpg`` planner, the
+others drift with a random jerk-limited acceleration (so the corrector's omega is not zero).
+The first ``warmup`` decisions of a size are not timed (problem construction). For every
+timed decision the predictor's game is kept, so the global-optimum reference
+(:func:`~pcpg_planner.core.solver.reference_minimum`, exhaustive grid + polish) and
+best-response dynamics (Algorithm 1) are computed on exactly the games the planner solved.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import gc
+import math
+import os
+import platform
+import time
+import tracemalloc
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.core.game import FloatArray, Game, Model
+from pcpg_planner.core.nlp import ProblemCache
+from pcpg_planner.core.planner import Observation, PCPGPlanner
+from pcpg_planner.core.solver import (
+    PotentialSolver,
+    SolveResult,
+    best_response_dynamics,
+    reference_minimum,
+)
+
+__all__ = [
+    "HIT_TOLERANCE",
+    "RecordingSolver",
+    "bench_config",
+    "hit_rate",
+    "is_hit",
+    "machine",
+    "memory_run",
+    "profile",
+    "reference_affordable",
+    "run_bench",
+    "run_ros_bench",
+    "run_size",
+    "scene",
+    "summary_stats",
+]
+
+#: A decision hits the global optimum when ``F_fast <= F_ref + HIT_TOLERANCE * |F_ref|``
+#: (the fast solver may beat the reference, whose grid is coarse).
+HIT_TOLERANCE = 1e-6
+#: Largest sizes whose exhaustive-grid reference is computed.
+REFERENCE_MAX = {Model.PLANAR: 3, Model.PATH: 5}
+
+
+def summary_stats(values: Sequence[float]) -> dict[str, float]:
+    """Median, p90, p99 and max of ``values`` [s] (NaN for an empty list)."""
+    if not values:
+        return {"median_s": math.nan, "p90_s": math.nan, "p99_s": math.nan, "max_s": math.nan}
+    arr = np.asarray(values, float)
+    return {"median_s": float(np.median(arr)), "p90_s": float(np.percentile(arr, 90)),
+            "p99_s": float(np.percentile(arr, 99)), "max_s": float(arr.max())}
+
+
+def is_hit(fast: float, ref: float) -> bool:
+    """Whether a fast potential value ``fast`` is the global minimum ``ref`` (relative)."""
+    return bool(fast <= ref + HIT_TOLERANCE * abs(ref))
+
+
+def hit_rate(pairs: Sequence[tuple[float, float]]) -> float:
+    """Fraction of ``(fast, ref)`` pairs that are hits (NaN for none)."""
+    if not pairs:
+        return math.nan
+    return sum(is_hit(f, r) for f, r in pairs) / len(pairs)
+
+
+def reference_affordable(model: Model, n: int) -> bool:
+    return n <= REFERENCE_MAX[model]
+
+
+def machine() -> dict[str, Any]:
+    """What the figures were measured on."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        load = math.nan
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
+            "platform": platform.platform(), "load_1min": load}
+
+
+def rss_bytes() -> int:
+    """Resident set size of this process [bytes] (0 where /proc is missing)."""
+    try:
+        with open("/proc/self/statm") as fh:
+            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError):
+        return 0
+
+
+class RecordingSolver(PotentialSolver):
+    """A :class:`PotentialSolver` that keeps the last game it solved (for the reference)."""
+
+    last_game: Game | None = None
+
+    def solve(self, game: Game, warm_start: FloatArray | None = None,
+              deadline: float | None = None) -> SolveResult:
+        self.last_game = game
+        return super().solve(game, warm_start, deadline)
+
+
+@dataclasses.dataclass
+class _Agent:
+    id: str
+    position: FloatArray
+    velocity: FloatArray
+    heading: FloatArray
+    accel: FloatArray
+
+    def observation(self) -> Observation:
+        return Observation(self.id, self.position.copy(), self.velocity.copy(),
+                           heading=self.heading.copy())
+
+
+def scene(rng: np.random.Generator, n: int, model: Model) -> list[_Agent]:
+    """One seeded scene of ``n`` agents (the ego first); see the module notes."""
+    agents = [_Agent("ego", np.zeros(2), np.array([0.0, 5.0]), np.array([0.0, 1.0]),
+                     np.zeros(2))]
+    for j in range(1, n):
+        if model is Model.PLANAR:
+            if j % 2 == 1 or n == 2:  # oncoming
+                lane = rng.uniform(-2.0, 2.0) if rng.random() < 0.7 else rng.choice([-3.5, 3.5])
+                pos = np.array([lane, rng.uniform(25.0, 70.0)])
+                vel = np.array([0.0, -rng.uniform(3.0, 7.0)])
+                head = np.array([0.0, -1.0])
+            else:  # same direction, adjacent lane (merge-like)
+                pos = np.array([rng.choice([-3.5, 3.5]), rng.uniform(-40.0, 40.0)])
+                if abs(pos[1]) < 10.0:
+                    pos[1] = 10.0 * np.sign(pos[1] or 1.0)
+                vel = np.array([0.0, rng.uniform(4.0, 6.0)])
+                head = np.array([0.0, 1.0])
+        else:
+            dirs = (np.array([0.0, -1.0]), np.array([1.0, 0.0]), np.array([-1.0, 0.0]),
+                    np.array([0.0, 1.0]))
+            head = dirs[(j - 1) % 4]
+            right = np.array([head[1], -head[0]])
+            pos = -head * rng.uniform(12.0, 45.0) + 1.75 * right
+            pos = pos + head * 8.0 * ((j - 1) // 4)  # queue behind on the same approach
+            vel = head * rng.uniform(4.0, 12.0)
+        agents.append(_Agent(f"v{j}", pos, vel, head, np.zeros(2)))
+    if model is Model.PATH:
+        agents[0].position = np.array([1.75, -rng.uniform(15.0, 35.0)])
+    return agents
+
+
+def _advance(agents: list[_Agent], ego_cmd: FloatArray, rng: np.random.Generator,
+             model: Model, dt: float, amax: float) -> None:
+    for i, a in enumerate(agents):
+        if i == 0:
+            acc = np.asarray(ego_cmd, float)
+        else:  # a jerk-limited random walk of the acceleration
+            a.accel = np.clip(a.accel + rng.normal(0.0, 0.5, 2) * dt, -1.0, 1.0)
+            acc = a.accel
+        if model is Model.PATH:
+            acc = float(np.clip(acc @ a.heading, -amax, amax)) * a.heading
+        acc = np.clip(acc, -amax, amax)
+        a.position = a.position + a.velocity * dt
+        a.velocity = a.velocity + acc * dt
+        if model is Model.PATH and a.velocity @ a.heading < 0.0:
+            a.velocity = np.zeros(2)  # path agents do not reverse
+
+
+@dataclasses.dataclass
+class _Sample:
+    predictor: float
+    corrector: float
+    iterations: int
+    potential: float
+    game: Game | None
+    fallback: bool = False  #: the planner's safe fallback command was used
+    budget_exceeded: bool = False
+
+
+#: The benchmark's planner budget [s]: large, so every decision is measured to its end
+#: (with the default 0.2 s a slow large game would be cut short and look fast).
+BENCH_TIME_BUDGET = 10.0
+
+
+def bench_config() -> PlannerConfig:
+    """The default planner configuration with :data:`BENCH_TIME_BUDGET`."""
+    return dataclasses.replace(PlannerConfig(), time_budget=BENCH_TIME_BUDGET)
+
+
+def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
+               episode_ticks: int, config: PlannerConfig, keep_games: bool,
+               on_tick: Callable[[int], None] | None = None,
+               cache: ProblemCache | None = None, store: bool = True) -> list[_Sample]:
+    """``count`` closed-loop decisions after ``warmup``; with ``store=False`` nothing is
+    kept (the memory run must not measure its own list of samples)."""
+    rng = np.random.default_rng([seed, n, 0 if model is Model.PLANAR else 1])
+    cache = cache if cache is not None else ProblemCache(config.max_iter)
+    planner = PCPGPlanner(config, method="pcpg", model=model, cache=cache)
+    solver = RecordingSolver(config, cache)
+    planner.solver = solver
+    out: list[_Sample] = []
+    done = 0
+    agents: list[_Agent] = []
+    tick = episode_ticks
+    while done < warmup + count:
+        if tick >= episode_ticks:
+            agents, tick = scene(rng, n, model), 0
+            planner.reset()
+        obs = [a.observation() for a in agents]
+        dec = planner.step(tick * config.dt, obs[0], obs[1:])
+        d = dec.diagnostics
+        if done >= warmup and store:
+            out.append(_Sample(d.predictor_time, d.corrector_time, d.iterations, d.potential,
+                               solver.last_game if keep_games else None,
+                               fallback=bool(d.fallback), budget_exceeded=d.budget_exceeded))
+        done += 1
+        if on_tick is not None:
+            on_tick(done)
+        _advance(agents, dec.command, rng, model, config.dt, config.accel_max)
+        tick += 1
+    return out
+
+
+def run_size(n: int, model: Model, *, decisions: int = 200, warmup: int = 20, seed: int = 0,
+             episode_ticks: int = 20, config: PlannerConfig | None = None,
+             reference: bool | None = None, br_decisions: int = 50,
+             br_budget: float = 30.0) -> dict[str, Any]:
+    """Figures of one size and model (see :func:`run_bench` for the keys).
+
+    Best-response dynamics runs on up to ``br_decisions`` of the timed games, evenly
+    spaced, and stops taking new games after ``br_budget`` s (at least one game)."""
+    cfg = config or bench_config()
+    if reference is None:
+        reference = reference_affordable(model, n)
+    samples = _decisions(n, model, decisions, warmup=warmup, seed=seed,
+                         episode_ticks=episode_ticks, config=cfg, keep_games=True)
+    pred = [s.predictor for s in samples]
+    corr = [s.corrector for s in samples]
+    total = [s.predictor + s.corrector for s in samples]
+    out: dict[str, Any] = {
+        "model": model.value, "decisions": len(samples),
+        "total": summary_stats(total), "predictor": summary_stats(pred),
+        "corrector": summary_stats(corr),
+        "iterations_avg": float(np.mean([s.iterations for s in samples])),
+        "fallbacks": sum(s.fallback for s in samples),
+        "budget_exceeded": sum(s.budget_exceeded for s in samples),
+        "global_hit_rate": None, "reference_decisions": 0,
+    }
+    solver = PotentialSolver(cfg)
+    games = [s.game for s in samples if s.game is not None]
+    if reference and games:
+        pairs = []
+        for s in samples:
+            if s.game is None:
+                continue
+            _, ref = reference_minimum(s.game, solver, points=11 if s.game.n_actions <= 4 else 7)
+            pairs.append((s.potential, ref))
+        out["global_hit_rate"] = hit_rate(pairs)
+        out["reference_decisions"] = len(pairs)
+        out["misses"] = [{"fast": f, "reference": r} for f, r in pairs if not is_hit(f, r)][:5]
+    # best-response dynamics and the potential solver on the same games, timed alike
+    step = max(1, len(games) // max(1, br_decisions))
+    picked = games[::step][:br_decisions]
+    br_t, br_opt, pot_t, br_conv = [], [], [], 0
+    br_start = time.perf_counter()
+    for g in picked:
+        if br_t and time.perf_counter() - br_start > br_budget:
+            break
+        t0 = time.perf_counter()
+        solver.solve(g)
+        pot_t.append(time.perf_counter() - t0)
+        br = best_response_dynamics(g, solver)
+        br_t.append(br.solve_time)
+        br_opt.append(br.optimizations)
+        br_conv += int(br.converged)
+    br_med = float(np.median(br_t)) if br_t else math.nan
+    pot_med = float(np.median(pot_t)) if pot_t else math.nan
+    out["best_response"] = {"median_s": br_med,
+                            "optimizations_avg": float(np.mean(br_opt)) if br_opt else math.nan,
+                            "converged": br_conv, "games": len(br_t)}
+    out["potential_same_games"] = {"median_s": pot_med}
+    out["br_to_potential_ratio"] = br_med / pot_med if pot_med > 0 else math.nan
+    return out
+
+
+def profile(n: int, model: Model, *, decisions: int = 200, seed: int = 0, top: int = 25,
+            config: PlannerConfig | None = None) -> list[dict[str, Any]]:
+    """cProfile of ``decisions`` closed-loop decisions (after a 20-decision warm-up):
+    the ``top`` functions by cumulative time, CPU-timed (``time.process_time``) so other
+    load on the machine distorts it less. Profiling itself slows small calls down."""
+    import cProfile
+    import pstats
+
+    cfg = config or bench_config()
+    cache = ProblemCache(cfg.max_iter)  # built during the warm-up, not profiled
+    _decisions(n, model, 1, warmup=20, seed=seed, episode_ticks=20, config=cfg,
+               keep_games=False, cache=cache)
+    prof = cProfile.Profile(time.process_time)
+    prof.enable()
+    _decisions(n, model, decisions, warmup=0, seed=seed + 1, episode_ticks=20, config=cfg,
+               keep_games=False, cache=cache)
+    prof.disable()
+    stats = pstats.Stats(prof)
+    rows = []
+    for (path, line, name), (_cc, calls, own, cum, _callers) in stats.stats.items():  # type: ignore[attr-defined]
+        where = f"{os.path.basename(path)}:{line}" if line else path
+        rows.append({"function": f"{where}({name})", "calls": calls,
+                     "cumulative_s": cum, "own_s": own,
+                     "cumulative_per_decision_ms": 1e3 * cum / decisions})
+    rows.sort(key=lambda r: -r["cumulative_s"])
+    return rows[:top]
+
+
+def memory_run(decisions: int, *, seed: int = 0, config: PlannerConfig | None = None,
+               use_tracemalloc: bool = False, checkpoints: int = 10) -> dict[str, Any]:
+    """Steady-state memory of a long 2-agent planar run: RSS (and, optionally, traced
+    Python allocations) at evenly spaced checkpoints after the first tenth."""
+    cfg = config or bench_config()
+    marks = sorted({max(1, decisions * k // checkpoints) for k in range(1, checkpoints + 1)})
+    rss: list[int] = []
+    traced: list[int] = []
+
+    def on_tick(done: int) -> None:
+        if done in marks:
+            gc.collect()
+            rss.append(rss_bytes())
+            if use_tracemalloc:
+                traced.append(tracemalloc.get_traced_memory()[0])
+
+    if use_tracemalloc:
+        tracemalloc.start()
+    try:
+        _decisions(2, Model.PLANAR, decisions, warmup=0, seed=seed, episode_ticks=20,
+                   config=cfg, keep_games=False, on_tick=on_tick, store=False)
+    finally:
+        if use_tracemalloc:
+            tracemalloc.stop()
+    out: dict[str, Any] = {"decisions": decisions, "rss_bytes": rss,
+                           "rss_growth_bytes": (rss[-1] - rss[0]) if len(rss) > 1 else 0}
+    if use_tracemalloc:
+        out["traced_bytes"] = traced
+        out["traced_growth_bytes"] = (traced[-1] - traced[0]) if len(traced) > 1 else 0
+    return out
+
+
+def run_bench(agents: Sequence[int] = (2, 3, 5, 10, 20), *, decisions: int = 200,
+              warmup: int = 20, seed: int = 0, models: Sequence[Model] = (Model.PLANAR,
+                                                                        Model.PATH),
+              br_decisions: int = 50, memory_decisions: int | None = None,
+              use_tracemalloc: bool = False, ros: bool = False,
+              progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """The whole benchmark as a JSON-ready dict.
+
+    ``sizes[str(N)]`` holds the planar figures (``total``, ``predictor``, ``corrector``
+    with ``median_s``, ``p90_s``, ``p99_s``, ``max_s``; ``iterations_avg``;
+    ``global_hit_rate`` (None where the reference is not computed); ``best_response``
+    with ``median_s`` and ``optimizations_avg``; ``br_to_potential_ratio``) and, under
+    ``"path"``, the same figures for path agents.
+    """
+    out: dict[str, Any] = {"machine": machine(), "decisions_per_size": decisions,
+                           "warmup": warmup, "seed": seed, "sizes": {}}
+    for n in agents:
+        entry: dict[str, Any] = {}
+        for model in models:
+            if progress:
+                progress(f"size {n} {model.value}")
+            fig = run_size(n, model, decisions=decisions, warmup=warmup, seed=seed,
+                           br_decisions=br_decisions)
+            if model is models[0]:
+                entry.update(fig)
+            else:
+                entry[model.value] = fig
+        out["sizes"][str(n)] = entry
+    mem_n = decisions if memory_decisions is None else memory_decisions
+    if mem_n > 0:
+        if progress:
+            progress(f"memory ({mem_n} decisions)")
+        out["memory"] = memory_run(mem_n, seed=seed, use_tracemalloc=use_tracemalloc)
+    if ros:
+        if progress:
+            progress("ros")
+        out["ros"] = run_ros_bench()
+    out["machine"]["load_1min_end"] = machine()["load_1min"]
+    return out
+
+
+def _ros_figures(summary: dict[str, Any]) -> dict[str, Any]:
+    keys = ("wall_time_s", "ticks", "unanswered_ticks", "round_trip_ms_median",
+            "round_trip_ms_max", "decision_ms_median", "overhead_ms_median",
+            "others_time_ms_median")
+    out = {k: summary.get(k) for k in keys}
+    return out
+
+
+def run_ros_bench(*, seed: int = 0, run: int = 0, repeats: int = 2,
+                  processes: bool = True, timeout: float = 120.0) -> dict[str, Any]:
+    """The ROS graph's per-tick overhead and a lockstep oncoming run's wall time.
+
+    ``in_process``: :func:`pcpg_sim.ros_run.run_ros` (the three nodes on one executor in
+    this process, ``repeats`` times). ``processes``: ``pcpg-predictor``, ``pcpg-corrector``
+    and ``pcpg-sim`` as three OS processes (the ``ros2 run`` way). Per tick, the sim
+    measures the round trip from publishing tick t to receiving its command; the overhead
+    is that minus the predictor's and corrector's own solve times (as they report them);
+    in one process the other agent's own decision is also on that thread
+    (``others_time_ms_median``), so ``overhead_ms_median_net`` subtracts it. The wall
+    time is counted from the moment the sim sees the graph connected (after discovery).
+    The run uses this process's ``ROS_DOMAIN_ID``.
+    """
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        from .ros_run import run_ros
+    runs = []
+    for _ in range(repeats):
+        res = run_ros("oncoming", seed=seed, run=run, markers=True)
+        fig = _ros_figures(res.summary)
+        fig["collision"] = bool(res.metrics.collision)
+        if fig["overhead_ms_median"] is not None and fig["others_time_ms_median"] is not None:
+            fig["overhead_ms_median_net"] = (fig["overhead_ms_median"]
+                                             - fig["others_time_ms_median"])
+        runs.append(fig)
+    out: dict[str, Any] = {"domain_id": os.environ.get("ROS_DOMAIN_ID", "0"),
+                           "in_process": runs}
+    if processes:
+        out["processes"] = _three_processes(seed=seed, run=run, timeout=timeout)
+    return out
+
+
+def _three_processes(*, seed: int, run: int, timeout: float) -> dict[str, Any]:
+    import json
+    import shutil
+    import signal
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from .core.loader import default_config_path
+
+    def exe(name: str) -> str:
+        here = Path(sys.executable).parent / name
+        found = str(here) if here.exists() else shutil.which(name)
+        if found is None:
+            raise FileNotFoundError(f"{name} is not installed (pip install -e src/pcpg_sim).")
+        return found
+
+    env = dict(os.environ)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["PYTHONWARNINGS"] = "ignore::DeprecationWarning"
+    common = ["--ros-args", "--params-file", str(default_config_path("oncoming")),
+              "-r", "__ns:=/pcpg_bench"]
+    procs = []
+    t0 = time.perf_counter()
+    try:
+        for name in ("pcpg-predictor", "pcpg-corrector"):
+            procs.append(subprocess.Popen([exe(name), *common, "-p", "use_sim_time:=true"],
+                                          env=env, stdout=subprocess.DEVNULL,
+                                          stderr=subprocess.DEVNULL))
+        sim = subprocess.Popen([exe("pcpg-sim"), *common, "-p", f"seed:={seed}", "-p",
+                                f"run:={run}"], env=env, stdout=subprocess.PIPE,
+                               stderr=subprocess.DEVNULL, text=True)
+        procs.append(sim)
+        stdout, _ = sim.communicate(timeout=timeout)
+        total = time.perf_counter() - t0
+        if sim.returncode != 0:
+            return {"error": f"pcpg-sim exited with {sim.returncode}"}
+        summary = json.loads(stdout.strip().splitlines()[-1])
+        fig = _ros_figures(summary)
+        fig["collision"] = bool(summary["metrics"]["collision"])
+        fig["start_to_end_s"] = total  # process start-up and discovery included
+        return fig
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+        for proc in procs:
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(timeout=10)

@@ -1,0 +1,152 @@
+"""``pcpg bench``: the performance benchmark (see :mod:`pcpg_sim.bench`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any
+
+__all__ = ["register"]
+
+
+def _sizes(text: str) -> list[int]:
+    try:
+        sizes = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--agents takes a comma-separated list of integers, got {text!r}.") from None
+    if not sizes or any(n < 2 or n > 50 for n in sizes):
+        raise argparse.ArgumentTypeError(f"--agents sizes must be in [2, 50], got {text!r}.")
+    return sizes
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}.") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}.")
+    return value
+
+
+def _ms(v: Any) -> str:
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{1e3 * v:.2f}"
+
+
+def _table(result: dict[str, Any]) -> str:
+    m = result["machine"]
+    lines = [f"machine: {m['cpu']}, {m['cores']} cores, load {m['load_1min']:.2f}; "
+             f"{result['decisions_per_size']} decisions per size after {result['warmup']} "
+             "warm-up", "",
+             "| N | model | total med/p90/p99/max (ms) | predictor med (ms) | corrector med (ms)"
+             " | iters | hit rate | BR med (ms) | BR opts | BR/potential |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for n, entry in result["sizes"].items():
+        for fig in [entry] + [v for v in entry.values() if isinstance(v, dict) and "total" in v]:
+            t = fig["total"]
+            hr = fig["global_hit_rate"]
+            lines.append(
+                f"| {n} | {fig['model']} | {_ms(t['median_s'])}/{_ms(t['p90_s'])}/"
+                f"{_ms(t['p99_s'])}/{_ms(t['max_s'])} | {_ms(fig['predictor']['median_s'])} | "
+                f"{_ms(fig['corrector']['median_s'])} | {fig['iterations_avg']:.1f} | "
+                f"{'-' if hr is None else f'{100 * hr:.1f}%'} | "
+                f"{_ms(fig['best_response']['median_s'])} | "
+                f"{fig['best_response']['optimizations_avg']:.1f} | "
+                f"{fig['br_to_potential_ratio']:.1f} |")
+    mem = result.get("memory")
+    if mem:
+        lines.append("")
+        lines.append(f"memory over {mem['decisions']} decisions: RSS growth "
+                     f"{mem['rss_growth_bytes'] / 2**20:.2f} MiB"
+                     + (f", traced growth {mem['traced_growth_bytes'] / 2**10:.1f} KiB"
+                        if "traced_growth_bytes" in mem else ""))
+    ros = result.get("ros")
+    if ros:
+        lines.append("")
+        for r in ros["in_process"]:
+            lines.append(f"ros in-process: overhead median {r['overhead_ms_median']:.2f} ms "
+                         f"(net of the other agent's decision "
+                         f"{r.get('overhead_ms_median_net', math.nan):.2f} ms), wall after "
+                         f"discovery {r['wall_time_s']:.2f} s, {r['ticks']} ticks")
+        p = ros.get("processes")
+        if p and "error" not in p:
+            lines.append(f"ros 3 processes: overhead median {p['overhead_ms_median']:.2f} ms, "
+                         f"wall after discovery {p['wall_time_s']:.2f} s "
+                         f"(start to end {p['start_to_end_s']:.2f} s)")
+        elif p:
+            lines.append(f"ros 3 processes: {p['error']}")
+    return "\n".join(lines)
+
+
+def _profile(args: argparse.Namespace) -> int:
+    from pcpg_planner.core.game import Model
+    from pcpg_sim.bench import profile
+
+    n = args.agents[0]
+    rows = profile(n, Model(args.profile), decisions=args.decisions, seed=args.seed)
+    if args.json:
+        print(json.dumps({"agents": n, "model": args.profile, "decisions": args.decisions,
+                          "profile": rows}))
+        return 0
+    print(f"cProfile (CPU time) of {args.decisions} decisions, {n} {args.profile} agents")
+    print(f"{'ms/decision':>12} {'own s':>8} {'calls':>8}  function")
+    for r in rows:
+        print(f"{r['cumulative_per_decision_ms']:12.3f} {r['own_s']:8.3f} {r['calls']:8d}  "
+              f"{r['function']}")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from pcpg_sim.bench import run_bench
+
+    if args.profile:
+        return _profile(args)
+
+    def progress(what: str) -> None:
+        if not args.quiet:
+            sys.stderr.write(f"pcpg bench: {what}\n")
+            sys.stderr.flush()
+
+    result = run_bench(args.agents, decisions=args.decisions, warmup=args.warmup,
+                       seed=args.seed, br_decisions=args.br_decisions,
+                       memory_decisions=args.memory, use_tracemalloc=args.tracemalloc,
+                       ros=args.ros, progress=progress)
+    if args.json:
+        print(json.dumps(result, default=float))
+    else:
+        print(_table(result))
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = subparsers.add_parser(
+        "bench", help="benchmark decision time, global optimality, BR dynamics, memory",
+        description="Time per decision (predictor, corrector, total: median/p90/p99/max), "
+                    "SQP iterations, global-optimum hit rate against the exhaustive-grid "
+                    "reference (N <= 3 planar, N <= 5 path), best-response dynamics on the "
+                    "same games, and memory growth, on seeded synthetic scenes. A "
+                    "benchmark: it reports, it does not judge.")
+    p.add_argument("--agents", type=_sizes, default=[2, 3, 5, 10, 20],
+                   help="comma-separated sizes N (default 2,3,5,10,20)")
+    p.add_argument("--decisions", type=_positive, default=200,
+                   help="timed decisions per size and model after warm-up (default 200)")
+    p.add_argument("--warmup", type=int, default=20, help="untimed decisions first (20)")
+    p.add_argument("--seed", type=int, default=0, help="scene seed (default 0)")
+    p.add_argument("--br-decisions", type=_positive, default=50,
+                   help="games per size re-solved by best-response dynamics (default 50)")
+    p.add_argument("--memory", type=int, default=None,
+                   help="decisions of the 2-agent memory run (default: --decisions; 0 = off)")
+    p.add_argument("--tracemalloc", action="store_true",
+                   help="also trace Python allocations during the memory run (slower)")
+    p.add_argument("--ros", action="store_true",
+                   help="also measure the ROS graph's per-tick overhead (in one process "
+                        "and as three processes) on the current ROS_DOMAIN_ID")
+    p.add_argument("--profile", choices=("planar", "path"), default=None,
+                   help="instead of the benchmark, profile --decisions decisions of the first "
+                        "--agents size with this model (cProfile, CPU time)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=_run)

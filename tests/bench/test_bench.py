@@ -1,0 +1,136 @@
+"""The benchmark's computations on tiny sizes: hit-rate logic, statistics, scenes, the
+figures' shape and the JSON of ``pcpg bench``. Nothing here asserts a time."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pcpg_planner.core.game import Model
+from pcpg_planner.core.solver import PotentialSolver, reference_minimum
+from pcpg_sim import bench
+from pcpg_sim.cli import main as pcpg_main
+
+STATS = {"median_s", "p90_s", "p99_s", "max_s"}
+
+
+def test_a_hit_is_within_1e6_relative_of_the_reference_or_below_it():
+    assert bench.is_hit(10.0, 10.0)
+    assert bench.is_hit(10.0 * (1 + 0.9e-6), 10.0)
+    assert not bench.is_hit(10.0 * (1 + 2e-6), 10.0)
+    assert bench.is_hit(9.0, 10.0)  # the fast solver may beat the coarse grid
+    assert bench.hit_rate([(1.0, 1.0), (2.0, 1.0), (0.5, 1.0), (1.0, 1.0)]) == 0.75
+    assert math.isnan(bench.hit_rate([]))
+
+
+def test_summary_statistics():
+    vals = [float(v) for v in range(1, 101)]  # 1..100
+    s = bench.summary_stats(vals)
+    assert s == {"median_s": 50.5, "p90_s": pytest.approx(90.1), "p99_s": pytest.approx(99.01),
+                 "max_s": 100.0}
+    assert all(math.isnan(v) for v in bench.summary_stats([]).values())
+
+
+def test_reference_is_computed_only_where_the_grid_is_affordable():
+    assert bench.reference_affordable(Model.PLANAR, 3)
+    assert not bench.reference_affordable(Model.PLANAR, 4)
+    assert bench.reference_affordable(Model.PATH, 5)
+    assert not bench.reference_affordable(Model.PATH, 6)
+
+
+@pytest.mark.parametrize("model", [Model.PLANAR, Model.PATH])
+def test_scenes_are_seeded_and_sized(model):
+    a = bench.scene(np.random.default_rng(3), 5, model)
+    b = bench.scene(np.random.default_rng(3), 5, model)
+    assert [x.id for x in a] == ["ego", "v1", "v2", "v3", "v4"]
+    for x, y in zip(a, b):
+        assert np.array_equal(x.position, y.position) and np.array_equal(x.velocity, y.velocity)
+    assert np.allclose(a[0].heading, [0.0, 1.0])
+    if model is Model.PATH:  # everyone moves along its own path direction
+        for x in a:
+            assert abs(float(np.cross(x.velocity, x.heading))) < 1e-12
+
+
+def test_recorded_games_are_the_ones_the_planner_solved():
+    cfg = bench.bench_config()
+    samples = bench._decisions(2, Model.PLANAR, 4, warmup=1, seed=0, episode_ticks=3,
+                               config=cfg, keep_games=True)
+    assert len(samples) == 4
+    for s in samples:
+        assert s.game is not None and s.game.n_agents == 2
+        # the reported potential is F of some action in that game's box, and no lower than
+        # the exhaustive reference (beyond the hit tolerance)
+        _, ref = reference_minimum(s.game, PotentialSolver(cfg), points=7)
+        assert s.potential >= ref - 1e-3 * abs(ref)
+        assert s.predictor > 0 and s.corrector > 0 and s.iterations >= 1
+
+
+def test_run_size_figures_have_the_documented_shape():
+    fig = bench.run_size(2, Model.PLANAR, decisions=4, warmup=1, br_decisions=2,
+                         episode_ticks=3)
+    for part in ("total", "predictor", "corrector"):
+        assert set(fig[part]) == STATS
+        assert fig[part]["median_s"] <= fig[part]["p90_s"] <= fig[part]["p99_s"] <= \
+            fig[part]["max_s"]
+    t, p, c = fig["total"], fig["predictor"], fig["corrector"]
+    assert t["max_s"] <= p["max_s"] + c["max_s"] + 1e-12
+    assert fig["decisions"] == 4 and fig["reference_decisions"] == 4
+    assert 0.0 <= fig["global_hit_rate"] <= 1.0
+    assert fig["best_response"]["games"] == 2
+    assert fig["best_response"]["optimizations_avg"] >= 4  # at least one sweep + the check
+    assert fig["br_to_potential_ratio"] == pytest.approx(
+        fig["best_response"]["median_s"] / fig["potential_same_games"]["median_s"])
+
+
+def test_no_reference_beyond_the_affordable_sizes():
+    fig = bench.run_size(4, Model.PLANAR, decisions=2, warmup=0, br_decisions=1,
+                         episode_ticks=2)
+    assert fig["global_hit_rate"] is None and fig["reference_decisions"] == 0
+
+
+def test_memory_run_reports_growth_between_checkpoints():
+    mem = bench.memory_run(20, use_tracemalloc=True, checkpoints=4)
+    assert mem["decisions"] == 20 and len(mem["rss_bytes"]) == 4
+    assert mem["rss_growth_bytes"] == mem["rss_bytes"][-1] - mem["rss_bytes"][0]
+    assert len(mem["traced_bytes"]) == 4
+    assert mem["traced_growth_bytes"] == mem["traced_bytes"][-1] - mem["traced_bytes"][0]
+
+
+def test_pcpg_bench_json_shape(capsys):
+    code = pcpg_main(["bench", "--json", "--quiet", "--agents", "2", "--decisions", "3",
+                      "--warmup", "1", "--br-decisions", "1", "--memory", "4"])
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"machine", "sizes", "memory"} <= set(out)
+    assert out["machine"]["cores"] >= 1
+    size = out["sizes"]["2"]
+    for part in ("total", "predictor", "corrector"):
+        assert set(size[part]) == STATS
+    for key in ("iterations_avg", "global_hit_rate", "br_to_potential_ratio"):
+        assert isinstance(size[key], float)
+    assert {"median_s", "optimizations_avg"} <= set(size["best_response"])
+    assert size["model"] == "planar" and size["path"]["model"] == "path"
+    assert "ros" not in out
+
+
+def test_pcpg_bench_table_and_argument_checks(capsys):
+    assert pcpg_main(["bench", "--quiet", "--agents", "2", "--decisions", "2", "--warmup",
+                      "0", "--br-decisions", "1", "--memory", "0"]) == 0
+    text = capsys.readouterr().out
+    assert "| 2 | planar |" in text and "| 2 | path |" in text
+    with pytest.raises(SystemExit):
+        pcpg_main(["bench", "--agents", "2,x"])
+    assert "comma-separated list of integers" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        pcpg_main(["bench", "--agents", "1"])
+    assert "must be in [2, 50]" in capsys.readouterr().err
+
+
+def test_profile_lists_the_hot_functions():
+    rows = bench.profile(2, Model.PLANAR, decisions=3, top=8)
+    assert 1 <= len(rows) <= 8
+    assert {"function", "calls", "cumulative_s", "own_s"} <= set(rows[0])
+    assert any("solve" in r["function"] for r in rows)
