@@ -79,6 +79,37 @@
       # Wall-time budget of one decision; when spent, the best answer so far is
       # returned and flagged. Unit: s; range [0.0001, 10].
       time_budget: 0.2
+      # Time constant of the exponential filter on omega in method 'pcpg-filtered'
+      # (gain 1 - exp(-dt/tau) per tick): 1 s (two ticks) averages white observation
+      # noise over about three samples while still following a driver's real change of
+      # action, which the K1 jerk bound lets grow by at most 2.94 m/s^2 per s. Unit:
+      # s; range [0.001, 100].
+      omega_filter_tau: 1.0
+      # l0 of PCCA's relative-degree-two CBF (eq. 38: h'' + l1 h' + l0 h >= 0, h =
+      # |X12|^2 - d_safe^2). The paper takes it from Santillo and Jankovic without a
+      # number; l0 = 1, l1 = 2 put a double pole at -1/s: critically damped, and a 1 s
+      # time constant is twice dt, so the sampled constraint still acts in time. Unit:
+      # 1/s^2; range [0, 100].
+      pcca_l0: 1.0
+      # l1 of PCCA's CBF (see pcca_l0): 2 l0^(1/2), critically damped. Unit: 1/s;
+      # range [0, 100].
+      pcca_l1: 2.0
+      # PCCA's LQR nominal controller a10: weight on the lateral offset from the lane
+      # reference, the same as the game's q_lat so both methods want the same lane.
+      # Unit: 1/m^2; range [0, 1000].
+      pcca_q_pos: 0.1
+      # LQR weight on the speed error, along the lane (to the desired speed) and
+      # across it (to 0): the game's r_lon, so the nominal tracks the desired speed.
+      # Unit: s^2/m^2; range [0, 1000].
+      pcca_q_speed: 1.0
+      # LQR weight on the acceleration: equal to pcca_q_speed gives a speed-error gain
+      # of about 0.8/s at dt = 0.5 s, a driver's gentle return to speed. Unit:
+      # s^4/m^2; range [1e-06, 1000].
+      pcca_r_accel: 1.0
+      # CasADi conic plugin solving PCCA's QP: 'qrqp' (active set, exact at the
+      # solution, bundled) or 'osqp' (operator splitting, approximate). Unit: -; range
+      # one of qrqp, osqp.
+      pcca_qp_solver: "qrqp"
     scenario:
       # Run length (paper: 15 s). Unit: s; range [0.5, 600].
       duration: 15.0
@@ -101,3 +132,11 @@
       # The decision makers are human drivers, and humans are jerk-limited. Unit:
       # m/s^3; range [0, 1000].
       jerk_limit: 2.94
+      # Std of the Gaussian noise on every position the ego observes of the other
+      # vehicle (each axis, each tick; 0 = exact, the paper's setting). The ego's own
+      # state stays exact: noise models the perception of others. Unit: m; range [0,
+      # 10].
+      obs_noise_pos: 0.0
+      # Std of the Gaussian noise on every velocity the ego observes of the others
+      # (each axis, each tick; 0 = exact). Unit: m/s; range [0, 10].
+      obs_noise_vel: 0.0

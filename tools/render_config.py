@@ -1,21 +1,26 @@
-"""Regenerate config/oncoming.yaml from the typed schema (reasons become comments).
+"""Regenerate config/<scenario>.yaml from the typed schema (reasons become comments).
 
     .venv/bin/python tools/render_config.py > config/oncoming.yaml
+    .venv/bin/python tools/render_config.py intersection > config/intersection.yaml
 """
 
+import sys
 import textwrap
 
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.params import describe
-from pcpg_sim.core.scenarios import OncomingConfig
+from pcpg_sim.core.scenarios import SCENARIOS
+
+TITLES = {"oncoming": "Oncoming-traffic scenario (paper section VI-A)",
+          "intersection": "Intersection-crossing scenario (paper section VI-B)"}
 
 HEADER = """\
-# Oncoming-traffic scenario (paper section VI-A) -- a ROS 2 parameter file.
-# Read by the nodes (--ros-args --params-file config/oncoming.yaml) and by the ROS-free
+# {title} -- a ROS 2 parameter file.
+# Read by the nodes (--ros-args --params-file config/{name}.yaml) and by the ROS-free
 # tools (pcpg study/sim) through one typed schema (pcpg_planner.core.config,
 # pcpg_sim.core.scenarios); a bad value is refused with its key and allowed range.
 # The reason for every value the paper leaves open is written beside it.
-# Regenerate with: .venv/bin/python tools/render_config.py > config/oncoming.yaml
+# Regenerate with: .venv/bin/python tools/render_config.py{arg} > config/{name}.yaml
 /**:
   ros__parameters:"""
 
@@ -48,6 +53,8 @@ def section(name, cls, indent=4):
 
 
 if __name__ == "__main__":
-    print(HEADER)
+    name = sys.argv[1] if len(sys.argv) > 1 else "oncoming"
+    print(HEADER.format(title=TITLES[name], name=name,
+                        arg="" if name == "oncoming" else f" {name}"))
     print(section("planner", PlannerConfig))
-    print(section("scenario", OncomingConfig))
+    print(section("scenario", SCENARIOS[name][1]))

@@ -1,6 +1,7 @@
 """``pcpg``: the project's command line.
 
-  pcpg study oncoming --runs 100 --methods pg,pcpg --seed 0 [--json] [--workers W]
+  pcpg study {oncoming,intersection} --runs 500 --methods pg,pcpg,pcca,pcca-clipped
+             --seed 0 [--json] [--workers W] [--scheduler tcp://HOST:PORT] [--out DIR]
   pcpg sim oncoming --seed 0 --run 0 --method pcpg [--plot run.png] [--json]
   pcpg run oncoming [--seed S] [--run R] [--method M] [--record DIR] [--free-run]
                     [--config PATH] [--plot PNG] [--json]
@@ -25,6 +26,7 @@ from pcpg_planner.core.params import describe
 
 from .core.loader import load_scenario
 from .core.runner import simulate
+from .core.scenarios import METHODS as STUDY_METHODS
 from .core.scenarios import SCENARIOS
 from .core.study import run_study, summarize, write_csv
 
@@ -41,16 +43,32 @@ TABLE_ROWS = (
     ("Ticks with no safe strategy", lambda s: str(s["unsafe_ticks"])),
     ("Theorem 2 bound broken (ticks)", lambda s: f"{s['bound_violations']}/{s['bound_ticks']}"),
     ("Empirical C (m/s^3)", lambda s: f"{s['empirical_c_max']:.2f}"),
+    ("Theorem 2 bound held (share of ticks)",
+     lambda s: "-" if s["bound_ticks"] == 0 else f"{s['bound_held_share']:.3f}"),
+    ("Prediction error per horizon step, predicted a+ (m)",
+     lambda s: " / ".join(f"{e:.2f}" for e in s["prediction_error_m"])),
+    ("Prediction error per horizon step, corrected (m)",
+     lambda s: " / ".join(f"{e:.2f}" for e in s["corrected_prediction_error_m"])),
 )
 
 
 def _methods(text: str) -> list[str]:
     methods = [m.strip() for m in text.split(",") if m.strip()]
-    bad = [m for m in methods if m not in METHODS]
+    bad = [m for m in methods if m not in STUDY_METHODS]
     if bad:
         raise argparse.ArgumentTypeError(
-            f"unknown method {bad[0]!r}; choose from {', '.join(METHODS)}")
+            f"unknown method {bad[0]!r}; choose from {', '.join(STUDY_METHODS)}")
     return methods
+
+
+def _override(text: str) -> tuple[str, object]:
+    import yaml
+
+    key, sep, value = text.partition("=")
+    if not sep or "." not in key:
+        raise argparse.ArgumentTypeError(
+            f"override {text!r} must look like scenario.KEY=VALUE or planner.KEY=VALUE")
+    return key.strip(), yaml.safe_load(value)
 
 
 def markdown_table(summary: dict[str, dict], methods: Sequence[str]) -> str:
@@ -65,17 +83,25 @@ def cmd_study(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     rows = run_study(args.scenario, runs=args.runs, methods=args.methods, seed=args.seed,
                      workers=args.workers, config_path=args.config,
-                     progress=(not args.json and sys.stderr.isatty()) or args.progress)
+                     progress=(not args.json and sys.stderr.isatty()) or args.progress,
+                     scheduler=args.scheduler, overrides=dict(args.set or []))
     summary = summarize(rows, args.methods)
     wall = time.perf_counter() - t0
     doc = {"scenario": args.scenario, "runs": args.runs, "seed": args.seed,
            "methods": summary, "wall_time_s": wall}
+    if args.set:
+        doc["overrides"] = dict(args.set)
     if args.out:
+        from .plot import plot_study
+
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         write_csv(rows, out / "runs.csv")
         (out / "summary.json").write_text(json.dumps(doc, indent=2))
         (out / "table.md").write_text(markdown_table(summary, args.methods) + "\n")
+        plot_study(args.scenario, rows, summary, args.methods, out, seed=args.seed,
+                   config_path=args.config, run=args.plot_run,
+                   overrides=dict(args.set or []))
     if args.json:
         print(json.dumps(doc, indent=2))
     else:
@@ -182,12 +208,22 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("scenario", choices=sorted(SCENARIOS))
     s.add_argument("--runs", type=int, default=100, help="runs per method (default 100)")
     s.add_argument("--methods", type=_methods, default=["pg", "pcpg"],
-                   help=f"comma-separated, from {', '.join(METHODS)} (default pg,pcpg)")
+                   help=f"comma-separated, from {', '.join(STUDY_METHODS)} (default pg,pcpg)")
     s.add_argument("--seed", type=int, default=0, help="study seed (default 0)")
     s.add_argument("--workers", type=int, default=None,
                    help="worker processes (default: all cores)")
     s.add_argument("--config", default=None, help="parameter file (default config/<scenario>.yaml)")
-    s.add_argument("--out", default=None, help="write runs.csv, summary.json, table.md here")
+    s.add_argument("--out", default=None,
+                   help="write runs.csv, summary.json, table.md and plots (PNG) here")
+    s.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on an existing Dask distributed cluster (tcp://HOST:PORT) "
+                   "instead of a local process pool")
+    s.add_argument("--set", type=_override, action="append", metavar="SECTION.KEY=VALUE",
+                   help="override one parameter of the file for this study, e.g. "
+                   "scenario.obs_noise_pos=0.3 (repeatable; checked like the file)")
+    s.add_argument("--plot-run", type=int, default=None, metavar="R",
+                   help="run drawn Fig. 6-style in --out (default: the first pg collision, "
+                   "else run 0)")
     s.add_argument("--json", action="store_true", help="print one JSON document")
     s.add_argument("--progress", action="store_true", help="force the progress bar")
     s.set_defaults(func=cmd_study)

@@ -88,6 +88,36 @@ class PlannerConfig:
         0.2, unit="s", lo=1e-4, hi=10.0,
         doc="Wall-time budget of one decision; when spent, the best answer so far is "
             "returned and flagged.")
+    omega_filter_tau: float = param(
+        1.0, unit="s", lo=1e-3, hi=100.0,
+        doc="Time constant of the exponential filter on omega in method 'pcpg-filtered' "
+            "(gain 1 - exp(-dt/tau) per tick): 1 s (two ticks) averages white observation "
+            "noise over about three samples while still following a driver's real change "
+            "of action, which the K1 jerk bound lets grow by at most 2.94 m/s^2 per s.")
+    pcca_l0: float = param(
+        1.0, unit="1/s^2", lo=0.0, hi=100.0,
+        doc="l0 of PCCA's relative-degree-two CBF (eq. 38: h'' + l1 h' + l0 h >= 0, "
+            "h = |X12|^2 - d_safe^2). The paper takes it from Santillo and Jankovic without "
+            "a number; l0 = 1, l1 = 2 put a double pole at -1/s: critically damped, and a "
+            "1 s time constant is twice dt, so the sampled constraint still acts in time.")
+    pcca_l1: float = param(2.0, unit="1/s", lo=0.0, hi=100.0,
+                           doc="l1 of PCCA's CBF (see pcca_l0): 2 l0^(1/2), critically damped.")
+    pcca_q_pos: float = param(
+        0.1, unit="1/m^2", lo=0.0, hi=1e3,
+        doc="PCCA's LQR nominal controller a10: weight on the lateral offset from the "
+            "lane reference, the same as the game's q_lat so both methods want the same lane.")
+    pcca_q_speed: float = param(
+        1.0, unit="s^2/m^2", lo=0.0, hi=1e3,
+        doc="LQR weight on the speed error, along the lane (to the desired speed) and "
+            "across it (to 0): the game's r_lon, so the nominal tracks the desired speed.")
+    pcca_r_accel: float = param(
+        1.0, unit="s^4/m^2", lo=1e-6, hi=1e3,
+        doc="LQR weight on the acceleration: equal to pcca_q_speed gives a speed-error "
+            "gain of about 0.8/s at dt = 0.5 s, a driver's gentle return to speed.")
+    pcca_qp_solver: str = param(
+        "qrqp", choices=("qrqp", "osqp"),
+        doc="CasADi conic plugin solving PCCA's QP: 'qrqp' (active set, exact at the "
+            "solution, bundled) or 'osqp' (operator splitting, approximate).")
 
     def check(self) -> None:
         """Cross-field checks."""

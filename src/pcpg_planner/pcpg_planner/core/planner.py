@@ -15,8 +15,13 @@ One call runs one tick of the paper's loop for one decision maker:
 5. a runtime monitor of the Theorem 2 bound.
 
 Any exception inside a solve is caught: the ego then brakes along its lane (the stated
-safe command) and the decision says why. The same object is used by the ROS nodes and
-the batch studies, so both give the same numbers.
+safe command) and the decision says why. The same braking fallback is taken when the
+predictor's solve did not converge (no local solve succeeded) or returned after the tick's
+deadline (its answer is stale; only with ``overrun_fallback``, which the real-time nodes
+set, and not on a tick that had to build a solver problem, the one-off cost of a new game
+size), and when the corrector's best response fails or overruns.
+``inject`` is a test-only hook that makes these faults happen on purpose. The same object
+is used by the ROS nodes and the batch studies, so both give the same numbers.
 
 ``step`` is ``predict`` (3) then ``correct`` (2, 4, 5), and the two halves keep separate
 memories, so they can run in two processes (the predictor and corrector nodes): the
@@ -33,7 +38,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -45,9 +50,11 @@ from .safety import BoundMonitor, max_box_error, reach_radii
 from .solver import PotentialSolver, SolveResult
 
 __all__ = ["Decision", "Diagnostics", "Observation", "PCPGPlanner", "Prediction",
-           "PredictorResult"]
+           "PredictorResult", "nearest_players"]
 
-METHODS = ("pg", "pcpg", "pcpg-nominal")
+#: ``pcpg-filtered`` is ``pcpg`` with omega smoothed by an exponential filter of time
+#: constant ``omega_filter_tau`` (robustness to observation noise, beyond the paper).
+METHODS = ("pg", "pcpg", "pcpg-nominal", "pcpg-filtered")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -64,6 +71,21 @@ class Observation:
     heading: FloatArray | None = None
     length: float = 4.4
     width: float = 1.8
+
+
+def nearest_players(ego: Observation, others: Sequence[Observation],
+                    max_others: int) -> list[Observation]:
+    """The ``max_others`` agents nearest to the ego (all when ``max_others`` <= 0), in
+    their given order; ties in distance go to the smaller id, so the predictor and the
+    corrector, given one snapshot, choose the same players. A cap for crowded scenes: the
+    game's cost grows with the square of its players (51 players: ~12 s to build the NLP
+    and ~0.2 s per solve here, against ~20 ms for 9)."""
+    if max_others <= 0 or len(others) <= max_others:
+        return list(others)
+    ranked = sorted(others, key=lambda o: (float(np.linalg.norm(
+        np.asarray(o.position, float) - np.asarray(ego.position, float))), o.id))
+    keep = {id(o) for o in ranked[:max_others]}
+    return [o for o in others if id(o) in keep]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -141,6 +163,7 @@ class _Memory:
     velocities: dict[str, FloatArray] = dataclasses.field(default_factory=dict)
     predicted: dict[str, FloatArray] = dataclasses.field(default_factory=dict)
     tick: int = 0
+    omega_filtered: dict[str, FloatArray] = dataclasses.field(default_factory=dict)
 
 
 class PCPGPlanner:
@@ -176,6 +199,15 @@ class PCPGPlanner:
         self.monitor = BoundMonitor(config.error_bound, config.dt, config.horizon_steps)
         self._mem = _Memory()
         self._pmem = _PredictorMemory()
+        #: Test-only fault injection: called with "predict" or "correct" once per call of
+        #: that half; returns None or a fault to simulate: "exception" (the solve raises),
+        #: "nonconvergence" (predictor: no local solve converged) or "overrun" (the solve
+        #: spends the whole tick budget). Never set in production.
+        self.inject: Callable[[str], str | None] | None = None
+        #: Discard an answer that comes after the tick's deadline (brake instead). Set by
+        #: the real-time nodes; off for batch studies, whose results must not depend on
+        #: the machine's load.
+        self.overrun_fallback = False
 
     # -- beliefs -----------------------------------------------------------------------
     def reset(self) -> None:
@@ -270,15 +302,37 @@ class PCPGPlanner:
         warm = np.concatenate([pm.predicted.get(s.id, np.zeros(dim)) for s in states])
 
         pm.stamp = stamp
+        fault = self.inject("predict") if self.inject is not None else None
+        built = len(self.cache)
         try:
+            if fault == "exception":
+                raise RuntimeError("injected solver exception (test-only fault injection)")
+            if fault == "overrun":  # a solve that spends the whole tick budget
+                time.sleep(max(0.0, deadline - time.perf_counter()) + 1e-3)
             result = self.solver.solve(game, warm_start=warm,
                                        deadline=t_start + 0.8 * (deadline - t_start))
+            if fault == "nonconvergence":
+                result = dataclasses.replace(result, success=False)
         except Exception as exc:
             pm.predicted = {}
             return PredictorResult(stamp=stamp, prediction=None, solve=None,
                                    time=time.perf_counter() - t_start,
                                    fallback=f"predictor failed: {type(exc).__name__}: {exc}")
         t_pred = time.perf_counter()
+        why = ""
+        # a tick that had to build a problem (first use of a game size) is late once by
+        # that build, and may have had no time left to converge: its best answer is used
+        if len(self.cache) != built:
+            pass
+        elif t_pred > deadline and self.overrun_fallback:
+            why = (f"predictor overran the tick deadline: {t_pred - t_start:.3f} s > "
+                   f"{deadline - t_start:.3f} s")
+        elif not result.success:
+            why = "predictor did not converge: no local solve succeeded"
+        if why:  # a stale or unconverged a+ is not used: the corrector brakes
+            pm.predicted = {}
+            return PredictorResult(stamp=stamp, prediction=None, solve=result,
+                                   time=t_pred - t_start, fallback=why)
         a_plus = {s.id: result.actions[i * dim:(i + 1) * dim].copy()
                   for i, s in enumerate(states)}
         pm.predicted = {k: v.copy() for k, v in a_plus.items()}
@@ -302,6 +356,7 @@ class PCPGPlanner:
         cfg = self.config
         if deadline is None:
             deadline = t_start + cfg.time_budget
+        fault = self.inject("correct") if self.inject is not None else None
         if predicted is None:
             predicted = PredictorResult(stamp=stamp, prediction=None, solve=None, time=0.0,
                                         fallback="predictor failed: no prediction for this tick")
@@ -327,6 +382,10 @@ class PCPGPlanner:
                 actual[s.id] = act
                 if s.id in mem.predicted:
                     w = act - mem.predicted[s.id]
+            if self.method == "pcpg-filtered":  # exponential smoothing of omega
+                gain = 1.0 - math.exp(-cfg.dt / cfg.omega_filter_tau)
+                prev = mem.omega_filtered.get(s.id) if fresh else None
+                w = w if prev is None else prev + gain * (w - prev)
             omega[s.id] = w
         bound_held = self.monitor.check(mem.tick, actual) if actual else True
 
@@ -349,10 +408,19 @@ class PCPGPlanner:
             a_hat = {k: (v if k == ids[0] else a_plus[k]) for k, v in a_hat.items()}
         response: SafeResponse | None = None
         if self.method != "pg" and len(states) > 1:
+            built = len(self.cache)
             try:
+                if fault == "exception":
+                    raise RuntimeError("injected solver exception (test-only fault injection)")
+                if fault == "overrun":
+                    time.sleep(max(0.0, deadline - time.perf_counter()) + 1e-3)
                 response = self._respond(game, states, costs, a_hat)
             except Exception as exc:
                 fallback = f"corrector failed: {type(exc).__name__}: {exc}"
+            if not fallback and self.overrun_fallback and time.perf_counter() > deadline \
+                    and len(self.cache) == built:
+                fallback = (f"corrector overran the tick deadline: "
+                            f"{time.perf_counter() - t_start:.3f} s")
         if fallback:
             return self._fallback(stamp, states, game, fallback, t_start, bound_held)
         ego_action = response.action if response is not None else a_plus[ids[0]]
@@ -363,6 +431,7 @@ class PCPGPlanner:
         mem.velocities = {s.id: s.velocity.copy() for s in states}
         mem.predicted = a_plus
         mem.stamp = stamp
+        mem.omega_filtered = {k: v.copy() for k, v in omega.items()}
         self.monitor.record(mem.tick, {k: v for k, v in a_hat.items() if k != ids[0]})
         mem.tick += 1
 
@@ -424,7 +493,7 @@ class PCPGPlanner:
         joint = np.concatenate([a_hat[s.id] for s in states])
         pos, _ = game.rollout(joint)
         others_pos = np.transpose(pos[0, :, 1:, :], (1, 0, 2))  # (M, T, 2)
-        use = self.method == "pcpg"
+        use = self.method in ("pcpg", "pcpg-filtered")
         radii = np.zeros((len(states) - 1, cfg.horizon_steps))
         if use:
             box_lo = np.full(dim, -cfg.accel_max)

@@ -2,21 +2,47 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
+from pcpg_planner.core.game import FloatArray
 from pcpg_planner.core.nlp import ProblemCache
+from pcpg_planner.core.planner import Observation
 
 from .scenarios import Scenario
 from .world import RunMetrics, RunTrace, run_metrics
 
-__all__ = ["simulate"]
+__all__ = ["noisy", "prediction_errors", "simulate"]
+
+
+def noisy(obs: Observation, rng: np.random.Generator | None, pos_std: float,
+          vel_std: float) -> Observation:
+    """``obs`` with Gaussian noise of the given standard deviations on position/velocity."""
+    if rng is None or (pos_std <= 0.0 and vel_std <= 0.0):
+        return obs
+    return dataclasses.replace(
+        obs, position=obs.position + pos_std * rng.standard_normal(2),
+        velocity=obs.velocity + vel_std * rng.standard_normal(2))
 
 
 def simulate(scenario: Scenario, sample: dict[str, float], method: str,
-             cache: ProblemCache | None = None) -> tuple[RunTrace, RunMetrics]:
-    """Lockstep closed loop: every tick the ego decides, the others decide, all step."""
+             cache: ProblemCache | None = None,
+             noise_rng: np.random.Generator | None = None) -> tuple[RunTrace, RunMetrics]:
+    """Lockstep closed loop: every tick the ego decides, the others decide, all step.
+
+    With the scenario's ``obs_noise_pos`` / ``obs_noise_vel`` above zero, what the ego
+    observes of the others carries Gaussian noise drawn from ``noise_rng`` (default: a
+    generator seeded with 0; studies seed it per run). The others observe
+    exactly: the noise models the ego's perception.
+    """
     cache = cache if cache is not None else ProblemCache(scenario.planner_config.max_iter)
     world = scenario.build(sample, method, cache)
+    cfg = getattr(scenario, "config", None)
+    pos_std = float(getattr(cfg, "obs_noise_pos", 0.0))
+    vel_std = float(getattr(cfg, "obs_noise_vel", 0.0))
+    if noise_rng is None and (pos_std > 0.0 or vel_std > 0.0):
+        noise_rng = np.random.default_rng(0)
     ids = tuple(a.id for a in world.agents)
     pos = [np.stack([a.position for a in world.agents])]
     vel = [np.stack([a.velocity for a in world.agents])]
@@ -25,7 +51,8 @@ def simulate(scenario: Scenario, sample: dict[str, float], method: str,
     assert ego_policy is not None
     for _ in range(scenario.steps):
         obs = world.observations()
-        decision = ego_policy.step(world.time, obs[0], obs[1:])
+        seen = [noisy(o, noise_rng, pos_std, vel_std) for o in obs[1:]]
+        decision = ego_policy.step(world.time, obs[0], seen)
         others = world.others_commands()
         world.step(decision.command, others)
         cmds.append(decision.command)
@@ -38,3 +65,30 @@ def simulate(scenario: Scenario, sample: dict[str, float], method: str,
     metrics = run_metrics(trace, heading=scenario.ego_heading,
                           desired_speed=pc.ego_desired_speed, safe_distance=pc.safe_distance)
     return trace, metrics
+
+
+def prediction_errors(trace: RunTrace) -> dict[str, FloatArray]:
+    """Mean error between the others' predicted and actual positions, per horizon step.
+
+    ``predicted[k-1]`` is the mean over ticks t (with t + k inside the run) and over the
+    other agents of ``|p_hat_j(t + k | t) - p_j(t + k)|`` for the predictor's ``a+(t)``
+    (the paper's yellow paths); ``corrected`` the same for the corrected prediction (green).
+    """
+    n_ticks = len(trace.decisions)
+    if not n_ticks:
+        return {"predicted": np.zeros(0), "corrected": np.zeros(0)}
+    steps = trace.decisions[0].prediction.positions.shape[0]
+    out = {}
+    for name in ("predicted", "corrected"):
+        err = np.zeros(steps)
+        for k in range(1, steps + 1):
+            vals = []
+            for t, dec in enumerate(trace.decisions):
+                if t + k >= trace.positions.shape[0]:
+                    break
+                pred = getattr(dec, "prediction" if name == "predicted" else "corrected")
+                diff = pred.positions[k - 1, 1:] - trace.positions[t + k, 1:]
+                vals.append(np.linalg.norm(diff, axis=-1))
+            err[k - 1] = float(np.mean(np.concatenate(vals))) if vals else float("nan")
+        out[name] = err
+    return out

@@ -1,7 +1,10 @@
 """Monte-Carlo studies: independent seeded runs per method, in a process pool.
 
-Each run's random parameters come from ``numpy.random.default_rng([seed, run])``, so a
-run's result does not depend on the worker count or on which worker ran it.
+Each run's random parameters come from ``numpy.random.default_rng([seed, run])`` (and its
+observation noise, if any, from ``default_rng([seed, run, 1])``), so a run's result does not
+depend on the worker count or on which worker ran it. Runs go to a local process pool by
+default, or to an existing Dask distributed cluster (``scheduler="tcp://HOST:PORT"``); the
+workers there need this package installed and the parameter file at the same path.
 """
 
 from __future__ import annotations
@@ -11,19 +14,34 @@ import math
 import os
 import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from pcpg_planner.core.errors import ConfigError, PCPGError
 from pcpg_planner.core.nlp import ProblemCache
+from pcpg_planner.core.params import load_section, to_mapping
 
 from .loader import load_scenario
-from .runner import simulate
+from .runner import prediction_errors, simulate
+from .scenarios import Scenario
 
-__all__ = ["StudyRow", "run_one", "run_study", "summarize"]
+__all__ = ["StudyRow", "dask_submit", "run_one", "run_study", "study_scenario", "summarize",
+           "write_csv"]
+
+#: CSV columns that are wall-clock measurements (they differ between repeats of a run)
+TIMING_COLUMNS = ("decision_time_avg_s", "decision_time_max_s", "ticks_over_time_budget")
+
+#: The tick budget studies give every planner [s] (the schema's maximum). A study is a
+#: simulation, not a real-time loop: with the configured budget (0.2 s) a tick that runs
+#: late -- on a loaded machine, or the first tick of a worker while CasADi compiles --
+#: would take the braking fallback, and a run's result would depend on machine load and
+#: on which worker ran it. The measured decision times are reported, and the ticks that
+#: took longer than the configured budget are counted (``ticks_over_time_budget``).
+STUDY_TIME_BUDGET = 10.0
 
 _CACHE: dict[str, ProblemCache] = {}
 
@@ -37,18 +55,84 @@ class StudyRow:
     seed: int
     sample: dict[str, float]
     metrics: dict[str, Any]
+    tick_times: tuple[float, ...] = ()  #: decision time of every tick [s]
+
+
+def apply_overrides(scenario: Scenario, overrides: Mapping[str, Any] | None) -> Scenario:
+    """``scenario`` with ``{"planner.KEY" | "scenario.KEY": value}`` applied, each checked
+    against its schema like a parameter file value."""
+    if not overrides:
+        return scenario
+    sections: dict[str, dict[str, Any]] = {"planner": {}, "scenario": {}}
+    for key, value in overrides.items():
+        section, _, name = key.partition(".")
+        if section not in sections or not name:
+            raise ConfigError(f"Override {key!r} must be 'planner.KEY' or 'scenario.KEY'.")
+        sections[section][name] = value
+    sc: Any = scenario
+    planner = load_section(type(sc.planner_config),
+                           {**to_mapping(sc.planner_config), **sections["planner"]},
+                           where="planner")
+    config = load_section(type(sc.config), {**to_mapping(sc.config), **sections["scenario"]},
+                          where="scenario")
+    return dataclasses.replace(sc, planner_config=planner, config=config)
+
+
+def study_scenario(scenario_name: str, config_path: str | None = None,
+                   overrides: Mapping[str, Any] | None = None) -> Scenario:
+    """The scenario as studies run it: its parameter file (and ``overrides``) with the
+    study tick budget."""
+    scenario: Any = apply_overrides(load_scenario(scenario_name, config_path), overrides)
+    return dataclasses.replace(
+        scenario, planner_config=dataclasses.replace(scenario.planner_config,
+                                                     time_budget=STUDY_TIME_BUDGET))
 
 
 def run_one(scenario_name: str, config_path: str | None, method: str, seed: int,
-            run: int) -> StudyRow:
+            run: int, overrides: Mapping[str, Any] | None = None) -> StudyRow:
     """One seeded run (picklable entry point for worker processes)."""
-    scenario = load_scenario(scenario_name, config_path)
-    key = f"{scenario_name}:{config_path}"
+    budget = apply_overrides(load_scenario(scenario_name, config_path),
+                             overrides).planner_config.time_budget
+    scenario = study_scenario(scenario_name, config_path, overrides)
+    key = f"{scenario_name}:{config_path}:{sorted((overrides or {}).items())}"
     cache = _CACHE.setdefault(key, ProblemCache(scenario.planner_config.max_iter))
     sample = scenario.sample(np.random.default_rng([seed, run]))
-    _, metrics = simulate(scenario, sample, method, cache)
-    return StudyRow(method=method, run=run, seed=seed, sample=sample,
-                    metrics=dataclasses.asdict(metrics))
+    trace, metrics = simulate(scenario, sample, method, cache,
+                              noise_rng=np.random.default_rng([seed, run, 1]))
+    values = dataclasses.asdict(metrics)
+    values["ticks_over_time_budget"] = sum(1 for d in trace.decisions
+                                      if d.diagnostics.total_time > budget)
+    errors = prediction_errors(trace)
+    for name, short in (("predicted", "pred_err"), ("corrected", "corr_err")):
+        for k, e in enumerate(errors[name], start=1):
+            values[f"{short}_{k}"] = float(e)
+    return StudyRow(method=method, run=run, seed=seed, sample=sample, metrics=values,
+                    tick_times=tuple(d.diagnostics.total_time for d in trace.decisions))
+
+
+def dask_submit(address: str) -> Callable[[list[tuple[Any, ...]]], Iterable[StudyRow]]:
+    """A ``submit`` for :func:`run_study` that runs the jobs on the Dask cluster at ``address``.
+
+    Rows are yielded as they finish (for the progress bar); :func:`run_study` sorts them.
+    """
+    def submit(jobs: list[tuple[Any, ...]]) -> Iterable[StudyRow]:
+        try:
+            from dask.distributed import Client, as_completed
+        except ImportError as exc:  # pragma: no cover - dask is a declared dependency
+            raise PCPGError("--scheduler needs dask.distributed; install the project's "
+                            "requirements.txt.") from exc
+        try:
+            client = Client(address, timeout=30)
+        except OSError as exc:
+            raise PCPGError(f"Cannot reach the Dask scheduler at {address!r}: {exc}") from exc
+        try:
+            futures = [client.submit(run_one, *job, pure=False) for job in jobs]
+            for fut in as_completed(futures):
+                yield fut.result()
+        finally:
+            client.close()
+
+    return submit
 
 
 class Progress:
@@ -82,9 +166,20 @@ def run_study(scenario_name: str, *, runs: int, methods: Sequence[str], seed: in
               workers: int | None = None, config_path: str | None = None,
               progress: bool = True,
               submit: Callable[[list[tuple[Any, ...]]], Iterable[StudyRow]] | None = None,
+              scheduler: str | None = None,
+              overrides: Mapping[str, Any] | None = None,
               ) -> list[StudyRow]:
-    """All ``runs x methods`` runs; rows sorted by (method order, run)."""
-    jobs = [(scenario_name, config_path, m, seed, r) for m in methods for r in range(runs)]
+    """All ``runs x methods`` runs; rows sorted by (method order, run).
+
+    ``scheduler`` (a Dask scheduler address) runs them on that cluster instead of a local
+    process pool of ``workers`` processes. ``overrides`` (``{"scenario.KEY": value}``)
+    change parameters of the file for this study.
+    """
+    if scheduler is not None and submit is None:
+        submit = dask_submit(scheduler)
+    over = dict(overrides or {})
+    jobs = [(scenario_name, config_path, m, seed, r, over) for m in methods
+            for r in range(runs)]
     bar = Progress(len(jobs), enabled=progress)
     rows: list[StudyRow] = []
     if submit is not None:
@@ -133,7 +228,22 @@ def summarize(rows: Sequence[StudyRow], methods: Sequence[str]) -> dict[str, dic
             "bound_violations": int(col("bound_violations").sum()),
             "bound_ticks": int(col("bound_ticks").sum()),
             "empirical_c_max": float(col("empirical_c").max()),
+            "ticks_over_time_budget": int(col("ticks_over_time_budget").sum()),
         }
+        ticks = int(col("bound_ticks").sum())
+        out[m]["bound_held_share"] = (1.0 - int(col("bound_violations").sum()) / ticks
+                                      if ticks else float("nan"))
+        for short, key in (("pred_err", "prediction_error_m"),
+                           ("corr_err", "corrected_prediction_error_m")):
+            names = sorted((k for k in ms[0] if k.startswith(short + "_")),
+                           key=lambda k: int(k.rsplit("_", 1)[1]))
+            out[m][key] = [float(np.nanmean(col(k))) for k in names]
+        times = [r.tick_times for r in rows if r.method == m and r.tick_times]
+        if times:
+            n = min(len(t) for t in times)
+            arr = np.array([t[:n] for t in times], dtype=float)
+            out[m]["decision_time_per_tick_avg_s"] = [float(x) for x in arr.mean(axis=0)]
+            out[m]["decision_time_per_tick_max_s"] = [float(x) for x in arr.max(axis=0)]
     return out
 
 

@@ -1,0 +1,169 @@
+# Intersection-crossing scenario (paper section VI-B) -- a ROS 2 parameter file.
+# Read by the nodes (--ros-args --params-file config/intersection.yaml) and by the ROS-free
+# tools (pcpg study/sim) through one typed schema (pcpg_planner.core.config,
+# pcpg_sim.core.scenarios); a bad value is refused with its key and allowed range.
+# The reason for every value the paper leaves open is written beside it.
+# Regenerate with: .venv/bin/python tools/render_config.py intersection > config/intersection.yaml
+/**:
+  ros__parameters:
+    planner:
+      # Sampling time of eq. 33; the paper uses 0.5 s. Unit: s; range [0.01, 2].
+      dt: 0.5
+      # Horizon T in steps; paper: 2 s at 0.5 s = 4 steps. Unit: -; range [1, 20].
+      horizon_steps: 4
+      # Box bound on every action component: paper's [-3, 3]. Unit: m/s^2; range [0.1,
+      # 10].
+      accel_max: 3.0
+      # d_d of eq. 36. 15 m: 1.5 s at the 10 m/s closing speed of the oncoming
+      # scenario, so the interaction is felt early enough to swerve at 3 m/s^2. Unit:
+      # m; range [0.1, 100].
+      comfort_distance: 15.0
+      # delta of eq. 36; keeps J_ij finite at contact, caps it at d_d^2/delta per
+      # step. Unit: m^2; range [1e-06, 100].
+      delta: 1.0
+      # Q on lateral deviation from the lane reference: pulls back to the lane centre
+      # without dominating a 2 m swerve (0.4 per step against ~4 of J_ij at 6 m).
+      # Unit: 1/m^2; range [0, 1000].
+      q_lat: 0.1
+      # Q on longitudinal position: 0, no agent wants a fixed spot. Unit: 1/m^2; range
+      # [0, 1000].
+      q_lon: 0.0
+      # R on longitudinal speed error (eq. 35): drivers hold their speed and prefer to
+      # steer round an obstacle rather than stop, so r_lon > r_lat. Unit: s^2/m^2;
+      # range [1e-06, 1000].
+      r_lon: 1.0
+      # R on lateral speed (eq. 35): small, a 1 m/s lateral drift costs 0.05 per step.
+      # Unit: s^2/m^2; range [1e-06, 1000].
+      r_lat: 0.05
+      # theta_1 of eq. 34: the ego is typical. Unit: -; range [0.001, 1000].
+      theta_ego: 1.0
+      # The ego's desired speed along its lane (paper: 5). Unit: m/s; range [0, 60].
+      ego_desired_speed: 5.0
+      # theta the ego assumes for every other agent (paper: 1). Unit: -; range [0.001,
+      # 1000].
+      assumed_theta: 1.0
+      # Desired speed assumed for others: 'fixed' uses assumed_desired_speed (paper's
+      # synthetic studies), 'current' their observed speed (naturalistic traffic).
+      # Unit: -; range one of fixed, current.
+      assumed_speed_mode: "fixed"
+      # Desired speed the ego assumes for others in 'fixed' mode (paper: 5 m/s). Unit:
+      # m/s; range [0, 60].
+      assumed_desired_speed: 5.0
+      # d_safe: centre distance below which two 2 m safety circles overlap. Unit: m;
+      # range [0, 50].
+      safe_distance: 4.0
+      # K1 of Theorem 2: 2.94 m/s^3 is the six-sigma highway jerk bound the paper
+      # cites (99.9% of jerk within 1.47). Unit: m/s^3; range [0, 100].
+      k1: 2.94
+      # K2 of Theorem 2, chosen equal to K1 as the paper suggests; enforced in the
+      # predictor as a rate limit on the others' predicted actions. Unit: m/s^3; range
+      # [0, 100].
+      k2: 2.94
+      # Restrict each other agent's predicted action to within K2*dt of its last
+      # prediction, so eq. 20 holds by construction. Unit: -; range true/false.
+      enforce_k2: true
+      # Theorem 3 safety-conscious corrector: keep d_safe from the whole reachable set
+      # of the others (false = 'pcpg-nominal'). Unit: -; range true/false.
+      safety_margin: true
+      # Random seeds screened per predictor solve besides the warm start. Unit: -;
+      # range [0, 10000].
+      seeds: 24
+      # Best screened seeds refined by the local SQP solver. Unit: -; range [1, 64].
+      local_solves: 2
+      # Grid points per action axis of the unilateral-deviation screen run after the
+      # local solves (0 = off): any agent that gains alone lowers F, so this catches
+      # basins the seeds missed. Unit: -; range [0, 51].
+      nash_screen_points: 7
+      # SQP iteration cap per local solve. Unit: -; range [1, 1000].
+      max_iter: 40
+      # Wall-time budget of one decision; when spent, the best answer so far is
+      # returned and flagged. Unit: s; range [0.0001, 10].
+      time_budget: 0.2
+      # Time constant of the exponential filter on omega in method 'pcpg-filtered'
+      # (gain 1 - exp(-dt/tau) per tick): 1 s (two ticks) averages white observation
+      # noise over about three samples while still following a driver's real change of
+      # action, which the K1 jerk bound lets grow by at most 2.94 m/s^2 per s. Unit:
+      # s; range [0.001, 100].
+      omega_filter_tau: 1.0
+      # l0 of PCCA's relative-degree-two CBF (eq. 38: h'' + l1 h' + l0 h >= 0, h =
+      # |X12|^2 - d_safe^2). The paper takes it from Santillo and Jankovic without a
+      # number; l0 = 1, l1 = 2 put a double pole at -1/s: critically damped, and a 1 s
+      # time constant is twice dt, so the sampled constraint still acts in time. Unit:
+      # 1/s^2; range [0, 100].
+      pcca_l0: 1.0
+      # l1 of PCCA's CBF (see pcca_l0): 2 l0^(1/2), critically damped. Unit: 1/s;
+      # range [0, 100].
+      pcca_l1: 2.0
+      # PCCA's LQR nominal controller a10: weight on the lateral offset from the lane
+      # reference, the same as the game's q_lat so both methods want the same lane.
+      # Unit: 1/m^2; range [0, 1000].
+      pcca_q_pos: 0.1
+      # LQR weight on the speed error, along the lane (to the desired speed) and
+      # across it (to 0): the game's r_lon, so the nominal tracks the desired speed.
+      # Unit: s^2/m^2; range [0, 1000].
+      pcca_q_speed: 1.0
+      # LQR weight on the acceleration: equal to pcca_q_speed gives a speed-error gain
+      # of about 0.8/s at dt = 0.5 s, a driver's gentle return to speed. Unit:
+      # s^4/m^2; range [1e-06, 1000].
+      pcca_r_accel: 1.0
+      # CasADi conic plugin solving PCCA's QP: 'qrqp' (active set, exact at the
+      # solution, bundled) or 'osqp' (operator splitting, approximate). Unit: -; range
+      # one of qrqp, osqp.
+      pcca_qp_solver: "qrqp"
+    scenario:
+      # Run length: 12 s carries the ego from 30 m before to 30 m past the centre at 5
+      # m/s, through both conflict points and out of the box. Unit: s; range [0.5,
+      # 600].
+      duration: 12.0
+      # Lane centre to road centreline. 2.5 m (5 m lanes of a wide urban crossing)
+      # puts opposing lanes 5 m apart, so oncoming vehicles pass outside d_safe = 4 m;
+      # a 3.5 m lane would make every oncoming pass an overlap of the 2 m circles.
+      # Unit: m; range [0, 10].
+      lane_offset: 2.5
+      # Initial speed of every vehicle: the 5 m/s the ego assumes as everyone's
+      # desired speed, so the hidden desired speeds show up only as the others
+      # accelerate, as in the paper's Fig. 8 story. Unit: m/s; range [0, 40].
+      initial_speed: 5.0
+      # Ego start before the centre. 30 m is 5.5 s to the first conflict point at 5
+      # m/s: about 3 s longer than its 1.7 s / 4.2 m stop at 3 m/s^2, so a timely
+      # decision can always yield, and long enough for the others to speed up. Unit:
+      # m; range [5, 500].
+      ego_distance: 30.0
+      # v2 (eastbound, the ego's near-side crossing) start before the centre:
+      # ego_distance - 2 lane_offset, so at 5 m/s both reach their conflict point
+      # (lane_offset, -lane_offset) at the same instant -- a real conflict that any
+      # desired speed above 5 m/s brings forward. Unit: m; range [5, 500].
+      v2_distance: 25.0
+      # v3 (westbound, far side) start: ego_distance + 2 lane_offset, the same
+      # simultaneous arrival at (lane_offset, lane_offset). Unit: m; range [5, 500].
+      v3_distance: 35.0
+      # v4 (southbound, oncoming) start: it crosses v2, v3 and v5 at the same time as
+      # the ego does, so it takes part in every crossing negotiation. Unit: m; range
+      # [5, 500].
+      v4_distance: 30.0
+      # v5 (eastbound behind v2) start: 12 m behind v2, a 2.4 s gap at 5 m/s -- wide
+      # enough to slot into only if both keep 5 m/s, closed by a fast v5. Unit: m;
+      # range [5, 500].
+      v5_distance: 37.0
+      # Lower end of theta_j ~ U[1, 100]. Unit: -; range [0.001, 1000].
+      theta_min: 1.0
+      # Upper end of theta_j (paper): 100 weighs collision avoidance very lightly, a
+      # safety-agnostic driver. Unit: -; range [0.001, 1000].
+      theta_max: 100.0
+      # Lower end of the desired speed v_j ~ U[5, 15] (paper). Unit: m/s; range [0,
+      # 60].
+      speed_min: 5.0
+      # Upper end of v_j (paper); the ego assumes 5 m/s for all. Unit: m/s; range [0,
+      # 60].
+      speed_max: 15.0
+      # How fast a simulated driver may change its action (K1's six-sigma jerk), as in
+      # the oncoming scenario. Unit: m/s^3; range [0, 1000].
+      jerk_limit: 2.94
+      # Std of the Gaussian noise on every position the ego observes of the other
+      # vehicles (each axis, each tick; 0 = exact, the paper's setting). The ego's own
+      # state stays exact: noise models the perception of others. Unit: m; range [0,
+      # 10].
+      obs_noise_pos: 0.0
+      # Std of the Gaussian noise on every velocity the ego observes of the others
+      # (each axis, each tick; 0 = exact). Unit: m/s; range [0, 10].
+      obs_noise_vel: 0.0
