@@ -12,7 +12,7 @@ PYTHON ?= $(shell for p in python3.13 python3.12 python3.11 python3.10 python3; 
 	  if command -v $$p >/dev/null 2>&1 && $$p -c 'import sys; sys.exit(sys.version_info < (3, 10))'; \
 	  then echo $$p; break; fi; done)
 PKGS := src/pcpg_msgs_py src/pcpg_planner src/pcpg_sim
-export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export PYTHONWARNINGS ?= ignore::DeprecationWarning
 
 .PHONY: all venv demo test lint study clean bags

@@ -35,7 +35,8 @@ class SnapshotAssembler:
     first one; None: unknown, wait for (a) or (c)). So agents that leave are left out (at
     the cost of waiting for (a) or (c)), and new ids join: one that arrives after its
     snapshot went out by rule (b) is dropped as ``stale_stamp`` and expected from the next
-    tick on.
+    tick on (so is one that comes late for an older snapshot, after a newer one went out:
+    the agents topic can fall behind the ego's when a node is busy).
 
     Snapshots come out in increasing stamp order. Emitting t (or flushing t) first emits
     every older pending stamp that has its ego, as it is, and drops those without one
@@ -101,10 +102,12 @@ class SnapshotAssembler:
         """Feed one ``agents/odom`` observation; return the drop reason, or None if kept."""
         ns, reason = self._check(obs)
         if ns is None:
-            if reason == "stale_stamp" and self._expected is not None:
-                late_for_last = seconds_to_ns(obs.stamp) == self._watermark
-                if late_for_last:  # a new id joined after its snapshot went out
-                    self._expected = self._expected | {obs.agent_id}
+            # an id that came after its snapshot went out (it joined, or its topic fell
+            # behind the ego's under load: then the ego's snapshots must wait for it
+            # again, or they would go out without it for ever)
+            if reason == "stale_stamp" and self._expected is not None \
+                    and obs.agent_id.strip() and obs.agent_id not in self._expected:
+                self._expected = self._expected | {obs.agent_id}
             return reason
         for older, pending in self._pending.items():
             if older < ns:

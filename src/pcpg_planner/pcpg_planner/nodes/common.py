@@ -31,7 +31,7 @@ from pcpg_msgs_py import (
     qos_profile,
 )
 from pcpg_msgs_py import Observation as MsgObservation
-from pcpg_planner.core.errors import PCPGError
+from pcpg_planner.core.errors import ConfigError, PCPGError
 from pcpg_planner.core.planner import (
     Decision,
     Diagnostics,
@@ -42,11 +42,14 @@ from pcpg_planner.core.planner import (
 
 __all__ = [
     "CORRECTOR_STATUS",
+    "FAULTS",
     "PREDICTOR_STATUS",
+    "FaultPlan",
     "OdometryInput",
     "core_prediction",
     "corrector_values",
     "decision_diagnostics",
+    "drop_note",
     "heading_of",
     "message_observation",
     "prediction_data",
@@ -54,6 +57,8 @@ __all__ = [
     "run_node",
     "steady_clock",
     "to_core",
+    "warm_up",
+    "with_drops",
 ]
 
 PREDICTOR_STATUS = "pcpg_predictor"
@@ -119,10 +124,77 @@ def core_prediction(data: PredictionData) -> Prediction:
                       accelerations=np.array(data.accelerations[0]))
 
 
+# -- fault injection (test-only) ---------------------------------------------------------
+FAULTS = ("exception", "nonconvergence", "overrun")
+"""Faults the test-only ``fault_injection`` parameter can inject into a node's solves."""
+
+
+class FaultPlan:
+    """Test-only: which of a node's solves fail on purpose, by the solve's index.
+
+    Parsed from the ``fault_injection`` parameter, read once at start: comma-separated
+    ``fault@index`` items (``"exception@3,overrun@5,nonconvergence@7"``), where index
+    counts this node's calls of ``PCPGPlanner.predict`` (predictor) or ``correct``
+    (corrector) from 0. Installed as the planner's ``inject`` hook. Empty: no faults.
+    """
+
+    def __init__(self, spec: str, *, key: str = "fault_injection") -> None:
+        self.faults: dict[int, str] = {}
+        self.calls = 0
+        for item in filter(None, (x.strip() for x in spec.split(","))):
+            kind, _, index = item.partition("@")
+            if kind not in FAULTS or not index.isdigit():
+                raise ConfigError(
+                    f"'{key}' = {spec!r} is not allowed: item {item!r} must be fault@index "
+                    f"with fault one of {', '.join(FAULTS)} and index a whole number >= 0.")
+            self.faults[int(index)] = kind
+
+    def __call__(self, stage: str) -> str | None:
+        fault = self.faults.get(self.calls)
+        self.calls += 1
+        return fault
+
+
+def warm_up(planner: Any, max_others: int, *, correct: bool) -> None:
+    """Build the solver problems of every game size up to ``max_others`` + 1 players now
+    (a node with a player cap knows them all), so no tick pays a build later and memory
+    stops growing after start. Runs dummy ticks through the public API, then forgets
+    them (``reset``). Nothing to do without a cap."""
+    if max_others <= 0:
+        return
+    ego = Observation(id="ego", position=np.zeros(2), velocity=np.array([0.0, 5.0]))
+    inject, planner.inject = planner.inject, None  # warm-up solves are not counted
+    for n in range(max_others + 1):
+        others = [Observation(id=f"warm{i}", position=np.array([3.0 * i - 6.0, 40.0]),
+                              velocity=np.array([0.0, -5.0])) for i in range(n)]
+        result = planner.predict(0.0, ego, others, deadline=time.perf_counter() + 60.0)
+        if correct:
+            planner.correct(0.0, ego, others, result, deadline=time.perf_counter() + 60.0)
+        planner.reset()
+    planner.inject = inject
+
+
 # -- diagnostics -------------------------------------------------------------------------
 def _drops(counts: Mapping[str, int]) -> dict[str, object]:
     return {"dropped_inputs": sum(counts.values()),
             **{f"dropped.{k}": v for k, v in counts.items()}}
+
+
+def drop_note(counts: Mapping[str, int], before: Mapping[str, int]) -> str:
+    """Text naming the inputs dropped since ``before`` (empty if none), e.g.
+    ``"dropped input: non_finite x2 (total 5)"``."""
+    new = {k: v - before.get(k, 0) for k, v in counts.items() if v > before.get(k, 0)}
+    if not new:
+        return ""
+    what = ", ".join(f"{k} x{v}" for k, v in sorted(new.items()))
+    return f"dropped input: {what} (total {sum(counts.values())})"
+
+
+def with_drops(level: str, text: str, note: str) -> tuple[str, str]:
+    """(level, message) of a tick that also dropped inputs: at least WARN, reason named."""
+    if not note:
+        return level, text
+    return ("WARN" if level == "OK" else level), f"{text}; {note}"
 
 
 def predictor_values(result: PredictorResult, drops: Mapping[str, int]) -> tuple[str, str, dict]:
@@ -193,26 +265,38 @@ class OdometryInput:
     """``ego/odom`` + ``agents/odom`` -> complete snapshots, oldest first, to a callback.
 
     A snapshot that has its ego but may still miss agents (the first tick, or after an
-    agent left) is flushed after ``grace`` seconds of wall time, as the assembler advises
+    agent left) is flushed once no odometry has come for ``grace`` seconds of wall time
+    (idle time, not time since the ego: a node busy taking in 50 agents one executor
+    iteration at a time is not idle), as the assembler advises
     (checked by a steady timer that is never cancelled from another callback: rclpy
     raises if a timer found ready is cancelled before it is taken). Dropped inputs are
     logged (throttled) and counted in ``drops``.
     """
 
     def __init__(self, node: Node, on_snapshot: Callable[[Snapshot], None], *,
-                 grace: float) -> None:
+                 grace: float, max_age: float = 0.0,
+                 on_stale: Callable[[Snapshot, float], None] | None = None) -> None:
         self._node = node
         self._on_snapshot = on_snapshot
         self._grace = grace
+        self._max_age = max_age
+        self._on_stale = on_stale
         self.assembler = SnapshotAssembler()
-        self._waiting: tuple[float, float] | None = None  # (stamp, wall time first seen)
+        self._own: dict[str, int] = {}  # drops counted here (too_old)
+        self._waiting: tuple[float, float] | None = None  # (stamp, wall time of last input)
         node.create_subscription(Odometry, EGO_ODOM, self._ego, qos_profile(EGO_ODOM))
         node.create_subscription(Odometry, AGENTS_ODOM, self._agent, qos_profile(AGENTS_ODOM))
         node.create_timer(max(grace / 4.0, 0.005), self._check, clock=steady_clock())
 
     @property
     def drops(self) -> dict[str, int]:
-        return self.assembler.drops.counts
+        """Dropped inputs by reason: the assembler's codes and ``too_old`` (snapshots
+        older than ``max_age`` on the node's clock)."""
+        return dict(sorted({**self.assembler.drops.counts, **self._own}.items()))
+
+    def age(self, snapshot: Snapshot) -> float:
+        """Age [s] of ``snapshot`` on the node's clock (sim time with use_sim_time)."""
+        return self._node.get_clock().now().nanoseconds * 1e-9 - snapshot.stamp
 
     def _ego(self, msg: Odometry) -> None:
         self._feed(self.assembler.add_ego, msg)
@@ -234,11 +318,20 @@ class OdometryInput:
 
     def _drain(self) -> None:
         for snapshot in self.assembler.pop_ready():
+            age = self.age(snapshot)
+            if self._max_age > 0.0 and age > self._max_age:
+                self._own["too_old"] = self._own.get("too_old", 0) + 1
+                self._node.get_logger().warning(
+                    f"Snapshot {snapshot.stamp:.3f} s is {age:.3f} s old (max_age "
+                    f"{self._max_age} s): not planned.", throttle_duration_sec=5.0)
+                if self._on_stale is not None:
+                    self._on_stale(snapshot, age)
+                continue
             self._on_snapshot(snapshot)
         stamp = self.assembler.waiting()
         if stamp is None:
             self._waiting = None
-        elif self._waiting is None or self._waiting[0] != stamp:
+        else:  # any input restarts the grace: the flush waits for an idle input
             self._waiting = (stamp, time.monotonic())
 
     def _check(self) -> None:

@@ -8,9 +8,14 @@ corrected prediction, the safety-conscious best response. Publishes the command 
 with the ego's response on ``pcpg/corrected_prediction``, diagnostics and markers. A tick
 whose partner never comes is skipped (counted, warned) once a newer pair is complete.
 ``ego/cmd_accel`` is advertised only once a ``pcpg/prediction`` publisher is matched.
+Faults get the core's braking fallback, flagged ERROR: a snapshot whose prediction has not
+come ``prediction_timeout`` s (wall) after it (the predictor is down or late), a snapshot
+older than ``max_age``, a failed or empty prediction, a failed corrector solve.
 """
 
 from __future__ import annotations
+
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
@@ -39,23 +44,38 @@ from pcpg_msgs_py import (
     to_trajectory,
 )
 from pcpg_planner.core.config import PlannerConfig
-from pcpg_planner.core.planner import PCPGPlanner, Prediction
+from pcpg_planner.core.planner import (
+    PCPGPlanner,
+    Prediction,
+    PredictorResult,
+    nearest_players,
+)
 
 from .common import (
     CORRECTOR_STATUS,
+    FaultPlan,
     OdometryInput,
     core_prediction,
     corrector_values,
+    drop_note,
     prediction_data,
     run_node,
     snapshot_to_core,
+    steady_clock,
+    warm_up,
+    with_drops,
 )
-from .params import METHOD, declare_node_params, declare_section, help_text
+from .params import METHOD, NodeParam, declare_node_params, declare_section, help_text
 from .predictor_node import NODE_PARAMS as _INPUT_PARAMS
 
 __all__ = ["NODE_PARAMS", "CorrectorNode", "main"]
 
-NODE_PARAMS = (METHOD, *_INPUT_PARAMS)
+PREDICTION_TIMEOUT = NodeParam(
+    "prediction_timeout", 1.0, "Wall time a complete snapshot waits for its pcpg/prediction "
+    "before its tick is answered with the braking fallback (predictor down or late). Five "
+    "times the default time_budget, and below the sim's lockstep timeout (2 s), so the "
+    "brake reaches the sim before it holds the last command.", unit="s", lo=0.01, hi=60.0)
+NODE_PARAMS = (METHOD, *_INPUT_PARAMS, PREDICTION_TIMEOUT)
 _MAX_PENDING = 32
 
 
@@ -67,7 +87,17 @@ class CorrectorNode(Node):
         self.config = declare_section(self, "planner", PlannerConfig)
         opts = declare_node_params(self, NODE_PARAMS)
         self.planner = PCPGPlanner(self.config, method=opts["method"])
+        if opts["fault_injection"]:
+            self.planner.inject = FaultPlan(opts["fault_injection"])
         self.markers = bool(opts["publish_markers"])
+        self.prediction_timeout = float(opts["prediction_timeout"])
+        self.max_age = float(opts["max_age"])
+        self.planner.overrun_fallback = True  # real time: a late answer is not used
+        self.max_players = int(opts["max_players"])
+        warm_up(self.planner, self.max_players, correct=True)
+        self.fallbacks = 0
+        self._reported: dict[str, int] = {}
+        self._arrived: dict[int, float] = {}  # ns -> wall time the snapshot was complete
         self.snapshots: dict[int, Snapshot] = {}
         self.predictions: dict[int, MultiDOFJointTrajectory] = {}
         self.last: int | None = None  # ns of the last tick answered
@@ -81,7 +111,10 @@ class CorrectorNode(Node):
         self.create_subscription(
             MultiDOFJointTrajectory, PREDICTION, self.on_prediction, qos_profile(PREDICTION),
             event_callbacks=SubscriptionEventCallbacks(matched=self.on_matched))
-        self.input = OdometryInput(self, self.on_snapshot, grace=opts["snapshot_grace"])
+        self.input = OdometryInput(self, self.on_snapshot, grace=opts["snapshot_grace"],
+                                   max_age=self.max_age, on_stale=self.on_stale)
+        self.create_timer(min(0.05, self.prediction_timeout / 4), self.on_watchdog,
+                          clock=steady_clock())
         self.get_logger().info(f"Corrector ready: method {opts['method']}.")
 
     def on_matched(self, info: QoSSubscriptionMatchedInfo) -> None:
@@ -92,7 +125,27 @@ class CorrectorNode(Node):
             self.get_logger().info("Prediction source matched: ego/cmd_accel advertised.")
 
     def on_snapshot(self, snapshot: Snapshot) -> None:
-        self._offer(self.snapshots, seconds_to_ns(snapshot.stamp), snapshot)
+        ns = seconds_to_ns(snapshot.stamp)
+        self._arrived.setdefault(ns, time.monotonic())
+        self._offer(self.snapshots, ns, snapshot)
+
+    def on_stale(self, snapshot: Snapshot, age: float) -> None:
+        """A snapshot older than max_age: its tick gets the braking fallback at once."""
+        ns = seconds_to_ns(snapshot.stamp)
+        if self.last is None or ns > self.last:
+            self._answer(ns, snapshot, None, why=f"snapshot too old: {age:.3f} s > max_age "
+                         f"{self.max_age} s")
+
+    def on_watchdog(self) -> None:
+        """Answer the oldest snapshot whose prediction is overdue with the brake."""
+        now = time.monotonic()
+        for ns in sorted(self.snapshots):
+            if ns not in self.predictions and now - self._arrived.get(ns, now) \
+                    >= self.prediction_timeout:
+                self._answer(ns, self.snapshots.pop(ns), None, why=(
+                    f"no pcpg/prediction within prediction_timeout "
+                    f"{self.prediction_timeout} s (predictor down or late)"))
+            break
 
     def on_prediction(self, msg: MultiDOFJointTrajectory) -> None:
         self._offer(self.predictions, seconds_to_ns(from_time(msg.header.stamp)), msg)
@@ -106,23 +159,32 @@ class CorrectorNode(Node):
         for tick in sorted(set(self.snapshots) & set(self.predictions)):
             self._answer(tick, self.snapshots.pop(tick), self.predictions.pop(tick))
 
-    def _answer(self, ns: int, snapshot: Snapshot, msg: MultiDOFJointTrajectory) -> None:
+    def _answer(self, ns: int, snapshot: Snapshot, msg: MultiDOFJointTrajectory | None,
+                *, why: str = "") -> None:
         for table in (self.snapshots, self.predictions):
             for old in [k for k in table if k < ns]:
                 del table[old]
                 self.skipped += 1
                 self.get_logger().warning(f"Tick {old * 1e-9:.3f} s skipped: its snapshot "
                                           "or prediction never came.")
+        for table in (self.snapshots, self.predictions, self._arrived):
+            table.pop(ns, None)
+        for old in [k for k in self._arrived if k < ns]:
+            del self._arrived[old]
         self.last = ns
-        prediction: Prediction | None = None
+        prediction: Prediction | PredictorResult | None = None
         data = None
-        if msg.points:  # no points: the predictor failed for this tick
+        if msg is None:  # no prediction to use: the core's braking fallback, with why
+            prediction = PredictorResult(stamp=snapshot.stamp, prediction=None, solve=None,
+                                         time=0.0, fallback=why)
+        elif msg.points:  # no points: the predictor failed for this tick
             try:
                 data = from_trajectory(msg)
                 prediction = core_prediction(data)
             except MsgsError as exc:
                 self.get_logger().warning(f"Unreadable prediction at {snapshot.stamp} s: {exc}")
         ego, others = snapshot_to_core(snapshot)
+        others = nearest_players(ego, others, self.max_players)
         decision = self.planner.correct(snapshot.stamp, ego, others, prediction)
         command = EgoCommand(snapshot.stamp, tuple(decision.command))
         if self.pub_cmd is None:  # a prediction came before its matched event
@@ -130,9 +192,16 @@ class CorrectorNode(Node):
         self.pub_cmd.publish(to_accel(command))
         corrected = prediction_data(snapshot.stamp, self.config.dt, decision.corrected)
         self.pub_corrected.publish(to_trajectory(corrected))
-        level, text, values = corrector_values(decision, self.input.drops, self.skipped)
+        drops = self.input.drops
         if decision.diagnostics.fallback:
-            self.get_logger().warning(f"t={snapshot.stamp:.3f} s: safe fallback: {text}")
+            self.fallbacks += 1
+        level, text, values = corrector_values(decision, drops, self.skipped)
+        level, text = with_drops(level, text, drop_note(drops, self._reported))
+        self._reported = drops
+        values["fallbacks"] = self.fallbacks
+        if decision.diagnostics.fallback:
+            self.get_logger().warning(f"t={snapshot.stamp:.3f} s: safe fallback: {text}",
+                                      throttle_duration_sec=2.0)
         self.pub_diagnostics.publish(make_diagnostics(
             snapshot.stamp, [(CORRECTOR_STATUS, level, text, values)],
             hardware_id=self.get_fully_qualified_name()))

@@ -9,7 +9,11 @@ parameter file read by a node (``--ros-args --params-file``) and by ``pcpg study
 
 Overrides are checked *before* they are declared, so a bad value is refused with the
 schema's sentence (key, value, allowed range) rather than rclpy's; an unknown
-``<section>.*`` override (a typo that rclpy would silently ignore) is refused too. A whole
+``<section>.*`` override (a typo that rclpy would silently ignore) is refused too, and so
+is a top-level key or section that no node of the stack knows (:data:`STACK_KEYS`, ROS's
+own ``use_sim_time`` etc., sections ``planner``, ``scenario``, ``qos_overrides``): one
+``/**`` parameter file serves all three nodes, so a key of the sim's is not an error in
+the predictor, but ``methd`` or ``planer.dt`` is, in every node. A whole
 number given for a float parameter (``dt: 1``) is accepted, as the ROS-free loader does.
 Schema parameters are read-only: the solver problems are built for them at start.
 """
@@ -26,11 +30,13 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from pcpg_planner.core.errors import ConfigError
 from pcpg_planner.core.params import ParamInfo, describe, load_section, param, to_mapping
 
 __all__ = [
     "METHOD",
     "METHODS",
+    "STACK_KEYS",
     "NodeParam",
     "declare_node_params",
     "declare_section",
@@ -43,6 +49,18 @@ METHODS = ("pcpg", "pg", "pcpg-nominal")
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
           float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}
 _INT64 = 2**63 - 1
+
+STACK_KEYS = frozenset({
+    # predictor and corrector
+    "method", "snapshot_grace", "publish_markers", "max_age", "fault_injection",
+    "prediction_timeout", "max_players",
+    # sim
+    "scenario_name", "seed", "run", "lockstep", "timeout", "speed", "subscribers",
+    "collect_decisions", "drain_timeout"})
+"""Top-level parameters of the stack's nodes (a test checks it against their lists)."""
+_ROS_KEYS = frozenset({"use_sim_time", "start_type_description_service",
+                       "start_parameter_event_publisher"})
+_SECTIONS = ("planner.", "scenario.", "qos_overrides.")
 
 
 class NodeParam:
@@ -144,7 +162,16 @@ def declare_node_params(node: Node, params: Sequence[NodeParam]) -> dict[str, An
                                          hi=p.info.hi, choices=p.info.choices, doc=p.info.doc))
         for p in params], frozen=True)
     names = {p.info.name for p in params}
-    given = {k: v for k, v in _overrides(node, "").items() if k in names}
+    overrides = _overrides(node, "")
+    for key in sorted(overrides):
+        known = key.startswith(_SECTIONS) if "." in key else key in (
+            names | STACK_KEYS | _ROS_KEYS)
+        if not known:
+            allowed = ", ".join(sorted(names))
+            raise ConfigError(f"Unknown parameter {key!r} for node {node.get_name()!r}; "
+                              f"its own parameters are {allowed} and the sections "
+                              f"{', '.join(s.rstrip('.') for s in _SECTIONS)}.")
+    given = {k: v for k, v in overrides.items() if k in names}
     return to_mapping(_declare(node, "", cls, given, read_only=False))
 
 

@@ -26,15 +26,19 @@ from pcpg_msgs_py import (
     to_trajectory,
 )
 from pcpg_planner.core.config import PlannerConfig
-from pcpg_planner.core.planner import PCPGPlanner
+from pcpg_planner.core.planner import PCPGPlanner, nearest_players
 
 from .common import (
     PREDICTOR_STATUS,
+    FaultPlan,
     OdometryInput,
+    drop_note,
     prediction_data,
     predictor_values,
     run_node,
     snapshot_to_core,
+    warm_up,
+    with_drops,
 )
 from .params import NodeParam, declare_node_params, declare_section, help_text
 
@@ -47,6 +51,18 @@ NODE_PARAMS = (
     NodeParam("publish_markers", True, "Publish pcpg/markers (agents, safety circles, "
               "predicted paths) for RViz/Foxglove; they are built only while someone "
               "subscribes."),
+    NodeParam("max_age", 1.0, "A complete snapshot older than this on the node's clock "
+              "(sim time with use_sim_time) is not planned: it is dropped as 'too_old' and "
+              "the corrector answers its tick with the braking fallback. 0 disables the "
+              "check. 1 s is two ticks of the paper's dt, far above lockstep's lag.",
+              unit="s", lo=0.0, hi=3600.0),
+    NodeParam("max_players", 0, "Cap on the other agents in the game: the nearest to the "
+              "ego are kept (ties: smaller id), the rest are not planned for. 0: all, as "
+              "in the paper. For crowded scenes: the game's cost grows with the square of "
+              "its players.", lo=0, hi=1000),
+    NodeParam("fault_injection", "", "TEST ONLY: solves that fail on purpose, "
+              "'fault@index,...' with fault exception, nonconvergence or overrun and index "
+              "this node's solve count from 0 (read once at start). Empty in production."),
 )
 
 
@@ -58,30 +74,44 @@ class PredictorNode(Node):
         self.config = declare_section(self, "planner", PlannerConfig)
         opts = declare_node_params(self, NODE_PARAMS)
         self.planner = PCPGPlanner(self.config)
+        if opts["fault_injection"]:
+            self.planner.inject = FaultPlan(opts["fault_injection"])
+        self.planner.overrun_fallback = True  # real time: a late answer is not used
+        self.max_players = int(opts["max_players"])
+        warm_up(self.planner, self.max_players, correct=False)
+        self.fallbacks = 0
+        self._reported: dict[str, int] = {}
         self.markers = bool(opts["publish_markers"])
         self.pub_prediction = self.create_publisher(MultiDOFJointTrajectory, PREDICTION,
                                                     qos_profile(PREDICTION))
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS,
                                                      qos_profile(DIAGNOSTICS))
         self.pub_markers = self.create_publisher(MarkerArray, MARKERS, qos_profile(MARKERS))
-        self.input = OdometryInput(self, self.on_snapshot, grace=opts["snapshot_grace"])
+        self.input = OdometryInput(self, self.on_snapshot, grace=opts["snapshot_grace"],
+                                   max_age=opts["max_age"])
         self.get_logger().info(f"Predictor ready: dt {self.config.dt} s, horizon "
                                f"{self.config.horizon_steps} steps.")
 
     def on_snapshot(self, snapshot: Snapshot) -> None:
         ego, others = snapshot_to_core(snapshot)
+        others = nearest_players(ego, others, self.max_players)
         result = self.planner.predict(snapshot.stamp, ego, others)
         if result.prediction is None:
             msg = MultiDOFJointTrajectory(joint_names=list(snapshot.ids))
             msg.header.stamp = to_time(snapshot.stamp)
             msg.header.frame_id = "map"
             data = None
+            self.fallbacks += 1
             self.get_logger().warning(f"t={snapshot.stamp:.3f} s: {result.fallback}")
         else:
             data = prediction_data(snapshot.stamp, self.config.dt, result.prediction)
             msg = to_trajectory(data)
         self.pub_prediction.publish(msg)
-        level, text, values = predictor_values(result, self.input.drops)
+        drops = self.input.drops
+        level, text, values = predictor_values(result, drops)
+        level, text = with_drops(level, text, drop_note(drops, self._reported))
+        self._reported = drops
+        values["fallbacks"] = self.fallbacks
         self.pub_diagnostics.publish(make_diagnostics(
             snapshot.stamp, [(PREDICTOR_STATUS, level, text, values)],
             hardware_id=self.get_fully_qualified_name()))

@@ -1,0 +1,261 @@
+"""``pcpg soak``: a long free-run of the planner nodes under load, measured.
+
+The predictor and the corrector run as two OS processes (``pcpg-predictor``,
+``pcpg-corrector``, as ``ros2 run`` would start them) in a namespace of their own. A driver
+node in this process publishes, on a wall timer at ``rate`` Hz, one ``agents/odom`` per
+surrounding agent and then ``ego/odom``, stamped with the wall time (the nodes run on the
+wall clock, so ``max_age`` sees real ages). The scene: the ego drives north at 5 m/s on
+x = 0; ``agents`` cars drive north or south at 4-6 m/s on lanes x = -10..10 m, spread
+over +-200 m around the ego and wrapped around to stay there (an endless road).
+
+Measured after ``warmup`` s (problem builds, discovery):
+
+* ``dropped_snapshots``: ticks sent that no ``ego/cmd_accel`` answered (the driver waits
+  ``drain`` s after the last), plus the inputs the nodes report as dropped;
+* per-tick latency: wall time from publishing the ego odometry of a tick to receiving the
+  command that answers it; percentiles over the run and p99 per 10 s window;
+* memory: resident set (VmRSS) of each planner process at the end of warm-up and at the
+  end; growth in percent.
+
+The planner cannot solve a 51-player game at 10 Hz (about 12 s to build its NLP and
+0.2 s per solve on this project's machine), so the nodes get ``max_players`` (default 8):
+the nearest agents to the ego are players, the rest are not planned for.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import math
+import os
+import re
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import AccelStamped
+from nav_msgs.msg import Odometry
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+from pcpg_msgs_py import (
+    AGENTS_ODOM,
+    CMD,
+    DIAGNOSTICS,
+    EGO_ODOM,
+    Observation,
+    from_accel,
+    qos_profile,
+    read_diagnostics,
+    seconds_to_ns,
+    to_odometry,
+)
+from pcpg_planner.core.errors import PCPGError
+from pcpg_planner.nodes.common import steady_clock
+
+__all__ = ["SoakResult", "percentile", "rss_kib", "run_soak"]
+
+ROAD = 200.0  # [m] half length of the road section around the ego
+WINDOW = 10.0  # [s] p99 window
+EXTRA = os.environ.get("SOAK_EXTRA", "").split()
+
+
+@dataclasses.dataclass
+class SoakResult:
+    """The figures of one soak run (times in ms, memory in KiB)."""
+
+    agents: int
+    rate: float
+    duration: float
+    max_players: int
+    ticks_sent: int
+    ticks_answered: int
+    dropped_snapshots: int  #: ticks sent after warm-up that no command answered
+    dropped_inputs: dict[str, int]  #: what the nodes report as dropped, node.reason
+    fallbacks: dict[str, int]
+    fallback_reasons: dict[str, int]  #: why, counted (numbers replaced by #)
+    latency_ms: dict[str, float]  #: p50, p90, p99, max over the run
+    solve_ms: dict[str, dict[str, float]]  #: the nodes' own solve times: p50, p99, max
+    p99_windows_ms: list[float]  #: p99 per 10 s window
+    rss_kib: dict[str, tuple[int, int]]  #: (after warm-up, at the end) per process
+    memory_growth_pct: dict[str, float]
+
+    def as_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def percentile(values: list[float], q: float) -> float:
+    """The q-th percentile (0-100) of ``values`` (nan when empty)."""
+    return float(np.percentile(values, q)) if values else math.nan
+
+
+def rss_kib(pid: int) -> int:
+    """Resident set size of process ``pid`` [KiB] (Linux /proc)."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1])
+    raise PCPGError(f"No VmRSS for process {pid}.")
+
+
+class _Driver(Node):
+    def __init__(self, ns: str, agents: int, rate: float, context: Context) -> None:
+        super().__init__("soak_driver", namespace=ns, context=context)
+        rng = np.random.default_rng(0)
+        self.ids = [f"a{i:02d}" for i in range(agents)]
+        self.lane_x = rng.uniform(-10.0, 10.0, agents)
+        self.offset = rng.uniform(-ROAD, ROAD, agents)
+        self.speed = rng.uniform(4.0, 6.0, agents) * rng.choice([-1.0, 1.0], agents)
+        self.t_start = time.time()
+        self.sent: dict[int, float] = {}  # tick ns -> wall time the ego went out
+        self.answered: dict[int, float] = {}
+        self.status: dict[str, dict[str, str]] = {}
+        self.solve_ms: dict[str, list[float]] = {"pcpg_predictor": [], "pcpg_corrector": []}
+        self.reasons: dict[str, int] = {}  # fallback reasons (numbers stripped), counted
+        self.running = False
+        self.pub_ego = self.create_publisher(Odometry, EGO_ODOM, qos_profile(EGO_ODOM))
+        self.pub_agents = self.create_publisher(Odometry, AGENTS_ODOM,
+                                                qos_profile(AGENTS_ODOM))
+        self.sub_cmd = self.create_subscription(AccelStamped, CMD, self.on_cmd,
+                                                qos_profile(CMD))
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diag,
+                                 qos_profile(DIAGNOSTICS))
+        self.create_timer(1.0 / rate, self.on_tick, clock=steady_clock())
+
+    def on_tick(self) -> None:
+        if not self.running:
+            return
+        now = time.time()
+        stamp = seconds_to_ns(now) * 1e-9
+        t = now - self.t_start
+        ego_y = 5.0 * t
+        rel = (self.offset + self.speed * t + ROAD) % (2 * ROAD) - ROAD
+        for i, agent in enumerate(self.ids):
+            self.pub_agents.publish(to_odometry(Observation(
+                agent_id=agent, stamp=stamp, position=(float(self.lane_x[i]),
+                                                       float(ego_y + rel[i])),
+                velocity=(0.0, float(self.speed[i])),
+                yaw=math.pi / 2 if self.speed[i] > 0 else -math.pi / 2)))
+        self.pub_ego.publish(to_odometry(Observation(
+            agent_id="ego", stamp=stamp, position=(0.0, ego_y), velocity=(0.0, 5.0),
+            yaw=math.pi / 2)))
+        self.sent[seconds_to_ns(stamp)] = time.perf_counter()
+
+    def on_cmd(self, msg: AccelStamped) -> None:
+        ns = seconds_to_ns(from_accel(msg).stamp)
+        if ns in self.sent and ns not in self.answered:
+            self.answered[ns] = time.perf_counter()
+
+    def on_diag(self, msg: DiagnosticArray) -> None:
+        for name, (_, _, values) in read_diagnostics(msg).items():
+            self.status[name] = values
+            key = "solve_time_s" if name == "pcpg_predictor" else "corrector_time_s"
+            if self.running and name in self.solve_ms and key in values:
+                self.solve_ms[name].append(1e3 * float(values[key]))
+            why = values.get("fallback", "")
+            if self.running and why:
+                why = f"{name}: " + re.sub(r"[-+]?\d[\d.e+-]*", "#", why)[:120]
+                self.reasons[why] = self.reasons.get(why, 0) + 1
+
+
+def _node_cmd(name: str, ns: str, max_players: int) -> list[str]:
+    exe = Path(sys.executable).parent / name
+    return [str(exe), "--ros-args", "-r", f"__ns:={ns}", "-p", "publish_markers:=false",
+            "-p", f"max_players:={max_players}", *EXTRA]
+
+
+def _spin_for(executor: SingleThreadedExecutor, seconds: float) -> None:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=min(0.01, max(0.0, end - time.monotonic())))
+
+
+def run_soak(agents: int = 50, rate: float = 10.0, duration: float = 600.0, *,
+             max_players: int = 8, warmup: float = 5.0, drain: float = 2.0) -> SoakResult:
+    """Run the soak described in the module notes; return its figures."""
+    if agents < 1 or rate <= 0 or duration <= 0:
+        raise PCPGError(f"Soak needs agents >= 1, rate > 0 and duration > 0, got {agents}, "
+                        f"{rate}, {duration}.")
+    ns = f"/soak_{os.getpid()}"
+    env = dict(os.environ, PYTHONWARNINGS="ignore::DeprecationWarning")
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    procs: dict[str, subprocess.Popen] = {}
+    with contextlib.ExitStack() as stack:
+        for name in ("pcpg-predictor", "pcpg-corrector"):
+            procs[name] = subprocess.Popen(_node_cmd(name, ns, max_players), env=env,
+                                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                           text=True)
+        stack.callback(lambda: [_stop(p) for p in procs.values()])
+        context = Context()
+        context.init(args=[])
+        stack.callback(context.try_shutdown)
+        driver = _Driver(ns, agents, rate, context)
+        stack.callback(driver.destroy_node)
+        executor = SingleThreadedExecutor(context=context)
+        stack.callback(executor.shutdown)
+        executor.add_node(driver)
+        end = time.monotonic() + 60.0
+        while not (driver.pub_ego.get_subscription_count() >= 2
+                   and driver.sub_cmd.get_publisher_count() >= 1):
+            if time.monotonic() > end or any(p.poll() is not None for p in procs.values()):
+                raise PCPGError("The planner nodes did not connect within 60 s: " + " ".join(
+                    (p.stderr.read() if p.poll() is not None and p.stderr else "")[-500:]
+                    for p in procs.values()))
+            executor.spin_once(timeout_sec=0.05)
+        driver.running = True
+        _spin_for(executor, warmup)
+        first = seconds_to_ns(time.time())
+        rss0 = {n: rss_kib(p.pid) for n, p in procs.items()}
+        status0 = {k: dict(v) for k, v in driver.status.items()}
+        _spin_for(executor, duration)
+        driver.running = False
+        rss1 = {n: rss_kib(p.pid) for n, p in procs.items()}
+        _spin_for(executor, drain)
+    ticks = sorted(k for k in driver.sent if k >= first)
+    lat = [1e3 * (driver.answered[k] - driver.sent[k]) for k in ticks if k in driver.answered]
+    windows: list[float] = []
+    per = max(1, int(WINDOW * rate))
+    for i in range(0, len(ticks), per):
+        chunk = [1e3 * (driver.answered[k] - driver.sent[k]) for k in ticks[i:i + per]
+                 if k in driver.answered]
+        if len(chunk) >= per // 2:
+            windows.append(percentile(chunk, 99))
+
+    def counter(values: dict[str, str], key: str) -> int:
+        return int(values.get(key, "0"))
+
+    def since(key: str) -> dict[str, int]:
+        return {n: counter(driver.status.get(n, {}), key) - counter(status0.get(n, {}), key)
+                for n in ("pcpg_predictor", "pcpg_corrector")}
+
+    reasons = sorted({k for v in driver.status.values() for k in v if k.startswith("dropped.")})
+    drops = {f"{node}.{key[8:]}": count for key in reasons
+             for node, count in since(key).items() if count}
+
+    return SoakResult(
+        agents=agents, rate=rate, duration=duration, max_players=max_players,
+        ticks_sent=len(ticks), ticks_answered=len(lat),
+        dropped_snapshots=len(ticks) - len(lat), dropped_inputs=drops,
+        fallbacks=since("fallbacks"), fallback_reasons=dict(driver.reasons),
+        latency_ms={"p50": percentile(lat, 50), "p90": percentile(lat, 90),
+                    "p99": percentile(lat, 99), "max": max(lat) if lat else math.nan,
+                    "mean": statistics.fmean(lat) if lat else math.nan},
+        solve_ms={n: {"p50": percentile(v, 50), "p99": percentile(v, 99),
+                      "max": max(v) if v else math.nan} for n, v in driver.solve_ms.items()},
+        p99_windows_ms=windows, rss_kib={n: (rss0[n], rss1[n]) for n in procs},
+        memory_growth_pct={n: 100.0 * (rss1[n] - rss0[n]) / rss0[n] for n in procs})
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=10)
