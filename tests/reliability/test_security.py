@@ -48,7 +48,7 @@ def test_dds_stays_on_this_machine_in_tests_and_ci():
     assert 0 <= int(os.environ["ROS_DOMAIN_ID"]) <= 101  # one per xdist worker
     assert re.search(r"^export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST$",
                      (ROOT / ".ci" / "run").read_text(), re.M)
-    assert re.search(r"^export ROS_AUTOMATIC_DISCOVERY_RANGE \?= LOCALHOST$",
+    assert re.search(r"^export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST$",
                      (ROOT / "Makefile").read_text(), re.M)
     conftest = (ROOT / "tests" / "conftest.py").read_text()
     assert 'os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"' in conftest
