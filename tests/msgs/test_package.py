@@ -51,7 +51,7 @@ def test_ros_free_modules_import_without_ros() -> None:
 def test_ament_python_layout() -> None:
     assert (ROOT / "resource" / "pcpg_msgs_py").is_file()
     assert (ROOT / "pcpg_msgs_py" / "py.typed").is_file()
-    assert (ROOT / "setup.cfg").read_text().count("$base/lib/pcpg_msgs_py") == 2
+    assert "install_scripts=$base/lib/pcpg_msgs_py" in (ROOT / "setup.cfg").read_text()
     tree = ET.parse(ROOT / "package.xml").getroot()
     assert tree.get("format") == "3" and tree.findtext("name") == "pcpg_msgs_py"
     deps = {e.text for e in tree.findall("exec_depend")}

@@ -34,4 +34,6 @@ def test_package_xml_parses_and_declares_real_dependencies(name):
     missing = sorted(used - declared)
     assert not missing, f"{name}/package.xml lacks exec_depend on {missing}"
     assert (root / "resource" / name).is_file()
-    assert (root / "setup.cfg").read_text().count(f"$base/lib/{name}") == 2
+    # ros2 run looks in lib/<pkg>; no [develop] script_dir, so pip -e puts scripts in bin/
+    assert f"install_scripts=$base/lib/{name}" in (root / "setup.cfg").read_text()
+    assert "[develop]" not in (root / "setup.cfg").read_text()

@@ -27,7 +27,7 @@ BIN = Path(sys.executable).parent
 def executable(name: str) -> str:
     path = BIN / name
     if not path.exists():
-        pytest.skip(f"{path} is not installed (pip install -e src/pcpg_planner -e src/pcpg_sim)")
+        pytest.fail(f"{path} is not installed (make venv installs it)")
     return str(path)
 
 
