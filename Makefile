@@ -24,6 +24,9 @@ $(STAMP): requirements.txt constraints.txt $(foreach p,$(PKGS),$(p)/setup.py)
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet -r requirements.txt -c constraints.txt
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation $(foreach p,$(PKGS),-e $(p))
+	@# ament_python's setup.cfg installs executables in lib/<pkg>/ (where ros2 run looks);
+	@# link them into .venv/bin so a plain shell finds them too
+	@for f in $(VENV)/lib/pcpg_*/*; do [ -f "$$f" ] && ln -sf "$$(realpath "$$f")" $(BIN)/; done; true
 	@touch $(STAMP)
 
 venv: $(STAMP)
