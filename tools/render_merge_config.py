@@ -8,6 +8,8 @@ for each merge value), plus the merge scenario schema.
 import dataclasses
 import textwrap
 
+from render_config import _range, _value  # tools/ is on sys.path when run as a script
+
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.params import describe
 from pcpg_sim.core.merge import MergeConfig
@@ -21,24 +23,6 @@ HEADER = """\
 # Regenerate with: .venv/bin/python tools/render_merge_config.py > config/merge.yaml
 /**:
   ros__parameters:"""
-
-def _range(info):
-    if info.type is bool:
-        return "true/false"
-    if info.choices:
-        return "one of " + ", ".join(info.choices)
-    lo = "-inf" if info.lo is None else f"{info.lo:g}"
-    hi = "inf" if info.hi is None else f"{info.hi:g}"
-    return f"[{lo}, {hi}]"
-
-
-def _value(v):
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, str):
-        return f'"{v}"'
-    return repr(v)
-
 
 #: planner values for highway merging, with the reason for each
 MERGE_PLANNER = {

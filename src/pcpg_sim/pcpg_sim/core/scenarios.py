@@ -107,14 +107,12 @@ class OncomingConfig:
                               f"{self.theta_max}.")
 
 
-@dataclasses.dataclass
-class OncomingScenario:
-    """Ego heads +y from (0, 0); vehicle 2 heads -y from (offset, gap), theta2 unknown."""
+class _EgoNorthbound:
+    """What the synthetic scenarios share: the ego drives +y at its desired speed, and a
+    run lasts ``config.duration``."""
 
-    config: OncomingConfig
+    config: OncomingConfig | IntersectionConfig
     planner_config: PlannerConfig
-    name: ClassVar[str] = "oncoming"
-    model: ClassVar[Model] = Model.PLANAR
 
     @property
     def steps(self) -> int:
@@ -127,6 +125,17 @@ class OncomingScenario:
     @property
     def ego_desired_speed(self) -> float:
         return self.planner_config.ego_desired_speed
+
+
+@dataclasses.dataclass
+class OncomingScenario(_EgoNorthbound):
+    """Ego heads +y from (0, 0); vehicle 2 heads -y from (offset, gap), theta2 unknown."""
+
+    config: OncomingConfig
+    planner_config: PlannerConfig
+    name: ClassVar[str] = "oncoming"
+    model: ClassVar[Model] = Model.PLANAR
+
 
     def sample(self, rng: np.random.Generator) -> dict[str, float]:
         c = self.config
@@ -226,7 +235,7 @@ INTERSECTION_OTHERS = (("v2", (1.0, 0.0)), ("v3", (-1.0, 0.0)), ("v4", (0.0, -1.
 
 
 @dataclasses.dataclass
-class IntersectionScenario:
+class IntersectionScenario(_EgoNorthbound):
     """Ego northbound through the intersection; four path agents with hidden costs."""
 
     config: IntersectionConfig
@@ -234,17 +243,6 @@ class IntersectionScenario:
     name: ClassVar[str] = "intersection"
     model: ClassVar[Model] = Model.PATH
 
-    @property
-    def steps(self) -> int:
-        return int(round(self.config.duration / self.planner_config.dt))
-
-    @property
-    def ego_heading(self) -> FloatArray:
-        return np.array([0.0, 1.0])
-
-    @property
-    def ego_desired_speed(self) -> float:
-        return self.planner_config.ego_desired_speed
 
     def paths(self) -> dict[str, tuple[FloatArray, FloatArray]]:
         """Each vehicle's start point and unit direction (ego first)."""
