@@ -13,6 +13,17 @@ __all__ = ["plot_decision_times", "plot_min_distance_histogram", "plot_predictio
            "plot_run", "plot_study"]
 
 
+
+def _save(fig, path: Path) -> Path:  # type: ignore[no-untyped-def]
+    """Lay out, write the PNG (creating its folder) and free the figure."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
 def plot_run(trace: RunTrace, path: str | Path, *, title: str = "", radius: float = 2.0,
              every: int = 1, margin: float = 30.0) -> Path:
     """Draw one run: ego (blue) and others (red) with their safety circles at each sample,
@@ -61,11 +72,7 @@ def plot_run(trace: RunTrace, path: str | Path, *, title: str = "", radius: floa
     ax.set_title("\n".join(textwrap.wrap(title, int(14 * size[0]))), fontsize=8)
     ax.legend(loc="best", fontsize=7)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def _pyplot():  # type: ignore[no-untyped-def]
@@ -99,11 +106,7 @@ def plot_min_distance_histogram(rows, methods, path: str | Path, *,  # type: ign
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("minimum ego distance over the run [m]")
     fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_decision_times(summary, methods, path: str | Path, *, dt: float = 0.5,  # type: ignore[no-untyped-def]
@@ -129,11 +132,7 @@ def plot_decision_times(summary, methods, path: str | Path, *, dt: float = 0.5, 
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7, ncol=2)
     ax.grid(alpha=0.3, which="both")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_prediction_error(summary, methods, path: str | Path, *, dt: float = 0.5,  # type: ignore[no-untyped-def]
@@ -159,11 +158,7 @@ def plot_prediction_error(summary, methods, path: str | Path, *, dt: float = 0.5
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_study(scenario_name: str, rows, summary, methods, out: str | Path, *,  # type: ignore[no-untyped-def]

@@ -74,6 +74,13 @@ class Scenario(Protocol):
     def ego_heading(self) -> FloatArray: ...
 
 
+def _ordered(cfg: object, name: str) -> None:
+    """Refuse ``scenario.<name>_min`` above ``scenario.<name>_max``."""
+    lo, hi = getattr(cfg, f"{name}_min"), getattr(cfg, f"{name}_max")
+    if lo > hi:
+        raise ConfigError(f"scenario.{name}_min {lo} exceeds {name}_max {hi}.")
+
+
 @dataclasses.dataclass(frozen=True)
 class OncomingConfig:
     """Section VI-A: two vehicles meet on a narrow road (section ``scenario``)."""
@@ -99,12 +106,8 @@ class OncomingConfig:
     obs_noise_vel: float = _noise_params("other vehicle")[1]
 
     def check(self) -> None:
-        if self.offset_min > self.offset_max:
-            raise ConfigError(f"scenario.offset_min {self.offset_min} exceeds offset_max "
-                              f"{self.offset_max}.")
-        if self.theta_min > self.theta_max:
-            raise ConfigError(f"scenario.theta_min {self.theta_min} exceeds theta_max "
-                              f"{self.theta_max}.")
+        _ordered(self, "offset")
+        _ordered(self, "theta")
 
 
 class _EgoNorthbound:
@@ -221,12 +224,8 @@ class IntersectionConfig:
     obs_noise_vel: float = _noise_params("other vehicles")[1]
 
     def check(self) -> None:
-        if self.theta_min > self.theta_max:
-            raise ConfigError(f"scenario.theta_min {self.theta_min} exceeds theta_max "
-                              f"{self.theta_max}.")
-        if self.speed_min > self.speed_max:
-            raise ConfigError(f"scenario.speed_min {self.speed_min} exceeds speed_max "
-                              f"{self.speed_max}.")
+        _ordered(self, "theta")
+        _ordered(self, "speed")
 
 
 #: the other vehicles of the intersection: id, travel direction
