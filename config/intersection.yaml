@@ -65,6 +65,13 @@
       # Theorem 3 safety-conscious corrector: keep d_safe from the whole reachable set
       # of the others (false = 'pcpg-nominal'). Unit: -; range true/false.
       safety_margin: true
+      # Points per horizon step at which the corrector's safety constraints are
+      # checked (linear interpolation between the steps, as the collision metric
+      # judges the motion): between two samples the distance can dip below both (by
+      # about D^2 / (8 d_safe), D the relative motion; 1 m for a car crossing at 11
+      # m/s past d_safe = 4 m with 0.5 s steps); with 4 points D is a quarter and the
+      # dip under 0.1 m. 1 checks the steps only (the paper). Unit: -; range [1, 20].
+      safety_substeps: 4
       # Random seeds screened per predictor solve besides the warm start. Unit: -;
       # range [0, 10000].
       seeds: 24

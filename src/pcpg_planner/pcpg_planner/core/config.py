@@ -74,6 +74,14 @@ class PlannerConfig:
     safety_margin: bool = param(
         True, doc="Theorem 3 safety-conscious corrector: keep d_safe from the whole reachable "
                   "set of the others (false = 'pcpg-nominal').")
+    safety_substeps: int = param(
+        4, lo=1, hi=20,
+        doc="Points per horizon step at which the corrector's safety constraints are checked "
+            "(linear interpolation between the steps, as the collision metric judges the "
+            "motion): between two samples the distance can dip below both (by about "
+            "D^2 / (8 d_safe), D the relative motion; 1 m for a car crossing at 11 m/s "
+            "past d_safe = 4 m with 0.5 s steps); with 4 points D is a quarter and the dip "
+            "under 0.1 m. 1 checks the steps only (the paper).")
     seeds: int = param(24, lo=0, hi=10000,
                        doc="Random seeds screened per predictor solve besides the warm start.")
     local_solves: int = param(2, lo=1, hi=64,

@@ -9,6 +9,14 @@ polish from the best feasible grid points. The safety constraints keep the ego a
 point satisfies them, no safe strategy was found: the ego takes the *minimum-loss*
 strategy, the one that minimises ``J_i`` plus a steep penalty on the constraint
 violation, and the result says ``safe=False``.
+
+The reachable set of another agent at step k is a *capsule*: the segment
+``p_j,k + s u_j, |s| <= h_j,k`` inflated by a radius ``rho_j,k``. A planar agent's set
+under the Theorem 2 bound is the ball of radius ``r_k`` (``h = 0, rho = r_k``); a path
+agent can only move along its path, so its set is the segment of half-length ``r_k``
+along its path (``h = r_k, rho = 0``). A ball around a path agent would make an oncoming
+car in the next lane look able to enter the ego's lane and a crossing car look 2 r_k
+wider than it can be, which empties the safe set (measured in the intersection study).
 """
 
 from __future__ import annotations
@@ -86,10 +94,21 @@ def safe_best_response(
     use_constraints: bool,
     grid_points: int = 25,
     local_solves: int = 2,
+    half_lengths: FloatArray | None = None,
+    axes: FloatArray | None = None,
+    substeps: int = 1,
 ) -> SafeResponse:
     """Ego best response to others' predicted positions ``(M, T, 2)``.
 
-    ``radii`` are the reachable-set radii ``(M, T)`` (zeros for a nominal response).
+    ``radii`` are the reachable-set radii ``rho`` ``(M, T)`` (zeros for a nominal
+    response); ``half_lengths`` ``(M, T)`` and unit ``axes`` ``(M, 2)`` turn each set
+    into a capsule (see the module docstring; default: balls, ``h = 0``). ``substeps``
+    n > 1 also checks the constraints at n - 1 points between each pair of steps (linear
+    interpolation of the positions and of the sets' sizes, as the collision metric judges
+    the motion). Every point keeps ``sqrt(dist^2 - D^2 / 4) >= d_safe + rho``, D the
+    relative motion since the previous point: then the distance cannot dip below
+    ``d_safe + rho`` in between (a point of a chord of length D lies within D / 2 of an
+    end). ``margin`` is this guaranteed clearance minus ``d_safe + rho``.
     ``game_like`` supplies dt, horizon, d_d, delta and the ego's action bounds (its first
     ``ego.model.dim`` entries).
     """
@@ -110,9 +129,27 @@ def safe_best_response(
     pe0 = consts.pos0[:, 0, :]  # (T, 2)
     theta = ego_cost.theta
     dd2 = solo.comfort_distance**2
+    if half_lengths is None:
+        half_lengths = np.zeros((m, steps))
+    if axes is None:
+        axes = np.tile([1.0, 0.0], (m, 1))
+    half_lengths = np.asarray(half_lengths, float).reshape(m, steps)
+    axes = np.asarray(axes, float).reshape(m, 2)
+    capsules = bool(np.any(half_lengths > 0.0))
     if m:
         rel0 = pe0[None] - others_positions  # (M, T, 2)
         need = safe_distance + radii  # (M, T)
+        # constraint points: lam in (0, 1] between steps k-1 and k, k = 2..T (1-based),
+        # after point 0, the step-1 position (fixed: it does not depend on the action)
+        n_sub = max(1, int(substeps))
+        k_of = np.concatenate([[1], np.repeat(np.arange(1, steps), n_sub)])  # (S + 1,)
+        lam = np.concatenate([[0.0], np.tile(np.arange(1, n_sub + 1) / n_sub,
+                                             max(steps - 1, 0))])
+        interp = np.zeros((k_of.size, steps))
+        interp[np.arange(k_of.size), k_of] = lam
+        interp[np.arange(k_of.size), k_of - 1] = 1.0 - lam
+        # the reachable set grows continuously: its size is interpolated as well
+        need_s, half_s = (need @ interp.T)[:, 1:], (half_lengths @ interp.T)[:, 1:]  # (M, S)
 
     def evaluate(actions: FloatArray) -> tuple[FloatArray, FloatArray]:
         cost = theta * solo._self_costs_from(actions)[:, 0]
@@ -123,7 +160,18 @@ def safe_best_response(
         d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
         cost = cost + (dd2 / (d2 + solo.delta)).sum(axis=(1, 2))
         if steps > 1:
-            margin = (np.sqrt(d2[:, :, 1:]) - need[None, :, 1:]).min(axis=(1, 2))
+            px = d[..., 0] @ interp.T  # (B, M, S + 1): relative positions at the points
+            py = d[..., 1] @ interp.T
+            # D^2 / 4: between two points a distance can dip to sqrt(dist^2 - D^2 / 4)
+            dip = 0.25 * (np.diff(px, axis=2) ** 2 + np.diff(py, axis=2) ** 2)
+            dx, dy = px[..., 1:], py[..., 1:]
+            if capsules:  # distance to the segment p_j + s u_j, |s| <= h
+                s = np.clip(dx * axes[None, :, None, 0] + dy * axes[None, :, None, 1],
+                            -half_s[None], half_s[None])
+                dx = dx - s * axes[None, :, None, 0]
+                dy = dy - s * axes[None, :, None, 1]
+            clear = np.sqrt(np.maximum(dx * dx + dy * dy - dip, 0.0))
+            margin = (clear - need_s[None]).min(axis=(1, 2))
         else:
             margin = np.full(actions.shape[0], np.inf)
         return cost, margin
@@ -133,9 +181,10 @@ def safe_best_response(
     iters = 0
     fallback = False
     if m > 0:
-        prob = cache.get(("safe", ego.model, m, steps))
+        prob = cache.get(("safe", ego.model, m, steps, n_sub))
         p = np.concatenate([
             solo.params.reshape(-1), others_positions.reshape(-1), radii.reshape(-1),
+            half_lengths.reshape(-1), axes.reshape(-1),
             [solo.dt, solo.comfort_distance**2, solo.delta, safe_distance,
              1.0 if use_constraints else 0.0],
         ])

@@ -263,19 +263,31 @@ def best_response_problem(models: Sequence[Model], steps: int, agent: int,
     return _build(xi, ca.vertcat(p, xfix), substituted, None, max_iter)
 
 
-def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int) -> LocalProblem:
+def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int,
+                          substeps: int = 1) -> LocalProblem:
     """The corrector's ego best response to a fixed prediction (eq. 17) with safety (eq. 25).
 
+    Each other agent's reachable set at step k is a *capsule*: the segment
+    ``p_j,k + s u_j, |s| <= h_j,k`` inflated by the radius ``rho_j,k`` (a Euclidean ball
+    when ``h = 0``, a segment along a path agent's path when ``rho = 0``).
+
     Parameters, in order: the ego's parameter row; the others' predicted positions
-    ``(M, T, 2)`` flattened row-major; the reachable-set radii ``(M, T)``; then
-    ``(dt, d_d^2, delta, d_safe, use_constraints)``. Constraints ``g >= 0`` are
-    ``|p_e,k - p_j,k|^2 - (d_safe + r_j,k)^2`` for k = 2..T (the step-1 position does not
-    depend on the action), multiplied by ``use_constraints`` (0 turns them off).
+    ``(M, T, 2)`` flattened row-major; the radii ``rho`` ``(M, T)``; the half-lengths
+    ``h`` ``(M, T)``; the axes ``u`` ``(M, 2)``; then ``(dt, d_d^2, delta, d_safe,
+    use_constraints)``. Constraints ``g >= 0`` are ``|q - clip(q.u, -h, h) u|^2 -
+    (d_safe + rho)^2`` with ``q = p_e,k - p_j,k`` for k = 2..T (the step-1 position does
+    not depend on the action), multiplied by ``use_constraints`` (0 turns them off).
+    With ``substeps`` n > 1 they are also imposed at ``n - 1`` points between each pair of
+    steps (linear interpolation of both positions and of the radii and half-lengths), and
+    each point keeps ``|q|^2 - |chord|^2 / 4 >= (d_safe + rho)^2``, the chord being the
+    relative motion since the previous point, so the distance cannot dip in between.
     """
     xe = ca.SX.sym("ae", model.dim)
     row = ca.SX.sym("P", N_PARAM)
     others = ca.SX.sym("o", n_others * steps * 2)
     radii = ca.SX.sym("r", n_others * steps)
+    halves = ca.SX.sym("h", n_others * steps)
+    axes = ca.SX.sym("u", n_others * 2)
     glob = ca.SX.sym("g", 5)
     dt, dd2, delta, dsafe, use = glob[0], glob[1], glob[2], glob[3], glob[4]
     acc = _world_accel(model, xe, row[4:6])
@@ -283,15 +295,27 @@ def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int
     f = row[9] * _self_cost(row, traj)
     g = []
     for j in range(n_others):
+        u = axes[2 * j:2 * j + 2]
+        rel = []
         for k, (pos, _) in enumerate(traj):
             base = (j * steps + k) * 2
             d = pos - others[base:base + 2]
-            d2 = ca.dot(d, d)
-            f = f + dd2 / (d2 + delta)
-            if k >= 1:
-                rad = dsafe + radii[j * steps + k]
-                g.append(use * (d2 - rad * rad))
-    p = ca.vertcat(row, others, radii, glob)
+            rel.append(d)
+            f = f + dd2 / (ca.dot(d, d) + delta)
+        last = rel[0]  # the step-1 point: fixed, not constrained
+        for k in range(1, steps):
+            at, prev = j * steps + k, j * steps + k - 1
+            for i in range(1, substeps + 1):
+                lam = i / substeps
+                d = (1.0 - lam) * rel[k - 1] + lam * rel[k]
+                half = (1.0 - lam) * halves[prev] + lam * halves[at]
+                rad = dsafe + (1.0 - lam) * radii[prev] + lam * radii[at]
+                s = ca.fmin(ca.fmax(ca.dot(d, u), -half), half)
+                q = d - s * u
+                chord = d - last  # the distance cannot dip below sqrt(|q|^2 - |chord|^2/4)
+                g.append(use * (ca.dot(q, q) - 0.25 * ca.dot(chord, chord) - rad * rad))
+                last = d
+    p = ca.vertcat(row, others, radii, halves, axes, glob)
     return _build(xe, p, f, ca.vertcat(*g) if g else None, max_iter)
 
 
@@ -313,7 +337,8 @@ class ProblemCache:
                 elif kind == "best_response":
                     prob = best_response_problem(key[1], key[2], key[3], self.max_iter)
                 elif kind == "safe":
-                    prob = safe_response_problem(key[1], key[2], key[3], self.max_iter)
+                    prob = safe_response_problem(key[1], key[2], key[3], self.max_iter,
+                                                 *key[4:5])
                 else:  # pragma: no cover
                     raise KeyError(key)
                 self._items[key] = prob

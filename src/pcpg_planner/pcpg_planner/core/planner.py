@@ -47,14 +47,17 @@ from .corrector import SafeResponse, corrected_actions, observed_actions, safe_b
 from .game import AgentState, CostParams, FloatArray, Game, Model
 from .nlp import ProblemCache
 from .safety import BoundMonitor, max_box_error, reach_radii
-from .solver import PotentialSolver, SolveResult
+from .solver import PotentialSolver, SolveResult, best_response_dynamics
 
 __all__ = ["Decision", "Diagnostics", "Observation", "PCPGPlanner", "Prediction",
            "PredictorResult", "nearest_players"]
 
 #: ``pcpg-filtered`` is ``pcpg`` with omega smoothed by an exponential filter of time
 #: constant ``omega_filter_tau`` (robustness to observation noise, beyond the paper).
-METHODS = ("pg", "pcpg", "pcpg-nominal", "pcpg-filtered")
+#: ``pg-br`` and ``pcpg-br`` are ``pg`` and ``pcpg`` whose predictor runs best-response
+#: dynamics (Algorithm 1) from the warm start instead of minimising the potential, so the
+#: two predictors' results and costs can be set side by side.
+METHODS = ("pg", "pcpg", "pcpg-nominal", "pcpg-filtered", "pg-br", "pcpg-br")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -189,6 +192,11 @@ class PCPGPlanner:
             raise ValueError(f"Unknown method {method!r}; use one of {', '.join(METHODS)}.")
         self.config = config
         self.method = method
+        #: the method without its predictor suffix (``pcpg-br`` behaves as ``pcpg`` after
+        #: the predictor)
+        self.base_method = method.removesuffix("-br")
+        #: "potential" (Algorithm 2) or "best-response" (Algorithm 1)
+        self.predictor = "best-response" if method.endswith("-br") else "potential"
         self.model = model
         self.self_cost = self_cost or CostParams.typical(
             config, theta=config.theta_ego, desired_speed=config.ego_desired_speed)
@@ -309,8 +317,11 @@ class PCPGPlanner:
                 raise RuntimeError("injected solver exception (test-only fault injection)")
             if fault == "overrun":  # a solve that spends the whole tick budget
                 time.sleep(max(0.0, deadline - time.perf_counter()) + 1e-3)
-            result = self.solver.solve(game, warm_start=warm,
-                                       deadline=t_start + 0.8 * (deadline - t_start))
+            if self.predictor == "best-response":
+                result = self._best_response(game, warm)
+            else:
+                result = self.solver.solve(game, warm_start=warm,
+                                           deadline=t_start + 0.8 * (deadline - t_start))
             if fault == "nonconvergence":
                 result = dataclasses.replace(result, success=False)
         except Exception as exc:
@@ -382,7 +393,7 @@ class PCPGPlanner:
                 actual[s.id] = act
                 if s.id in mem.predicted:
                     w = act - mem.predicted[s.id]
-            if self.method == "pcpg-filtered":  # exponential smoothing of omega
+            if self.base_method == "pcpg-filtered":  # exponential smoothing of omega
                 gain = 1.0 - math.exp(-cfg.dt / cfg.omega_filter_tau)
                 prev = mem.omega_filtered.get(s.id) if fresh else None
                 w = w if prev is None else prev + gain * (w - prev)
@@ -404,10 +415,10 @@ class PCPGPlanner:
         box_lo, box_hi = np.full(dim, -cfg.accel_max), np.full(dim, cfg.accel_max)
         a_hat = {s.id: corrected_actions(a_plus[s.id], omega[s.id], box_lo, box_hi)
                  if i > 0 else a_plus[s.id] for i, s in enumerate(states)}
-        if self.method == "pg":
+        if self.base_method == "pg":
             a_hat = {k: (v if k == ids[0] else a_plus[k]) for k, v in a_hat.items()}
         response: SafeResponse | None = None
-        if self.method != "pg" and len(states) > 1:
+        if self.base_method != "pg" and len(states) > 1:
             built = len(self.cache)
             try:
                 if fault == "exception":
@@ -486,6 +497,15 @@ class PCPGPlanner:
             return {k: acc[j].copy() for j, k in enumerate(ids)}
         return {s.id: np.array([float(acc[j] @ s.heading)]) for j, s in enumerate(states)}
 
+    def _best_response(self, game: Game, warm: FloatArray) -> SolveResult:
+        """Algorithm 1 from the warm start, reported as a :class:`SolveResult` (its
+        ``iterations`` and ``local_solves`` count single-agent optimisations)."""
+        br = best_response_dynamics(game, self.solver, start=warm)
+        return SolveResult(actions=br.actions, value=float(game.potential(br.actions)[0]),
+                           success=br.converged, iterations=br.optimizations,
+                           local_solves=br.optimizations, fallback_used=False,
+                           budget_exceeded=False, solve_time=br.solve_time)
+
     def _respond(self, game: Game, states: list[AgentState], costs: list[CostParams],
                  a_hat: dict[str, FloatArray]) -> SafeResponse:
         cfg = self.config
@@ -493,18 +513,25 @@ class PCPGPlanner:
         joint = np.concatenate([a_hat[s.id] for s in states])
         pos, _ = game.rollout(joint)
         others_pos = np.transpose(pos[0, :, 1:, :], (1, 0, 2))  # (M, T, 2)
-        use = self.method in ("pcpg", "pcpg-filtered")
-        radii = np.zeros((len(states) - 1, cfg.horizon_steps))
+        use = self.base_method in ("pcpg", "pcpg-filtered")
+        reach = np.zeros((len(states) - 1, cfg.horizon_steps))
         if use:
             box_lo = np.full(dim, -cfg.accel_max)
             box_hi = np.full(dim, cfg.accel_max)
             for j, s in enumerate(states[1:]):
                 emax = max_box_error(a_hat[s.id], box_lo, box_hi)
-                radii[j] = reach_radii(cfg.error_bound, cfg.dt, cfg.horizon_steps, emax)
+                reach[j] = reach_radii(cfg.error_bound, cfg.dt, cfg.horizon_steps, emax)
+        # a planar agent can reach a ball of radius r_k; a path agent only the segment of
+        # half-length r_k along its path (Theorem 2 bounds its error along the path)
+        path = self.model is Model.PATH
+        radii = np.zeros_like(reach) if path else reach
+        halves = reach if path else np.zeros_like(reach)
+        axes = np.array([s.heading for s in states[1:]]).reshape(-1, 2)
         ego_game = Game.build(states, costs, cfg)  # the ego's full box, no rate limit
         return safe_best_response(states[0], costs[0], others_pos, radii, game_like=ego_game,
                                   cache=self.cache, safe_distance=cfg.safe_distance,
-                                  use_constraints=use)
+                                  use_constraints=use, half_lengths=halves, axes=axes,
+                                  substeps=cfg.safety_substeps)
 
     def _prediction(self, game: Game, ids: tuple[str, ...],
                     actions: dict[str, FloatArray]) -> Prediction:
