@@ -108,7 +108,8 @@ def safe_best_response(
     the motion). Every point keeps ``sqrt(dist^2 - D^2 / 4) >= d_safe + rho``, D the
     relative motion since the previous point: then the distance cannot dip below
     ``d_safe + rho`` in between (a point of a chord of length D lies within D / 2 of an
-    end). ``margin`` is this guaranteed clearance minus ``d_safe + rho``.
+    end). ``margin`` is this guaranteed clearance minus ``d_safe + rho``. With n = 1 the
+    steps alone are checked, as in the paper.
     ``game_like`` supplies dt, horizon, d_d, delta and the ego's action bounds (its first
     ``ego.model.dim`` entries).
     """
@@ -163,7 +164,8 @@ def safe_best_response(
             px = d[..., 0] @ interp.T  # (B, M, S + 1): relative positions at the points
             py = d[..., 1] @ interp.T
             # D^2 / 4: between two points a distance can dip to sqrt(dist^2 - D^2 / 4)
-            dip = 0.25 * (np.diff(px, axis=2) ** 2 + np.diff(py, axis=2) ** 2)
+            dip = (0.25 * (np.diff(px, axis=2) ** 2 + np.diff(py, axis=2) ** 2)
+                   if n_sub > 1 else 0.0)
             dx, dy = px[..., 1:], py[..., 1:]
             if capsules:  # distance to the segment p_j + s u_j, |s| <= h
                 s = np.clip(dx * axes[None, :, None, 0] + dy * axes[None, :, None, 1],

@@ -25,6 +25,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from . import blas
 from .game import N_PARAM, Model
 
 __all__ = [
@@ -280,7 +281,8 @@ def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int
     With ``substeps`` n > 1 they are also imposed at ``n - 1`` points between each pair of
     steps (linear interpolation of both positions and of the radii and half-lengths), and
     each point keeps ``|q|^2 - |chord|^2 / 4 >= (d_safe + rho)^2``, the chord being the
-    relative motion since the previous point, so the distance cannot dip in between.
+    relative motion since the previous point, so the distance cannot dip in between
+    (n = 1: the steps alone, as in the paper).
     """
     xe = ca.SX.sym("ae", model.dim)
     row = ca.SX.sym("P", N_PARAM)
@@ -312,8 +314,11 @@ def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int
                 rad = dsafe + (1.0 - lam) * radii[prev] + lam * radii[at]
                 s = ca.fmin(ca.fmax(ca.dot(d, u), -half), half)
                 q = d - s * u
-                chord = d - last  # the distance cannot dip below sqrt(|q|^2 - |chord|^2/4)
-                g.append(use * (ca.dot(q, q) - 0.25 * ca.dot(chord, chord) - rad * rad))
+                gk = ca.dot(q, q) - rad * rad
+                if substeps > 1:  # the distance cannot dip below sqrt(|q|^2 - |chord|^2/4)
+                    chord = d - last
+                    gk = gk - 0.25 * ca.dot(chord, chord)
+                g.append(use * gk)
                 last = d
     p = ca.vertcat(row, others, radii, halves, axes, glob)
     return _build(xe, p, f, ca.vertcat(*g) if g else None, max_iter)
@@ -342,6 +347,7 @@ class ProblemCache:
                 else:  # pragma: no cover
                     raise KeyError(key)
                 self._items[key] = prob
+                blas.limit_threads()  # IPOPT's plugin brings its own OpenBLAS
             return prob
 
     def __len__(self) -> int:
