@@ -9,8 +9,16 @@
     planner:
       # Sampling time of eq. 33; the paper uses 0.5 s. Unit: s; range [0.01, 2].
       dt: 0.5
-      # Horizon T in steps; paper: 2 s at 0.5 s = 4 steps. Unit: -; range [1, 20].
-      horizon_steps: 4
+      # Intersection: 3 s (6 steps), not the oncoming 2 s. The corrector's safety
+      # constraints look only as far as the horizon, so it must cover stopping plus
+      # the time a crossing car occupies the conflict zone: 5 m/s / 3 m/s^2 = 1.7 s to
+      # stop and 2 d_safe / v = 0.5-1.6 s for a crossing car at 5-15 m/s to pass:
+      # 2.2-3.3 s, so 3 s. With 2 s the ego can enter the strip between two crossing
+      # lanes before the second car is within the horizon and then find no safe
+      # strategy (measured: seed 1, run 23, four ticks without one and a collision at
+      # 3.42 m). The paper does not state its intersection horizon. Unit: -; range [1,
+      # 20].
+      horizon_steps: 6
       # Box bound on every action component: paper's [-3, 3]. Unit: m/s^2; range [0.1,
       # 10].
       accel_max: 3.0
