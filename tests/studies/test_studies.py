@@ -20,6 +20,26 @@ from pcpg_sim.core.loader import load_scenario
 from pcpg_sim.core.runner import prediction_errors, simulate
 from pcpg_sim.core.study import TIMING_COLUMNS, run_study, write_csv
 
+# -- intersection acceptance ------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_intersection_pcpg_is_safe_where_pg_collides():
+    """Issue 5's intersection claim on 16 runs of seed 2 (a seed not used to choose any
+    constant: seed 0 is the results document's, seed 1 found the horizon case): PCPG
+    never collides and always finds a safe strategy; PG collides in a clear fraction."""
+    from pcpg_sim.core.study import summarize
+
+    rows = run_study("intersection", runs=16, methods=["pg", "pcpg"], seed=2, workers=1,
+                     progress=False)
+    s = summarize(rows, ["pg", "pcpg"])
+    assert s["pcpg"]["collisions"] == 0
+    assert s["pcpg"]["min_distance_min"] >= 4.0
+    assert s["pcpg"]["unsafe_ticks"] == 0
+    assert s["pg"]["collisions"] >= 4  # measured 9/16
+    assert s["pcpg"]["speed_dev_avg"] <= 1.56  # the paper's PCPG figure
+
+
 # -- intersection geometry ---------------------------------------------------------------
 
 
