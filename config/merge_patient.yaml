@@ -1,12 +1,14 @@
-# A more patient variant of merge.yaml, kept to document the trade-off in docs/results.md
-# (merge section): 2 s horizon, q_lat 0.5, accel_max 1.2, d_d 6, K1 = K2 = 2.94,
-# desired speed from the traffic alone. Everything else and every reason as in merge.yaml
-# (the comments below are merge.yaml's and describe its values, not these).
-#   .venv/bin/pcpg merge-study --config config/merge_patient.yaml
+# A more patient variant of the earlier merge set-up (merge_policy immediate), kept to
+# document the trade-off in docs/results.md (merge section): 2 s horizon, q_lat 0.5,
+# accel_max 1.2, d_d 6, K1 = K2 = 2.94, desired speed from the traffic alone, lane 5 as
+# the lateral reference from the first tick. Everything else and every reason as in
+# merge.yaml (the comments below are merge.yaml's and describe its values, not these).
+#   .venv/bin/pcpg study merge --config config/merge_patient.yaml
 # Merging with naturalistic traffic: NGSIM US-101 on-ramp merges (paper section VI-C,
 # Table II) -- a ROS 2 parameter file read through the same typed schema as oncoming.yaml
 # (pcpg_planner.core.config, pcpg_sim.core.merge.MergeConfig).
-# Used by: pcpg merge-study (bags/ngsim/). Values differing from the oncoming defaults
+# Used by: pcpg study merge (alias pcpg merge-study) and pcpg replay bags/ngsim/EPISODE
+# --closed-loop (bags/ngsim/). Values differing from the oncoming defaults
 # carry the merge reason; the others keep the schema's reason.
 # Regenerate with: .venv/bin/python tools/render_merge_config.py > config/merge.yaml
 /**:
@@ -30,10 +32,11 @@
       # delta of eq. 36; keeps J_ij finite at contact, caps it at d_d^2/delta per
       # step. Unit: m^2; range [1e-06, 100].
       delta: 1.0
-      # Pull to the target lane (lane 5) centre: 3.7 m off costs ~14 per step, several
-      # times the pair cost of a car 10 m ahead, so the ego merges inside windows as
-      # short as 3.3 s (27_1 v340 merges 0.3 s before its end). Unit: 1/m^2; range [0,
-      # 1000].
+      # Pull to the lateral reference (the side lane's centre while the ego waits,
+      # lane 5's once it commits, scenario.merge_policy): 3.7 m off costs ~14 per
+      # step, several times the pair cost of a car 10 m ahead, so a committed ego
+      # crosses the lane line within the 3 s of scenario.lane_change_time. Unit:
+      # 1/m^2; range [0, 1000].
       q_lat: 0.5
       # Q on longitudinal position: 0, no agent wants a fixed spot. Unit: 1/m^2; range
       # [0, 1000].
@@ -76,6 +79,13 @@
       # Theorem 3 safety-conscious corrector: keep d_safe from the whole reachable set
       # of the others (false = 'pcpg-nominal'). Unit: -; range true/false.
       safety_margin: true
+      # Points per horizon step at which the corrector's safety constraints are
+      # checked (linear interpolation between the steps, as the collision metric
+      # judges the motion): between two samples the distance can dip below both (by
+      # about D^2 / (8 d_safe), D the relative motion; 1 m for a car crossing at 11
+      # m/s past d_safe = 4 m with 0.5 s steps); with 4 points D is a quarter and the
+      # dip under 0.1 m. 1 checks the steps only (the paper). Unit: -; range [1, 20].
+      safety_substeps: 4
       # Random seeds screened per predictor solve besides the warm start. Unit: -;
       # range [0, 10000].
       seeds: 24
@@ -166,5 +176,65 @@
       # merger already crossing at the start leaves nothing to plan. Unit: s; range
       # [0, 60].
       min_window: 1.5
+      # When the ego's lateral reference moves to lane 5: 'gap' = it keeps the centre
+      # of its own lane (auxiliary lane or on-ramp) until the lane-5 gap beside it
+      # passes the acceptance rule (accept_lead_headway, accept_lag_headway) or the
+      # deadline is near (lane_change_time), as a driver on a US-101 auxiliary lane
+      # may wait; 'immediate' = lane 5 from the first tick (the earlier set-up, kept
+      # for comparison: it merged early into the nearest gap and kept less room than
+      # the humans). Unit: -; range one of gap, immediate.
+      merge_policy: "immediate"
+      # Gap acceptance, ahead: the bumper-to-bumper gap to the lane-5 vehicle ahead
+      # must be at least this time at the ego's speed. 1 s is the safety-critical line
+      # of critical_gap (15 m at 15 m/s) and the lower end of the 1-2 s time headways
+      # of dense freeway traffic, so an accepted merge starts outside the critical
+      # range. Unit: s; range [0, 10].
+      accept_lead_headway: 1.0
+      # Gap acceptance, behind: the gap to the lane-5 vehicle behind must be at least
+      # this time at that vehicle's speed (its time headway once the ego is in), 1 s
+      # for the same reason as accept_lead_headway. Unit: s; range [0, 10].
+      accept_lag_headway: 1.0
+      # Duration of the lane change, used twice: the acceptance rule must still hold
+      # after it if everyone keeps their speed, and the ego commits to lane 5 (forced
+      # merge) once less than this is left before the deadline (the end of the
+      # recorded window or of the mapped lane 5). 3 s: to bring the centre from the
+      # auxiliary-lane centre (3.7 m off) over the lane line takes ~2.7 s at the 1.4
+      # m/s^2 lateral bound (bang-bang, 2 sqrt(2.5 m / 1.4 m/s^2)); observed freeway
+      # lane changes last 3-6 s. Unit: s; range [0.1, 20].
+      lane_change_time: 3.0
+      # Car following (constant time-headway policy), 0 = off: the ego's desired speed
+      # is capped by v_lead + (gap - follow_headway v) / follow_relax, for the nearest
+      # vehicle ahead on its path (its own lane or its lateral reference's). Off:
+      # measured on the 14 episodes with 1.5 s (the IDM's highway time headway,
+      # Treiber, Hennecke and Helbing 2000) the ego fell 10-16% below the human's
+      # average speed in 6 episodes and missed the merge in 18_1 v352; with 1.0 s it
+      # fell >10% below in 2 and kept more room than the human in no more safety-
+      # critical episodes than without it. The game's comfort distance already keeps
+      # the car ahead at a distance. Unit: s; range [0, 10].
+      follow_headway: 0.0
+      # Time over which the headway error of follow_headway is closed (gain 0.5/s): of
+      # the order of the 1-2 s of a driver's reaction and of the game's 1.5 s horizon,
+      # so the cap acts within the window without braking hard. Unit: s; range [0.1,
+      # 60].
+      follow_relax: 2.0
+      # While it waits, adapt the ego's desired speed to line it up with the nearest
+      # acceptable lane-5 gap (align_time, align_speed_offset). Off: measured on the
+      # 14 episodes (docs/results.md, merge section) it kept more room than the human
+      # in one more safety-critical episode but failed to merge in 26_1 v42 and fell
+      # 10.2% below the human's average speed in 27_1 v340 (offset 3 m/s; 1.5 m/s was
+      # worse), so the waiting ego keeps the desired speed of desired_speed_mode.
+      # Unit: -; range true/false.
+      line_up: false
+      # While it waits, the ego lines up with the nearest lane-5 gap that is wide
+      # enough for the acceptance rule: its desired speed is the gap's speed plus
+      # (distance to the nearest acceptable spot in the gap) / align_time. 2 s, under
+      # the 3 s lane change, so the spacing is made before the ego moves over. Unit:
+      # s; range [0.1, 20].
+      align_time: 2.0
+      # The most the ego's desired speed differs from its target gap's speed while
+      # lining up: 3 m/s, about 20% of the 15 m/s of these windows; a larger speed
+      # difference at the lane line is what the acceptance rule's prediction over
+      # lane_change_time refuses anyway. Unit: m/s; range [0, 20].
+      align_speed_offset: 3.0
       # Agent id of the PCPG ego in the game. Unit: -; range [-inf, inf].
       ego_id: "ego"

@@ -18,7 +18,8 @@ HEADER = """\
 # Merging with naturalistic traffic: NGSIM US-101 on-ramp merges (paper section VI-C,
 # Table II) -- a ROS 2 parameter file read through the same typed schema as oncoming.yaml
 # (pcpg_planner.core.config, pcpg_sim.core.merge.MergeConfig).
-# Used by: pcpg merge-study (bags/ngsim/). Values differing from the oncoming defaults
+# Used by: pcpg study merge (alias pcpg merge-study) and pcpg replay bags/ngsim/EPISODE
+# --closed-loop (bags/ngsim/). Values differing from the oncoming defaults
 # carry the merge reason; the others keep the schema's reason.
 # Regenerate with: .venv/bin/python tools/render_merge_config.py > config/merge.yaml
 /**:
@@ -36,9 +37,10 @@ MERGE_PLANNER = {
     "comfort_distance": (8.0, "d_d of eq. 36 in the lane frame: 8 m across and 20 m "
                          "along the lane (kappa = 2.5), i.e. 1.3 s at 15 m/s, where a "
                          "driver starts to feel the car ahead or behind."),
-    "q_lat": (1.0, "Pull to the target lane (lane 5) centre: 3.7 m off costs ~14 per step, "
-              "several times the pair cost of a car 10 m ahead, so the ego merges inside "
-              "windows as short as 3.3 s (27_1 v340 merges 0.3 s before its end)."),
+    "q_lat": (1.0, "Pull to the lateral reference (the side lane's centre while the ego "
+              "waits, lane 5's once it commits, scenario.merge_policy): 3.7 m off costs ~14 "
+              "per step, several times the pair cost of a car 10 m ahead, so a committed "
+              "ego crosses the lane line within the 3 s of scenario.lane_change_time."),
     "r_lon": (6.25, "R on the speed error in the lane frame: the frame divides speeds "
               "along the lane by kappa = 2.5, so 6.25 = kappa^2 is the oncoming value 1 "
               "s^2/m^2 in real units."),

@@ -2,6 +2,8 @@
 
   pcpg study {oncoming,intersection} --runs 500 --methods pg,pcpg,pcca,pcca-clipped
              --seed 0 [--json] [--workers W] [--scheduler tcp://HOST:PORT] [--out DIR]
+  pcpg study merge [--episodes ...] [--json] [--out DIR]
+                                NGSIM US-101 merges vs the humans, laid out like Table II
   pcpg sim oncoming --seed 0 --run 0 --method pcpg [--plot run.png] [--json]
   pcpg run oncoming [--seed S] [--run R] [--method M] [--record DIR] [--free-run]
                     [--config PATH] [--plot PNG] [--json]
@@ -13,7 +15,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from collections.abc import Sequence
@@ -24,6 +25,7 @@ import numpy as np
 from pcpg_planner.core.errors import PCPGError
 from pcpg_planner.core.params import describe
 
+from . import jsonout
 from .core.loader import load_scenario
 from .core.runner import simulate
 from .core.scenarios import METHODS as STUDY_METHODS
@@ -79,7 +81,18 @@ def markdown_table(summary: dict[str, dict], methods: Sequence[str]) -> str:
     return "\n".join(lines)
 
 
+MERGE_SCENARIO = "merge"
+"""``pcpg study merge``: the NGSIM US-101 merges (Table II), run by
+:mod:`pcpg_sim.commands.merge` (the same code as ``pcpg merge-study``)."""
+
+
 def cmd_study(args: argparse.Namespace) -> int:
+    if args.scenario == MERGE_SCENARIO:
+        return _study_merge(args)
+    if args.episodes or args.bags:
+        raise SystemExit(f"error: --episodes and --bags are for 'pcpg study "
+                         f"{MERGE_SCENARIO}' only")
+    args.methods = args.methods or ["pg", "pcpg"]
     t0 = time.perf_counter()
     rows = run_study(args.scenario, runs=args.runs, methods=args.methods, seed=args.seed,
                      workers=args.workers, config_path=args.config,
@@ -97,18 +110,40 @@ def cmd_study(args: argparse.Namespace) -> int:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         write_csv(rows, out / "runs.csv")
-        (out / "summary.json").write_text(json.dumps(doc, indent=2))
+        (out / "summary.json").write_text(jsonout.dumps(doc, indent=2))
         (out / "table.md").write_text(markdown_table(summary, args.methods) + "\n")
         plot_study(args.scenario, rows, summary, args.methods, out, seed=args.seed,
                    config_path=args.config, run=args.plot_run,
                    overrides=dict(args.set or []))
     if args.json:
-        print(json.dumps(doc, indent=2))
+        print(jsonout.dumps(doc, indent=2))
     else:
         print(f"{args.scenario}: {args.runs} runs per method, seed {args.seed}, "
               f"{wall:.1f} s wall")
         print(markdown_table(summary, args.methods))
     return 0
+
+
+def _study_merge(args: argparse.Namespace) -> int:
+    """``pcpg study merge [--episodes ...] [--json] [--out DIR]``: one method (default
+    pcpg), recorded episodes instead of seeded runs."""
+    from .commands.merge import cmd_merge_study
+
+    methods = args.methods or ["pcpg"]
+    bad = [m for m in methods if m not in METHODS]
+    if len(methods) != 1 or bad:
+        raise SystemExit(f"error: 'pcpg study {MERGE_SCENARIO}' runs one method, one of "
+                         f"{', '.join(METHODS)} (got {','.join(methods)})")
+    ignored = [flag for flag, value, default in (
+        ("--runs", args.runs, 100), ("--seed", args.seed, 0), ("--workers", args.workers, None),
+        ("--scheduler", args.scheduler, None), ("--set", args.set, None),
+        ("--plot-run", args.plot_run, None)) if value != default]
+    if ignored:
+        raise SystemExit(f"error: {', '.join(ignored)} do not apply to 'pcpg study "
+                         f"{MERGE_SCENARIO}' (the episodes are recorded, not sampled)")
+    ns = argparse.Namespace(bags=args.bags, episodes=args.episodes, config=args.config,
+                            method=methods[0], json=args.json, out=args.out)
+    return cmd_merge_study(ns)
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
@@ -124,9 +159,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
             ", ".join(f"{k}={v:.2f}" for k, v in sample.items())
         plot_run(trace, args.plot, title=title)
     if args.json:
-        print(json.dumps(doc, indent=2, default=float))
+        print(jsonout.dumps(doc, indent=2))
     else:
-        print(json.dumps(doc, indent=2, default=float))
+        print(jsonout.dumps(doc, indent=2))
         if args.plot:
             print(f"plot: {args.plot}")
     return 0
@@ -153,7 +188,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         plot_run(out.trace, args.plot, title=_run_title(args, out.summary["sample"]))
         doc["plot"] = args.plot
     if args.json:
-        print(json.dumps(doc, indent=2, default=float))
+        print(jsonout.dumps(doc, indent=2))
         return 0
     m = out.metrics
     print(f"{args.scenario} {args.method} seed {args.seed} run {args.run}: "
@@ -204,11 +239,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pcpg", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True)
-    s = sub.add_parser("study", help="seeded Monte-Carlo study, laid out like Table I")
-    s.add_argument("scenario", choices=sorted(SCENARIOS))
+    s = sub.add_parser("study", help="seeded Monte-Carlo study, laid out like Table I; "
+                       f"'{MERGE_SCENARIO}': the NGSIM merges, laid out like Table II")
+    s.add_argument("scenario", choices=sorted([*SCENARIOS, MERGE_SCENARIO]))
     s.add_argument("--runs", type=int, default=100, help="runs per method (default 100)")
-    s.add_argument("--methods", type=_methods, default=["pg", "pcpg"],
-                   help=f"comma-separated, from {', '.join(STUDY_METHODS)} (default pg,pcpg)")
+    s.add_argument("--methods", type=_methods, default=None,
+                   help=f"comma-separated, from {', '.join(STUDY_METHODS)} (default pg,pcpg; "
+                   f"{MERGE_SCENARIO}: one of {', '.join(METHODS)}, default pcpg)")
     s.add_argument("--seed", type=int, default=0, help="study seed (default 0)")
     s.add_argument("--workers", type=int, default=None,
                    help="worker processes (default: all cores)")
@@ -226,6 +263,10 @@ def build_parser() -> argparse.ArgumentParser:
                    "else run 0)")
     s.add_argument("--json", action="store_true", help="print one JSON document")
     s.add_argument("--progress", action="store_true", help="force the progress bar")
+    s.add_argument("--episodes", nargs="*", default=None,
+                   help=f"{MERGE_SCENARIO} only: episode names (default: all in --bags)")
+    s.add_argument("--bags", default=None,
+                   help=f"{MERGE_SCENARIO} only: episode folder (default bags/ngsim)")
     s.set_defaults(func=cmd_study)
     r = sub.add_parser("sim", help="one ROS-free closed-loop run, with a summary and a plot")
     r.add_argument("scenario", choices=sorted(SCENARIOS))

@@ -1,4 +1,7 @@
-"""``pcpg merge-study [--episodes ...] [--json] [--out DIR]``: Table II on NGSIM US-101.
+"""``pcpg study merge [--episodes ...] [--json] [--out DIR]``: Table II on NGSIM US-101.
+
+``pcpg merge-study`` (same options, plus ``--method``) is an alias: both run
+:func:`cmd_merge_study`.
 
 Reads the episode bags of ``bags/ngsim/`` (so it runs on a fresh clone), replaces each
 human merger by the PCPG ego and replays the others as recorded
@@ -87,8 +90,8 @@ def markdown_table(runs: list[Any], merge_cfg: Any) -> str:
 
     head = ("| episode | merge window | merged (step) human / PCPG | collision human / PCPG "
             "| min long. distance (m) human / PCPG | min box gap (m) human / PCPG "
-            "| ave speed (m/s) human / PCPG | speed diff |")
-    lines = [head, "|" + "---|" * 8]
+            "| ave speed (m/s) human / PCPG | speed diff | PCPG to lane 5 (step, why) |")
+    lines = [head, "|" + "---|" * 9]
     for r in runs:
         h, p = r.human, r.pcpg
         window = f"{r.episode.merge_step * r.episode.dt:.1f} s" + (
@@ -100,7 +103,7 @@ def markdown_table(runs: list[Any], merge_cfg: Any) -> str:
             f"{p.merge_step if p.merged else 'no'} | {'yes' if h.collision else 'no'} / "
             f"{'yes' if p.collision else 'no'} | {_f(h.min_distance)} / {_f(p.min_distance)} "
             f"| {_f(h.min_box_gap)} / {_f(p.min_box_gap)} | {_f(h.avg_speed)} / "
-            f"{_f(p.avg_speed)} | {diff:+.1f}% |")
+            f"{_f(p.avg_speed)} | {diff:+.1f}% | {r.commit_step}, {r.commit_reason} |")
     return "\n".join(lines)
 
 
@@ -186,9 +189,9 @@ def cmd_merge_study(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
         for r in runs:
             plot_episode(r, out / f"merge_{r.episode.id}.png")
-        (out / "merge.json").write_text(json.dumps(doc, indent=2) + "\n", "utf8")
+        (out / "merge.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n", "utf8")
     if args.json:
-        print(json.dumps(doc, indent=2))
+        print(json.dumps(doc, indent=2, allow_nan=False))  # strict JSON: no NaN/inf
     else:
         print(markdown_table(runs, merge_cfg))
         print(f"\n* human minimum longitudinal distance below {merge_cfg.critical_gap:g} m "
@@ -199,7 +202,8 @@ def cmd_merge_study(args: argparse.Namespace) -> int:
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = subparsers.add_parser(
         "merge-study",
-        help="NGSIM US-101 merges: PCPG vs the human merger, laid out like Table II")
+        help="alias of 'pcpg study merge': NGSIM US-101 merges, PCPG vs the human merger, "
+        "laid out like Table II")
     p.add_argument("--episodes", nargs="*", help="episode names (default: all in --bags)")
     p.add_argument("--bags", help="episode folder (default: the checkout's bags/ngsim)")
     p.add_argument("--config", help="parameter file (default config/merge.yaml)")

@@ -13,8 +13,12 @@ The merge set-up:
   with ``kappa = longitudinal_scale``: the planner's circles become ellipses ``kappa``
   times longer along the lane, which fits 4.4 m x 1.8 m cars in 3.7 m lanes. The double
   integrator is linear, so the frame is exact; the command is mapped back to the world.
-  The ego's lane reference (:meth:`PCPGPlanner.set_lane`) is the lane-5 centre (d = 0),
-  so ``q_lat`` pulls it into lane 5; each player's reference is its own lateral place;
+  Each player's lane reference (:meth:`PCPGPlanner.set_lane`) is its own lateral place;
+* the merge decision (:class:`MergeSetup`): the ego's lateral reference is the centre of
+  the side lane it is in (auxiliary lane or on-ramp) until the lane-5 gap beside it
+  passes a critical-gap rule (1 s ahead and behind, now and after the lane change) or
+  the deadline (the end of the recorded window or of the mapped lane 5) is near; then
+  it is the lane-5 centre (d = 0) for good, and ``q_lat`` pulls the ego into lane 5;
 * desired speed (``desired_speed_mode``): from the traffic ahead in lane 5 and the ramp
   chain, the merger's own initial speed, or the larger of the two, re-read every tick;
 * players: the TTC rule of :mod:`pcpg_planner.core.players`, capped at ``max_players``.
@@ -55,11 +59,17 @@ from pcpg_planner.core.players import Candidate, select_players
 
 __all__ = [
     "Episode",
+    "GapCheck",
     "Lane",
     "MergeConfig",
     "MergeMetrics",
     "MergeRun",
+    "MergeSetup",
+    "TickPlan",
+    "apply_plan",
     "episode_metrics",
+    "finish_run",
+    "integrate",
     "local_frame",
     "longitudinal_gap",
     "point_in_polygon",
@@ -288,11 +298,79 @@ class MergeConfig:
         doc="An episode has a real merge window when the human needed at least this long "
             "from the episode start to enter lane 5: a lane change takes 1.5-4 s, so a "
             "merger already crossing at the start leaves nothing to plan.")
+    merge_policy: str = param(
+        "gap", choices=("gap", "immediate"),
+        doc="When the ego's lateral reference moves to lane 5: 'gap' = it keeps the centre "
+            "of its own lane (auxiliary lane or on-ramp) until the lane-5 gap beside it "
+            "passes the acceptance rule (accept_lead_headway, accept_lag_headway) or the "
+            "deadline is near (lane_change_time), as a driver on a US-101 auxiliary lane "
+            "may wait; 'immediate' = lane 5 from the first tick (the earlier set-up, kept "
+            "for comparison: it merged early into the nearest gap and kept less room "
+            "than the humans).")
+    accept_lead_headway: float = param(
+        1.0, unit="s", lo=0.0, hi=10.0,
+        doc="Gap acceptance, ahead: the bumper-to-bumper gap to the lane-5 vehicle ahead "
+            "must be at least this time at the ego's speed. 1 s is the safety-critical "
+            "line of critical_gap (15 m at 15 m/s) and the lower end of the 1-2 s time "
+            "headways of dense freeway traffic, so an accepted merge starts outside the "
+            "critical range.")
+    accept_lag_headway: float = param(
+        1.0, unit="s", lo=0.0, hi=10.0,
+        doc="Gap acceptance, behind: the gap to the lane-5 vehicle behind must be at "
+            "least this time at that vehicle's speed (its time headway once the ego is "
+            "in), 1 s for the same reason as accept_lead_headway.")
+    lane_change_time: float = param(
+        3.0, unit="s", lo=0.1, hi=20.0,
+        doc="Duration of the lane change, used twice: the acceptance rule must still hold "
+            "after it if everyone keeps their speed, and the ego commits to lane 5 (forced "
+            "merge) once less than this is left before the deadline (the end of the "
+            "recorded window or of the mapped lane 5). 3 s: to bring the centre from the "
+            "auxiliary-lane centre (3.7 m off) over the lane line takes ~2.7 s at the 1.4 "
+            "m/s^2 lateral bound (bang-bang, 2 sqrt(2.5 m / 1.4 m/s^2)); observed freeway "
+            "lane changes last 3-6 s.")
+    follow_headway: float = param(
+        0.0, unit="s", lo=0.0, hi=10.0,
+        doc="Car following (constant time-headway policy), 0 = off: the ego's desired "
+            "speed is capped by v_lead + (gap - follow_headway v) / follow_relax, for the "
+            "nearest vehicle ahead on its path (its own lane or its lateral reference's). "
+            "Off: measured on the 14 episodes with 1.5 s (the IDM's highway time headway, "
+            "Treiber, Hennecke and Helbing 2000) the ego fell 10-16% below the human's "
+            "average speed in 6 episodes and missed the merge in 18_1 v352; with 1.0 s it "
+            "fell >10% below in 2 and kept more room than the human in no more "
+            "safety-critical episodes than without it. The game's comfort distance "
+            "already keeps the car ahead at a distance.")
+    follow_relax: float = param(
+        2.0, unit="s", lo=0.1, hi=60.0,
+        doc="Time over which the headway error of follow_headway is closed (gain 0.5/s): "
+            "of the order of the 1-2 s of a driver's reaction and of the game's 1.5 s "
+            "horizon, so the cap acts within the window without braking hard.")
+    line_up: bool = param(
+        False,
+        doc="While it waits, adapt the ego's desired speed to line it up with the nearest "
+            "acceptable lane-5 gap (align_time, align_speed_offset). Off: measured on the "
+            "14 episodes (docs/results.md, merge section) it kept more room than the human "
+            "in one more safety-critical episode but failed to merge in 26_1 v42 and fell "
+            "10.2% below the human's average speed in 27_1 v340 (offset 3 m/s; 1.5 m/s was "
+            "worse), so the waiting ego keeps the desired speed of desired_speed_mode.")
+    align_time: float = param(
+        2.0, unit="s", lo=0.1, hi=20.0,
+        doc="While it waits, the ego lines up with the nearest lane-5 gap that is wide "
+            "enough for the acceptance rule: its desired speed is the gap's speed plus "
+            "(distance to the nearest acceptable spot in the gap) / align_time. 2 s, "
+            "under the 3 s lane change, so the spacing is made before the ego moves over.")
+    align_speed_offset: float = param(
+        3.0, unit="m/s", lo=0.0, hi=20.0,
+        doc="The most the ego's desired speed differs from its target gap's speed while "
+            "lining up: 3 m/s, about 20% of the 15 m/s of these windows; a larger speed "
+            "difference at the lane line is what the acceptance rule's prediction over "
+            "lane_change_time refuses anyway.")
     ego_id: str = param("ego", doc="Agent id of the PCPG ego in the game.")
 
     def check(self) -> None:
         if self.desired_speed_mode not in ("traffic", "initial", "max"):
             raise ConfigError(f"desired_speed_mode {self.desired_speed_mode!r} is unknown.")
+        if self.merge_policy not in ("gap", "immediate"):
+            raise ConfigError(f"merge_policy {self.merge_policy!r} is unknown.")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -319,6 +397,8 @@ class MergeRun:
     unsafe_ticks: int
     pcpg: MergeMetrics
     human: MergeMetrics
+    commit_step: int | None = None  #: step the lateral reference moved to lane 5
+    commit_reason: str = ""  #: "gap accepted", "deadline", "already in lane 5", ...
 
     def as_dict(self) -> dict[str, object]:
         def num(x: float) -> float | None:
@@ -332,6 +412,7 @@ class MergeRun:
                 "min_box_gap": num(self.pcpg.min_box_gap),
                 "human_min_box_gap": num(self.human.min_box_gap),
                 "human_collision": self.human.collision,
+                "commit_step": self.commit_step, "commit_reason": self.commit_reason,
                 "unsafe_ticks": self.unsafe_ticks,
                 "decision_time_avg_ms": num(1e3 * float(np.mean(self.decision_times)))
                 if self.decision_times.size else None,
@@ -403,67 +484,300 @@ def _to_lane(x: FloatArray, vel: FloatArray,
             np.array([vel @ tangent / kappa, vel @ normal]))
 
 
-def run_episode(episode: Episode, planner_config: PlannerConfig, merge_config: MergeConfig,
-                *, method: str = "pcpg", cache: ProblemCache | None = None) -> MergeRun:
-    """Replace the merger by the PCPG ego; replay the others as recorded; measure both."""
-    cfg, mc = planner_config, merge_config
-    cache = cache if cache is not None else ProblemCache(cfg.max_iter)
-    planner = PCPGPlanner(cfg, method=method, cache=cache)
-    centre = episode.target_centre
-    dt = episode.dt
-    p = episode.human_positions[0].copy()
-    v = episode.human_velocities[0].copy()
-    pos, vel, chosen, times = [p.copy()], [v.copy()], [], []
-    unsafe = 0
-    length, width = episode.human_size
-    kappa = mc.longitudinal_scale
-    v0 = float(np.hypot(*episode.human_velocities[0]))
-    index = {oid: j for j, oid in enumerate(episode.other_ids)}
-    for k in range(episode.steps - 1):
-        near, tangent = local_frame(p, centre)
+@dataclasses.dataclass(frozen=True)
+class GapCheck:
+    """The lane-5 gap beside the ego at one tick, as the acceptance rule sees it."""
+
+    lead_gap: float  #: bumper-to-bumper gap to the nearest lane-5 vehicle ahead [m] (inf)
+    lag_gap: float  #: to the nearest lane-5 vehicle behind [m] (inf)
+    lead_needed: float  #: what the rule asks for ahead [m]
+    lag_needed: float  #: and behind [m]
+    time_left: float  #: until the merge deadline [s]
+
+    @property
+    def acceptable(self) -> bool:
+        return self.lead_gap >= self.lead_needed and self.lag_gap >= self.lag_needed
+
+
+@dataclasses.dataclass(frozen=True)
+class TickPlan:
+    """What the merge set-up gives the planner at one tick (all in the scaled lane frame).
+
+    ``ego`` and ``others`` are the game's observations (others sorted by id, the order in
+    which a ROS snapshot lists them), ``lanes`` each agent's lane reference (point,
+    direction), ``desired_speed`` the ego's desired speed in lane-frame units."""
+
+    k: int
+    frame: tuple[FloatArray, FloatArray, FloatArray, float]
+    ego: Observation
+    others: tuple[Observation, ...]
+    lanes: dict[str, tuple[FloatArray, FloatArray]]
+    desired_speed: float
+    picks: tuple[str, ...]
+    committed: bool
+    gap: GapCheck | None
+
+    def to_world(self, command: Sequence[float], accel_max: float) -> FloatArray:
+        """A lane-frame command (clipped to the action box) as a world acceleration."""
+        _, tangent, normal, kappa = self.frame
+        a = np.clip(np.asarray(command, float), -accel_max, accel_max)
+        return kappa * a[0] * tangent + a[1] * normal
+
+
+class MergeSetup:
+    """The merge set-up of one episode, tick by tick, for any planner front end.
+
+    Given the ego's world state at step ``k`` it poses the game (lane-aligned frame,
+    players by TTC, lane references, desired speed) and keeps the merge decision: the ego
+    holds the centre of the lane it is in (auxiliary lane or on-ramp) until the lane-5 gap
+    beside it passes the acceptance rule (:class:`GapCheck`, ``scenario.accept_*``) or the
+    deadline is near (``scenario.lane_change_time`` before the end of the recorded window
+    or of the mapped lane 5, whichever comes first); from then on (latched) its lateral
+    reference is the lane-5 centre. ``scenario.merge_policy: immediate`` skips the rule
+    (the reference is lane 5 from the start). The ROS-free study
+    (:func:`run_episode`) and the closed loop through the ROS nodes
+    (:mod:`pcpg_sim.replay`) both use this object, so they pose the same games.
+    """
+
+    def __init__(self, episode: Episode, merge_config: MergeConfig) -> None:
+        self.episode, self.mc = episode, merge_config
+        self.centre = episode.target_centre
+        seg = np.hypot(*np.diff(self.centre, axis=0).T)
+        self._arc = np.concatenate([[0.0], np.cumsum(seg)])
+        self.v0 = float(np.hypot(*episode.human_velocities[0]))
+        self.committed = merge_config.merge_policy == "immediate"
+        self.commit_step: int | None = 0 if self.committed else None
+        self.commit_reason = "policy immediate" if self.committed else ""
+        # the auxiliary lane first: where the on-ramp and the auxiliary-lane polygons
+        # overlap (the junction), the ego's lane is the one running beside lane 5
+        self._side = sorted((ln for ln in episode.lanes if ln.role in ("aux", "ramp")),
+                            key=lambda ln: ln.role != "aux")
+        self._wait_d: float | None = None
+        self.gaps: list[GapCheck | None] = []
+        self.targets: list[float | None] = []  #: desired speed while lining up [m/s]
+
+    def _arc_of(self, point: FloatArray) -> tuple[float, float]:
+        """(s, d) of a world point along the lane-5 centre [m]."""
+        line = self.centre
+        a, b = line[:-1], line[1:]
+        ab = b - a
+        seg2 = np.einsum("nd,nd->n", ab, ab)
+        t = np.clip(np.einsum("nd,nd->n", point - a, ab) / seg2, 0.0, 1.0)
+        near = a + t[:, None] * ab
+        k = int(np.argmin(np.hypot(*(near - point).T)))
+        u = ab[k] / math.sqrt(seg2[k])
+        r = point - near[k]
+        return (float(self._arc[k] + t[k] * math.sqrt(seg2[k])),
+                float(u[0] * r[1] - u[1] * r[0]))
+
+    def gap_check(self, k: int, p: FloatArray, v: FloatArray,
+                  tangent: FloatArray) -> GapCheck:
+        """The lane-5 gap beside the ego at step ``k`` against the acceptance rule.
+
+        A vehicle is in lane 5 when its centre is within ``lateral_threshold`` of the
+        lane-5 centre line. The lead gap must be at least ``accept_lead_headway`` times
+        the ego's speed and the lag gap ``accept_lag_headway`` times the lag vehicle's
+        speed, now and after ``lane_change_time`` if everyone keeps their speed."""
+        ep, mc = self.episode, self.mc
+        s_e, _ = self._arc_of(p)
+        v_e = max(0.0, float(v @ tangent))
+        half = 0.5 * ep.human_size[0]
+        lead = lag = (math.inf, 0.0)
+        for j in range(ep.positions.shape[1]):
+            q = ep.positions[k, j]
+            if not np.all(np.isfinite(q)) or np.hypot(*(q - p)) > mc.max_range:
+                continue
+            s_j, d_j = self._arc_of(q)
+            if abs(d_j) > mc.lateral_threshold:
+                continue
+            v_j = max(0.0, float(ep.velocities[k, j] @ tangent))
+            if s_j >= s_e:
+                gap = s_j - s_e - half - 0.5 * ep.sizes[j, 0]
+                if gap < lead[0]:
+                    lead = (gap, v_j)
+            else:
+                gap = s_e - s_j - half - 0.5 * ep.sizes[j, 0]
+                if gap < lag[0]:
+                    lag = (gap, v_j)
+        tau = mc.lane_change_time
+        lead_gap = min(lead[0], lead[0] + (lead[1] - v_e) * tau)
+        lag_gap = min(lag[0], lag[0] + (v_e - lag[1]) * tau)
+        steps_left = (ep.steps - 1 - k) * ep.dt
+        road_left = (self._arc[-1] - s_e) / max(v_e, 1.0)
+        return GapCheck(lead_gap=lead_gap, lag_gap=lag_gap,
+                        lead_needed=mc.accept_lead_headway * v_e,
+                        lag_needed=mc.accept_lag_headway * lag[1],
+                        time_left=min(steps_left, road_left))
+
+    def _lane5(self, k: int, p: FloatArray, tangent: FloatArray
+               ) -> list[tuple[float, float, float]]:
+        """(s, speed along the lane, length) of the lane-5 vehicles within range, by s."""
+        ep, mc = self.episode, self.mc
+        out = []
+        for j in range(ep.positions.shape[1]):
+            q = ep.positions[k, j]
+            if not np.all(np.isfinite(q)) or np.hypot(*(q - p)) > mc.max_range:
+                continue
+            s_j, d_j = self._arc_of(q)
+            if abs(d_j) <= mc.lateral_threshold:
+                out.append((s_j, max(0.0, float(ep.velocities[k, j] @ tangent)),
+                            float(ep.sizes[j, 0])))
+        return sorted(out)
+
+    def align_speed(self, k: int, p: FloatArray, v: FloatArray,
+                    tangent: FloatArray) -> float | None:
+        """The desired speed [m/s] that lines the ego up with the nearest acceptable lane-5
+        gap (None: no lane-5 traffic within range, or no gap wide enough).
+
+        For each gap between consecutive lane-5 vehicles (open-ended before the first and
+        after the last), the ego's centre may be anywhere in ``[s_lag + half lengths +
+        accept_lag_headway v_lag, s_lead - half lengths - accept_lead_headway v_gap]``;
+        the nearest such spot over all gaps is the target, and the speed is the gap's
+        (its lag vehicle's, else its lead's) plus the offset / ``align_time``, within
+        ``align_speed_offset``."""
+        mc = self.mc
+        cars = self._lane5(k, p, tangent)
+        if not cars:
+            return None
+        s_e, _ = self._arc_of(p)
+        half = 0.5 * self.episode.human_size[0]
+        best: tuple[float, float] | None = None  # (offset, gap speed)
+        for i in range(len(cars) + 1):
+            lag = cars[i - 1] if i > 0 else None
+            lead = cars[i] if i < len(cars) else None
+            v_gap = lag[1] if lag is not None else lead[1]  # type: ignore[index]
+            lo = (-math.inf if lag is None else
+                  lag[0] + 0.5 * lag[2] + half + mc.accept_lag_headway * lag[1])
+            hi = (math.inf if lead is None else
+                  lead[0] - 0.5 * lead[2] - half - mc.accept_lead_headway * v_gap)
+            if hi < lo:
+                continue
+            offset = min(max(s_e, lo), hi) - s_e
+            if best is None or abs(offset) < abs(best[0]):
+                best = (offset, v_gap)
+        if best is None:
+            return None
+        offset, v_gap = best
+        dv = float(np.clip(offset / mc.align_time, -mc.align_speed_offset,
+                           mc.align_speed_offset))
+        return max(0.0, v_gap + dv)
+
+    def leader(self, k: int, p: FloatArray, v: FloatArray, tangent: FloatArray,
+               d_ref: float) -> tuple[float, float] | None:
+        """(bumper-to-bumper gap [m], speed along the lane [m/s]) of the nearest vehicle
+        ahead on the ego's path: centre within ``lateral_threshold`` of the ego's lateral
+        position or of its lateral reference ``d_ref`` (None: nobody ahead in range)."""
+        ep, mc = self.episode, self.mc
+        s_e, d_e = self._arc_of(p)
+        half = 0.5 * ep.human_size[0]
+        best: tuple[float, float] | None = None
+        for j in range(ep.positions.shape[1]):
+            q = ep.positions[k, j]
+            if not np.all(np.isfinite(q)) or np.hypot(*(q - p)) > mc.max_range:
+                continue
+            s_j, d_j = self._arc_of(q)
+            if s_j <= s_e or min(abs(d_j - d_e), abs(d_j - d_ref)) > mc.lateral_threshold:
+                continue
+            gap = s_j - s_e - half - 0.5 * ep.sizes[j, 0]
+            if best is None or gap < best[0]:
+                best = (gap, max(0.0, float(ep.velocities[k, j] @ tangent)))
+        return best
+
+    def _wait_offset(self, p: FloatArray, near: FloatArray, normal: FloatArray) -> float:
+        """Lateral offset [m] from the lane-5 centre of the centre of the side lane
+        (auxiliary lane or on-ramp) the ego is in; the last one known if in none."""
+        for lane in self._side:
+            if point_in_polygon(p, lane.polygon):
+                c, _, _ = project(p, lane.centre)
+                self._wait_d = float((c - near) @ normal)
+                break
+        if self._wait_d is None:
+            self._wait_d = float((p - near) @ normal)
+        return self._wait_d
+
+    def tick(self, k: int, p: FloatArray, v: FloatArray) -> TickPlan:
+        ep, mc = self.episode, self.mc
+        kappa = mc.longitudinal_scale
+        near, tangent = local_frame(p, self.centre)
         normal = np.array([-tangent[1], tangent[0]])
         frame = (near, tangent, normal, kappa)
+        gap = None
+        if not self.committed:
+            if ep.in_target(p):
+                self.committed, self.commit_reason = True, "already in lane 5"
+            else:
+                gap = self.gap_check(k, p, v, tangent)
+                if gap.acceptable:
+                    self.committed, self.commit_reason = True, "gap accepted"
+                elif gap.time_left <= mc.lane_change_time:
+                    self.committed, self.commit_reason = True, "deadline"
+            if self.committed:
+                self.commit_step = k
+        self.gaps.append(gap)
 
         # the ego's two paths: where it is, and projected onto the target lane
         v_lane = float(v @ tangent) * tangent
         cands = []
-        for j, oid in enumerate(episode.other_ids):
-            q = episode.positions[k, j]
+        for j, oid in enumerate(ep.other_ids):
+            q = ep.positions[k, j]
             if np.all(np.isfinite(q)):
-                cands.append(Candidate(oid, q, episode.velocities[k, j]))
+                cands.append(Candidate(oid, q, ep.velocities[k, j]))
         picks = select_players([(p, v), (near, v_lane)], cands, delta_t=mc.delta_t,
                                max_players=mc.max_players, max_range=mc.max_range,
                                lateral_threshold=mc.lateral_threshold)
         axis = np.array([1.0, 0.0])
-        others = []
-        for pick in picks:
-            j = index[pick.id]
-            q, w = _to_lane(episode.positions[k, j], episode.velocities[k, j], frame)
-            planner.set_lane(pick.id, q, axis)  # keeps its own lateral place
-            others.append(Observation(pick.id, q, w, heading=axis,
-                                      length=float(episode.sizes[j, 0]),
-                                      width=float(episode.sizes[j, 1])))
+        index = {oid: j for j, oid in enumerate(ep.other_ids)}
+        others, lanes = [], {}
+        for oid in sorted(pk.id for pk in picks):
+            j = index[oid]
+            q, w = _to_lane(ep.positions[k, j], ep.velocities[k, j], frame)
+            lanes[oid] = (q, axis)  # keeps its own lateral place
+            others.append(Observation(oid, q, w, heading=axis,
+                                      length=float(ep.sizes[j, 0]),
+                                      width=float(ep.sizes[j, 1])))
         pe, ve = _to_lane(p, v, frame)
-        planner.set_lane(mc.ego_id, np.array([pe[0], 0.0]), axis)  # lane-5 centre: d = 0
-        desired = v0
+        d_ref = 0.0 if self.committed else self._wait_offset(p, near, normal)
+        lanes[mc.ego_id] = (np.array([pe[0], d_ref]), axis)
+        desired = self.v0
         if mc.desired_speed_mode != "initial":
-            traffic = _traffic_speed(episode, k, p, tangent, v0, mc.speed_window)
-            desired = traffic if mc.desired_speed_mode == "traffic" else max(traffic, v0)
-        planner.self_cost = CostParams.typical(cfg, theta=cfg.theta_ego,
-                                               desired_speed=desired / kappa)
+            traffic = _traffic_speed(ep, k, p, tangent, self.v0, mc.speed_window)
+            desired = traffic if mc.desired_speed_mode == "traffic" else max(traffic, self.v0)
+        target = (None if self.committed or not mc.line_up
+                  else self.align_speed(k, p, v, tangent))
+        self.targets.append(target)
+        if target is not None:
+            desired = target
+        lead = self.leader(k, p, v, tangent, d_ref) if mc.follow_headway > 0 else None
+        if lead is not None:
+            gap, v_lead = lead
+            v_e = max(0.0, float(v @ tangent))
+            desired = min(desired, max(0.0, v_lead + (gap - mc.follow_headway * v_e)
+                                       / mc.follow_relax))
+        length, width = ep.human_size
         ego = Observation(mc.ego_id, pe, ve, heading=axis, length=length, width=width)
-        t0 = time.perf_counter()
-        decision = planner.step(k * dt, ego, others)
-        times.append(time.perf_counter() - t0)
-        unsafe += 0 if decision.diagnostics.safe else 1
-        chosen.append(tuple(pk.id for pk in picks))
-        a_lane = np.clip(decision.command, -cfg.accel_max, cfg.accel_max)
-        a = kappa * a_lane[0] * tangent + a_lane[1] * normal  # back to the world frame
-        p = p + v * dt  # eq. 33 at the recording's 0.1 s step
-        v = v + a * dt
-        pos.append(p.copy())
-        vel.append(v.copy())
-    positions, velocities = np.stack(pos), np.stack(vel)
+        return TickPlan(k=k, frame=frame, ego=ego, others=tuple(others), lanes=lanes,
+                        desired_speed=desired / kappa, picks=tuple(pk.id for pk in picks),
+                        committed=self.committed, gap=gap)
+
+
+def apply_plan(planner: PCPGPlanner, plan: TickPlan, planner_config: PlannerConfig) -> None:
+    """Give ``planner`` the tick's lane references and the ego's desired speed."""
+    for aid, (point, axis) in plan.lanes.items():
+        planner.set_lane(aid, point, axis)
+    planner.self_cost = CostParams.typical(planner_config, theta=planner_config.theta_ego,
+                                           desired_speed=plan.desired_speed)
+
+
+def integrate(p: FloatArray, v: FloatArray, a: FloatArray,
+              dt: float) -> tuple[FloatArray, FloatArray]:
+    """One step of eq. 33 at the recording's step: position with the old velocity."""
+    return p + v * dt, v + a * dt
+
+
+def finish_run(episode: Episode, setup: MergeSetup, positions: FloatArray,
+               velocities: FloatArray, players: list[tuple[str, ...]],
+               times: Sequence[float], unsafe: int) -> MergeRun:
+    """Judge a trajectory of the ego (and the human's) into a :class:`MergeRun`."""
     yaws = np.empty(len(positions))
     last = float(episode.human_yaws[0])
     for k, vk in enumerate(velocities):
@@ -473,8 +787,34 @@ def run_episode(episode: Episode, planner_config: PlannerConfig, merge_config: M
     human = episode_metrics(episode, episode.human_positions, episode.human_velocities,
                             episode.human_yaws, episode.human_size)
     return MergeRun(episode=episode, positions=positions, velocities=velocities,
-                    players=chosen, decision_times=np.asarray(times), unsafe_ticks=unsafe,
-                    pcpg=pcpg, human=human)
+                    players=players, decision_times=np.asarray(times), unsafe_ticks=unsafe,
+                    pcpg=pcpg, human=human, commit_step=setup.commit_step,
+                    commit_reason=setup.commit_reason)
+
+
+def run_episode(episode: Episode, planner_config: PlannerConfig, merge_config: MergeConfig,
+                *, method: str = "pcpg", cache: ProblemCache | None = None) -> MergeRun:
+    """Replace the merger by the PCPG ego; replay the others as recorded; measure both."""
+    cfg = planner_config
+    cache = cache if cache is not None else ProblemCache(cfg.max_iter)
+    planner = PCPGPlanner(cfg, method=method, cache=cache)
+    setup = MergeSetup(episode, merge_config)
+    p = episode.human_positions[0].copy()
+    v = episode.human_velocities[0].copy()
+    pos, vel, chosen, times = [p.copy()], [v.copy()], [], []
+    unsafe = 0
+    for k in range(episode.steps - 1):
+        plan = setup.tick(k, p, v)
+        apply_plan(planner, plan, cfg)
+        t0 = time.perf_counter()
+        decision = planner.step(k * episode.dt, plan.ego, list(plan.others))
+        times.append(time.perf_counter() - t0)
+        unsafe += 0 if decision.diagnostics.safe else 1
+        chosen.append(plan.picks)
+        p, v = integrate(p, v, plan.to_world(decision.command, cfg.accel_max), episode.dt)
+        pos.append(p.copy())
+        vel.append(v.copy())
+    return finish_run(episode, setup, np.stack(pos), np.stack(vel), chosen, times, unsafe)
 
 
 def real_window(episode: Episode, merge_config: MergeConfig) -> bool:
