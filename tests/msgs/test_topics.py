@@ -42,8 +42,11 @@ def test_every_topic_has_an_importable_type_and_a_qos(topic: str) -> None:
 
 
 def test_depths_hold_a_full_tick() -> None:
-    assert topics.qos_profile(topics.AGENTS_ODOM).depth >= 4 * topics.MAX_AGENTS == 256
-    assert topics.qos_profile("/agents/odom").depth == 256  # absolute names work too
+    assert topics.qos_profile(topics.AGENTS_ODOM).depth >= 4 * topics.MAX_AGENTS
+    assert topics.qos_profile("/agents/odom").depth == 640  # absolute names work too
+    # as many ticks of agents as of egos: an old tick never keeps its ego without agents
+    ego = topics.qos_profile(topics.EGO_ODOM).depth
+    assert topics.qos_profile(topics.AGENTS_ODOM).depth >= ego * topics.MAX_AGENTS
     latched = topics.qos_profile(topics.PARAMETERS)
     assert latched.durability == DurabilityPolicy.TRANSIENT_LOCAL
     assert topics.bag_qos(topics.PARAMETERS).durability == QosDurability.TRANSIENT_LOCAL

@@ -1,8 +1,8 @@
 """Bad input sent over real topics into running predictor + corrector nodes.
 
 For each class: the stated rule (dropped or repaired), the corrector's DiagnosticStatus
-naming the reason with its counter, a valid command for the tick (or, where the tick has
-no ego, for the next one), and the nodes still answering afterwards.
+naming the reason with its counter, a valid command for the tick (for a tick without its
+ego, the brake from the dead-reckoned ego state), and the nodes still answering afterwards.
 """
 
 from __future__ import annotations
@@ -99,19 +99,45 @@ def test_a_stamp_that_goes_back_or_repeats_is_dropped(graph_factory):
     still_up(g, 4)
 
 
-def test_missing_ego_drops_the_tick_and_the_next_one_is_answered(graph_factory):
-    """Rule: a tick without ego/odom is not planned (no ego state to command): its agent
-    messages are dropped as missing_ego when the next tick completes; the sim's lockstep
-    timeout holds the last command for it; the next tick is answered normally."""
+def test_missing_ego_is_answered_with_the_brake_and_the_next_tick_is_normal(graph_factory):
+    """Rule: a tick whose agents come without ego/odom cannot be planned; once the ego is
+    ``ego_timeout`` (0.5 s) overdue its agents are dropped as missing_ego and the corrector
+    answers the tick with the braking fallback on the ego state dead-reckoned from the
+    last tick (ego at 5 m/s north, command ~0: brake at accel_max), ERROR, counted; two
+    such ticks in a row are both answered; the next tick with its ego is normal again."""
     g = graph_factory()
     g.tick(0)
     g.tick(1)
-    g.tick(2, ego=False, wait=False)
-    cmd, (level, text, values) = g.tick(3)
-    assert seconds_to_ns(g.stamp(2)) not in g.commands
+    sent = time.monotonic()
+    cmd, (level, text, values) = g.tick(2, ego=False)
+    waited = time.monotonic() - sent
+    assert 0.5 <= waited < 0.5 + 1.0, waited  # ego_timeout, then at once
+    np.testing.assert_allclose(cmd, (0.0, -AMAX), atol=1e-2)
+    assert level == "ERROR" and "missing ego/odom" in text and "dead-reckoned" in text
+    assert values["missing_ego_ticks"] == "1" and values["dropped.missing_ego"] == "1"
+    assert values["fallbacks"] == "1" and "missing_ego x1" in text
+    assert seconds_to_ns(g.stamp(2)) not in g.pstatus  # the predictor did not plan it
+    cmd, (level, text, values) = g.tick(3, ego=False)  # again: braking on from t=2
+    assert level == "ERROR" and values["missing_ego_ticks"] == "2" and valid(cmd)
+    np.testing.assert_allclose(cmd, (0.0, -AMAX), atol=1e-2)  # 5 - 3*0.5 = 3.5 m/s left
+    cmd, (level, text, values) = g.tick(4)
+    assert valid(cmd) and values["fallback"] == "" and level in ("OK", "WARN")
+    assert values["missing_ego_ticks"] == "2" and values["fallbacks"] == "2"
+    still_up(g, 5)
+
+
+def test_missing_ego_before_any_ego_gives_error_and_no_command(graph_factory):
+    """No ego state seen yet: nothing to brake from; ERROR, counted, and the first tick
+    with its ego is answered normally."""
+    g = graph_factory()
+    g.tick(0, ego=False, wait=False)
+    ns = seconds_to_ns(g.stamp(0))
+    g.spin_until(lambda: ns in g.status, 10.0, "the status of the ego-less tick")
+    level, text, values = g.status[ns]
+    assert level == "ERROR" and "no earlier ego state" in text
+    assert values["missing_ego_ticks"] == "1" and ns not in g.commands
+    cmd, (level, _, values) = g.tick(1)
     assert valid(cmd) and values["fallback"] == ""
-    assert level == "WARN" and "missing_ego x1" in text and values["dropped.missing_ego"] == "1"
-    still_up(g, 4)
 
 
 def test_a_snapshot_older_than_max_age_gets_the_braking_fallback(graph_factory):

@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from nav_msgs.msg import Odometry
 from rclpy.context import Context
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from pcpg_msgs_py import (
@@ -168,23 +169,29 @@ NODE_ODOM = st.builds(odometry_msg, st.just("map"), IDS, st.integers(0, 5), st.j
 @given(st.lists(st.one_of(st.tuples(st.just("ego"), NODE_ODOM),
                           st.tuples(st.just("agent"), NODE_ODOM),
                           st.tuples(st.just("agent"), ODOM),
-                          st.tuples(st.just("prediction"), TRAJ)), max_size=12))
-def test_the_corrector_callbacks_survive_any_messages(corrector, calls):
+                          st.tuples(st.just("prediction"), TRAJ)), max_size=12),
+       st.lists(st.booleans(), min_size=12, max_size=12), st.binary(max_size=40))
+def test_the_corrector_callbacks_survive_any_messages(corrector, calls, raw, junk):
     """Fed straight into the node's subscription callbacks (no DDS): nothing raises, and
-    every tick answered gets a finite command within the action box."""
+    every tick answered gets a finite command within the action box. Odometry goes in as
+    the raw subscriptions get it (CDR bytes) or as a message object, by ``raw``; ``junk``
+    bytes (maybe a truncated CDR header) go in as one more agent message."""
     sent = []
     corrector.prediction_timeout = 0.0  # the watchdog answers a lone snapshot at once
     corrector.input._grace = 0.0  # and the grace flush is immediate
     corrector.pub_cmd = type("P", (), {"publish": lambda self, m: sent.append(m)})()
     base = corrector.base = getattr(corrector, "base", 0) + 10  # newer than the last example
-    for kind, msg in calls:
+    corrector.input._agent(b"\x00\x01\x00\x00" + junk if raw[-1] else junk)
+    for (kind, msg), as_bytes in zip(calls, raw):
         if 0 <= msg.header.stamp.sec < 10:
             msg.header.stamp.sec += base
         if kind == "ego":
             msg.child_frame_id = "ego"
-            corrector.input._ego(msg)
+        wire = serialize_message(msg) if kind in ("ego", "agent") and as_bytes else msg
+        if kind == "ego":
+            corrector.input._ego(wire)
         elif kind == "agent":
-            corrector.input._agent(msg)
+            corrector.input._agent(wire)
         else:
             corrector.on_prediction(msg)
         corrector.input._check()

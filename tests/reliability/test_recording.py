@@ -1,9 +1,11 @@
 """The ``pcpg run --record`` recorder process stopped mid-run: SIGINT closes a valid bag;
 SIGKILL leaves a bag readable up to its last flushed chunk (chunks of 64 KiB, flushed to
-the OS as each closes: about 4 ticks, 2 s of sim time, of the oncoming run's topics)."""
+the OS as each closes: about 4 ticks, 2 s of sim time, of the oncoming run's topics);
+``pcpg replay`` reads both and replays every tick they hold."""
 
 from __future__ import annotations
 
+import re
 import signal
 import subprocess
 import time
@@ -12,7 +14,7 @@ import warnings
 import pytest
 
 from pcpg_msgs_py import BagWarning, read_bag, read_parameters
-from pcpg_msgs_py.bag import DEFAULT_CHUNK_SIZE
+from pcpg_msgs_py.bag import ABORTED_MARKER, DEFAULT_CHUNK_SIZE
 
 from .conftest import executable
 
@@ -21,13 +23,13 @@ pytestmark = pytest.mark.ros
 DT = 0.5
 
 
-def record_and_stop(bag, sig, env) -> tuple[subprocess.Popen, int, str]:
+def record_and_stop(bag, sig, env, *, chunks: float = 2.5) -> tuple[subprocess.Popen, int, str]:
     proc = subprocess.Popen([executable("pcpg"), "run", "oncoming", "--record", str(bag),
                              "--free-run", "--speed", "2"],
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     end = time.monotonic() + 60
     size = 0
-    while size < 2.5 * DEFAULT_CHUNK_SIZE:  # at least two chunks closed
+    while size < chunks * DEFAULT_CHUNK_SIZE:  # e.g. 2.5: at least two chunks closed
         assert proc.poll() is None and time.monotonic() < end, proc.communicate()[1]
         files = list(bag.glob("*.mcap"))
         size = files[0].stat().st_size if files else 0
@@ -35,6 +37,18 @@ def record_and_stop(bag, sig, env) -> tuple[subprocess.Popen, int, str]:
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=30)
     return proc, size, err
+
+
+def replay(bag, env, ticks: int) -> None:
+    """``pcpg replay`` reads the bag (whole or in part) and replays every tick it holds
+    through fresh nodes: exit 0 (match) or 1 (divergence), not 2 (unusable bag). A match
+    is not required: the nodes brake when a solve overruns its real-time budget, so a
+    replay on a loaded machine can diverge from the recording (it matched in quiet runs)."""
+    out = subprocess.run([executable("pcpg"), "replay", str(bag)], env=env, text=True,
+                         capture_output=True, timeout=300, check=False)
+    assert out.returncode in (0, 1), (out.stdout + out.stderr)[-3000:]
+    found = re.search(r": (\d+) ticks, ", out.stdout)
+    assert found and int(found.group(1)) >= ticks, out.stdout[-2000:]
 
 
 def check_ticks(messages) -> int:
@@ -46,24 +60,28 @@ def check_ticks(messages) -> int:
     return len(ego)
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "known race in pcpg run (ros_run.py, not fixed here): a SIGINT that lands inside an "
-    "rclpy pybind11 call surfaces as RuntimeError, not KeyboardInterrupt, so the bag is "
-    "aborted (kept, marked, read with a warning) and the exit status is 1; seen in about "
-    "2 of 8 runs under load. Fix: a SIGINT handler that stops the spin loop."))
-def test_sigint_closes_a_valid_bag(tmp_path, ros_env):
+@pytest.mark.parametrize("chunks", [1.5, 2.5, 3.5])
+def test_sigint_closes_a_valid_bag(tmp_path, ros_env, chunks):
+    """SIGINT at three points of the run (it lands wherever the main thread is: in a
+    solve, in an rclpy call, in the bag writer): each time exit 130 without a traceback,
+    a closed bag (metadata.yaml) read whole without warning, every tick from 0 on."""
     bag = tmp_path / "bag"
-    proc, _, err = record_and_stop(bag, signal.SIGINT, ros_env)
+    proc, _, err = record_and_stop(bag, signal.SIGINT, ros_env, chunks=chunks)
     assert proc.returncode == 130 and "Traceback" not in err, err[-3000:]
-    assert (bag / "metadata.yaml").exists()
+    assert (bag / "metadata.yaml").exists() and not (bag / ABORTED_MARKER).exists()
     with warnings.catch_warnings():
         warnings.simplefilter("error", BagWarning)  # read whole, no partial-read warning
         messages = read_bag(bag)
         assert read_parameters(bag)["run"]["scenario_name"] == "oncoming"
-    assert check_ticks(messages) >= 6
+    assert check_ticks(messages) >= int(chunks * DEFAULT_CHUNK_SIZE) // (20 * 1024)
     topics = {m.topic for m in messages}
     assert {"/ego/odom", "/agents/odom", "/ego/cmd_accel", "/pcpg/prediction",
             "/diagnostics"} <= topics
+    # the last tick recorded was answered: the graph was drained before the bag closed
+    last = max(m.stamp_ns for m in messages if m.topic == "/ego/odom")
+    assert any(m.topic == "/ego/cmd_accel" and m.stamp_ns == last for m in messages)
+    if chunks == 2.5:
+        replay(bag, ros_env, check_ticks(messages))
 
 
 def test_sigkill_leaves_the_flushed_chunks_readable(tmp_path, ros_env):
@@ -76,6 +94,7 @@ def test_sigkill_leaves_the_flushed_chunks_readable(tmp_path, ros_env):
     with pytest.warns(BagWarning):
         assert read_parameters(bag)["run"]["scenario_name"] == "oncoming"
     ticks = check_ticks(messages)
+    replay(bag, ros_env, ticks - 1)  # the last tick's outputs may be cut off
     # everything but the chunk being filled: at 2.5 chunks written, >= 2 chunks' ticks
     # (about 15 KiB per tick with these topics)
     assert ticks >= 2 * DEFAULT_CHUNK_SIZE // (20 * 1024)

@@ -40,8 +40,10 @@ class SnapshotAssembler:
 
     Snapshots come out in increasing stamp order. Emitting t (or flushing t) first emits
     every older pending stamp that has its ego, as it is, and drops those without one
-    (``missing_ego``, one count per agent observation lost). Stamps are compared in integer
-    nanoseconds, and every emitted observation carries its snapshot's stamp exactly.
+    (``missing_ego``, one count per agent observation lost; the stamps and agents of such
+    ticks are kept for :meth:`pop_missing_ego`, so a node can still answer them). Stamps
+    are compared in integer nanoseconds, and every emitted observation carries its
+    snapshot's stamp exactly.
 
     Dropped inputs are counted in :attr:`drops` by reason: the codes of
     :func:`~pcpg_msgs_py.validate.check_observation`; ``stale_stamp`` for stamps not newer
@@ -69,6 +71,7 @@ class SnapshotAssembler:
         self._pending: dict[int, _Pending] = {}
         self._watermark: int | None = None  # ns of the newest stamp emitted or flushed
         self._ready: list[Snapshot] = []
+        self._lost: list[Snapshot] = []  # ticks dropped for missing_ego, ego None
 
     @property
     def expected_ids(self) -> frozenset[str] | None:
@@ -85,6 +88,21 @@ class SnapshotAssembler:
             if self._pending[ns].ego is not None:
                 return ns_to_seconds(ns)
         return None
+
+    def waiting_for_ego(self) -> float | None:
+        """Stamp of the oldest pending tick that has agents but no ego yet, if any (a
+        node can ``flush`` it once the ego is overdue: it is then dropped as
+        ``missing_ego`` and comes out of :meth:`pop_missing_ego`)."""
+        for ns in sorted(self._pending):
+            if self._pending[ns].ego is None:
+                return ns_to_seconds(ns)
+        return None
+
+    def pop_missing_ego(self) -> list[Snapshot]:
+        """The ticks dropped for ``missing_ego`` since the last call, oldest first, as
+        snapshots with ``ego`` None and the (checked) agents that came for them."""
+        lost, self._lost = self._lost, []
+        return lost
 
     def add_ego(self, obs: Observation) -> str | None:
         """Feed one ``ego/odom`` observation; return the drop reason, or None if kept."""
@@ -172,6 +190,10 @@ class SnapshotAssembler:
             pending = self._pending.pop(ns)
             if pending.ego is None:
                 self.drops.add("missing_ego", len(pending.agents))
+                stamp = ns_to_seconds(ns)
+                self._lost.append(Snapshot(stamp, None, tuple(
+                    dataclasses.replace(a, stamp=stamp) for a in pending.agents.values())))
+                del self._lost[:-self._max_pending]  # bounded if no one pops them
             else:
                 self._emit(ns, pending.ego, pending.agents)
         self._watermark = upto if self._watermark is None else max(self._watermark, upto)

@@ -6,7 +6,11 @@ rclpy only when called, and :func:`bag_qos` builds the rosbags profile stored in
 
 Every profile is RELIABLE + KEEP_LAST + VOLATILE unless noted. Depths are sized so that a
 subscriber that falls a few ticks behind loses nothing: ``agents/odom`` carries one message
-per agent per tick, so its depth 256 holds four ticks of the maximum 64 agents.
+per agent per tick, so its depth 640 holds ten ticks of the maximum 64 agents, as many
+ticks as ``ego/odom``'s depth 10. Equal in ticks on purpose: with a shorter agents history
+a node that fell behind found the egos of old ticks whose agents had been overwritten and
+planned them as ego-only snapshots (seen in the 10 Hz soak); now an old tick loses its
+ego first (``missing_ego``) or is complete.
 """
 
 from __future__ import annotations
@@ -52,6 +56,8 @@ PARAMETERS = "pcpg/parameters"
 
 MAX_AGENTS = 64
 """Largest number of surrounding agents per tick the QoS depths are sized for."""
+EGO_DEPTH = 10
+"""Ticks of history of ``ego/odom`` (and, times :data:`MAX_AGENTS`, of ``agents/odom``)."""
 
 MESSAGE_TYPES: dict[str, str] = {
     CLOCK: "rosgraph_msgs/msg/Clock",
@@ -78,8 +84,8 @@ class QosSpec:
 
 QOS: dict[str, QosSpec] = {
     CLOCK: QosSpec(depth=10),  # rclpy's time source subscribes best-effort: compatible
-    EGO_ODOM: QosSpec(depth=10),
-    AGENTS_ODOM: QosSpec(depth=4 * MAX_AGENTS),
+    EGO_ODOM: QosSpec(depth=EGO_DEPTH),
+    AGENTS_ODOM: QosSpec(depth=EGO_DEPTH * MAX_AGENTS),  # as many ticks as ego/odom
     PREDICTION: QosSpec(depth=10),
     CORRECTED: QosSpec(depth=10),
     CMD: QosSpec(depth=10),

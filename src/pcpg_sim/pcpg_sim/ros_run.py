@@ -16,12 +16,22 @@ The parameters come from the scenario's parameter file (``config/<scenario>.yaml
 ``config``), checked by the same schema as ``pcpg sim``; with ``record`` the bag gets every
 contract topic and, first, the parameters used (``pcpg/parameters``). The run uses the
 current ``ROS_DOMAIN_ID``: two runs at once on one domain would see each other's topics.
+
+Ctrl-C (SIGINT) stops the run cleanly: while the graph spins, a handler of our own (not
+Python's default, which raises ``KeyboardInterrupt`` wherever the main thread is, and
+inside an rclpy pybind11 call that surfaces as a ``RuntimeError`` that aborts the bag) only
+sets a flag; the spin loop sees it within ``_POLL`` s, the last messages are drained into
+the bag, the nodes and the context are shut down, the bag is closed (``metadata.yaml``), and
+then ``KeyboardInterrupt`` is raised (``pcpg`` exits 130). A second SIGINT while that is
+under way gets Python's default behaviour back (abort at once: the bag is kept, marked).
 """
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
+import signal
+import threading
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -113,6 +123,31 @@ def _drain(spinner: Executor, recorder: Recorder, *, idle: float = 0.2,
             count, last_change = recorder.count, time.monotonic()
 
 
+_POLL = 0.1
+"""[s] longest wait of the spin loop, so a SIGINT stops it within this time."""
+
+
+class _Interrupt:
+    """SIGINT -> a flag (installed in the main thread only, restored on exit)."""
+
+    def __init__(self) -> None:
+        self.raised = False
+        self._previous: Any = None
+
+    def __enter__(self) -> _Interrupt:
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+        return self
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self.raised = True
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # a 2nd Ctrl-C aborts
+
+    def __exit__(self, *exc: object) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+
+
 def _overrides(values: Mapping[str, Any]) -> list[Parameter]:
     return [Parameter(k, value=v) for k, v in values.items()]
 
@@ -146,7 +181,8 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
                 "config": str(path)}}
     if record is not None and Path(record).exists():
         raise ConfigError(f"The bag folder {str(record)!r} exists already; choose a new one.")
-    with contextlib.ExitStack() as stack:  # unwinds: nodes, context, then the bag
+    interrupt = _Interrupt()
+    with interrupt, contextlib.ExitStack() as stack:  # unwinds: nodes, context, the bag
         writer = stack.enter_context(BagWriter(record)) if record is not None else None
         context = Context()
         context.init(args=[])
@@ -170,12 +206,17 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
         per_tick = timeout if not free_run else checked.planner_config.dt / speed
         limit = 30.0 + checked.steps * per_tick
         started = time.monotonic()
-        while not sim.finished.done() and time.monotonic() - started < limit:
-            spinner.spin_until_future_complete(sim.finished, timeout_sec=1.0)
-        if not sim.finished.done():
+        while not (sim.finished.done() or interrupt.raised) \
+                and time.monotonic() - started < limit:
+            spinner.spin_until_future_complete(sim.finished, timeout_sec=_POLL)
+        if not (sim.finished.done() or interrupt.raised):
             raise PCPGError(f"The run did not finish within {limit:.0f} s of wall time.")
+        if interrupt.raised:  # no new ticks: the drain below ends once the graph is idle
+            spinner.remove_node(sim)
         if recorder is not None:  # let the last tick's messages reach the bag
             _drain(spinner, recorder)
+    if interrupt.raised:  # everything is closed: now stop the way Ctrl-C does
+        raise KeyboardInterrupt
     summary = {**(sim.summary or {}), "method": method, "transport": "ros-in-process"}
     return RosRun(summary=summary, trace=sim.trace, metrics=RunMetrics(**summary["metrics"]),
                   parameters=parameters, bag=Path(record) if record is not None else None)

@@ -18,8 +18,10 @@ Measured after ``warmup`` s (problem builds, discovery):
   end; growth in percent.
 
 The planner cannot solve a 51-player game at 10 Hz (about 12 s to build its NLP and
-0.2 s per solve on this project's machine), so the nodes get ``max_players`` (default 8):
-the nearest agents to the ego are players, the rest are not planned for.
+0.2 s per solve on this project's machine), so the nodes get ``max_players`` (default 4:
+with 8 the corrector's best response alone took 36-92 ms per tick at p50 under this
+machine's load, most of the 100 ms tick): the nearest agents to the ego are players, the
+rest are not planned for.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ import re
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -59,7 +62,7 @@ from pcpg_msgs_py import (
 from pcpg_planner.core.errors import PCPGError
 from pcpg_planner.nodes.common import steady_clock
 
-__all__ = ["SoakResult", "percentile", "rss_kib", "run_soak"]
+__all__ = ["SoakResult", "cpu_seconds", "percentile", "rss_kib", "run_soak"]
 
 ROAD = 200.0  # [m] half length of the road section around the ego
 WINDOW = 10.0  # [s] p99 window
@@ -77,6 +80,8 @@ class SoakResult:
     ticks_sent: int
     ticks_answered: int
     dropped_snapshots: int  #: ticks sent after warm-up that no command answered
+    skipped_ticks: int  #: of those, ticks the corrector skipped (snapshot or prediction
+    #: never came: a newer pair was complete first), from its status
     dropped_inputs: dict[str, int]  #: what the nodes report as dropped, node.reason
     fallbacks: dict[str, int]
     fallback_reasons: dict[str, int]  #: why, counted (numbers replaced by #)
@@ -85,6 +90,9 @@ class SoakResult:
     p99_windows_ms: list[float]  #: p99 per 10 s window
     rss_kib: dict[str, tuple[int, int]]  #: (after warm-up, at the end) per process
     memory_growth_pct: dict[str, float]
+    cpu_share: dict[str, float] = dataclasses.field(default_factory=dict)
+    """CPU time (user + system) per wall second of the measured window, per process
+    (``soak`` is this process: the driver); 1.0 is one core."""
 
     def as_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -95,12 +103,27 @@ def percentile(values: list[float], q: float) -> float:
     return float(np.percentile(values, q)) if values else math.nan
 
 
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of process ``pid`` so far [s] (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def rss_kib(pid: int) -> int:
     """Resident set size of process ``pid`` [KiB] (Linux /proc)."""
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
         if line.startswith("VmRSS:"):
             return int(line.split()[1])
     raise PCPGError(f"No VmRSS for process {pid}.")
+
+
+DEEP_HISTORY = 1000
+"""Depth of the driver's command and diagnostics subscriptions (messages)."""
+
+
+def _deeper(profile: Any, depth: int) -> Any:
+    profile.depth = depth
+    return profile
 
 
 class _Driver(Node):
@@ -118,13 +141,20 @@ class _Driver(Node):
         self.solve_ms: dict[str, list[float]] = {"pcpg_predictor": [], "pcpg_corrector": []}
         self.reasons: dict[str, int] = {}  # fallback reasons (numbers stripped), counted
         self.running = False
-        self.pub_ego = self.create_publisher(Odometry, EGO_ODOM, qos_profile(EGO_ODOM))
-        self.pub_agents = self.create_publisher(Odometry, AGENTS_ODOM,
-                                                qos_profile(AGENTS_ODOM))
+        # the driver's writers keep DEEP_HISTORY messages too: a KEEP_LAST writer drops
+        # samples a slow reader has not acknowledged yet, and the soak measures the nodes,
+        # not the driver's history (the readers keep the contract's depths)
+        self.pub_ego = self.create_publisher(Odometry, EGO_ODOM,
+                                             _deeper(qos_profile(EGO_ODOM), DEEP_HISTORY))
+        self.pub_agents = self.create_publisher(
+            Odometry, AGENTS_ODOM, _deeper(qos_profile(AGENTS_ODOM), 100 * (agents + 1)))
+        # deeper than the contract's 10 on the driver's side (compatible: depth is not
+        # matched): a driver busy publishing must not lose answers that came in a burst
+        deep = DEEP_HISTORY
         self.sub_cmd = self.create_subscription(AccelStamped, CMD, self.on_cmd,
-                                                qos_profile(CMD))
+                                                _deeper(qos_profile(CMD), deep))
         self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diag,
-                                 qos_profile(DIAGNOSTICS))
+                                 _deeper(qos_profile(DIAGNOSTICS), deep))
         self.create_timer(1.0 / rate, self.on_tick, clock=steady_clock())
 
     def on_tick(self) -> None:
@@ -176,7 +206,7 @@ def _spin_for(executor: SingleThreadedExecutor, seconds: float) -> None:
 
 
 def run_soak(agents: int = 50, rate: float = 10.0, duration: float = 600.0, *,
-             max_players: int = 8, warmup: float = 5.0, drain: float = 2.0) -> SoakResult:
+             max_players: int = 4, warmup: float = 5.0, drain: float = 2.0) -> SoakResult:
     """Run the soak described in the module notes; return its figures."""
     if agents < 1 or rate <= 0 or duration <= 0:
         raise PCPGError(f"Soak needs agents >= 1, rate > 0 and duration > 0, got {agents}, "
@@ -185,10 +215,14 @@ def run_soak(agents: int = 50, rate: float = 10.0, duration: float = 600.0, *,
     env = dict(os.environ, PYTHONWARNINGS="ignore::DeprecationWarning")
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     procs: dict[str, subprocess.Popen] = {}
+    logs: dict[str, Any] = {}
     with contextlib.ExitStack() as stack:
         for name in ("pcpg-predictor", "pcpg-corrector"):
+            # the nodes' logs go to a file, not a pipe: a pipe that no one reads during
+            # the run fills up (64 KiB of warnings) and then blocks the node
+            logs[name] = stack.enter_context(tempfile.TemporaryFile("w+"))
             procs[name] = subprocess.Popen(_node_cmd(name, ns, max_players), env=env,
-                                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                           stdout=subprocess.DEVNULL, stderr=logs[name],
                                            text=True)
         stack.callback(lambda: [_stop(p) for p in procs.values()])
         context = Context()
@@ -204,17 +238,20 @@ def run_soak(agents: int = 50, rate: float = 10.0, duration: float = 600.0, *,
                    and driver.sub_cmd.get_publisher_count() >= 1):
             if time.monotonic() > end or any(p.poll() is not None for p in procs.values()):
                 raise PCPGError("The planner nodes did not connect within 60 s: " + " ".join(
-                    (p.stderr.read() if p.poll() is not None and p.stderr else "")[-500:]
-                    for p in procs.values()))
+                    _tail(logs[n]) for n, p in procs.items() if p.poll() is not None))
             executor.spin_once(timeout_sec=0.05)
         driver.running = True
         _spin_for(executor, warmup)
         first = seconds_to_ns(time.time())
         rss0 = {n: rss_kib(p.pid) for n, p in procs.items()}
+        pids = {**{n: p.pid for n, p in procs.items()}, "soak": os.getpid()}
+        cpu0, wall0 = {n: cpu_seconds(pid) for n, pid in pids.items()}, time.monotonic()
         status0 = {k: dict(v) for k, v in driver.status.items()}
         _spin_for(executor, duration)
         driver.running = False
         rss1 = {n: rss_kib(p.pid) for n, p in procs.items()}
+        wall = time.monotonic() - wall0
+        cpu = {n: (cpu_seconds(pid) - cpu0[n]) / wall for n, pid in pids.items()}
         _spin_for(executor, drain)
     ticks = sorted(k for k in driver.sent if k >= first)
     lat = [1e3 * (driver.answered[k] - driver.sent[k]) for k in ticks if k in driver.answered]
@@ -241,6 +278,7 @@ def run_soak(agents: int = 50, rate: float = 10.0, duration: float = 600.0, *,
         agents=agents, rate=rate, duration=duration, max_players=max_players,
         ticks_sent=len(ticks), ticks_answered=len(lat),
         dropped_snapshots=len(ticks) - len(lat), dropped_inputs=drops,
+        skipped_ticks=since("skipped_ticks")["pcpg_corrector"],
         fallbacks=since("fallbacks"), fallback_reasons=dict(driver.reasons),
         latency_ms={"p50": percentile(lat, 50), "p90": percentile(lat, 90),
                     "p99": percentile(lat, 99), "max": max(lat) if lat else math.nan,
@@ -248,7 +286,13 @@ def run_soak(agents: int = 50, rate: float = 10.0, duration: float = 600.0, *,
         solve_ms={n: {"p50": percentile(v, 50), "p99": percentile(v, 99),
                       "max": max(v) if v else math.nan} for n, v in driver.solve_ms.items()},
         p99_windows_ms=windows, rss_kib={n: (rss0[n], rss1[n]) for n in procs},
-        memory_growth_pct={n: 100.0 * (rss1[n] - rss0[n]) / rss0[n] for n in procs})
+        memory_growth_pct={n: 100.0 * (rss1[n] - rss0[n]) / rss0[n] for n in procs},
+        cpu_share=cpu)
+
+
+def _tail(log: Any, size: int = 500) -> str:
+    log.seek(0)
+    return log.read()[-size:]
 
 
 def _stop(proc: subprocess.Popen) -> None:

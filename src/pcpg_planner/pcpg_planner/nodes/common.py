@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 
 from pcpg_msgs_py import (
@@ -28,6 +29,7 @@ from pcpg_msgs_py import (
     Snapshot,
     SnapshotAssembler,
     from_odometry,
+    odometry_from_cdr,
     qos_profile,
 )
 from pcpg_msgs_py import Observation as MsgObservation
@@ -269,54 +271,97 @@ class OdometryInput:
     (idle time, not time since the ego: a node busy taking in 50 agents one executor
     iteration at a time is not idle), as the assembler advises
     (checked by a steady timer that is never cancelled from another callback: rclpy
-    raises if a timer found ready is cancelled before it is taken). Dropped inputs are
-    logged (throttled) and counted in ``drops``.
+    raises if a timer found ready is cancelled before it is taken). A timer call that
+    comes late (more than two periods after the last one: the node was busy solving, and
+    odometry may be queued in DDS that the executor has not taken yet) restarts the idle
+    time instead of flushing, so a busy node does not plan a tick without the agents that
+    wait in its queue. A tick whose agents came but whose ego has not come for
+    ``ego_timeout`` s of idle input is dropped (``missing_ego``) and handed to
+    ``on_missing_ego`` (with its agents, ``ego`` None), as is one dropped because a newer
+    tick completed first. Dropped inputs are logged (throttled) and counted in ``drops``.
     """
 
     def __init__(self, node: Node, on_snapshot: Callable[[Snapshot], None], *,
                  grace: float, max_age: float = 0.0,
-                 on_stale: Callable[[Snapshot, float], None] | None = None) -> None:
+                 on_stale: Callable[[Snapshot, float], None] | None = None,
+                 ego_timeout: float = 0.5,
+                 on_missing_ego: Callable[[Snapshot], None] | None = None) -> None:
         self._node = node
         self._on_snapshot = on_snapshot
         self._grace = grace
         self._max_age = max_age
         self._on_stale = on_stale
+        self._ego_timeout = ego_timeout
+        self._on_missing_ego = on_missing_ego
         self.assembler = SnapshotAssembler()
         self._own: dict[str, int] = {}  # drops counted here (too_old)
         self._waiting: tuple[float, float] | None = None  # (stamp, wall time of last input)
-        node.create_subscription(Odometry, EGO_ODOM, self._ego, qos_profile(EGO_ODOM))
-        node.create_subscription(Odometry, AGENTS_ODOM, self._agent, qos_profile(AGENTS_ODOM))
-        node.create_timer(max(grace / 4.0, 0.005), self._check, clock=steady_clock())
+        self._last_input = time.monotonic()
+        self._period = max(min(grace, ego_timeout) / 4.0, 0.005)
+        self._last_check = time.monotonic()
+        # raw: the CDR bytes are read by odometry_from_cdr, no rclpy message objects
+        self._sub_ego = node.create_subscription(Odometry, EGO_ODOM, self._ego,
+                                                 qos_profile(EGO_ODOM), raw=True)
+        self._sub_agents = node.create_subscription(Odometry, AGENTS_ODOM, self._agent,
+                                                    qos_profile(AGENTS_ODOM), raw=True)
+        node.create_timer(self._period, self._check, clock=steady_clock())
 
     @property
     def drops(self) -> dict[str, int]:
-        """Dropped inputs by reason: the assembler's codes and ``too_old`` (snapshots
-        older than ``max_age`` on the node's clock)."""
+        """Dropped inputs by reason: the assembler's codes, ``too_old`` (snapshots
+        older than ``max_age`` on the node's clock) and ``unreadable`` (bytes that are
+        not an Odometry)."""
         return dict(sorted({**self.assembler.drops.counts, **self._own}.items()))
 
     def age(self, snapshot: Snapshot) -> float:
         """Age [s] of ``snapshot`` on the node's clock (sim time with use_sim_time)."""
         return self._node.get_clock().now().nanoseconds * 1e-9 - snapshot.stamp
 
-    def _ego(self, msg: Odometry) -> None:
+    def _ego(self, msg: bytes | Odometry) -> None:
         self._feed(self.assembler.add_ego, msg)
+        self._take_queued(self._sub_ego, self.assembler.add_ego)
 
-    def _agent(self, msg: Odometry) -> None:
+    def _agent(self, msg: bytes | Odometry) -> None:
         self._feed(self.assembler.add_agent, msg)
+        self._take_queued(self._sub_agents, self.assembler.add_agent)
 
-    def _feed(self, add: Callable[[MsgObservation], str | None], msg: Odometry) -> None:
+    def _take_queued(self, sub: Any, add: Callable[[MsgObservation], str | None]) -> None:
+        """Take the messages already queued on ``sub`` in this callback, as rclpy's
+        executor takes one (``take_message`` until None, at most a tick's worth of the
+        QoS depth). rclpy's executors take one message per subscription per wait set,
+        which they rebuild in Python each time: 51 messages of one tick cost 51 waits
+        (about 0.25 ms each here), and the ego of the next tick overtakes its agents."""
+        for _ in range(sub.qos_profile.depth):
+            try:
+                with sub.handle:
+                    got = sub.handle.take_message(sub.msg_type, sub.raw)
+            except InvalidHandle:  # destroyed while shutting down
+                return
+            if got is None:
+                return
+            self._feed(add, got[0])
+
+    def _feed(self, add: Callable[[MsgObservation], str | None], msg: bytes | Odometry) -> None:
+        """One odometry message: serialized (the raw subscriptions) or an rclpy object."""
+        what = "unreadable odometry"
         try:
-            reason = add(from_odometry(msg))
+            obs = odometry_from_cdr(msg) if isinstance(msg, (bytes, bytearray, memoryview)) \
+                else from_odometry(msg)
+            what = f"the odometry of {obs.agent_id!r} stamped {obs.stamp:.9f} s"
+            reason = add(obs)
         except MsgsError as exc:
+            self._own["unreadable"] = self._own.get("unreadable", 0) + 1
             reason = str(exc)
         if reason is not None:
-            self._node.get_logger().warning(
-                f"Dropped the odometry of {msg.child_frame_id!r} stamped "
-                f"{msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d} s: {reason}.",
-                throttle_duration_sec=5.0)
+            self._node.get_logger().warning(f"Dropped {what}: {reason}.",
+                                            throttle_duration_sec=5.0)
         self._drain()
 
     def _drain(self) -> None:
+        self._last_input = time.monotonic()
+        if self._on_missing_ego is not None:
+            for lost in self.assembler.pop_missing_ego():
+                self._on_missing_ego(lost)
         for snapshot in self.assembler.pop_ready():
             age = self.age(snapshot)
             if self._max_age > 0.0 and age > self._max_age:
@@ -335,8 +380,21 @@ class OdometryInput:
             self._waiting = (stamp, time.monotonic())
 
     def _check(self) -> None:
-        if self._waiting is not None and time.monotonic() - self._waiting[1] >= self._grace:
+        now = time.monotonic()
+        late = now - self._last_check > 2.0 * self._period + 0.01
+        self._last_check = now
+        if late:  # the node was busy: inputs may be queued, idle time starts again
+            self._last_input = now
+            if self._waiting is not None:
+                self._waiting = (self._waiting[0], now)
+            return
+        if self._waiting is not None and now - self._waiting[1] >= self._grace:
             self.assembler.flush(self._waiting[0])
+            self._drain()
+            return
+        lost = self.assembler.waiting_for_ego()
+        if lost is not None and now - self._last_input >= self._ego_timeout:
+            self.assembler.flush(lost)  # dropped as missing_ego (and older ticks go out)
             self._drain()
 
 

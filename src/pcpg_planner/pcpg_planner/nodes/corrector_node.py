@@ -10,13 +10,19 @@ whose partner never comes is skipped (counted, warned) once a newer pair is comp
 ``ego/cmd_accel`` is advertised only once a ``pcpg/prediction`` publisher is matched.
 Faults get the core's braking fallback, flagged ERROR: a snapshot whose prediction has not
 come ``prediction_timeout`` s (wall) after it (the predictor is down or late), a snapshot
-older than ``max_age``, a failed or empty prediction, a failed corrector solve.
+older than ``max_age``, a failed or empty prediction, a failed corrector solve, and a tick
+whose agents came without its ``ego/odom`` (``ego_timeout``): that tick is answered with
+the brake on the ego state dead-reckoned from the last tick answered (its position and
+velocity moved on by the last command, a speed that would reverse stopping at 0), and the
+status counts it in ``missing_ego_ticks``. Before any ego was seen there is no state to
+brake from: such a tick gets the ERROR status and no command.
 """
 
 from __future__ import annotations
 
 import time
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
 from rclpy.event_handler import QoSSubscriptionMatchedInfo, SubscriptionEventCallbacks
@@ -45,6 +51,7 @@ from pcpg_msgs_py import (
 )
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.planner import (
+    Observation,
     PCPGPlanner,
     Prediction,
     PredictorResult,
@@ -58,6 +65,7 @@ from .common import (
     core_prediction,
     corrector_values,
     drop_note,
+    message_observation,
     prediction_data,
     run_node,
     snapshot_to_core,
@@ -102,6 +110,8 @@ class CorrectorNode(Node):
         self.predictions: dict[int, MultiDOFJointTrajectory] = {}
         self.last: int | None = None  # ns of the last tick answered
         self.skipped = 0
+        self.missing_ego = 0  # ticks answered without their ego/odom
+        self._ego: tuple[float, Observation, np.ndarray] | None = None  # last (t, ego, cmd)
         self.pub_cmd: Publisher | None = None  # advertised once a predictor is matched
         self.pub_corrected = self.create_publisher(MultiDOFJointTrajectory, CORRECTED,
                                                    qos_profile(CORRECTED))
@@ -112,7 +122,9 @@ class CorrectorNode(Node):
             MultiDOFJointTrajectory, PREDICTION, self.on_prediction, qos_profile(PREDICTION),
             event_callbacks=SubscriptionEventCallbacks(matched=self.on_matched))
         self.input = OdometryInput(self, self.on_snapshot, grace=opts["snapshot_grace"],
-                                   max_age=self.max_age, on_stale=self.on_stale)
+                                   max_age=self.max_age, on_stale=self.on_stale,
+                                   ego_timeout=opts["ego_timeout"],
+                                   on_missing_ego=self.on_missing_ego)
         self.create_timer(min(0.05, self.prediction_timeout / 4), self.on_watchdog,
                           clock=steady_clock())
         self.get_logger().info(f"Corrector ready: method {opts['method']}.")
@@ -135,6 +147,35 @@ class CorrectorNode(Node):
         if self.last is None or ns > self.last:
             self._answer(ns, snapshot, None, why=f"snapshot too old: {age:.3f} s > max_age "
                          f"{self.max_age} s")
+
+    def on_missing_ego(self, lost: Snapshot) -> None:
+        """A tick whose agents came but whose ego/odom did not: brake from the ego state
+        dead-reckoned from the last tick answered (ERROR, counted)."""
+        ns = seconds_to_ns(lost.stamp)
+        if self.last is not None and ns <= self.last:
+            return
+        self.missing_ego += 1
+        if self._ego is None:
+            self.last = ns
+            self._status(lost.stamp, "ERROR", f"missing ego/odom at t={lost.stamp:.3f} s and "
+                         "no earlier ego state: no command", {"fallback": "missing ego/odom"})
+            return
+        t0, ego, cmd = self._ego
+        gap = lost.stamp - t0
+        velocity = ego.velocity + cmd * gap
+        if float(velocity @ ego.velocity) < 0.0:  # a brake stops; it does not reverse
+            velocity = np.zeros(2)
+            gap_stop = float(np.linalg.norm(ego.velocity) / max(np.linalg.norm(cmd), 1e-9))
+            position = ego.position + 0.5 * ego.velocity * gap_stop
+        else:
+            position = ego.position + 0.5 * (ego.velocity + velocity) * gap
+        reckoned = Observation(id=ego.id, position=position, velocity=velocity,
+                               heading=ego.heading, length=ego.length, width=ego.width)
+        agents = tuple(a for a in lost.agents if a.agent_id != ego.id)  # as the assembler
+        snapshot = Snapshot(lost.stamp, message_observation(reckoned, lost.stamp), agents)
+        self._answer(ns, snapshot, None, why=(
+            f"missing ego/odom at t={lost.stamp:.3f} s: braking from the ego state "
+            f"dead-reckoned from t={t0:.3f} s"))
 
     def on_watchdog(self) -> None:
         """Answer the oldest snapshot whose prediction is overdue with the brake."""
@@ -166,7 +207,8 @@ class CorrectorNode(Node):
                 del table[old]
                 self.skipped += 1
                 self.get_logger().warning(f"Tick {old * 1e-9:.3f} s skipped: its snapshot "
-                                          "or prediction never came.")
+                                          f"or prediction never came ({self.skipped} so far).",
+                                          throttle_duration_sec=2.0)
         for table in (self.snapshots, self.predictions, self._arrived):
             table.pop(ns, None)
         for old in [k for k in self._arrived if k < ns]:
@@ -186,6 +228,7 @@ class CorrectorNode(Node):
         ego, others = snapshot_to_core(snapshot)
         others = nearest_players(ego, others, self.max_players)
         decision = self.planner.correct(snapshot.stamp, ego, others, prediction)
+        self._ego = (snapshot.stamp, ego, np.asarray(decision.command, float))
         command = EgoCommand(snapshot.stamp, tuple(decision.command))
         if self.pub_cmd is None:  # a prediction came before its matched event
             self.pub_cmd = self.create_publisher(AccelStamped, CMD, qos_profile(CMD))
@@ -198,17 +241,20 @@ class CorrectorNode(Node):
         level, text, values = corrector_values(decision, drops, self.skipped)
         level, text = with_drops(level, text, drop_note(drops, self._reported))
         self._reported = drops
-        values["fallbacks"] = self.fallbacks
         if decision.diagnostics.fallback:
             self.get_logger().warning(f"t={snapshot.stamp:.3f} s: safe fallback: {text}",
                                       throttle_duration_sec=2.0)
-        self.pub_diagnostics.publish(make_diagnostics(
-            snapshot.stamp, [(CORRECTOR_STATUS, level, text, values)],
-            hardware_id=self.get_fully_qualified_name()))
+        self._status(snapshot.stamp, level, text, values)
         if self.markers and self.pub_markers.get_subscription_count() > 0:  # lazy
             self.pub_markers.publish(make_markers(
                 snapshot, prediction=data, corrected=corrected,
                 safety_radius=0.5 * self.config.safe_distance))
+
+    def _status(self, stamp: float, level: str, text: str, values: dict) -> None:
+        values = {**values, "fallbacks": self.fallbacks, "missing_ego_ticks": self.missing_ego}
+        self.pub_diagnostics.publish(make_diagnostics(
+            stamp, [(CORRECTOR_STATUS, level, text, values)],
+            hardware_id=self.get_fully_qualified_name()))
 
 
 USAGE = f"""usage: pcpg-corrector [--help] [--ros-args ...]

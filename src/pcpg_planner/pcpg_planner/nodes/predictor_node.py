@@ -56,6 +56,13 @@ NODE_PARAMS = (
               "the corrector answers its tick with the braking fallback. 0 disables the "
               "check. 1 s is two ticks of the paper's dt, far above lockstep's lag.",
               unit="s", lo=0.0, hi=3600.0),
+    NodeParam("ego_timeout", 0.5, "Wall time of idle input after which a tick whose agents "
+              "came without its ego/odom is dropped as 'missing_ego'; the corrector then "
+              "answers it with the braking fallback on the ego state dead-reckoned from "
+              "its last tick. The ego comes milliseconds after its agents; 0.5 s is half "
+              "the prediction_timeout and a quarter of the sim's lockstep timeout (2 s), "
+              "so the brake reaches the sim before it holds the last command.",
+              unit="s", lo=0.01, hi=60.0),
     NodeParam("max_players", 0, "Cap on the other agents in the game: the nearest to the "
               "ego are kept (ties: smaller id), the rest are not planned for. 0: all, as "
               "in the paper. For crowded scenes: the game's cost grows with the square of "
@@ -88,7 +95,7 @@ class PredictorNode(Node):
                                                      qos_profile(DIAGNOSTICS))
         self.pub_markers = self.create_publisher(MarkerArray, MARKERS, qos_profile(MARKERS))
         self.input = OdometryInput(self, self.on_snapshot, grace=opts["snapshot_grace"],
-                                   max_age=opts["max_age"])
+                                   max_age=opts["max_age"], ego_timeout=opts["ego_timeout"])
         self.get_logger().info(f"Predictor ready: dt {self.config.dt} s, horizon "
                                f"{self.config.horizon_steps} steps.")
 
@@ -102,7 +109,8 @@ class PredictorNode(Node):
             msg.header.frame_id = "map"
             data = None
             self.fallbacks += 1
-            self.get_logger().warning(f"t={snapshot.stamp:.3f} s: {result.fallback}")
+            self.get_logger().warning(f"t={snapshot.stamp:.3f} s: {result.fallback}",
+                                      throttle_duration_sec=2.0)
         else:
             data = prediction_data(snapshot.stamp, self.config.dt, result.prediction)
             msg = to_trajectory(data)

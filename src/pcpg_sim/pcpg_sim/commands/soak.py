@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import platform
 import time
 
@@ -11,6 +10,7 @@ __all__ = ["register"]
 
 
 def cmd_soak(args: argparse.Namespace) -> int:
+    from .. import jsonout
     from ..soak import run_soak
 
     result = run_soak(args.agents, args.rate, args.duration, max_players=args.max_players,
@@ -18,13 +18,14 @@ def cmd_soak(args: argparse.Namespace) -> int:
     doc = {**result.as_dict(), "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
            "machine": f"{platform.node()} {platform.machine()} {platform.processor()}".strip()}
     if args.json:
-        print(json.dumps(doc, default=float))
+        print(jsonout.dumps(doc))
         return 0
     lat = result.latency_ms
     print(f"soak: {result.agents} agents at {result.rate:g} Hz for {result.duration:g} s "
           f"(max_players {result.max_players}), {doc['date']}")
     print(f"  ticks sent {result.ticks_sent}, answered {result.ticks_answered}, "
-          f"dropped snapshots {result.dropped_snapshots}")
+          f"dropped snapshots {result.dropped_snapshots} (corrector skipped "
+          f"{result.skipped_ticks})")
     print(f"  dropped inputs {result.dropped_inputs}, fallbacks {result.fallbacks}")
     for why, count in sorted(result.fallback_reasons.items(), key=lambda x: -x[1])[:5]:
         print(f"    {count} x {why}")
@@ -58,7 +59,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     p.add_argument("--duration", type=_positive, default=600.0,
                    help="measured wall time [s] after warm-up (default 600)")
     p.add_argument("--warmup", type=float, default=5.0, help="unmeasured start [s] (5)")
-    p.add_argument("--max-players", type=int, default=8,
-                   help="nearest agents planned as players (default 8; 0: all)")
+    p.add_argument("--max-players", type=int, default=4,
+                   help="nearest agents planned as players (default 4; 0: all); see "
+                        "docs/reliability.md for why not more at 10 Hz")
     p.add_argument("--json", action="store_true", help="print the figures as JSON")
     p.set_defaults(func=cmd_soak)

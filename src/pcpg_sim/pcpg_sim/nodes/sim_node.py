@@ -13,7 +13,6 @@ it stops and reports the run's metrics (``summary``, printed as JSON by ``pcpg-s
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from typing import Any
 
@@ -54,6 +53,7 @@ from pcpg_planner.nodes.common import (
 )
 from pcpg_planner.nodes.params import NodeParam, declare_node_params, declare_section, help_text
 
+from .. import jsonout
 from ..core.scenarios import SCENARIOS
 from ..core.world import RunTrace
 from .loop import SimLoop
@@ -234,7 +234,7 @@ parameters:
 
 
 def _print_summary(node: SimNode) -> int:
-    print(json.dumps(node.summary, default=float), flush=True)
+    print(jsonout.dumps(node.summary), flush=True)
     return 0
 
 
