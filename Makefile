@@ -39,7 +39,8 @@ lint: $(STAMP)
 	$(BIN)/ruff check src tests
 
 test: $(STAMP) lint
-	$(BIN)/python -m pytest -n 2 -q tests
+	$(BIN)/python -m pytest -n 2 -q -m "not serial" tests
+	$(BIN)/python -m pytest -q -m serial tests
 
 # Re-record the golden runs of bags/ (after a deliberate behaviour change; prints what changed)
 bags: $(STAMP)

@@ -10,7 +10,9 @@ import pytest
 
 from pcpg_sim.soak import run_soak
 
-pytestmark = pytest.mark.ros
+# serial: `make test` runs it alone after the parallel suite, so the latency it asserts is
+# the stack's, not another test worker's time slices
+pytestmark = [pytest.mark.ros, pytest.mark.serial]
 
 
 def test_thirty_seconds_of_fifty_agents_at_ten_hertz():
