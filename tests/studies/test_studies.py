@@ -283,7 +283,8 @@ def test_study_out_writes_table_csv_json_and_plots(tmp_path, capsys):
     doc = json.loads(capsys.readouterr().out)
     assert set(doc) == {"scenario", "runs", "seed", "methods", "wall_time_s"}
     s = doc["methods"]["pg"]
-    assert len(s["prediction_error_m"]) == 4 and s["prediction_error_m"][0] == 0.0
+    steps = load_scenario("intersection").planner_config.horizon_steps  # one per step
+    assert len(s["prediction_error_m"]) == steps and s["prediction_error_m"][0] == 0.0
     assert len(s["decision_time_per_tick_avg_s"]) == 24
     for name in ("runs.csv", "summary.json", "table.md", "min_distance.png",
                  "decision_time.png", "prediction_error.png", "run_0_pg.png",

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
+
+from .. import jsonout
 
 __all__ = ["register"]
 
@@ -26,7 +27,7 @@ def cmd_import(args: argparse.Namespace) -> int:
                      "starts_in": merger.start_role, "into_lanelet": merger.into,
                      "bytes": size, "path": str(path)})
     if args.json:
-        print(json.dumps({"episodes": rows}, indent=2))
+        print(jsonout.dumps({"episodes": rows}, indent=2))
     else:
         for r in rows:
             print(f"{r['id']}: merger {r['merger']} from {r['starts_in']}, "

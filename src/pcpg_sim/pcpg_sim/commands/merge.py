@@ -13,13 +13,14 @@ recorded traffic) and ``merge.json``.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from .. import jsonout
 
 __all__ = ["default_bags_dir", "load_merge_config", "markdown_table", "plot_episode",
            "register", "run_study"]
@@ -189,9 +190,9 @@ def cmd_merge_study(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
         for r in runs:
             plot_episode(r, out / f"merge_{r.episode.id}.png")
-        (out / "merge.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n", "utf8")
+        (out / "merge.json").write_text(jsonout.dumps(doc, indent=2) + "\n", "utf8")
     if args.json:
-        print(json.dumps(doc, indent=2, allow_nan=False))  # strict JSON: no NaN/inf
+        print(jsonout.dumps(doc, indent=2))  # strict JSON: no NaN/inf
     else:
         print(markdown_table(runs, merge_cfg))
         print(f"\n* human minimum longitudinal distance below {merge_cfg.critical_gap:g} m "

@@ -8,7 +8,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
@@ -16,6 +15,8 @@ from typing import Any
 import numpy as np
 
 from pcpg_planner.core.errors import PCPGError
+
+from .. import jsonout
 
 __all__ = ["register", "trace_from_bag"]
 
@@ -112,7 +113,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
         doc.update(sample=sample, metrics=metrics.__dict__)
     plot_run(trace, out, title=title)
     doc["plot"] = out
-    print(json.dumps(doc, indent=2, default=float))
+    print(jsonout.dumps(doc, indent=2))
     return 0
 
 
