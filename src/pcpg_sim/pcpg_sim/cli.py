@@ -24,6 +24,7 @@ import numpy as np
 
 from pcpg_planner.core.errors import PCPGError
 from pcpg_planner.core.params import describe
+from pcpg_planner.core.planner import METHODS as PLANNER_METHODS
 
 from . import jsonout
 from .core.loader import load_scenario
@@ -32,7 +33,9 @@ from .core.scenarios import METHODS as STUDY_METHODS
 from .core.scenarios import SCENARIOS
 from .core.study import run_study, summarize, write_csv
 
-METHODS = ("pg", "pcpg", "pcpg-nominal")
+#: methods of the ROS graph (``pcpg run``) and of the merge study: the planner's, less the
+#: best-response predictor variants (the predictor node always minimises the potential)
+METHODS = tuple(m for m in PLANNER_METHODS if not m.endswith("-br"))
 TABLE_ROWS = (
     ("Collisions", lambda s: f"{s['collisions']}/{s['runs']}"),
     ("Min distance (m)", lambda s: f"{s['min_distance_min']:.2f}"),
@@ -272,7 +275,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", choices=sorted(SCENARIOS))
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--run", type=int, default=0, help="run index within the seed")
-    r.add_argument("--method", choices=METHODS, default="pcpg")
+    r.add_argument("--method", choices=STUDY_METHODS, default="pcpg")
     r.add_argument("--config", default=None)
     r.add_argument("--plot", default=None, help="PNG path for the Fig. 6-style plot")
     r.add_argument("--json", action="store_true")

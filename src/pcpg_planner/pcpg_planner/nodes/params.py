@@ -32,6 +32,7 @@ from rclpy.parameter import Parameter
 
 from pcpg_planner.core.errors import ConfigError
 from pcpg_planner.core.params import ParamInfo, describe, load_section, param, to_mapping
+from pcpg_planner.core.planner import METHODS as PLANNER_METHODS
 
 __all__ = [
     "METHOD",
@@ -45,7 +46,9 @@ __all__ = [
 
 T = TypeVar("T")
 
-METHODS = ("pcpg", "pg", "pcpg-nominal")
+#: the corrector node's methods: the planner's, less the best-response predictor variants
+#: (the predictor node always minimises the potential; ``pcpg-br`` is for the studies)
+METHODS = ("pcpg", *(m for m in PLANNER_METHODS if m != "pcpg" and not m.endswith("-br")))
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
           float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}
 _INT64 = 2**63 - 1
@@ -76,8 +79,9 @@ class NodeParam:
 METHOD = NodeParam(
     "method", "pcpg",
     "Decision rule of the corrector: 'pcpg' (safety-conscious best response, Theorem 3), "
-    "'pg' (the predictor's own ego action, no correction) or 'pcpg-nominal' (best "
-    "response to the corrected prediction without the reachable-set margin).",
+    "'pg' (the predictor's own ego action, no correction), 'pcpg-nominal' (best "
+    "response to the corrected prediction without the reachable-set margin) or "
+    "'pcpg-filtered' (pcpg with omega smoothed against observation noise).",
     choices=METHODS)
 """The ``method`` parameter of the corrector (and of ``pcpg run``)."""
 
