@@ -51,7 +51,8 @@ def test_scenes_are_seeded_and_sized(model):
     assert np.allclose(a[0].heading, [0.0, 1.0])
     if model is Model.PATH:  # everyone moves along its own path direction
         for x in a:
-            assert abs(float(np.cross(x.velocity, x.heading))) < 1e-12
+            cross = x.velocity[0] * x.heading[1] - x.velocity[1] * x.heading[0]
+            assert abs(float(cross)) < 1e-12
 
 
 def test_recorded_games_are_the_ones_the_planner_solved():
@@ -107,8 +108,9 @@ def test_pcpg_bench_json_shape(capsys):
     assert {"machine", "sizes", "memory"} <= set(out)
     assert out["machine"]["cores"] >= 1
     size = out["sizes"]["2"]
-    for part in ("total", "predictor", "corrector"):
+    for part in ("total", "predictor", "corrector", "step_cpu"):
         assert set(size[part]) == STATS
+    assert 0.0 < size["step_cpu"]["median_s"] <= size["step_cpu"]["max_s"]
     for key in ("iterations_avg", "global_hit_rate", "br_to_potential_ratio"):
         assert isinstance(size[key], float)
     assert {"median_s", "optimizations_avg"} <= set(size["best_response"])

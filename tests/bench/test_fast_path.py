@@ -22,6 +22,13 @@ def test_packed_sqp_call_equals_the_keyword_call():
     p = np.concatenate([g.params.reshape(-1), _glob(g)])
     for x0 in (np.zeros(4), np.array([1.0, -2.0, 0.5, 2.5])):
         fast = prob.solve(x0, p, g.lower, g.upper)
+        nlp.BUFFERED = False
+        try:
+            dm = prob.solve(x0, p, g.lower, g.upper)
+        finally:
+            nlp.BUFFERED = True
+        np.testing.assert_array_equal(fast[0], dm[0])  # buffer == DM call, bit for bit
+        assert fast[1:] == dm[1:]
         packed, prob.packed = prob.packed, None
         plain = prob.solve(x0, p, g.lower, g.upper)
         prob.packed = packed
@@ -32,15 +39,25 @@ def test_packed_sqp_call_equals_the_keyword_call():
 def test_packed_constrained_call_equals_the_keyword_call():
     prob = nlp.safe_response_problem(Model.PLANAR, 1, 4, CFG.max_iter)
     g = oncoming_game(offset=0.3, gap=12.0)
-    others = np.array([[[0.3, 12.0 - 2.5 * (k + 1)] for k in range(4)]])
-    p = np.concatenate([g.params[0], others.reshape(-1), np.zeros(4),
-                        [g.dt, g.comfort_distance**2, g.delta, 4.0, 1.0]])
+    others = np.array([[[1.5, 22.0 - 2.5 * (k + 1)] for k in range(4)]])  # a feasible case
+    p = np.concatenate([g.params[0], others.reshape(-1), np.zeros(4), np.zeros(4),
+                        [0.0, 1.0], [g.dt, g.comfort_distance**2, g.delta, 4.0, 1.0]])
+    assert p.size == prob.n_p  # rho, half-lengths, axis (capsule sets), then globals
     lbg, ubg = np.zeros(prob.n_g), np.full(prob.n_g, np.inf)
-    x0 = np.array([2.0, 0.0])
+    x0 = np.array([0.0, 0.0])
     fast = prob.solve(x0, p, g.lower[:2], g.upper[:2], lbg=lbg, ubg=ubg)
+    monkey = nlp.BUFFERED
+    nlp.BUFFERED = False  # the packed call with a DM, not the zero-copy buffer
+    try:
+        dm = prob.solve(x0, p, g.lower[:2], g.upper[:2], lbg=lbg, ubg=ubg)
+    finally:
+        nlp.BUFFERED = monkey
     prob.packed = None
     plain = prob.solve(x0, p, g.lower[:2], g.upper[:2], lbg=lbg, ubg=ubg)
     assert np.allclose(fast[0], plain[0], atol=1e-10) and fast[2] == plain[2]
+    np.testing.assert_array_equal(fast[0], dm[0])
+    assert fast[1:] == dm[1:]
+    assert fast[2] and np.max(np.abs(fast[0] - x0)) > 1e-3  # it solved, and moved
 
 
 def test_skipping_dominated_starts_keeps_the_minimum(monkeypatch):
@@ -73,3 +90,21 @@ def test_large_problems_are_solved_by_ipopt_directly():
     x, f, ok, iters, used_fallback = prob.solve(np.zeros(g.n_actions), p, g.lower, g.upper)
     assert ok and iters >= 1 and not used_fallback
     assert f == pytest.approx(float(g.potential(x)[0]), rel=1e-9)
+
+
+def test_newton_rescues_a_start_the_sqp_ends_above(monkeypatch):
+    """Decision 84 of the bench's 5-path-agent scenes (seed 0): every SQP local solve
+    either failed or stopped above its start, so the predictor reported no convergence
+    and the planner braked; the projected Newton rescue finds F = 271.772, below the
+    exhaustive-grid reference (272.013)."""
+    from pcpg_sim import bench
+
+    cfg = bench.bench_config()
+    samples = bench._decisions(5, Model.PATH, 85, warmup=0, seed=0, episode_ticks=20,
+                               config=cfg, keep_games=True)
+    game = samples[84].game
+    res = PotentialSolver(cfg).solve(game, deadline=time.perf_counter() + 60)
+    assert res.success and res.value == pytest.approx(271.7720004367, rel=1e-8)
+    monkeypatch.setattr(solver, "NEWTON", False)
+    old = PotentialSolver(cfg).solve(game, deadline=time.perf_counter() + 60)
+    assert not old.success and old.value > res.value + 1.0

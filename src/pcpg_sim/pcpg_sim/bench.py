@@ -203,6 +203,7 @@ class _Sample:
     game: Game | None
     fallback: bool = False  #: the planner's safe fallback command was used
     budget_exceeded: bool = False
+    cpu: float = math.nan  #: CPU time of the whole step (this process) [s]
 
 
 #: The benchmark's planner budget [s]: large, so every decision is measured to its end
@@ -235,12 +236,15 @@ def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
             agents, tick = scene(rng, n, model), 0
             planner.reset()
         obs = [a.observation() for a in agents]
+        cpu0 = time.process_time()
         dec = planner.step(tick * config.dt, obs[0], obs[1:])
+        cpu = time.process_time() - cpu0
         d = dec.diagnostics
         if done >= warmup and store:
             out.append(_Sample(d.predictor_time, d.corrector_time, d.iterations, d.potential,
                                solver.last_game if keep_games else None,
-                               fallback=bool(d.fallback), budget_exceeded=d.budget_exceeded))
+                               fallback=bool(d.fallback), budget_exceeded=d.budget_exceeded,
+                               cpu=cpu))
         done += 1
         if on_tick is not None:
             on_tick(done)
@@ -269,6 +273,9 @@ def run_size(n: int, model: Model, *, decisions: int = 200, warmup: int = 20, se
         "model": model.value, "decisions": len(samples),
         "total": summary_stats(total), "predictor": summary_stats(pred),
         "corrector": summary_stats(corr),
+        # CPU time of the whole step (process time, so other processes' load inflates it
+        # far less than the wall times above; BLAS is single-threaded, core/blas.py)
+        "step_cpu": summary_stats([s.cpu for s in samples]),
         "iterations_avg": float(np.mean([s.iterations for s in samples])),
         "fallbacks": sum(s.fallback for s in samples),
         "budget_exceeded": sum(s.budget_exceeded for s in samples),

@@ -25,14 +25,15 @@ import dataclasses
 import functools
 import math
 import time
+from typing import Any
 
 import numpy as np
 
 from .game import AgentState, CostParams, FloatArray, Game, Model
 from .nlp import ProblemCache
 
-__all__ = ["FAST_PATH", "SafeResponse", "corrected_actions", "observed_actions",
-           "safe_best_response"]
+__all__ = ["CONSTRAINT_SUBSET", "FAST_PATH", "SafeResponse", "corrected_actions",
+           "observed_actions", "safe_best_response"]
 
 #: Skip polishing later grid starts that cannot plausibly beat the first polished one
 #: (False: polish every start, the exhaustive behaviour the tests compare against).
@@ -44,6 +45,14 @@ SKIP_ABS = 0.02
 
 #: weight of the squared constraint violation [1/m^2] in the minimum-loss objective
 VIOLATION_WEIGHT = 1e4
+#: Polish with the constraints of the others the ego's box can come near only (issue 7:
+#: at N = 20 the SQP's QP had 2 variables and 228 constraints, ~60 ms per polish). An
+#: answer that breaks a left-out constraint is polished again with all of them, and every
+#: answer is checked against all, so the safety guarantee is unchanged. False: all.
+CONSTRAINT_SUBSET = True
+#: Sizes of the constrained subset (problems are built once per size; the smallest that
+#: holds the near others is used, padded with the next nearest).
+SUBSET_SIZES = (1, 2, 4, 8)
 
 
 def observed_actions(v_prev: FloatArray, v_now: FloatArray, dt: float) -> FloatArray:
@@ -117,9 +126,12 @@ def safe_best_response(
     steps = game_like.horizon_steps
     dim = ego.model.dim
     lo, hi = game_like.lower[:dim], game_like.upper[:dim]
-    solo = Game(agents=(ego,), costs=(ego_cost,), dt=game_like.dt, horizon_steps=steps,
-                comfort_distance=game_like.comfort_distance, delta=game_like.delta,
-                lower=lo, upper=hi)
+    if game_like.agents[0] is ego and game_like.costs[0] is ego_cost:  # its constants
+        solo = game_like.solo(0, lower=lo, upper=hi)
+    else:
+        solo = Game(agents=(ego,), costs=(ego_cost,), dt=game_like.dt, horizon_steps=steps,
+                    comfort_distance=game_like.comfort_distance, delta=game_like.delta,
+                    lower=lo, upper=hi)
     m = others_positions.shape[0]
     amax = float(np.max(np.abs(np.concatenate([lo, hi]))))
     cand = np.clip(_ego_grid(ego.model, amax, grid_points), lo, hi)
@@ -152,7 +164,7 @@ def safe_best_response(
         # the reachable set grows continuously: its size is interpolated as well
         need_s, half_s = (need @ interp.T)[:, 1:], (half_lengths @ interp.T)[:, 1:]  # (M, S)
 
-    def evaluate(actions: FloatArray) -> tuple[FloatArray, FloatArray]:
+    def evaluate(actions: FloatArray, each: bool = False) -> tuple[FloatArray, FloatArray]:
         cost = theta * solo._self_costs_from(actions)[:, 0]
         if m == 0:
             return cost, np.full(actions.shape[0], np.inf)
@@ -173,25 +185,71 @@ def safe_best_response(
                 dx = dx - s * axes[None, :, None, 0]
                 dy = dy - s * axes[None, :, None, 1]
             clear = np.sqrt(np.maximum(dx * dx + dy * dy - dip, 0.0))
-            margin = (clear - need_s[None]).min(axis=(1, 2))
+            margin = (clear - need_s[None]).min(axis=2)  # (B, M)
         else:
-            margin = np.full(actions.shape[0], np.inf)
-        return cost, margin
+            margin = np.full((actions.shape[0], m), np.inf)
+        return cost, (margin if each else margin.min(axis=1))
 
-    cost, margin = evaluate(cand)
+    def evaluate_each(actions: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``evaluate`` with the margin of each other agent, ``(B, M)``."""
+        return evaluate(actions, each=True)
+
+    cost, margin_each = evaluate_each(cand) if m else evaluate(cand)
+    margin = margin_each.min(axis=1) if m else margin_each
     feasible = margin >= 0.0 if use_constraints else np.ones_like(cost, dtype=bool)
     iters = 0
     fallback = False
     if m > 0:
-        prob = cache.get(("safe", ego.model, m, steps, n_sub))
-        p = np.concatenate([
-            solo.params.reshape(-1), others_positions.reshape(-1), radii.reshape(-1),
-            half_lengths.reshape(-1), axes.reshape(-1),
-            [solo.dt, solo.comfort_distance**2, solo.delta, safe_distance,
-             1.0 if use_constraints else 0.0],
-        ])
-        lbg = np.zeros(prob.n_g)
-        ubg = np.full(prob.n_g, np.inf)
+        def problem(order: np.ndarray, n_con: int) -> tuple[Any, FloatArray, FloatArray,
+                                                            FloatArray]:
+            """The safe problem with the others in ``order``, the first ``n_con``
+            constrained (their J_ij terms are all in the objective)."""
+            key = ("safe", ego.model, m, steps, n_sub) + ((n_con,) if n_con < m else ())
+            prob = cache.get(key)
+            p = np.concatenate([
+                solo.params.reshape(-1), others_positions[order].reshape(-1),
+                radii[order].reshape(-1), half_lengths[order].reshape(-1),
+                axes[order].reshape(-1),
+                [solo.dt, solo.comfort_distance**2, solo.delta, safe_distance,
+                 1.0 if use_constraints else 0.0],
+            ])
+            return prob, p, np.zeros(prob.n_g), np.full(prob.n_g, np.inf)
+
+        everyone = np.arange(m)
+        prob, p, lbg, ubg = problem(everyone, m)
+        sub = None  # (problem, p, lbg, ubg) of the constrained subset, if smaller
+        if CONSTRAINT_SUBSET and use_constraints and m > 1:
+            # an other whose reachable set stays farther than `slack` from the ego at
+            # every grid action is unlikely to bind anywhere in the box: from any action
+            # to its nearest grid point the ego's positions move at most
+            # c_T * (cell / 2) * sqrt(dim); `slack` is twice that (the answer is checked
+            # against every constraint, and polished again with all if it breaks one)
+            cell = 2.0 * amax / max(grid_points - 1, 1)
+            slack = float(cpos[-1]) * cell * math.sqrt(dim)
+            closest = margin_each.min(axis=0)  # (M,): each other's least grid margin
+            near = int(np.count_nonzero(closest < slack))
+            size = next((s for s in SUBSET_SIZES if near <= s < m), m)
+            for s in SUBSET_SIZES:  # build every size at first use, not in a later tick
+                if s < m:
+                    cache.get(("safe", ego.model, m, steps, n_sub, s))
+            if size < m:
+                sub = problem(np.argsort(closest, kind="stable"), size)
+
+        def polish(x0: FloatArray) -> tuple[FloatArray, bool, int, bool, FloatArray,
+                                            FloatArray]:
+            """Constrained SQP from ``x0``: with the near others' constraints when a
+            subset is in use, again with all of them if the answer breaks a left-out one;
+            ``(x, ok, iterations, fallback, cost, margin)``, checked against all."""
+            its, fbs = 0, False
+            for pr, pv, lg, ug in ([sub] if sub is not None else []) + [(prob, p, lbg, ubg)]:
+                x, _, ok, it, fb = pr.solve(x0, pv, lo, hi, lbg=lg, ubg=ug)
+                its, fbs = its + it, fbs or fb
+                x = np.clip(x, lo, hi)
+                f, mg = evaluate(x[None])
+                if not (ok and use_constraints and mg[0] < -1e-7):
+                    break  # done, unless it broke a constraint the subset left out
+            return x, ok, its, fbs, f, mg
+
     if feasible.any():
         idx = np.flatnonzero(feasible)
         order = idx[np.argsort(cost[idx], kind="stable")]
@@ -213,11 +271,9 @@ def safe_best_response(
                     f0, _ = evaluate(x0[None])
                     if f0[0] - best_f > SKIP_FACTOR * gain + SKIP_ABS * max(1.0, abs(best_f)):
                         continue
-                x, _, ok, it, fb = prob.solve(x0, p, lo, hi, lbg=lbg, ubg=ubg)
+                x, ok, it, fb, f, mg = polish(x0)
                 iters += it
                 fallback = fallback or fb
-                x = np.clip(x, lo, hi)
-                f, mg = evaluate(x[None])
                 ok_x = (mg[0] >= -1e-7) if use_constraints else True
                 if gain is None:
                     gain = max(0.0, best_f - float(f[0])) if ok and ok_x else math.inf
@@ -232,12 +288,18 @@ def safe_best_response(
     loss = cost + VIOLATION_WEIGHT * np.minimum(margin, 0.0) ** 2
     k = int(np.argmin(loss))
     best_x = cand[k].copy()
-    if m > 0:  # the grid may have missed a thin feasible region: try the constrained SQP
-        x, _, ok, it, fb = prob.solve(best_x, p, lo, hi, lbg=lbg, ubg=ubg)
+    # the grid may have missed a thin feasible region: try the constrained SQP, unless
+    # (FAST_PATH) every grid point misses by more than the margin can change between grid
+    # points: the ego's step-T position moves c_T * cell / 2 * sqrt(dim) at most to the
+    # nearest grid point, doubled for the chord term (measured, `pcpg bench` path scenes:
+    # none of 107 such SQP + IPOPT attempts found a safe point, at 15-80 ms each)
+    cell = 2.0 * amax / max(grid_points - 1, 1)
+    gate = 2.0 * float(cpos[-1]) * 0.5 * cell * math.sqrt(dim)
+    hopeless = FAST_PATH and use_constraints and float(margin.max()) < -gate
+    if m > 0 and not hopeless:
+        x, ok, it, fb, _, mg = polish(best_x)
         iters += it
         fallback = fallback or fb
-        x = np.clip(x, lo, hi)
-        _, mg = evaluate(x[None])
         if ok and mg[0] >= -1e-7:
             best_x = x
     f, mg = evaluate(best_x[None])

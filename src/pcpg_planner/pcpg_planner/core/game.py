@@ -25,12 +25,14 @@ problems in :mod:`.nlp` build the same expressions symbolically.
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import enum
 import functools
 import math
+import threading
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import NamedTuple, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -46,6 +48,7 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+_T = TypeVar("_T")
 
 #: Columns of :attr:`Game.params`, one row per agent.
 PARAM_COLUMNS = ("px", "py", "vx", "vy", "ux", "uy", "pdx", "pdy", "vd",
@@ -219,17 +222,63 @@ class Game:
         return self._roll.amap.reshape(self.n_actions, self.n_agents, 2).copy()
 
     @functools.cached_property
+    def _shared(self) -> dict[str, object]:
+        """The constants of every game with these agents, costs and horizon: the planner
+        builds several games of one instant (predictor with its box, corrector, the ego's
+        solo game), and their rollout and cost constants are the same, so they are
+        computed once (:func:`_shared_constants`; the box is not part of them)."""
+        return _shared_constants((self.params.tobytes(), self.models, self.horizon_steps,
+                                  self.dt))
+
+    @functools.cached_property
     def _roll(self) -> _Roll:
         """Per-game constants of the closed-form rollout (computed once, on first use)."""
-        return _roll_of(self)
+        c = self._shared
+        if "roll" not in c:
+            c["roll"] = _readonly(_roll_of(self))
+        return c["roll"]  # type: ignore[return-value]
 
     @functools.cached_property
     def _selfq(self) -> _SelfQuad:
-        return _self_quad_of(self)
+        c = self._shared
+        if "selfq" not in c:
+            c["selfq"] = _readonly(_self_quad_of(self))
+        return c["selfq"]  # type: ignore[return-value]
+
+    @functools.cached_property
+    def _amap_identity(self) -> bool:
+        """Whether every agent is planar (the action map is the identity)."""
+        return all(m is Model.PLANAR for m in self.models)
 
     @functools.cached_property
     def _pairc(self) -> _PairConsts:
-        return _pair_consts_of(self)
+        c = self._shared
+        if "pairc" not in c:
+            c["pairc"] = _readonly(_pair_consts_of(self))
+        return c["pairc"]  # type: ignore[return-value]
+
+    def solo(self, agent: int = 0, *, lower: FloatArray | None = None,
+             upper: FloatArray | None = None) -> Game:
+        """Agent ``agent`` alone (its own box by default), its constants taken from this
+        game's instead of recomputed: the rollout and self-cost constants of one agent do
+        not depend on the others (each column of them is computed on its own)."""
+        sl = self.slices()[agent]
+        lo = self.lower[sl] if lower is None else np.asarray(lower, float)
+        hi = self.upper[sl] if upper is None else np.asarray(upper, float)
+        out = Game(agents=(self.agents[agent],), costs=(self.costs[agent],), dt=self.dt,
+                   horizon_steps=self.horizon_steps, comfort_distance=self.comfort_distance,
+                   delta=self.delta, lower=lo, upper=hi)
+        n = self.n_agents
+        r, q = self._roll, self._selfq
+        cols = [2 * agent, 2 * agent + 1]
+        d = out.__dict__  # fill the cached properties (a frozen dataclass's own cache)
+        d["params"] = self.params[agent:agent + 1]
+        d["_roll"] = _readonly(_Roll(r.amap[sl][:, cols].copy(), r.cpos, r.cvel,
+                                     r.pos0[:, agent:agent + 1].copy(),
+                                     r.vel0[:, agent:agent + 1].copy()))
+        d["_selfq"] = _readonly(_SelfQuad(q.proj[sl][:, [agent, n + agent]].copy(),
+                                          q.quad[:, agent:agent + 1].copy()))
+        return out
 
     def world_accel(self, actions: FloatArray) -> FloatArray:
         """World accelerations ``(B, N, 2)`` of joint actions ``(B, n_actions)``."""
@@ -296,6 +345,64 @@ class Game:
         x = np.atleast_2d(np.asarray(actions, dtype=float))
         theta = self.params[:, 9]
         return self._self_costs_from(x) @ theta + self._pair_terms(x).sum(axis=1)
+
+    def unilateral_potentials(self, x: FloatArray, agent: NDArray[np.intp],
+                              own: FloatArray, *, base: float | None = None) -> FloatArray:
+        """``F`` of the unilateral deviations of ``x``: candidate ``m`` replaces agent
+        ``agent[m]``'s action by ``own[m]`` (its first ``dims[agent[m]]`` entries; ``own``
+        is ``(M, 2)``) and keeps every other agent's action.
+
+        Computed incrementally, which is exact (a potential game, eq. 10): only agent
+        ``i``'s own term and its ``N - 1`` pairs change, so
+        ``F(a_i', a_-i) = F(a) - theta_i J_self_i(a_i) - sum_j J_ij(a) + theta_i
+        J_self_i(a_i') + sum_j J_ij(a_i', a_-j)``: ``M (N - 1) T`` pair-step terms instead
+        of the ``M N (N - 1) T / 2`` of evaluating every candidate in full (equal to
+        rounding; tests/core/test_unilateral.py). ``base`` is ``F(x)`` if known."""
+        x = np.asarray(x, dtype=float).reshape(-1)
+        agent = np.asarray(agent, dtype=np.intp)
+        own = np.asarray(own, dtype=float).reshape(agent.size, -1)
+        n = self.n_agents
+        par = self.params
+        r = self._roll
+        u = par[:, 4:6]
+        path = np.asarray([m is Model.PATH for m in self.models])
+        # world acceleration of each candidate's own action
+        if own.shape[1] == 1:
+            own = np.concatenate([own, np.zeros_like(own)], axis=1)
+        ui = u[agent]
+        acc_c = np.where(path[agent, None], own[:, :1] * ui, own)  # (M, 2)
+        nrm_i = np.stack([-ui[:, 1], ui[:, 0]], axis=1)
+        s = (acc_c * ui).sum(axis=1)
+        lat = (acc_c * nrm_i).sum(axis=1)
+        q = self._selfq.quad[:, agent]  # (5, M)
+        theta = par[:, 9]
+        own_self = theta[agent] * ((q[0] * s + q[1]) * s + (q[2] * lat + q[3]) * lat + q[4])
+        if base is None:
+            base = float(self.potential(x)[0])
+        if n == 1:
+            return base - float(theta[0] * self._self_costs_from(x[None])[0, 0]) + own_self
+        acc_x = (x @ r.amap).reshape(n, 2)
+        oth = _others(n)  # (N, N-1)
+        # current: agent i's own term and its pairs
+        cur_self = theta * self._self_costs_from(x[None])[0]  # (N,)
+        cur_pair = self.pair_costs(x[None])[0].sum(axis=1)  # (N,)
+        rel0 = self._rel0_all  # (T, N, N-1, 2): p_i - p_j at zero action
+        da = acc_c[:, None, :] - acc_x[oth[agent]]  # (M, N-1, 2)
+        d = rel0[:, agent] + r.cpos[:, None, None, None] * da[None]  # (T, M, N-1, 2)
+        d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
+        pair = (self.comfort_distance**2 / (d2 + self.delta)).sum(axis=(0, 2))  # (M,)
+        return (base - cur_self[agent] - cur_pair[agent]) + own_self + pair
+
+    @functools.cached_property
+    def _rel0_all(self) -> FloatArray:
+        """``(T, N, N-1, 2)`` zero-action ``p_i - p_j`` for every agent and each other."""
+        c = self._shared
+        if "rel0_all" not in c:
+            pos0 = self._roll.pos0
+            out = pos0[:, :, None, :] - pos0[:, _others(self.n_agents)]
+            out.setflags(write=False)
+            c["rel0_all"] = out
+        return c["rel0_all"]  # type: ignore[return-value]
 
     def distances(self, actions: FloatArray) -> FloatArray:
         """Predicted pairwise centre distances ``(B, T, N, N)``."""
@@ -392,6 +499,41 @@ def _steps(steps: int, dt: float) -> tuple[FloatArray, FloatArray, FloatArray]:
     out = (k, dt * dt * k * (k - 1) / 2, k * dt)
     for arr in out:
         arr.setflags(write=False)
+    return out
+
+
+#: Recently used games' shared constants (see :attr:`Game._shared`), most recent last.
+_SHARED: collections.OrderedDict[tuple[object, ...], dict[str, object]] = \
+    collections.OrderedDict()
+_SHARED_MAX = 16
+_SHARED_LOCK = threading.Lock()
+
+
+def _shared_constants(key: tuple[object, ...]) -> dict[str, object]:
+    with _SHARED_LOCK:
+        c = _SHARED.get(key)
+        if c is None:
+            c = _SHARED[key] = {}
+            while len(_SHARED) > _SHARED_MAX:
+                _SHARED.popitem(last=False)
+        else:
+            _SHARED.move_to_end(key)
+        return c
+
+
+def _readonly(consts: _T) -> _T:
+    for arr in consts:  # type: ignore[attr-defined]
+        if isinstance(arr, np.ndarray):
+            arr.setflags(write=False)
+    return consts
+
+
+@functools.lru_cache(maxsize=64)
+def _others(n: int) -> NDArray[np.intp]:
+    """``(N, N-1)``: row ``i`` lists the agents other than ``i`` (structural, cached)."""
+    out = np.array([[j for j in range(n) if j != i] for i in range(n)], dtype=np.intp)
+    out = out.reshape(n, max(n - 1, 0))
+    out.setflags(write=False)
     return out
 
 

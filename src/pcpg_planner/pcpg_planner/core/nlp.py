@@ -29,6 +29,8 @@ from . import blas
 from .game import N_PARAM, Model
 
 __all__ = [
+    "BUFFERED",
+    "QP_MAX_ITER",
     "SQP_MAX_VARS",
     "LocalProblem",
     "ProblemCache",
@@ -39,6 +41,14 @@ __all__ = [
 
 #: Largest problem (decision variables) solved by SQP first; larger ones go to IPOPT.
 SQP_MAX_VARS = 12
+#: Call the packed SQP through CasADi's zero-copy buffer (False: build a DM per call).
+BUFFERED = True
+#: Iteration cap of one qrqp QP subproblem: ``max(QP_MAX_ITER, 4 n_x + 10)`` (0: qrqp's
+#: default, 1000). An active-set QP of n_x variables needs a few times n_x iterations;
+#: on degenerate corrector QPs (2 variables, 48 constraints, 5 agents) qrqp cycled to
+#: its 1000 and one SQP solve took 2.7 s of CPU, with the cap 0.06 s, and the iterates,
+#: the answer and the verdict are the same (docs/performance.md).
+QP_MAX_ITER = 20
 
 _SQP_OPTS: dict[str, Any] = {
     "qpsol": "qrqp",
@@ -75,6 +85,9 @@ class LocalProblem:
     #: packed output ``[x; f]``: converting a NumPy array to a CasADi DM costs tens of
     #: microseconds, so one conversion per call instead of six is most of a fast solve
     packed: ca.Function | None = None
+    _buf: tuple[Any, Any, np.ndarray, np.ndarray] | None = dataclasses.field(
+        default=None, repr=False)
+    _buf_lock: threading.Lock = dataclasses.field(default_factory=threading.Lock, repr=False)
 
     def solve(
         self,
@@ -97,8 +110,12 @@ class LocalProblem:
         if self.packed is not None:
             parts = [x0, p, lbx, ubx] + ([lbg, ubg] if self.n_g else [])
             z = np.concatenate([np.asarray(v, float).reshape(-1) for v in parts])
-            out = np.array(self.packed.call([ca.DM(z)])[0].nonzeros())
-            stats = self.packed.stats()
+            got = self._buffered(z) if BUFFERED else None
+            if got is not None:
+                out, stats = got
+            else:
+                out = np.array(self.packed.call([ca.DM(z)])[0].nonzeros())
+                stats = self.packed.stats()
             x, f = out[:self.n_x], float(out[self.n_x])
         else:
             sol = self.sqp(x0=x0, p=p, lbx=lbx, ubx=ubx,
@@ -112,6 +129,32 @@ class LocalProblem:
         if not fallback:
             return x, f, False, iters, False
         return self._ipopt(x0, p, lbx, ubx, lbg, ubg, iters, used_fallback=True)
+
+    def _buffered(self, z: np.ndarray) -> tuple[np.ndarray, dict[str, Any]] | None:
+        """The packed solver through CasADi's zero-copy buffer (``Function.buffer``): the
+        input and output are NumPy arrays the C code reads and writes in place, so no
+        DM is built (the DM of the packed input alone took 55 us of CPU, docs/performance.md).
+        One buffer per problem, used under a lock; a concurrent caller (None returned)
+        takes the DM call instead."""
+        if z.size != self.packed.nnz_in(0):  # type: ignore[union-attr]
+            raise ValueError(f"packed input has {z.size} entries, the problem takes "
+                             f"{self.packed.nnz_in(0)}")  # type: ignore[union-attr]
+        if not self._buf_lock.acquire(blocking=False):
+            return None
+        try:
+            if self._buf is None:
+                buf, ev = self.packed.buffer()  # type: ignore[union-attr]
+                zin = np.zeros(z.size)
+                out = np.zeros(self.n_x + 1)
+                buf.set_arg(0, memoryview(zin))
+                buf.set_res(0, memoryview(out))
+                self._buf = (buf, ev, zin, out)
+            buf, ev, zin, out = self._buf
+            zin[:] = z
+            ev()
+            return out.copy(), buf.stats()
+        finally:
+            self._buf_lock.release()
 
     def _ipopt(self, x0: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
                lbg: np.ndarray | None, ubg: np.ndarray | None, iters: int, *,
@@ -214,6 +257,10 @@ def _build(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX | None, max_iter: int) -> Loca
     if g is not None:
         nlp["g"] = g
     opts = {**_SQP_OPTS, "max_iter": max_iter}
+    if QP_MAX_ITER:
+        n_x = int(x.numel())
+        opts["qpsol_options"] = {**_SQP_OPTS["qpsol_options"],
+                                 "max_iter": max(QP_MAX_ITER, 4 * n_x + 10)}
     if int(x.numel()) == 1:
         # CasADi 3.8.2's qrqp corrupts the heap on some 1-D QPs with a negative Hessian
         # (reproduced: a path agent's best response from a start on its lower bound
@@ -265,7 +312,7 @@ def best_response_problem(models: Sequence[Model], steps: int, agent: int,
 
 
 def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int,
-                          substeps: int = 1) -> LocalProblem:
+                          substeps: int = 1, n_constrained: int | None = None) -> LocalProblem:
     """The corrector's ego best response to a fixed prediction (eq. 17) with safety (eq. 25).
 
     Each other agent's reachable set at step k is a *capsule*: the segment
@@ -283,7 +330,14 @@ def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int
     each point keeps ``|q|^2 - |chord|^2 / 4 >= (d_safe + rho)^2``, the chord being the
     relative motion since the previous point, so the distance cannot dip in between
     (n = 1: the steps alone, as in the paper).
+
+    ``n_constrained`` (default all): only the first ``n_constrained`` others get
+    constraints; every other's ``J_ij`` stays in the objective. The corrector orders the
+    others so the ones whose reachable set the ego's box can reach come first; an answer
+    that violates a left-out constraint is re-solved with all of them (issue 7: the QP of
+    2 variables and 228 constraints at N = 20 cost ~60 ms per solve).
     """
+    n_con = n_others if n_constrained is None else max(0, min(n_others, int(n_constrained)))
     xe = ca.SX.sym("ae", model.dim)
     row = ca.SX.sym("P", N_PARAM)
     others = ca.SX.sym("o", n_others * steps * 2)
@@ -305,7 +359,7 @@ def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int
             rel.append(d)
             f = f + dd2 / (ca.dot(d, d) + delta)
         last = rel[0]  # the step-1 point: fixed, not constrained
-        for k in range(1, steps):
+        for k in range(1, steps if j < n_con else 1):
             at, prev = j * steps + k, j * steps + k - 1
             for i in range(1, substeps + 1):
                 lam = i / substeps
@@ -343,7 +397,7 @@ class ProblemCache:
                     prob = best_response_problem(key[1], key[2], key[3], self.max_iter)
                 elif kind == "safe":
                     prob = safe_response_problem(key[1], key[2], key[3], self.max_iter,
-                                                 *key[4:5])
+                                                 *key[4:6])
                 else:  # pragma: no cover
                     raise KeyError(key)
                 self._items[key] = prob

@@ -400,7 +400,7 @@ class PCPGPlanner:
             omega[s.id] = w
         bound_held = self.monitor.check(mem.tick, actual) if actual else True
 
-        game = Game.build(states, costs, cfg)  # rollouts only: they do not use the box
+        game = Game.build(states, costs, cfg)  # rollouts, and the ego's full box
         if predicted.prediction is None:
             return self._fallback(stamp, states, game, predicted.fallback, t_start,
                                   bound_held)
@@ -518,17 +518,16 @@ class PCPGPlanner:
         if use:
             box_lo = np.full(dim, -cfg.accel_max)
             box_hi = np.full(dim, cfg.accel_max)
-            for j, s in enumerate(states[1:]):
-                emax = max_box_error(a_hat[s.id], box_lo, box_hi)
-                reach[j] = reach_radii(cfg.error_bound, cfg.dt, cfg.horizon_steps, emax)
+            emax = np.array([max_box_error(a_hat[s.id], box_lo, box_hi) for s in states[1:]])
+            reach = reach_radii(cfg.error_bound, cfg.dt, cfg.horizon_steps, emax)
         # a planar agent can reach a ball of radius r_k; a path agent only the segment of
         # half-length r_k along its path (Theorem 2 bounds its error along the path)
         path = self.model is Model.PATH
         radii = np.zeros_like(reach) if path else reach
         halves = reach if path else np.zeros_like(reach)
         axes = np.array([s.heading for s in states[1:]]).reshape(-1, 2)
-        ego_game = Game.build(states, costs, cfg)  # the ego's full box, no rate limit
-        return safe_best_response(states[0], costs[0], others_pos, radii, game_like=ego_game,
+        # `game` has the ego's full box (no rate limit) and this instant's constants
+        return safe_best_response(states[0], costs[0], others_pos, radii, game_like=game,
                                   cache=self.cache, safe_distance=cfg.safe_distance,
                                   use_constraints=use, half_lengths=halves, axes=axes,
                                   substeps=cfg.safety_substeps)

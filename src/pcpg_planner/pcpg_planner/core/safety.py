@@ -18,6 +18,8 @@ action.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import math
 
 import numpy as np
 
@@ -26,14 +28,26 @@ from .game import FloatArray
 __all__ = ["BoundMonitor", "max_box_error", "reach_radii"]
 
 
-def reach_radii(bound: float, dt: float, steps: int, e_max: float = np.inf) -> FloatArray:
-    """Radii ``r_k`` (k = 1..T) of the reachable-position balls around a prediction [m]."""
-    e = np.minimum(bound * dt * np.arange(1, steps + 1), e_max)  # e_m, m = 0..T-1
-    radii = np.zeros(steps)
-    for k in range(1, steps + 1):
-        m = np.arange(k)
-        radii[k - 1] = dt * dt * float(np.sum((k - 1 - m) * e[:k]))
-    return radii
+def reach_radii(bound: float, dt: float, steps: int,
+                e_max: float | FloatArray = np.inf) -> FloatArray:
+    """Radii ``r_k`` (k = 1..T) of the reachable-position balls around a prediction [m].
+
+    ``e_max`` may be an array of M bounds (one per agent): the result is then ``(M, T)``.
+    ``r_k = dt^2 sum_{m<k} (k - 1 - m) e_m`` is one product with a cached ``(T, T)``
+    weight matrix (tests/core/test_corrector_safety.py checks it against the sum)."""
+    e_max_arr = np.asarray(e_max, dtype=float)
+    e = np.minimum(bound * dt * np.arange(1, steps + 1), e_max_arr[..., None])  # e_m
+    return dt * dt * (e @ _reach_weights(steps).T)
+
+
+@functools.lru_cache(maxsize=32)
+def _reach_weights(steps: int) -> FloatArray:
+    """``W[k-1, m] = k - 1 - m`` for ``m < k`` (else 0), k = 1..T (read-only)."""
+    k = np.arange(1, steps + 1)[:, None]
+    m = np.arange(steps)[None, :]
+    w = np.where(m < k, (k - 1 - m).astype(float), 0.0)
+    w.setflags(write=False)
+    return w
 
 
 def max_box_error(action: FloatArray, lower: FloatArray, upper: FloatArray) -> float:
@@ -77,7 +91,8 @@ class BoundMonitor:
                 if aid not in preds:
                     continue
                 seen = True
-                err = float(np.linalg.norm(np.asarray(act) - preds[aid]))
+                diff = np.asarray(act, dtype=float) - preds[aid]
+                err = math.sqrt(float(diff.dot(diff)))  # np.linalg.norm's own formula
                 self.max_error = max(self.max_error, err)
                 ratio = err / (s * self.dt)
                 self.max_ratio = max(self.max_ratio, ratio)

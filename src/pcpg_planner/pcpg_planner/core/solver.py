@@ -7,8 +7,13 @@ solver alone is not enough for the global minimiser the theory relies on. The fa
 1. screen a fixed set of candidate joint actions with one vectorised NumPy evaluation of
    ``F``: the warm start (last tick's answer), zero, lateral-split seeds (each pair passing
    on either side) and deterministic pseudo-random points of the box;
-2. refine the best ``local_solves`` distinct candidates with CasADi SQP (qrqp);
-3. return the best, within the decision's time budget (flagged when it ran out).
+2. refine the best ``local_solves`` distinct candidates: CasADi SQP (qrqp) up to
+   ``nlp.SQP_MAX_VARS`` variables (the projected Newton method of :mod:`.newton` rescues a
+   start the SQP fails on or ends above), the projected Newton method above (IPOPT when
+   it does not converge);
+3. a unilateral (Nash) screen of the best point, evaluated incrementally, and a refine
+   from any improving deviation;
+4. return the best, within the decision's time budget (flagged when it ran out).
 
 Seeds are deterministic, so the same game always gives the same answer.
 """
@@ -16,17 +21,22 @@ Seeds are deterministic, so the same game always gives the same answer.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import time
 
 import numpy as np
 
+from . import blas
 from .config import PlannerConfig
 from .game import FloatArray, Game, Model
-from .nlp import ProblemCache
+from .newton import box_newton
+from .nlp import SQP_MAX_VARS, LocalProblem, ProblemCache
 
 __all__ = [
     "FAST_PATH",
+    "INCREMENTAL_NASH",
+    "NEWTON",
     "BestResponseResult",
     "PotentialSolver",
     "SolveResult",
@@ -44,6 +54,16 @@ FAST_PATH = True
 #: max(1, |F_best|)``, where ``gain_1`` is how much the first local solve lowered F.
 SKIP_FACTOR = 4.0
 SKIP_ABS = 0.05
+#: Evaluate the unilateral (Nash) screen incrementally (only the deviating agent's terms);
+#: False evaluates every candidate in full. Both give the same values to rounding.
+INCREMENTAL_NASH = True
+#: Local solves above ``nlp.SQP_MAX_VARS`` variables by the projected Newton method of
+#: :mod:`.newton` (IPOPT when it fails); False: IPOPT directly.
+NEWTON = True
+#: Iteration cap of a Newton local solve before IPOPT takes over: converged solves took
+#: 5-15 iterations at N = 10-20 (`pcpg bench` scenes); one that has not converged by 20
+#: is creeping along the box (40 iterations, 84 ms at N = 10) where IPOPT needs ~6 ms.
+NEWTON_MAX_ITER = 20
 
 
 @dataclasses.dataclass(frozen=True)
@@ -64,10 +84,13 @@ def _glob(game: Game) -> list[float]:
     return [game.dt, game.comfort_distance**2, game.delta]
 
 
+@functools.lru_cache(maxsize=64)
 def _seed_table(n_actions: int, count: int) -> FloatArray:
-    """Deterministic points of [0, 1]^n (the same for every call)."""
+    """Deterministic points of [0, 1]^n (the same for every call; cached, read-only)."""
     rng = np.random.default_rng(20240613 + n_actions)
-    return rng.random((count, n_actions))
+    out = rng.random((count, n_actions))
+    out.setflags(write=False)
+    return out
 
 
 def _structured_seeds(game: Game, amax: float) -> list[FloatArray]:
@@ -85,8 +108,10 @@ def _structured_seeds(game: Game, amax: float) -> list[FloatArray]:
     pairs = list(itertools.combinations(planar, 2))
     cap = 2 * game.n_agents
     if len(pairs) > cap:  # large games: the 2N closest pairs (the others barely interact)
-        gap = [float(np.hypot(*(game.agents[j].position - game.agents[i].position)))
-               for i, j in pairs]
+        pos = game.params[:, 0:2]
+        idx = np.asarray(pairs, dtype=np.intp)
+        rel = pos[idx[:, 1]] - pos[idx[:, 0]]
+        gap = np.hypot(rel[:, 0], rel[:, 1])
         pairs = [pairs[k] for k in np.argsort(gap, kind="stable")[:cap]]
     for i, j in pairs:
         ai, aj = game.agents[i], game.agents[j]
@@ -109,6 +134,7 @@ class PotentialSolver:
     def __init__(self, config: PlannerConfig, cache: ProblemCache | None = None) -> None:
         self.config = config
         self.cache = cache if cache is not None else ProblemCache(config.max_iter)
+        blas.limit_threads()  # small products: one BLAS thread (core/blas.py)
 
     def candidates(self, game: Game, warm_start: FloatArray | None) -> FloatArray:
         cfg = self.config
@@ -127,11 +153,13 @@ class PotentialSolver:
         values = game.potential(cand)
         order = np.argsort(values, kind="stable")
         chosen: list[FloatArray] = []
+        screened: dict[int, float] = {}  # id of a chosen start -> its screened F
         spread = 0.25 * float(np.max(game.upper - game.lower))
         for idx in order:
             c = cand[idx]
             if all(np.max(np.abs(c - o)) > spread for o in chosen):
                 chosen.append(c)
+                screened[id(c)] = float(values[idx])
             if len(chosen) >= self.config.local_solves:
                 break
         best_x = cand[order[0]].copy()
@@ -167,15 +195,27 @@ class PotentialSolver:
                 # skip a start that cannot plausibly end below the best local minimum: its
                 # screened F would have to fall by more than SKIP_FACTOR times what the
                 # first local solve gained (measured by the hit rate of `pcpg bench`)
-                f0 = float(game.potential(x0)[0])
+                f0 = screened[id(x0)]
                 if f0 - best_f > SKIP_FACTOR * first_gain + SKIP_ABS * max(1.0, abs(best_f)):
                     continue
-            x, f, ok, it, fb = prob.solve(x0, p, game.lower, game.upper)
+            x, f, ok, it, fb = self._local(prob, game, x0, p)
             solves += 1
             iters += it
             fallback = fallback or fb
             x = game.clip(x)
             f = float(game.potential(x)[0])
+            if NEWTON and game.n_actions <= SQP_MAX_VARS and (not ok or f > best_f):
+                # SQP on the indefinite Hessian failed, or stopped above the best point
+                # known (it may end above its own start, e.g. a 5-path-agent game of the
+                # bench: 312.26 from a start at 279.73); the projected Newton method
+                # descends monotonically, so it rescues such a start
+                f0 = float(game.potential(x0)[0])
+                if not ok or f > f0:
+                    res = box_newton(game, x0, game.lower, game.upper,
+                                     max_iter=self.config.max_iter)
+                    iters += res.iterations
+                    if res.success and (not ok or res.f < f):
+                        x, f, ok = game.clip(res.x), float(game.potential(res.x)[0]), True
             if first_gain is None:
                 first_gain = max(0.0, float(values[order[0]]) - f)
             if ok and f <= best_f + 1e-12:
@@ -187,25 +227,89 @@ class PotentialSolver:
                            budget_exceeded=exceeded, solve_time=time.perf_counter() - t0)
 
 
+    def _local(self, prob: LocalProblem, game: Game, x0: FloatArray, p: FloatArray
+               ) -> tuple[FloatArray, float, bool, int, bool]:
+        """One local solve ``(x, f, success, iterations, used_fallback)``: SQP (qrqp) up to
+        :data:`~pcpg_planner.core.nlp.SQP_MAX_VARS` variables; above, the projected Newton
+        method of :mod:`.newton` with IPOPT as the fallback when it reports failure
+        (``NEWTON = False``: IPOPT directly, the previous behaviour)."""
+        if NEWTON and game.n_actions > SQP_MAX_VARS:
+            res = box_newton(game, x0, game.lower, game.upper,
+                             max_iter=min(self.config.max_iter, NEWTON_MAX_ITER))
+            if res.success:
+                return res.x, res.f, True, res.iterations, False
+            x, f, ok, it, _ = prob.solve(x0, p, game.lower, game.upper)
+            return x, f, ok, it + res.iterations, True
+        return prob.solve(x0, p, game.lower, game.upper)
+
     def _unilateral_improvement(self, game: Game, x: FloatArray, fx: float) -> FloatArray | None:
-        """The best single-agent deviation of ``x`` on a coarse grid, if it lowers F."""
+        """The best single-agent deviation of ``x`` on a coarse grid, if it lowers F.
+
+        Evaluated incrementally (:meth:`Game.unilateral_potentials`: only the deviating
+        agent's terms change); ``INCREMENTAL_NASH = False`` evaluates every candidate in
+        full (the reference the tests compare with)."""
         pts = self.config.nash_screen_points
         if pts < 2:
             return None
-        rows = []
-        for sl in game.slices():
-            axes = _grid(game.lower[sl], game.upper[sl], pts)
-            mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
-            mesh = mesh.reshape(-1, sl.stop - sl.start)
-            batch = np.repeat(x[None, :], mesh.shape[0], axis=0)
-            batch[:, sl] = mesh
-            rows.append(batch)
-        cand = np.vstack(rows)
-        vals = game.potential(cand)
+        agent, own = _unilateral_grid(game, pts)
+        if INCREMENTAL_NASH:
+            vals = game.unilateral_potentials(x, agent, own, base=fx)
+        else:
+            vals = game.potential(_unilateral_batch(game, x, agent, own))
         k = int(np.argmin(vals))
         if vals[k] < fx - 1e-9 * max(1.0, abs(fx)):
-            return cand[k]
+            out = np.array(x, dtype=float)
+            sl = game.slices()[int(agent[k])]
+            out[sl] = own[k, :sl.stop - sl.start]
+            return out
         return None
+
+
+def _unilateral_grid(game: Game, points: int) -> tuple[np.ndarray, FloatArray]:
+    """Candidates of the unilateral screen: for each agent, a ``points``-per-axis grid of
+    its own box; ``(agent index (M,), own action (M, 2))`` (path agents use column 0).
+    The grid is the affine image of a unit grid cached per structure."""
+    agent, unit, col = _unit_grid(game.dims, points)
+    lo = np.append(game.lower, 0.0)  # the last slot: the unused column of path agents
+    hi = np.append(game.upper, 0.0)
+    own = np.minimum(lo[col] + unit * (hi[col] - lo[col]), hi[col])
+    return agent, own
+
+
+@functools.lru_cache(maxsize=64)
+def _unit_grid(dims: tuple[int, ...], points: int
+               ) -> tuple[np.ndarray, FloatArray, np.ndarray]:
+    """``(agent (M,), unit grid (M, 2) in [0, 1], column of each entry (M, 2))``; a path
+    agent's second column points at the extra slot ``n_actions`` (zero)."""
+    n_actions = sum(dims)
+    axis = np.linspace(0.0, 1.0, points)
+    agents, units, cols = [], [], []
+    start = 0
+    for i, d in enumerate(dims):
+        if d == 2:
+            mesh = np.stack(np.meshgrid(axis, axis, indexing="ij"), axis=-1).reshape(-1, 2)
+            col = np.tile([start, start + 1], (mesh.shape[0], 1))
+        else:
+            mesh = np.stack([axis, np.zeros_like(axis)], axis=1)
+            col = np.tile([start, n_actions], (mesh.shape[0], 1))
+        units.append(mesh)
+        cols.append(col)
+        agents.append(np.full(mesh.shape[0], i, dtype=np.intp))
+        start += d
+    out = (np.concatenate(agents), np.vstack(units), np.vstack(cols).astype(np.intp))
+    for arr in out:
+        arr.setflags(write=False)
+    return out
+
+
+def _unilateral_batch(game: Game, x: FloatArray, agent: np.ndarray,
+                      own: FloatArray) -> FloatArray:
+    """The full joint actions of the unilateral candidates ``(M, n_actions)``."""
+    batch = np.repeat(np.asarray(x, float)[None, :], agent.size, axis=0)
+    for i, sl in enumerate(game.slices()):
+        rows = agent == i
+        batch[rows, sl] = own[rows, :sl.stop - sl.start]
+    return batch
 
 
 def _grid(lower: FloatArray, upper: FloatArray, points: int) -> list[FloatArray]:

@@ -42,8 +42,9 @@ def _table(result: dict[str, Any]) -> str:
              f"{result['decisions_per_size']} decisions per size after {result['warmup']} "
              "warm-up", "",
              "| N | model | total med/p90/p99/max (ms) | predictor med (ms) | corrector med (ms)"
-             " | iters | hit rate | BR med (ms) | BR opts | BR/potential |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             " | step CPU med/p99 (ms) | iters | hit rate | BR med (ms) | BR opts |"
+             " BR/potential |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for n, entry in result["sizes"].items():
         for fig in [entry] + [v for v in entry.values() if isinstance(v, dict) and "total" in v]:
             t = fig["total"]
@@ -51,7 +52,9 @@ def _table(result: dict[str, Any]) -> str:
             lines.append(
                 f"| {n} | {fig['model']} | {_ms(t['median_s'])}/{_ms(t['p90_s'])}/"
                 f"{_ms(t['p99_s'])}/{_ms(t['max_s'])} | {_ms(fig['predictor']['median_s'])} | "
-                f"{_ms(fig['corrector']['median_s'])} | {fig['iterations_avg']:.1f} | "
+                f"{_ms(fig['corrector']['median_s'])} | "
+                f"{_ms(fig['step_cpu']['median_s'])}/{_ms(fig['step_cpu']['p99_s'])} | "
+                f"{fig['iterations_avg']:.1f} | "
                 f"{'-' if hr is None else f'{100 * hr:.1f}%'} | "
                 f"{_ms(fig['best_response']['median_s'])} | "
                 f"{fig['best_response']['optimizations_avg']:.1f} | "
