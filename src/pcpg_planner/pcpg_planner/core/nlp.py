@@ -50,6 +50,9 @@ BUFFERED = True
 #: the answer and the verdict are the same (docs/performance.md).
 QP_MAX_ITER = 20
 
+#: QP solver of the 1-variable problems (qrqp corrupts the heap on some; see ``_build``)
+DENSE_1D_QPSOL = "daqp"
+
 _SQP_OPTS: dict[str, Any] = {
     "qpsol": "qrqp",
     "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
@@ -262,10 +265,16 @@ def _build(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX | None, max_iter: int) -> Loca
         opts["qpsol_options"] = {**_SQP_OPTS["qpsol_options"],
                                  "max_iter": max(QP_MAX_ITER, 4 * n_x + 10)}
     if int(x.numel()) == 1:
-        # CasADi 3.8.2's qrqp corrupts the heap on some 1-D QPs with a negative Hessian
-        # (reproduced: a path agent's best response from a start on its lower bound
-        # aborts with "free(): invalid next size"); a convexified Hessian avoids them
+        # CasADi 3.8.2's qrqp corrupts the heap on 1-D QPs: first seen on a path agent's
+        # best response from its lower bound with a negative Hessian ("free(): invalid
+        # next size"), and again, with the convexified Hessian, on the ego's best response
+        # of the intersection's best-response dynamics (pcpg-br, seed 0, run 48: the
+        # process aborts). 1-D problems use DAQP, a dense active-set QP solver bundled
+        # with CasADi, on the convexified Hessian DAQP needs (tests/core/test_qp_1d.py
+        # solves the run-48 case in a child process and checks it against a fine grid).
         opts["convexify_strategy"] = "regularize"
+        opts["qpsol"] = DENSE_1D_QPSOL
+        opts["qpsol_options"] = {"error_on_fail": False}
     sqp = ca.nlpsol("sqp", "sqpmethod", nlp, opts)
     ipopt = ca.nlpsol("ipopt", "ipopt", nlp, _IPOPT_OPTS)
     obj = ca.Function("f", [x, p], [f])
