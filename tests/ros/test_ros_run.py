@@ -48,6 +48,24 @@ def test_ros_run_equals_the_ros_free_simulation(method, seed):
         assert got.diagnostics.safe == want.diagnostics.safe
 
 
+def test_ros_run_of_the_intersection_uses_path_agents_and_equals_the_ros_free_run(tmp_path):
+    """The nodes plan with the scenario's agent model (path agents here): the ROS graph's
+    trajectory is the core's. The 10 s budget of the golden runs keeps load out of it."""
+    from pcpg_sim.replay import golden_config
+
+    config = golden_config("intersection", tmp_path)
+    ros = run_ros("intersection", seed=0, run=1, method="pcpg", config=config)
+    scenario = load_scenario("intersection", config)
+    sample = scenario.sample(np.random.default_rng([0, 1]))
+    trace, metrics = simulate(scenario, sample, "pcpg")
+    assert ros.summary["unanswered_ticks"] == 0
+    np.testing.assert_allclose(ros.trace.positions, trace.positions, rtol=0, atol=1e-9)
+    assert ros.metrics.min_distance == pytest.approx(metrics.min_distance, abs=1e-9)
+    # path agents: the ego never leaves its lane (x = 2.5 m northbound)
+    np.testing.assert_allclose(ros.trace.positions[:, 0, 0], 2.5, atol=1e-9)
+    assert ros.metrics.heading_dev_max_deg == pytest.approx(metrics.heading_dev_max_deg)
+
+
 def test_free_run_steps_on_the_wall_timer():
     ros = run_ros("oncoming", seed=0, free_run=True, speed=10.0)  # 50 ms per tick
     assert ros.summary["mode"] == "free-run"

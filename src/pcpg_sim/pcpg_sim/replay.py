@@ -524,8 +524,10 @@ def _tapped(cls: type, bus: _Bus) -> type:
 def _node_parameters(params: Mapping[str, Any], markers: bool) -> list[Any]:
     from rclpy.parameter import Parameter
 
+    # bags recorded before the model was a node parameter are the planar oncoming runs
     values = {**{f"planner.{k}": v for k, v in params["planner"].items()},
-              "use_sim_time": True, "publish_markers": markers}
+              "use_sim_time": True, "publish_markers": markers,
+              "model": str(params.get("run", {}).get("model", "planar"))}
     return [Parameter(k, value=v) for k, v in values.items()]
 
 
@@ -1061,6 +1063,9 @@ GOLDEN = (
     Golden("oncoming_pcpg_margin", "oncoming", 3, 0, "pcpg",
            "PCPG on that same sample: the Theorem 3 margin is the active constraint on "
            "several ticks (margin_m = 0), no collision"),
+    Golden("intersection_pcpg", "intersection", 0, 1, "pcpg",
+           "PCPG at the five-vehicle intersection (path agents, 3 s horizon): slows for the "
+           "crossing cars, no collision"),
 )
 """The golden runs (each recorded by ``run_ros``, the function behind ``pcpg run``)."""
 

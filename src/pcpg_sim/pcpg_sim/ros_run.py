@@ -170,13 +170,15 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
     schema = {f"{section}.{k}": v for section in ("planner", "scenario")
               for k, v in sections.get(section, {}).items()}
     planning = {**{f"planner.{k}": v for k, v in sections.get("planner", {}).items()},
-                "use_sim_time": True, "publish_markers": markers}
+                "use_sim_time": True, "publish_markers": markers,
+                "model": checked.model.value}
     sim_params = {**schema, "scenario_name": scenario, "seed": seed, "run": run,
                   "lockstep": not free_run, "speed": speed, "timeout": timeout,
                   "subscribers": 3 if record else 2}
     parameters = {
         "planner": to_mapping(checked.planner_config), "scenario": to_mapping(checked.config),
         "run": {"scenario_name": scenario, "seed": seed, "run": run, "method": method,
+                "model": checked.model.value,
                 "lockstep": not free_run, "speed": speed, "timeout": timeout,
                 "config": str(path)}}
     if record is not None and Path(record).exists():

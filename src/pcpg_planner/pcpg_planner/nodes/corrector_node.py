@@ -50,6 +50,7 @@ from pcpg_msgs_py import (
     to_trajectory,
 )
 from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.core.game import Model
 from pcpg_planner.core.planner import (
     Observation,
     PCPGPlanner,
@@ -94,7 +95,8 @@ class CorrectorNode(Node):
         super().__init__(name, **kwargs)
         self.config = declare_section(self, "planner", PlannerConfig)
         opts = declare_node_params(self, NODE_PARAMS)
-        self.planner = PCPGPlanner(self.config, method=opts["method"])
+        self.planner = PCPGPlanner(self.config, method=opts["method"],
+                                   model=Model(opts["model"]))
         if opts["fault_injection"]:
             self.planner.inject = FaultPlan(opts["fault_injection"])
         self.markers = bool(opts["publish_markers"])

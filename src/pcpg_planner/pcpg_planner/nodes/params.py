@@ -31,12 +31,14 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from pcpg_planner.core.errors import ConfigError
+from pcpg_planner.core.game import Model
 from pcpg_planner.core.params import ParamInfo, describe, load_section, param, to_mapping
 from pcpg_planner.core.planner import METHODS as PLANNER_METHODS
 
 __all__ = [
     "METHOD",
     "METHODS",
+    "MODEL",
     "STACK_KEYS",
     "NodeParam",
     "declare_node_params",
@@ -84,6 +86,15 @@ METHOD = NodeParam(
     "'pcpg-filtered' (pcpg with omega smoothed against observation noise).",
     choices=METHODS)
 """The ``method`` parameter of the corrector (and of ``pcpg run``)."""
+
+MODEL = NodeParam(
+    "model", "planar",
+    "How every agent may act, as the planner models it: 'planar' (2-D acceleration in the "
+    "world frame: the oncoming and merge scenarios) or 'path' (1-D acceleration along "
+    "each agent's straight path, latched from its first odometry: the intersection). "
+    "The predictor and the corrector must agree.",
+    choices=tuple(m.value for m in Model))
+"""The ``model`` parameter of the predictor and the corrector."""
 
 
 def _range_text(info: ParamInfo) -> str:

@@ -26,6 +26,7 @@ from pcpg_msgs_py import (
     to_trajectory,
 )
 from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.core.game import Model
 from pcpg_planner.core.planner import PCPGPlanner, nearest_players
 
 from .common import (
@@ -40,11 +41,12 @@ from .common import (
     warm_up,
     with_drops,
 )
-from .params import NodeParam, declare_node_params, declare_section, help_text
+from .params import MODEL, NodeParam, declare_node_params, declare_section, help_text
 
 __all__ = ["NODE_PARAMS", "PredictorNode", "main"]
 
 NODE_PARAMS = (
+    MODEL,
     NodeParam("snapshot_grace", 0.1, "Wall time a snapshot that has its ego waits for more "
               "agents before it is planned as it is (first tick, or an agent left).",
               unit="s", lo=0.0, hi=10.0),
@@ -80,7 +82,7 @@ class PredictorNode(Node):
         super().__init__(name, **kwargs)
         self.config = declare_section(self, "planner", PlannerConfig)
         opts = declare_node_params(self, NODE_PARAMS)
-        self.planner = PCPGPlanner(self.config)
+        self.planner = PCPGPlanner(self.config, model=Model(opts["model"]))
         if opts["fault_injection"]:
             self.planner.inject = FaultPlan(opts["fault_injection"])
         self.planner.overrun_fallback = True  # real time: a late answer is not used
