@@ -21,6 +21,7 @@
       k2: 2.94
       enforce_k2: true
       safety_margin: true
+      safety_substeps: 4
       seeds: 24
       local_solves: 2
       nash_screen_points: 7
