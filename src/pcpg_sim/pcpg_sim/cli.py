@@ -24,7 +24,7 @@ import numpy as np
 
 from pcpg_planner.core.errors import PCPGError
 from pcpg_planner.core.params import describe
-from pcpg_planner.core.planner import METHODS as PLANNER_METHODS
+from pcpg_planner.core.planner import POTENTIAL_METHODS
 
 from . import jsonout
 from .core.loader import load_scenario
@@ -33,9 +33,8 @@ from .core.scenarios import METHODS as STUDY_METHODS
 from .core.scenarios import SCENARIOS
 from .core.study import run_study, summarize, write_csv
 
-#: methods of the ROS graph (``pcpg run``) and of the merge study: the planner's, less the
-#: best-response predictor variants (the predictor node always minimises the potential)
-METHODS = tuple(m for m in PLANNER_METHODS if not m.endswith("-br"))
+#: methods of the ROS graph (``pcpg run``) and of the merge study
+METHODS = POTENTIAL_METHODS
 TABLE_ROWS = (
     ("Collisions", lambda s: f"{s['collisions']}/{s['runs']}"),
     ("Min distance (m)", lambda s: f"{s['min_distance_min']:.2f}"),

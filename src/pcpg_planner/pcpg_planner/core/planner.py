@@ -58,6 +58,9 @@ __all__ = ["Decision", "Diagnostics", "Observation", "PCPGPlanner", "Prediction"
 #: dynamics (Algorithm 1) from the warm start instead of minimising the potential, so the
 #: two predictors' results and costs can be set side by side.
 METHODS = ("pg", "pcpg", "pcpg-nominal", "pcpg-filtered", "pg-br", "pcpg-br")
+#: the methods whose predictor minimises the potential: the ones the ROS nodes run (the
+#: predictor node has no best-response mode; ``-br`` is for the studies)
+POTENTIAL_METHODS = tuple(m for m in METHODS if not m.endswith("-br"))
 
 
 @dataclasses.dataclass(frozen=True)

@@ -33,7 +33,7 @@ from rclpy.parameter import Parameter
 from pcpg_planner.core.errors import ConfigError
 from pcpg_planner.core.game import Model
 from pcpg_planner.core.params import ParamInfo, describe, load_section, param, to_mapping
-from pcpg_planner.core.planner import METHODS as PLANNER_METHODS
+from pcpg_planner.core.planner import POTENTIAL_METHODS
 
 __all__ = [
     "METHOD",
@@ -48,9 +48,8 @@ __all__ = [
 
 T = TypeVar("T")
 
-#: the corrector node's methods: the planner's, less the best-response predictor variants
-#: (the predictor node always minimises the potential; ``pcpg-br`` is for the studies)
-METHODS = ("pcpg", *(m for m in PLANNER_METHODS if m != "pcpg" and not m.endswith("-br")))
+#: the corrector node's methods (pcpg first: the default)
+METHODS = ("pcpg", *(m for m in POTENTIAL_METHODS if m != "pcpg"))
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
           float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}
 _INT64 = 2**63 - 1
