@@ -11,7 +11,7 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
     ],
-    install_requires=["setuptools", "numpy", "casadi", "pyyaml"],
+    install_requires=["setuptools", "numpy", "casadi", "pyyaml", "threadpoolctl"],
     zip_safe=True,
     maintainer="PCPG developers",
     maintainer_email="pcpg@example.com",

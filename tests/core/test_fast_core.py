@@ -56,10 +56,9 @@ def test_games_of_one_instant_share_their_constants_and_keep_their_boxes():
 
 
 def test_blas_is_limited_to_one_thread_when_openblas_is_loaded():
-    loaded = blas._loaded_openblas()
-    assert blas.limit_threads() == bool(blas._limited)
-    if loaded:  # NumPy's wheels bring OpenBLAS; the setter must have been found
-        assert blas._limited and blas._limited <= set(loaded)
+    assert blas.limit_threads()  # NumPy's wheels bring OpenBLAS
+    libs = blas.loaded_blas()
+    assert libs and all(lib["num_threads"] == blas.THREADS for lib in libs)
 
 
 @pytest.mark.parametrize("agent", [0, 1, 2])

@@ -11,42 +11,35 @@ milliseconds of small products, so the planner sets OpenBLAS to one thread
 (:data:`THREADS`; the environment variable ``PCPG_BLAS_THREADS`` overrides it, 0 leaves
 the library's default). It is process-wide, as every BLAS thread setting is.
 
-The library is found among the process's loaded objects (``/proc/self/maps``); where
-there is none, or no known setter, nothing is changed (:func:`limit_threads` returns
-False).
+The limit is set with threadpoolctl (the library scikit-learn uses for the same purpose),
+which finds every BLAS loaded in the process; where there is none, nothing is changed
+(:func:`limit_threads` returns False).
 """
 
 from __future__ import annotations
 
-import ctypes
 import os
 import threading
 
-__all__ = ["THREADS", "limit_threads"]
+from threadpoolctl import threadpool_info, threadpool_limits
 
-#: OpenBLAS threads for the planner's process (see the module notes).
+__all__ = ["THREADS", "limit_threads", "loaded_blas"]
+
+#: BLAS threads for the planner's process (see the module notes).
 THREADS = 1
-_SETTERS = ("scipy_openblas_set_num_threads64_", "openblas_set_num_threads64_",
-            "openblas_set_num_threads")
-_seen: set[str] = set()  #: libraries looked at
-_limited: set[str] = set()  #: libraries set to THREADS
 _lock = threading.Lock()
 
 
-def _loaded_openblas() -> list[str]:
-    try:
-        with open("/proc/self/maps") as fh:
-            paths = {line.split()[-1] for line in fh if "openblas" in line.lower()}
-    except OSError:
-        return []
-    return sorted(p for p in paths if p.startswith("/"))
+def loaded_blas() -> list[dict]:
+    """threadpoolctl's records of the BLAS libraries loaded in this process."""
+    return [lib for lib in threadpool_info() if lib.get("user_api") == "blas"]
 
 
 def limit_threads() -> bool:
-    """Set every loaded OpenBLAS not yet seen to :data:`THREADS` threads (call again after
-    loading a library that brings its own, e.g. CasADi's IPOPT plugin); whether any
-    loaded OpenBLAS is now limited."""
-    import numpy  # noqa: F401  (make sure NumPy's OpenBLAS is loaded)
+    """Set every loaded BLAS to :data:`THREADS` threads (call again after loading a library
+    that brings its own, e.g. CasADi's IPOPT plugin); whether any BLAS is loaded (and so
+    now limited)."""
+    import numpy  # noqa: F401  (make sure NumPy's BLAS is loaded)
 
     try:
         threads = int(os.environ.get("PCPG_BLAS_THREADS", THREADS))
@@ -55,19 +48,6 @@ def limit_threads() -> bool:
     if threads <= 0:
         return False
     with _lock:
-        for path in _loaded_openblas():
-            if path in _seen:
-                continue
-            _seen.add(path)
-            try:
-                lib = ctypes.CDLL(path)
-            except OSError:
-                continue
-            for name in _SETTERS:
-                fn = getattr(lib, name, None)
-                if fn is not None:
-                    fn.argtypes = [ctypes.c_int]
-                    fn(threads)
-                    _limited.add(path)
-                    break
-        return bool(_limited)
+        # the limit stays until restored; the limiter object is not needed after the call
+        threadpool_limits(limits=threads, user_api="blas")
+        return bool(loaded_blas())
