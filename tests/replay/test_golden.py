@@ -29,8 +29,10 @@ def test_golden_bag_replays_to_its_recording(bag):
     if result.divergences:
         pytest.fail(result.report(), pytrace=False)
     assert result.status == "match"
-    assert len(result.ticks) == 30
-    # every output the bag recorded was compared: 30 ticks x (prediction, corrected,
+    # the scenario's whole run: 15 s oncoming, 12 s intersection, at dt = 0.5 s
+    n = {"oncoming": 30, "intersection": 24}[bag.name.split("_")[0]]
+    assert len(result.ticks) == n
+    # every output the bag recorded was compared: n ticks x (prediction, corrected,
     # command) and one diagnostics array per node per tick
-    assert result.compared == {"pcpg/prediction": 30, "pcpg/corrected_prediction": 30,
-                               "ego/cmd_accel": 30, "diagnostics": 60}
+    assert result.compared == {"pcpg/prediction": n, "pcpg/corrected_prediction": n,
+                               "ego/cmd_accel": n, "diagnostics": 2 * n}

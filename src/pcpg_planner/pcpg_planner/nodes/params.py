@@ -56,7 +56,7 @@ _INT64 = 2**63 - 1
 
 STACK_KEYS = frozenset({
     # predictor and corrector
-    "method", "snapshot_grace", "publish_markers", "max_age", "fault_injection",
+    "method", "model", "snapshot_grace", "publish_markers", "max_age", "fault_injection",
     "prediction_timeout", "max_players", "ego_timeout",
     # sim
     "scenario_name", "seed", "run", "lockstep", "timeout", "speed", "subscribers",
