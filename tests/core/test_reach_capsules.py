@@ -116,3 +116,19 @@ def test_substeps_keep_the_distance_along_the_motion(seed):
     assert checked >= 20  # most scenes have a safe response
     if seed == 0:  # the steps-only check is not enough (the reason for substeps)
         assert min(dips_steps_only) < 3.9
+
+
+@pytest.mark.parametrize("model", [Model.PLANAR, Model.PATH])
+def test_a_one_step_horizon_is_planned_without_a_fallback(model):
+    """horizon_steps = 1 is allowed by the schema: no constraint point depends on the
+    action then, and the corrector still answers (it used to index past the horizon)."""
+    import dataclasses
+
+    from pcpg_planner.core.config import PlannerConfig
+    from pcpg_planner.core.planner import Observation, PCPGPlanner
+
+    planner = PCPGPlanner(dataclasses.replace(PlannerConfig(), horizon_steps=1), model=model)
+    d = planner.step(0.0, Observation("ego", np.array([0.0, 0.0]), np.array([0.0, 5.0])),
+                     [Observation("v2", np.array([0.5, 20.0]), np.array([0.0, -5.0]))])
+    assert not d.diagnostics.fallback and d.diagnostics.safe
+    assert np.all(np.isfinite(d.command))

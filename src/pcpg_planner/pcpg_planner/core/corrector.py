@@ -149,12 +149,13 @@ def safe_best_response(
     half_lengths = np.asarray(half_lengths, float).reshape(m, steps)
     axes = np.asarray(axes, float).reshape(m, 2)
     capsules = bool(np.any(half_lengths > 0.0))
+    n_sub = max(1, int(substeps))
     if m:
         rel0 = pe0[None] - others_positions  # (M, T, 2)
         need = safe_distance + radii  # (M, T)
+    if m and steps > 1:  # (a 1-step horizon has no point that depends on the action)
         # constraint points: lam in (0, 1] between steps k-1 and k, k = 2..T (1-based),
         # after point 0, the step-1 position (fixed: it does not depend on the action)
-        n_sub = max(1, int(substeps))
         k_of = np.concatenate([[1], np.repeat(np.arange(1, steps), n_sub)])  # (S + 1,)
         lam = np.concatenate([[0.0], np.tile(np.arange(1, n_sub + 1) / n_sub,
                                              max(steps - 1, 0))])
