@@ -50,7 +50,7 @@ import shutil
 import sys
 import tempfile
 import warnings
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -521,6 +521,26 @@ def _tapped(cls: type, bus: _Bus) -> type:
     return Tapped
 
 
+@contextlib.contextmanager
+def _replay_graph() -> Iterator[tuple[dict[str, Any], list[Any]]]:
+    """A fresh rclpy context for one replay: yields the node keyword arguments (the context,
+    a namespace of its own, ``/clock`` remapped into it) and the list the caller appends
+    its nodes to; on exit the nodes are destroyed and the context is shut down."""
+    from rclpy.context import Context
+
+    namespace = f"/pcpg_replay_{os.getpid()}_{next(_COUNTER)}"
+    context = Context()
+    context.init(args=[])
+    made: list[Any] = []
+    try:
+        yield ({"context": context, "namespace": namespace,
+                "cli_args": ["--ros-args", "-r", f"{CLOCK}:={namespace}{CLOCK}"]}, made)
+    finally:
+        for node in made:
+            node.destroy_node()
+        context.try_shutdown()
+
+
 def _node_parameters(params: Mapping[str, Any], markers: bool) -> list[Any]:
     from rclpy.parameter import Parameter
 
@@ -534,14 +554,12 @@ def _node_parameters(params: Mapping[str, Any], markers: bool) -> list[Any]:
 def _run_nodes(bag: RecordedBag, nodes: Sequence[str], params: Mapping[str, Any],
                markers: bool, notes: list[str]) -> list[BagMessage]:
     """Feed the bag's inputs through fresh nodes tick by tick; return what they published."""
-    from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
     from pcpg_planner.nodes.corrector_node import CorrectorNode
     from pcpg_planner.nodes.predictor_node import PredictorNode
 
-    namespace = f"/pcpg_replay_{os.getpid()}_{next(_COUNTER)}"
     feed = [*INPUTS, *((PREDICTION,) if "predictor" not in nodes else ())]
     inputs: dict[int, list[BagMessage]] = collections.defaultdict(list)
     for m in bag.messages:
@@ -549,12 +567,7 @@ def _run_nodes(bag: RecordedBag, nodes: Sequence[str], params: Mapping[str, Any]
             inputs[m.stamp_ns].append(m)
     rank = {t: i for i, t in enumerate(feed)}
     bus = _Bus()
-    context = Context()
-    context.init(args=[])
-    made: list[Any] = []
-    try:
-        common = {"context": context, "namespace": namespace,
-                  "cli_args": ["--ros-args", "-r", f"{CLOCK}:={namespace}{CLOCK}"]}
+    with _replay_graph() as (common, made):
         overrides = _node_parameters(params, markers)
         if "predictor" in nodes:
             made.append(_tapped(PredictorNode, bus)(parameter_overrides=overrides, **common))
@@ -563,7 +576,7 @@ def _run_nodes(bag: RecordedBag, nodes: Sequence[str], params: Mapping[str, Any]
             made.append(_tapped(CorrectorNode, bus)(
                 parameter_overrides=[*overrides, method], **common))
         bus.nodes = made
-        executor = SingleThreadedExecutor(context=context)
+        executor = SingleThreadedExecutor(context=common["context"])
         for node in made:
             executor.add_node(node)
         resolved = {t: made[0].resolve_topic_name(t) for t in MESSAGE_TYPES}
@@ -587,10 +600,6 @@ def _run_nodes(bag: RecordedBag, nodes: Sequence[str], params: Mapping[str, Any]
             if topic in _ORDER:
                 out.append(BagMessage(topic, MESSAGE_TYPES[topic], _stamp_ns(msg, 0), msg))
         return out
-    finally:
-        for node in made:
-            node.destroy_node()
-        context.try_shutdown()
 
 
 def _now() -> float:
@@ -879,7 +888,6 @@ def _merge_nodes_loop(episode: Any, planner_cfg: PlannerConfig, merge_cfg: Any,
     import time
 
     import numpy as np
-    from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
@@ -890,14 +898,8 @@ def _merge_nodes_loop(episode: Any, planner_cfg: PlannerConfig, merge_cfg: Any,
 
     from .core.merge import MergeSetup, apply_plan, finish_run, integrate
 
-    namespace = f"/pcpg_replay_{os.getpid()}_{next(_COUNTER)}"
     bus = _Bus()
-    context = Context()
-    context.init(args=[])
-    made: list[Any] = []
-    try:
-        common = {"context": context, "namespace": namespace,
-                  "cli_args": ["--ros-args", "-r", f"{CLOCK}:={namespace}{CLOCK}"]}
+    with _replay_graph() as (common, made):
         overrides = [*_node_parameters({"planner": to_mapping(planner_cfg)}, False),
                      # lockstep: every input of a tick is in before the nodes spin, so a
                      # snapshot whose player left need not wait the live 0.1 s
@@ -912,7 +914,7 @@ def _merge_nodes_loop(episode: Any, planner_cfg: PlannerConfig, merge_cfg: Any,
             Parameter("prediction_timeout", value=60.0)], **common)
         made.append(corrector)
         bus.nodes = made
-        executor = SingleThreadedExecutor(context=context)
+        executor = SingleThreadedExecutor(context=common["context"])
         for node in made:
             executor.add_node(node)
         resolved = {t: predictor.resolve_topic_name(t) for t in MESSAGE_TYPES}
@@ -959,10 +961,6 @@ def _merge_nodes_loop(episode: Any, planner_cfg: PlannerConfig, merge_cfg: Any,
             notes.append(f"The nodes took the braking fallback {fallbacks} time(s).")
         run = finish_run(episode, setup, np.stack(pos), np.stack(vel), chosen, times, 0)
         return run, ticks
-    finally:
-        for node in made:
-            node.destroy_node()
-        context.try_shutdown()
 
 
 def closed_loop(bag: str | Path, *, tolerances: Sequence[tuple[str, Tolerance]] = (),
