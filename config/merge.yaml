@@ -211,6 +211,16 @@
       # so the cap acts within the window without braking hard. Unit: s; range [0.1,
       # 60].
       follow_relax: 2.0
+      # Speed matching: the ego does not desire to go faster than the nearest vehicle
+      # ahead on its path (its own lane or its lateral reference's, as for
+      # follow_headway) within speed_window; no headway is imposed, only closing on
+      # the car ahead is not wanted. Off: measured on the 14 episodes (pcpg study
+      # merge --set scenario.match_leader=true) it kept more room than the human in
+      # 19_1 v452 (10.16 vs 8.03 m) but less in 12_1 v296 (6.10 vs 8.37 m: slower on
+      # the ramp, the ego met a tighter lane-5 gap), 8 of 13 safety-critical episodes
+      # as without it, and 27_1 v340 fell 10.7% below its human's average speed. Unit:
+      # -; range true/false.
+      match_leader: false
       # While it waits, adapt the ego's desired speed to line it up with the nearest
       # acceptable lane-5 gap (align_time, align_speed_offset). Off: measured on the
       # 14 episodes (docs/results.md, merge section) it kept more room than the human

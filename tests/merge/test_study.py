@@ -16,7 +16,7 @@ def test_merge_study_json_on_one_episode(capsys, tmp_path):
                    "--bags", str(ROOT / "bags" / "ngsim")])
     assert status == 0
     doc = json.loads(capsys.readouterr().out)
-    assert list(doc) == ["episodes"] and len(doc["episodes"]) == 1
+    assert list(doc) == ["episodes", "observations"] and len(doc["episodes"]) == 1
     row = doc["episodes"][0]
     assert {"id", "merged", "collision", "min_distance", "avg_speed", "human_min_distance",
             "human_avg_speed"} <= set(row)
@@ -79,7 +79,67 @@ def test_study_merge_refuses_what_does_not_apply():
 
     with pytest.raises(SystemExit, match="--runs"):
         main(["study", "merge", "--runs", "5"])
+    with pytest.raises(SystemExit, match="--seed"):
+        main(["study", "merge", "--seed", "3"])
     with pytest.raises(SystemExit, match="one method"):
         main(["study", "merge", "--methods", "pg,pcpg"])
     with pytest.raises(SystemExit, match="merge' only"):
         main(["study", "oncoming", "--episodes", EPISODE])
+
+
+def test_study_merge_set_overrides_a_parameter(capsys):
+    """``--set`` reaches the merge set-up (a variant is one command) and is recorded."""
+    argv = ["study", "merge", "--episodes", EPISODE, "--json", "--bags",
+            str(ROOT / "bags" / "ngsim")]
+    assert main([*argv, "--set", "scenario.merge_policy=immediate"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["overrides"] == {"scenario.merge_policy": "immediate"}
+    row = doc["episodes"][0]
+    assert (row["commit_step"], row["commit_reason"]) == (0, "policy immediate")
+    assert main(argv) == 0  # the file's policy: 'gap', committing later for a reason
+    row = json.loads(capsys.readouterr().out)["episodes"][0]
+    assert row["commit_step"] > 0 and row["commit_reason"] != "policy immediate"
+
+
+def test_study_merge_set_refuses_a_bad_value(capsys):
+    argv = ["study", "merge", "--episodes", EPISODE, "--bags", str(ROOT / "bags" / "ngsim")]
+    assert main([*argv, "--set", "scenario.longitudinal_scale=30"]) == 2
+    err = capsys.readouterr().err
+    assert "scenario.longitudinal_scale" in err and "[1, 10]" in err
+    assert main([*argv, "--set", "scenario.nope=1"]) == 2
+    assert "Unknown parameter 'scenario.nope'" in capsys.readouterr().err
+    assert main([*argv, "--set", "nope.key=1"]) == 2
+    assert "'planner.KEY' or 'scenario.KEY'" in capsys.readouterr().err
+
+
+def _run(name: str, *, human: float, pcpg: float, merged: bool = True,
+         collision: bool = False, speed: tuple[float, float] = (15.0, 15.0),
+         merge_step: int = 30):
+    from types import SimpleNamespace as NS
+
+    return NS(episode=NS(id=name, merge_step=merge_step, dt=0.1),
+              human=NS(min_distance=human, avg_speed=speed[0]),
+              pcpg=NS(min_distance=pcpg, merged=merged, collision=collision,
+                      avg_speed=speed[1]))
+
+
+def test_observations_count_the_done_when_items():
+    """Hand-made runs: strictly larger counts, a tie does not; 10% is the speed line."""
+    from pcpg_sim.commands.merge import load_merge_config, observations, observations_text
+
+    _, mc = load_merge_config()  # critical_gap 15 m, min_window 1.5 s
+    runs = [_run("a", human=5.0, pcpg=6.0),
+            _run("tie", human=11.55, pcpg=11.55),
+            _run("b", human=7.0, pcpg=4.6, speed=(10.0, 11.2)),  # +12%
+            _run("open", human=22.0, pcpg=15.0),  # not safety-critical
+            _run("late", human=3.0, pcpg=9.0, merged=False, merge_step=5),  # no window
+            _run("hit", human=4.0, pcpg=4.5, collision=True, speed=(15.0, 13.6))]  # -9.3%
+    obs = observations(runs, mc)
+    assert (obs["episodes"], obs["merged_safe"]) == (6, 4)
+    assert (obs["real_window"], obs["real_window_merged_safe"]) == (5, 4)
+    assert (obs["critical"], obs["critical_larger"]) == (5, 3)
+    assert obs["critical_not_larger"] == ["tie", "b"]
+    assert obs["speed_within_10pct"] == 5
+    assert obs["speed_diff_pct"] == [-9.3, 12.0]
+    text = observations_text(obs, mc)
+    assert "3 of 5 safety-critical" in text and "not larger: tie, b" in text

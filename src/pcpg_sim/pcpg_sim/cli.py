@@ -27,6 +27,7 @@ from pcpg_planner.core.params import describe
 from pcpg_planner.core.planner import POTENTIAL_METHODS
 
 from . import jsonout
+from .commands import override
 from .core.loader import load_scenario
 from .core.runner import simulate
 from .core.scenarios import METHODS as STUDY_METHODS
@@ -63,16 +64,6 @@ def _methods(text: str) -> list[str]:
         raise argparse.ArgumentTypeError(
             f"unknown method {bad[0]!r}; choose from {', '.join(STUDY_METHODS)}")
     return methods
-
-
-def _override(text: str) -> tuple[str, object]:
-    import yaml
-
-    key, sep, value = text.partition("=")
-    if not sep or "." not in key:
-        raise argparse.ArgumentTypeError(
-            f"override {text!r} must look like scenario.KEY=VALUE or planner.KEY=VALUE")
-    return key.strip(), yaml.safe_load(value)
 
 
 def markdown_table(summary: dict[str, dict], methods: Sequence[str]) -> str:
@@ -138,13 +129,12 @@ def _study_merge(args: argparse.Namespace) -> int:
                          f"{', '.join(METHODS)} (got {','.join(methods)})")
     ignored = [flag for flag, value, default in (
         ("--runs", args.runs, 100), ("--seed", args.seed, 0), ("--workers", args.workers, None),
-        ("--scheduler", args.scheduler, None), ("--set", args.set, None),
-        ("--plot-run", args.plot_run, None)) if value != default]
+        ("--scheduler", args.scheduler, None), ("--plot-run", args.plot_run, None)) if value != default]
     if ignored:
         raise SystemExit(f"error: {', '.join(ignored)} do not apply to 'pcpg study "
                          f"{MERGE_SCENARIO}' (the episodes are recorded, not sampled)")
     ns = argparse.Namespace(bags=args.bags, episodes=args.episodes, config=args.config,
-                            method=methods[0], json=args.json, out=args.out)
+                            method=methods[0], json=args.json, out=args.out, set=args.set)
     return cmd_merge_study(ns)
 
 
@@ -257,7 +247,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on an existing Dask distributed cluster (tcp://HOST:PORT) "
                    "instead of a local process pool")
-    s.add_argument("--set", type=_override, action="append", metavar="SECTION.KEY=VALUE",
+    s.add_argument("--set", type=override, action="append", metavar="SECTION.KEY=VALUE",
                    help="override one parameter of the file for this study, e.g. "
                    "scenario.obs_noise_pos=0.3 (repeatable; checked like the file)")
     s.add_argument("--plot-run", type=int, default=None, metavar="R",

@@ -12,7 +12,18 @@ import argparse
 import importlib
 import pkgutil
 
-__all__ = ["register_all"]
+__all__ = ["override", "register_all"]
+
+
+def override(text: str) -> tuple[str, object]:
+    """An argparse type for ``--set SECTION.KEY=VALUE`` (the value read as YAML)."""
+    import yaml
+
+    key, sep, value = text.partition("=")
+    if not sep or "." not in key:
+        raise argparse.ArgumentTypeError(
+            f"override {text!r} must look like scenario.KEY=VALUE or planner.KEY=VALUE")
+    return key.strip(), yaml.safe_load(value)
 
 
 def register_all(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

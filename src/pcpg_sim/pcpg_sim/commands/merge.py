@@ -15,15 +15,18 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pcpg_planner.core.errors import ConfigError
 
 from .. import jsonout
+from . import override
 
-__all__ = ["default_bags_dir", "load_merge_config", "markdown_table", "plot_episode",
-           "register", "run_study"]
+__all__ = ["default_bags_dir", "load_merge_config", "markdown_table", "observations",
+           "observations_text", "plot_episode", "register", "run_study"]
 
 
 def default_bags_dir() -> Path:
@@ -38,10 +41,11 @@ def default_bags_dir() -> Path:
     return Path("bags/ngsim")
 
 
-def load_merge_config(path: str | Path | None = None) -> tuple[Any, Any]:
-    """The planner and merge configs of ``config/merge.yaml`` (or ``path``)."""
+def load_merge_config(path: str | Path | None = None,
+                      overrides: Mapping[str, Any] | None = None) -> tuple[Any, Any]:
+    """The planner and merge configs of ``config/merge.yaml`` (or ``path``), with
+    ``{"planner.KEY" | "scenario.KEY": value}`` overrides checked like file values."""
     from pcpg_planner.core.config import PlannerConfig
-    from pcpg_planner.core.errors import ConfigError
     from pcpg_planner.core.params import load_section, load_yaml_sections
 
     from ..core.loader import default_config_path
@@ -52,19 +56,25 @@ def load_merge_config(path: str | Path | None = None) -> tuple[Any, Any]:
     if extra:
         raise ConfigError(f"Unknown parameter section {sorted(extra)[0]!r} in the merge "
                           "config; use 'planner' or 'scenario'.")
-    return (load_section(PlannerConfig, sections.get("planner"), where="planner"),
-            load_section(MergeConfig, sections.get("scenario"), where="scenario"))
+    merged = {name: dict(sections.get(name) or {}) for name in ("planner", "scenario")}
+    for key, value in (overrides or {}).items():
+        section, _, name = key.partition(".")
+        if section not in merged or not name:
+            raise ConfigError(f"Override {key!r} must be 'planner.KEY' or 'scenario.KEY'.")
+        merged[section][name] = value
+    return (load_section(PlannerConfig, merged["planner"], where="planner"),
+            load_section(MergeConfig, merged["scenario"], where="scenario"))
 
 
 def run_study(bags: Path, episodes: list[str] | None, *, config: str | None = None,
-              method: str = "pcpg") -> list[Any]:
+              method: str = "pcpg", overrides: Mapping[str, Any] | None = None) -> list[Any]:
     """Run the chosen episodes (all in ``bags`` when None); returns their MergeRuns."""
     from pcpg_planner.core.nlp import ProblemCache
 
     from ..core.merge import run_episode
     from ..importer import read_episode
 
-    planner_cfg, merge_cfg = load_merge_config(config)
+    planner_cfg, merge_cfg = load_merge_config(config, overrides)
     found = sorted(p for p in bags.iterdir() if (p / "metadata.yaml").exists())
     if episodes:
         by_name = {p.name: p for p in found}
@@ -106,6 +116,52 @@ def markdown_table(runs: list[Any], merge_cfg: Any) -> str:
             f"| {_f(h.min_box_gap)} / {_f(p.min_box_gap)} | {_f(h.avg_speed)} / "
             f"{_f(p.avg_speed)} | {diff:+.1f}% | {r.commit_step}, {r.commit_reason} |")
     return "\n".join(lines)
+
+
+def observations(runs: list[Any], merge_cfg: Any) -> dict[str, Any]:
+    """The paper's three observations counted over ``runs`` (the issue's done-when):
+
+    1. merged with no collision, over all episodes and over those with a real window;
+    2. in the safety-critical episodes (human min longitudinal distance below
+       ``critical_gap``), PCPG's minimum distance strictly larger than the human's;
+    3. average speed within 10% of the human's."""
+    from ..core.merge import real_window
+
+    crit = [r for r in runs if r.human.min_distance < merge_cfg.critical_gap]
+    window = [r for r in runs if real_window(r.episode, merge_cfg)]
+
+    def ok(r: Any) -> bool:
+        return bool(r.pcpg.merged and not r.pcpg.collision)
+
+    def speed(r: Any) -> float:
+        return 100.0 * (r.pcpg.avg_speed - r.human.avg_speed) / r.human.avg_speed
+
+    larger = [r for r in crit if r.pcpg.min_distance > r.human.min_distance]
+    return {
+        "episodes": len(runs),
+        "merged_safe": sum(ok(r) for r in runs),
+        "real_window": len(window), "real_window_merged_safe": sum(ok(r) for r in window),
+        "critical": len(crit), "critical_larger": len(larger),
+        "critical_not_larger": [r.episode.id for r in crit if r not in larger],
+        "speed_within_10pct": sum(abs(speed(r)) <= 10.0 for r in runs),
+        "speed_diff_pct": [round(min(map(speed, runs)), 1), round(max(map(speed, runs)), 1)]
+        if runs else [],
+    }
+
+
+def observations_text(obs: dict[str, Any], merge_cfg: Any) -> str:
+    """One line per observation, for the end of the table."""
+    miss = ", ".join(obs["critical_not_larger"]) or "none"
+    return "\n".join([
+        f"observation 1: merged with no collision in {obs['merged_safe']} of "
+        f"{obs['episodes']} episodes ({obs['real_window_merged_safe']} of the "
+        f"{obs['real_window']} with a real merge window)",
+        f"observation 2: PCPG keeps a larger minimum distance than the human in "
+        f"{obs['critical_larger']} of {obs['critical']} safety-critical episodes (human "
+        f"below {merge_cfg.critical_gap:g} m; not larger: {miss})",
+        f"observation 3: average speed within 10% of the human's in "
+        f"{obs['speed_within_10pct']} of {obs['episodes']} episodes (range "
+        + " to ".join(f"{x:+.1f}%" for x in obs["speed_diff_pct"]) + ")"])
 
 
 def _frenet(points: np.ndarray, line: np.ndarray) -> np.ndarray:
@@ -182,9 +238,18 @@ def cmd_merge_study(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 2
     episodes = [e for chunk in (args.episodes or []) for e in chunk.split(",") if e]
-    runs = run_study(bags, episodes or None, config=args.config, method=args.method)
-    _, merge_cfg = load_merge_config(args.config)
-    doc = {"episodes": [r.as_dict() for r in runs]}
+    overrides = dict(getattr(args, "set", None) or [])
+    try:
+        _, merge_cfg = load_merge_config(args.config, overrides)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    runs = run_study(bags, episodes or None, config=args.config, method=args.method,
+                     overrides=overrides)
+    doc: dict[str, Any] = {"episodes": [r.as_dict() for r in runs],
+                           "observations": observations(runs, merge_cfg)}
+    if overrides:
+        doc["overrides"] = overrides
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
@@ -196,7 +261,8 @@ def cmd_merge_study(args: argparse.Namespace) -> int:
     else:
         print(markdown_table(runs, merge_cfg))
         print(f"\n* human minimum longitudinal distance below {merge_cfg.critical_gap:g} m "
-              "(safety-critical)")
+              "(safety-critical)\n")
+        print(observations_text(doc["observations"], merge_cfg))
     return 0
 
 
@@ -211,4 +277,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     p.add_argument("--method", default="pcpg", choices=("pg", "pcpg", "pcpg-nominal"))
     p.add_argument("--json", action="store_true", help="print the per-episode JSON")
     p.add_argument("--out", help="write one PNG per episode and merge.json here")
+    p.add_argument("--set", action="append", type=override, metavar="SECTION.KEY=VALUE",
+                   help="override one parameter of the file, e.g. "
+                   "scenario.longitudinal_scale=3 (repeatable; checked like the file)")
     p.set_defaults(func=cmd_merge_study)

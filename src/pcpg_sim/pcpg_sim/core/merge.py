@@ -344,6 +344,17 @@ class MergeConfig:
         doc="Time over which the headway error of follow_headway is closed (gain 0.5/s): "
             "of the order of the 1-2 s of a driver's reaction and of the game's 1.5 s "
             "horizon, so the cap acts within the window without braking hard.")
+    match_leader: bool = param(
+        False,
+        doc="Speed matching: the ego does not desire to go faster than the nearest "
+            "vehicle ahead on its path (its own lane or its lateral reference's, as for "
+            "follow_headway) within speed_window; no headway is imposed, only closing on "
+            "the car ahead is not wanted. Off: measured on the 14 episodes (pcpg study "
+            "merge --set scenario.match_leader=true) it kept more room than the human in "
+            "19_1 v452 (10.16 vs 8.03 m) but less in 12_1 v296 (6.10 vs 8.37 m: slower on "
+            "the ramp, the ego met a tighter lane-5 gap), 8 of 13 safety-critical "
+            "episodes as without it, and 27_1 v340 fell 10.7% below its human's average "
+            "speed.")
     line_up: bool = param(
         False,
         doc="While it waits, adapt the ego's desired speed to line it up with the nearest "
@@ -747,12 +758,16 @@ class MergeSetup:
         self.targets.append(target)
         if target is not None:
             desired = target
-        lead = self.leader(k, p, v, tangent, d_ref) if mc.follow_headway > 0 else None
+        lead = (self.leader(k, p, v, tangent, d_ref)
+                if mc.follow_headway > 0 or mc.match_leader else None)
         if lead is not None:
             gap, v_lead = lead
             v_e = max(0.0, float(v @ tangent))
-            desired = min(desired, max(0.0, v_lead + (gap - mc.follow_headway * v_e)
-                                       / mc.follow_relax))
+            if mc.follow_headway > 0:
+                desired = min(desired, max(0.0, v_lead + (gap - mc.follow_headway * v_e)
+                                           / mc.follow_relax))
+            if mc.match_leader and gap <= mc.speed_window:
+                desired = min(desired, v_lead)
         length, width = ep.human_size
         ego = Observation(mc.ego_id, pe, ve, heading=axis, length=length, width=width)
         return TickPlan(k=k, frame=frame, ego=ego, others=tuple(others), lanes=lanes,
