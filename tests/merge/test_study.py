@@ -115,11 +115,11 @@ def test_study_merge_set_refuses_a_bad_value(capsys):
 def _run(name: str, *, human: float, pcpg: float, merged: bool = True,
          collision: bool = False, speed: tuple[float, float] = (15.0, 15.0),
          merge_step: int = 30):
-    from types import SimpleNamespace as NS
+    from types import SimpleNamespace as Ns
 
-    return NS(episode=NS(id=name, merge_step=merge_step, dt=0.1),
-              human=NS(min_distance=human, avg_speed=speed[0]),
-              pcpg=NS(min_distance=pcpg, merged=merged, collision=collision,
+    return Ns(episode=Ns(id=name, merge_step=merge_step, dt=0.1),
+              human=Ns(min_distance=human, avg_speed=speed[0]),
+              pcpg=Ns(min_distance=pcpg, merged=merged, collision=collision,
                       avg_speed=speed[1]))
 
 

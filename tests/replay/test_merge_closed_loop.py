@@ -54,3 +54,17 @@ def test_a_disagreeing_study_is_a_divergence(monkeypatch, capsys):
     status = cli_main(["replay", str(EPISODE), "--closed-loop",
                        "--tolerance", "outcome:min_distance=1.5"])
     assert status == 0, capsys.readouterr().out
+
+
+def test_the_lane_references_reach_the_nodes_as_messages(monkeypatch):
+    """The merge decision travels on pcpg/lane_references only: with the nodes' handling
+    of that topic switched off, the nodes' ego keeps the lane it started in and does not
+    merge, while the study (which sets the references itself) does."""
+    from pcpg_planner.nodes import common
+
+    monkeypatch.setattr(common, "apply_lane_references", lambda *args, **kwargs: None)
+    result = merge_closed_loop(EPISODE)
+    study, nodes = result.merge_runs
+    assert study.pcpg.merged is True and nodes.pcpg.merged is False
+    assert result.exit_code == 1
+    assert result.divergences[0].field == "merged"

@@ -7,12 +7,14 @@ import numpy as np
 import pytest
 import yaml
 
-from pcpg_msgs_py import MESSAGE_TYPES
+from pcpg_msgs_py import LANE_REFERENCES, MESSAGE_TYPES
 from pcpg_sim.ros_run import run_ros
 
 pytestmark = pytest.mark.ros
 
-TOPICS = {"/" + t.lstrip("/"): ty for t, ty in MESSAGE_TYPES.items()}
+#: every contract topic but the lane references: those come from a behaviour layer above
+#: the planner, which a synthetic ``pcpg run`` has none of (the nodes keep their config's)
+TOPICS = {"/" + t.lstrip("/"): ty for t, ty in MESSAGE_TYPES.items() if t != LANE_REFERENCES}
 
 
 @pytest.fixture(scope="module")

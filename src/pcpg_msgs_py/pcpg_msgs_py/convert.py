@@ -17,6 +17,15 @@
     ``time_from_start`` = (k+1) dt and, per joint i, ``transforms[i].translation`` x, y,
     ``velocities[i].linear`` x, y, ``accelerations[i].linear`` x, y (see PredictionData
     for what step k means). Rotations are identity: headings are not predicted.
+``trajectory_msgs/MultiDOFJointTrajectory`` <-> :class:`LaneReferences` (``pcpg/lane_references``)
+    ``header.stamp`` = the tick the references apply from, ``header.frame_id`` = the
+    frame of the odometry they go with, ``joint_names`` = agent ids, exactly one point
+    (``time_from_start`` 0) whose ``transforms[i]`` is agent i's reference line
+    (``translation`` x, y = a point on it, z = 0; ``rotation`` = the yaw quaternion of its
+    direction) and ``velocities[i].linear.x`` the desired speed along it (NaN, or no
+    ``velocities`` at all: keep the current one). Only the ego's speed is used (it sets
+    the ego's own cost); the others' are carried but ignored, because the planner assumes
+    the others' desired speeds itself (``planner.assumed_speed_mode``).
 ``geometry_msgs/AccelStamped`` <-> :class:`EgoCommand`
     ``accel.linear`` x, y in the world frame; ``header.stamp`` = the tick it answers.
 ``rosgraph_msgs/Clock`` <-> float seconds.
@@ -51,6 +60,8 @@ from .types import (
     DEFAULT_LENGTH,
     DEFAULT_WIDTH,
     EgoCommand,
+    LaneReference,
+    LaneReferences,
     Observation,
     PredictionData,
 )
@@ -59,6 +70,7 @@ __all__ = [
     "YAW_UNKNOWN_INDEX",
     "from_accel",
     "from_clock",
+    "from_lane_references",
     "from_odometry",
     "from_time",
     "from_trajectory",
@@ -67,6 +79,7 @@ __all__ = [
     "odometry_from_cdr",
     "to_accel",
     "to_clock",
+    "to_lane_references",
     "to_odometry",
     "to_time",
     "to_trajectory",
@@ -266,6 +279,58 @@ def from_trajectory(msg: MultiDOFJointTrajectory) -> PredictionData:
         velocities=np.array(velocities, dtype=np.float64).reshape(len(msg.points), n, 2),
         accelerations=np.array(accelerations, dtype=np.float64).reshape(len(msg.points), n, 2),
     )
+
+
+def to_lane_references(refs: LaneReferences) -> MultiDOFJointTrajectory:
+    """Return ``refs`` as the trajectory_msgs/MultiDOFJointTrajectory of
+    ``pcpg/lane_references`` (one point; see the module text)."""
+    msg = MultiDOFJointTrajectory()
+    msg.header.stamp = to_time(refs.stamp)
+    msg.header.frame_id = refs.frame_id
+    msg.joint_names = list(refs.ids)
+    point = MultiDOFJointTrajectoryPoint()
+    for ref in refs.references:
+        transform = Transform()
+        transform.translation.x, transform.translation.y = ref.point
+        r = transform.rotation
+        r.x, r.y, r.z, r.w = ref.orientation
+        point.transforms.append(transform)
+        velocity = Twist()
+        velocity.linear.x = ref.speed
+        point.velocities.append(velocity)
+    msg.points = [point]
+    return msg
+
+
+def from_lane_references(msg: MultiDOFJointTrajectory) -> LaneReferences:
+    """Return a ``pcpg/lane_references`` message as LaneReferences.
+
+    Raises :class:`MsgsError` for a message of the wrong shape: not exactly one point, or
+    a number of transforms (or of velocities, when there are any) other than that of the
+    joint names. Values (NaN, a quaternion that is not a yaw, duplicate ids) are left to
+    :func:`pcpg_msgs_py.validate.check_lane_references`.
+    """
+    ids = list(msg.joint_names)
+    if len(msg.points) != 1:
+        text = (f"The lane references for {ids} have {len(msg.points)} points; "
+                "pcpg/lane_references carries exactly one.")
+        raise MsgsError(text)
+    point = msg.points[0]
+    transforms, velocities = list(point.transforms), list(point.velocities)
+    if len(transforms) != len(ids):
+        text = (f"The lane references have {len(transforms)} transforms for "
+                f"{len(ids)} joint names {ids}.")
+        raise MsgsError(text)
+    if velocities and len(velocities) != len(ids):
+        text = (f"The lane references have {len(velocities)} velocities for "
+                f"{len(ids)} joint names {ids} (give one per joint, or none).")
+        raise MsgsError(text)
+    speeds = [v.linear.x for v in velocities] if velocities else [math.nan] * len(ids)
+    refs = []
+    for agent_id, transform, speed in zip(ids, transforms, speeds, strict=True):
+        t, r = transform.translation, transform.rotation
+        refs.append(LaneReference(agent_id, (t.x, t.y), (r.x, r.y, r.z, r.w), speed))
+    return LaneReferences(from_time(msg.header.stamp), tuple(refs), msg.header.frame_id)
 
 
 def to_accel(cmd: EgoCommand, *, frame_id: str = DEFAULT_FRAME) -> AccelStamped:

@@ -11,6 +11,15 @@ ticks as ``ego/odom``'s depth 10. Equal in ticks on purpose: with a shorter agen
 a node that fell behind found the egos of old ticks whose agents had been overwritten and
 planned them as ego-only snapshots (seen in the 10 Hz soak); now an old tick loses its
 ego first (``missing_ego``) or is complete.
+
+``pcpg/lane_references`` (the behaviour layer's lane references and the ego's desired
+speed) is RELIABLE + TRANSIENT_LOCAL, depth :data:`EGO_DEPTH`. Transient local because a
+behaviour layer may publish a reference only when it changes: a node that starts or
+restarts later must still get the one in force (the publisher must offer transient local
+too: DDS does not match a volatile writer with a transient-local reader). Depth 10
+rather than 1 because a reference applies from its stamp: a publisher may send the next
+tick's reference while the node still solves this tick, and with depth 1 a node that
+fell behind would lose a reference it still needs; ten ticks, as ``ego/odom``.
 """
 
 from __future__ import annotations
@@ -31,6 +40,7 @@ __all__ = [
     "CORRECTED",
     "DIAGNOSTICS",
     "EGO_ODOM",
+    "LANE_REFERENCES",
     "MARKERS",
     "MAX_AGENTS",
     "MESSAGE_TYPES",
@@ -51,6 +61,8 @@ CORRECTED = "pcpg/corrected_prediction"
 CMD = "ego/cmd_accel"
 DIAGNOSTICS = "diagnostics"
 MARKERS = "pcpg/markers"
+LANE_REFERENCES = "pcpg/lane_references"
+"""Each agent's lane reference and the ego's desired speed, from a behaviour layer."""
 PARAMETERS = "pcpg/parameters"
 """Parameters of a run as YAML (std_msgs/String), latched; written once into each bag."""
 
@@ -69,6 +81,7 @@ MESSAGE_TYPES: dict[str, str] = {
     DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
     MARKERS: "visualization_msgs/msg/MarkerArray",
     PARAMETERS: "std_msgs/msg/String",
+    LANE_REFERENCES: "trajectory_msgs/msg/MultiDOFJointTrajectory",
 }
 """ROS type name (``pkg/msg/Type``) of each topic."""
 
@@ -92,6 +105,8 @@ QOS: dict[str, QosSpec] = {
     DIAGNOSTICS: QosSpec(depth=10),
     MARKERS: QosSpec(depth=5),
     PARAMETERS: QosSpec(depth=1, transient_local=True),  # late joiners still get it
+    # late joiners get the references in force; 10 ticks of them (see the module text)
+    LANE_REFERENCES: QosSpec(depth=EGO_DEPTH, transient_local=True),
 }
 """QoS of each topic."""
 

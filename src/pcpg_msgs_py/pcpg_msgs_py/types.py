@@ -8,6 +8,7 @@ purpose: checking values is the job of :mod:`pcpg_msgs_py.validate`, at the boun
 from __future__ import annotations
 
 import dataclasses
+import math
 import operator
 from collections.abc import Sequence
 
@@ -21,6 +22,8 @@ __all__ = [
     "DEFAULT_LENGTH",
     "DEFAULT_WIDTH",
     "EgoCommand",
+    "LaneReference",
+    "LaneReferences",
     "Observation",
     "PredictionData",
     "Snapshot",
@@ -170,3 +173,47 @@ class PredictionData:
                 for n in ("positions", "velocities", "accelerations")
             )
         )
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class LaneReference:
+    """One agent's lane reference: a line (a point on it and the yaw quaternion of its
+    direction, as the message carries them) and the desired speed along it (NaN: keep
+    the current one). Values are not checked here (see
+    :func:`pcpg_msgs_py.validate.check_lane_references`)."""
+
+    agent_id: str
+    point: tuple[float, float]  #: (x, y) [m] in the frame of the odometry
+    orientation: tuple[float, float, float, float]  #: quaternion (x, y, z, w)
+    speed: float = math.nan  #: [m/s, planning-frame units]; NaN: keep the current one
+
+    @classmethod
+    def along(cls, agent_id: str, point: Sequence[float], direction: Sequence[float],
+              speed: float = math.nan) -> LaneReference:
+        """The reference through ``point`` along ``direction`` (any length but 0)."""
+        yaw = math.atan2(float(direction[1]), float(direction[0]))
+        return cls(agent_id, (float(point[0]), float(point[1])),
+                   (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)), float(speed))
+
+    @property
+    def yaw(self) -> float:
+        """The direction of the line [rad] (the quaternion's yaw)."""
+        qx, qy, qz, qw = self.orientation
+        return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class LaneReferences:
+    """The lane references that apply from ``stamp`` on (``pcpg/lane_references``)."""
+
+    stamp: float  #: [s] the first tick they apply to
+    references: tuple[LaneReference, ...]
+    frame_id: str = DEFAULT_FRAME
+
+    @property
+    def ids(self) -> tuple[str, ...]:
+        return tuple(r.agent_id for r in self.references)
+
+    def get(self, agent_id: str) -> LaneReference | None:
+        """The reference of ``agent_id`` (None: it has none here)."""
+        return next((r for r in self.references if r.agent_id == agent_id), None)

@@ -1,7 +1,9 @@
 """Input checks at the boundary: a bad observation is dropped with a counted reason.
 
 Nothing here raises on bad *values*; :func:`check_observation` returns a reason code that
-the caller counts in a :class:`DropCounter` and reports in diagnostics.
+the caller counts in a :class:`DropCounter` and reports in diagnostics, and
+:func:`check_lane_references` returns the reason (and the agent) a whole
+``pcpg/lane_references`` message must be dropped for.
 """
 
 from __future__ import annotations
@@ -11,9 +13,15 @@ from collections import Counter
 from collections.abc import Iterable
 from typing import Final
 
-from .types import Observation
+from .types import LaneReferences, Observation
 
-__all__ = ["REASONS", "DropCounter", "check_observation"]
+__all__ = [
+    "LANE_REFERENCE_REASONS",
+    "REASONS",
+    "DropCounter",
+    "check_lane_references",
+    "check_observation",
+]
 
 MAX_STAMP: Final = float(2**31 - 1)
 """Largest stamp [s] builtin_interfaces/Time can carry."""
@@ -69,6 +77,65 @@ def check_observation(
         return "unknown_frame"
     if last_stamp is not None and obs.stamp < last_stamp:
         return "stale_stamp"
+    return None
+
+
+LANE_REFERENCE_REASONS: Final = (
+    "absurd_stamp",
+    "unknown_frame",
+    "empty_id",
+    "duplicate_id",
+    "non_finite",
+    "bad_rotation",
+    "absurd_position",
+    "absurd_speed",
+)
+"""Reason codes of :func:`check_lane_references`, in the order they are tested."""
+ROTATION_TOLERANCE: Final = 1e-3
+"""How far a reference's quaternion may be from a unit rotation about z (norm, x, y)."""
+
+
+def check_lane_references(
+    refs: LaneReferences,
+    *,
+    known_frames: Iterable[str] = ("map", "odom", ""),
+    max_abs_position: float = 1e5,
+    max_speed: float = 100.0,
+) -> tuple[str, str] | None:
+    """Return (reason, agent id) why the message ``refs`` must be dropped as a whole (the
+    id is "" for a reason of the message, not of one agent), or None when it is usable.
+
+    A message is all or nothing: applying part of a behaviour layer's decision would
+    pose a game nobody asked for. Reasons, tested in this order: ``absurd_stamp`` (not
+    finite or outside [0, 2**31) s), ``unknown_frame`` (frame_id not in
+    ``known_frames``), then per agent: ``empty_id``, ``duplicate_id`` (an id twice),
+    ``non_finite`` (NaN or inf in the point or the quaternion, or an infinite speed; a
+    NaN speed means "keep the current one"), ``bad_rotation`` (the quaternion is not a
+    unit rotation about z to :data:`ROTATION_TOLERANCE`: zero, not normalised, or tilted
+    out of the plane), ``absurd_position`` (|x| or |y| > ``max_abs_position`` m),
+    ``absurd_speed`` (speed < 0 or > ``max_speed``).
+    """
+    if not (_finite(refs.stamp) and 0.0 <= refs.stamp <= MAX_STAMP):
+        return "absurd_stamp", ""
+    if refs.frame_id not in tuple(known_frames):
+        return "unknown_frame", ""
+    seen: set[str] = set()
+    for ref in refs.references:
+        if not ref.agent_id.strip():
+            return "empty_id", ref.agent_id
+        if ref.agent_id in seen:
+            return "duplicate_id", ref.agent_id
+        seen.add(ref.agent_id)
+        if not _finite(*ref.point, *ref.orientation) or math.isinf(ref.speed):
+            return "non_finite", ref.agent_id
+        qx, qy, qz, qw = ref.orientation
+        if (abs(math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw) - 1.0) > ROTATION_TOLERANCE
+                or max(abs(qx), abs(qy)) > ROTATION_TOLERANCE):
+            return "bad_rotation", ref.agent_id
+        if max(abs(ref.point[0]), abs(ref.point[1])) > max_abs_position:
+            return "absurd_position", ref.agent_id
+        if not math.isnan(ref.speed) and not 0.0 <= ref.speed <= max_speed:
+            return "absurd_speed", ref.agent_id
     return None
 
 

@@ -129,7 +129,8 @@ def _study_merge(args: argparse.Namespace) -> int:
                          f"{', '.join(METHODS)} (got {','.join(methods)})")
     ignored = [flag for flag, value, default in (
         ("--runs", args.runs, 100), ("--seed", args.seed, 0), ("--workers", args.workers, None),
-        ("--scheduler", args.scheduler, None), ("--plot-run", args.plot_run, None)) if value != default]
+        ("--scheduler", args.scheduler, None), ("--plot-run", args.plot_run, None))
+        if value != default]
     if ignored:
         raise SystemExit(f"error: {', '.join(ignored)} do not apply to 'pcpg study "
                          f"{MERGE_SCENARIO}' (the episodes are recorded, not sampled)")

@@ -1,10 +1,11 @@
 """Bag replay regression: feed a bag's recorded inputs through fresh planner nodes, diff.
 
-Open loop (:func:`replay`): the bag's ``/clock``, ``ego/odom`` and ``agents/odom`` (and
-``pcpg/prediction`` when only the corrector is replayed) go, tick by tick, through fresh
-instances of the real node classes (:class:`PredictorNode`, :class:`CorrectorNode`) in this
-process; what they publish is collected and diffed topic by topic against what the bag
-recorded, with per-field tolerances (:data:`DEFAULT_TOLERANCES`).
+Open loop (:func:`replay`): the bag's ``/clock``, ``pcpg/lane_references`` (if it has
+any), ``ego/odom`` and ``agents/odom`` (and ``pcpg/prediction`` when only the corrector is
+replayed) go, tick by tick, through fresh instances of the real node classes
+(:class:`PredictorNode`, :class:`CorrectorNode`) in this process; what they publish is
+collected and diffed topic by topic against what the bag recorded, with per-field
+tolerances (:data:`DEFAULT_TOLERANCES`).
 
 How messages reach the nodes, and why: not over DDS. Each input message is serialized and
 deserialized (so the node gets exactly what the wire would give it) and handed to the
@@ -63,6 +64,7 @@ from pcpg_msgs_py import (
     CORRECTED,
     DIAGNOSTICS,
     EGO_ODOM,
+    LANE_REFERENCES,
     MARKERS,
     MESSAGE_TYPES,
     PARAMETERS,
@@ -107,8 +109,9 @@ __all__ = [
 
 NODES = ("predictor", "corrector")
 """Nodes the harness can replay."""
-INPUTS = (CLOCK, AGENTS_ODOM, EGO_ODOM)
-"""Topics fed to the nodes, in this order within a tick (the sim's publishing order)."""
+INPUTS = (CLOCK, LANE_REFERENCES, AGENTS_ODOM, EGO_ODOM)
+"""Topics fed to the nodes, in this order within a tick (the sim's publishing order; a
+behaviour layer's lane references before the odometry they apply to)."""
 _PRODUCES = {"predictor": (PREDICTION, DIAGNOSTICS, MARKERS),
              "corrector": (CORRECTED, CMD, DIAGNOSTICS, MARKERS)}
 _STATUS = {"pcpg_predictor": "predictor", "pcpg_corrector": "corrector"}
@@ -814,12 +817,12 @@ def merge_closed_loop(bag: str | Path, *, params_file: str | Path | None = None,
     The merge set-up is :class:`pcpg_sim.core.merge.MergeSetup`, the one the study uses,
     acting as the AV graph's merge front end: each tick it chooses the players by TTC,
     turns the ego's simulated state and the recorded players into the lane-aligned frame
-    (their ``ego/odom`` and ``agents/odom`` are in that frame) and gives both nodes'
-    planners the lane references and the ego's desired speed (the nodes have no topic or
-    parameter for those, so the harness sets them on the node objects, the only step that
-    is not a message). The nodes' ``ego/cmd_accel`` is mapped back to the world and
-    integrated (eq. 33 at the recording's 0.1 s). Messages go through the nodes' own
-    subscriptions as in :func:`replay` (serialized, no DDS), in lockstep.
+    (their ``ego/odom`` and ``agents/odom`` are in that frame) and publishes each agent's
+    lane reference and the ego's desired speed on ``pcpg/lane_references``, stamped with
+    the tick, before that tick's odometry. The nodes' ``ego/cmd_accel`` is mapped back to
+    the world and integrated (eq. 33 at the recording's 0.1 s). Every step is a message:
+    they go through the nodes' own subscriptions as in :func:`replay` (serialized, no
+    DDS), in lockstep.
 
     Parameters: ``config/merge.yaml`` (or ``params_file``), with ``overrides``
     (``planner.KEY`` / ``scenario.KEY``); ``planner.time_budget`` is raised to
@@ -891,12 +894,19 @@ def _merge_nodes_loop(episode: Any, planner_cfg: PlannerConfig, merge_cfg: Any,
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
-    from pcpg_msgs_py import from_accel, to_clock, to_odometry
+    from pcpg_msgs_py import (
+        LaneReference,
+        LaneReferences,
+        from_accel,
+        to_clock,
+        to_lane_references,
+        to_odometry,
+    )
     from pcpg_planner.nodes.common import message_observation
     from pcpg_planner.nodes.corrector_node import CorrectorNode
     from pcpg_planner.nodes.predictor_node import PredictorNode
 
-    from .core.merge import MergeSetup, apply_plan, finish_run, integrate
+    from .core.merge import MergeSetup, finish_run, integrate
 
     bus = _Bus()
     with _replay_graph() as (common, made):
@@ -928,10 +938,15 @@ def _merge_nodes_loop(episode: Any, planner_cfg: PlannerConfig, merge_cfg: Any,
             stamp = seconds_to_ns(t)
             ticks.append(stamp)
             plan = setup.tick(k, p, v)
-            for node in made:
-                apply_plan(node.planner, plan, planner_cfg)
+            # the merge front end's decision as the behaviour layer's message: every
+            # agent's lane line, the ego's desired speed (the others' are not used)
+            references = LaneReferences(t, tuple(
+                LaneReference.along(aid, point, axis,
+                                    plan.desired_speed if aid == plan.ego.id else math.nan)
+                for aid, (point, axis) in plan.lanes.items()))
             seen = len(bus.published)
             bus.send(resolved[CLOCK], to_clock(t))
+            bus.send(resolved[LANE_REFERENCES], to_lane_references(references))
             for obs in plan.others:
                 bus.send(resolved[AGENTS_ODOM], to_odometry(message_observation(obs, t)))
             bus.send(resolved[EGO_ODOM], to_odometry(message_observation(plan.ego, t)))

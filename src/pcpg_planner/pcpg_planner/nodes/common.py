@@ -1,6 +1,7 @@
 """What the nodes share: adapters between the message layer's value types and the core's,
-the odometry input (snapshot assembly with a grace flush), the diagnostics each node
-publishes, and the executables' ``main``.
+the odometry input (snapshot assembly with a grace flush), the lane-reference input
+(``pcpg/lane_references`` given to the planner), the diagnostics each node publishes, and
+the executables' ``main``.
 
 The adapters are here rather than in ``pcpg_msgs_py`` because that layer does not import
 the core: it speaks its own plain types (``Observation`` with a yaw, ``PredictionData``
@@ -9,6 +10,7 @@ with per-step accelerations), and the core speaks heading vectors and constant a
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -20,17 +22,23 @@ from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from pcpg_msgs_py import (
     AGENTS_ODOM,
     EGO_ODOM,
+    LANE_REFERENCES,
+    LaneReferences,
     MsgsError,
     PredictionData,
     Snapshot,
     SnapshotAssembler,
+    check_lane_references,
+    from_lane_references,
     from_odometry,
     odometry_from_cdr,
     qos_profile,
+    seconds_to_ns,
 )
 from pcpg_msgs_py import Observation as MsgObservation
 from pcpg_planner.core.errors import ConfigError, PCPGError
@@ -38,6 +46,7 @@ from pcpg_planner.core.planner import (
     Decision,
     Diagnostics,
     Observation,
+    PCPGPlanner,
     Prediction,
     PredictorResult,
 )
@@ -47,12 +56,15 @@ __all__ = [
     "FAULTS",
     "PREDICTOR_STATUS",
     "FaultPlan",
+    "LaneReferenceInput",
     "OdometryInput",
+    "apply_lane_references",
     "core_prediction",
     "corrector_values",
     "decision_diagnostics",
     "drop_note",
     "heading_of",
+    "input_drops",
     "message_observation",
     "prediction_data",
     "predictor_values",
@@ -396,6 +408,126 @@ class OdometryInput:
         if lost is not None and now - self._last_input >= self._ego_timeout:
             self.assembler.flush(lost)  # dropped as missing_ego (and older ticks go out)
             self._drain()
+
+
+# -- lane references ---------------------------------------------------------------------
+_MAX_PENDING_REFERENCES = 32
+"""Lane-reference messages a node keeps waiting for their tick (the newest are kept)."""
+
+
+def apply_lane_references(planner: PCPGPlanner, refs: LaneReferences, ego_id: str) -> None:
+    """Give ``planner`` the lane references of ``refs``: :meth:`PCPGPlanner.set_lane` for
+    every agent in it (the line's direction from its yaw, as :func:`to_core` takes an
+    odometry's), and, if ``refs`` has a finite speed for ``ego_id``, that desired speed in
+    the planner's own cost (``self_cost``, its other weights unchanged). The others'
+    speeds are ignored: the planner assumes their desired speeds itself. Agents not in
+    ``refs`` keep their lanes. The same step as :func:`pcpg_sim.core.merge.apply_plan`."""
+    for ref in refs.references:
+        planner.set_lane(ref.agent_id, ref.point, heading_of(ref.yaw))
+        if ref.agent_id == ego_id and not math.isnan(ref.speed):
+            planner.self_cost = dataclasses.replace(planner.self_cost,
+                                                    desired_speed=float(ref.speed))
+
+
+class LaneReferenceInput:
+    """``pcpg/lane_references`` -> the references in force at each tick, given to a planner.
+
+    A valid message waits (by stamp) until a tick is due for it: at the tick of stamp t
+    the newest message stamped <= t is applied (:func:`apply_lane_references`) and the
+    older ones are forgotten; later ones keep waiting. Before choosing, :meth:`apply`
+    takes the messages already queued on the subscription, so a reference published
+    before a tick's odometry applies to that tick even when the executor would have run
+    the odometry callback first. No message at all: the planner keeps the lanes it
+    latches from each agent's first odometry and the configured desired speed, as before
+    the topic existed. A message that cannot be decoded or fails
+    :func:`~pcpg_msgs_py.validate.check_lane_references` is dropped as a whole (logged,
+    counted in :attr:`drops` as ``lane_reference.<reason>``); the references in force
+    stay. One stamped before the one in force is superseded by it and ignored.
+    """
+
+    def __init__(self, node: Node) -> None:
+        self._node = node
+        self.pending: dict[int, LaneReferences] = {}
+        self.current: LaneReferences | None = None  #: the references in force, if any
+        self._current_ns = -1
+        self._drops: dict[str, int] = {}
+        self.sub = node.create_subscription(MultiDOFJointTrajectory, LANE_REFERENCES,
+                                            self.on_message, qos_profile(LANE_REFERENCES))
+
+    @property
+    def drops(self) -> dict[str, int]:
+        """Dropped lane-reference messages by reason (``lane_reference.<reason>``)."""
+        return dict(sorted(self._drops.items()))
+
+    def on_message(self, msg: MultiDOFJointTrajectory) -> None:
+        """Decode, check and keep one message (or drop it, counted)."""
+        try:
+            refs = from_lane_references(msg)
+        except MsgsError as exc:
+            self._drop("unreadable", f"unreadable lane references: {exc}")
+            return
+        bad = check_lane_references(refs)
+        if bad is not None:
+            reason, agent = bad
+            of = f" (agent {agent!r})" if agent else ""
+            self._drop(reason, f"the lane references stamped {refs.stamp:.9f} s for "
+                       f"{list(refs.ids)}: {reason}{of}")
+            return
+        ns = seconds_to_ns(refs.stamp)
+        if ns < self._current_ns:
+            return  # superseded by the references in force
+        self.pending[ns] = refs
+        for old in sorted(self.pending)[:-_MAX_PENDING_REFERENCES]:
+            del self.pending[old]
+
+    def _drop(self, reason: str, text: str) -> None:
+        key = f"lane_reference.{reason}"
+        self._drops[key] = self._drops.get(key, 0) + 1
+        self._node.get_logger().warning(f"Dropped {text}; the references in force stay.",
+                                        throttle_duration_sec=5.0)
+
+    def take_queued(self) -> None:
+        """Take the messages already queued on the subscription (at most its depth)."""
+        for _ in range(self.sub.qos_profile.depth):
+            try:
+                with self.sub.handle:
+                    got = self.sub.handle.take_message(self.sub.msg_type, self.sub.raw)
+            except InvalidHandle:  # destroyed while shutting down
+                return
+            if got is None:
+                return
+            self.on_message(got[0])
+
+    def apply(self, planner: PCPGPlanner, stamp: float, ego_id: str) -> LaneReferences | None:
+        """Give ``planner`` the references due at the tick ``stamp`` [s] (``ego_id``: the
+        snapshot's ego); return the references in force (None: none ever came)."""
+        self.take_queued()
+        ns = seconds_to_ns(stamp)
+        due = sorted(k for k in self.pending if k <= ns)
+        if due:
+            refs = self.pending[due[-1]]
+            for k in due:
+                del self.pending[k]
+            apply_lane_references(planner, refs, ego_id)
+            self.current, self._current_ns = refs, due[-1]
+        return self.current
+
+    def values(self, planner: PCPGPlanner) -> dict[str, object]:
+        """Diagnostic values of the references in force (none while none came, so a run
+        without the topic reports what it always did)."""
+        if self.current is None:
+            return {}
+        return {"lane_reference_stamp": self.current.stamp,
+                "lane_reference_agents": len(self.current.references),
+                "desired_speed": planner.self_cost.desired_speed}
+
+
+def input_drops(*counts: Mapping[str, int]) -> dict[str, int]:
+    """The drop counts of several inputs in one table, sorted by reason."""
+    table: dict[str, int] = {}
+    for c in counts:
+        table.update(c)
+    return dict(sorted(table.items()))
 
 
 # -- executables -------------------------------------------------------------------------

@@ -16,6 +16,11 @@ the brake on the ego state dead-reckoned from the last tick answered (its positi
 velocity moved on by the last command, a speed that would reverse stopping at 0), and the
 status counts it in ``missing_ego_ticks``. Before any ego was seen there is no state to
 brake from: such a tick gets the ERROR status and no command.
+
+Like the predictor it subscribes ``pcpg/lane_references`` (optional): before the tick of
+stamp t is corrected, the newest references stamped <= t are given to its planner (the
+same :class:`~pcpg_planner.nodes.common.LaneReferenceInput` rule, so both planners pose
+the same game), and its diagnostics carry the references in force.
 """
 
 from __future__ import annotations
@@ -62,10 +67,12 @@ from pcpg_planner.core.planner import (
 from .common import (
     CORRECTOR_STATUS,
     FaultPlan,
+    LaneReferenceInput,
     OdometryInput,
     core_prediction,
     corrector_values,
     drop_note,
+    input_drops,
     message_observation,
     prediction_data,
     run_node,
@@ -123,6 +130,8 @@ class CorrectorNode(Node):
         self.create_subscription(
             MultiDOFJointTrajectory, PREDICTION, self.on_prediction, qos_profile(PREDICTION),
             event_callbacks=SubscriptionEventCallbacks(matched=self.on_matched))
+        # before the odometry: a reference ready with a tick's odometry is taken first
+        self.references = LaneReferenceInput(self)
         self.input = OdometryInput(self, self.on_snapshot, grace=opts["snapshot_grace"],
                                    max_age=self.max_age, on_stale=self.on_stale,
                                    ego_timeout=opts["ego_timeout"],
@@ -228,6 +237,7 @@ class CorrectorNode(Node):
             except MsgsError as exc:
                 self.get_logger().warning(f"Unreadable prediction at {snapshot.stamp} s: {exc}")
         ego, others = snapshot_to_core(snapshot)
+        self.references.apply(self.planner, snapshot.stamp, ego.id)
         others = nearest_players(ego, others, self.max_players)
         decision = self.planner.correct(snapshot.stamp, ego, others, prediction)
         self._ego = (snapshot.stamp, ego, np.asarray(decision.command, float))
@@ -237,10 +247,11 @@ class CorrectorNode(Node):
         self.pub_cmd.publish(to_accel(command))
         corrected = prediction_data(snapshot.stamp, self.config.dt, decision.corrected)
         self.pub_corrected.publish(to_trajectory(corrected))
-        drops = self.input.drops
+        drops = input_drops(self.input.drops, self.references.drops)
         if decision.diagnostics.fallback:
             self.fallbacks += 1
         level, text, values = corrector_values(decision, drops, self.skipped)
+        values.update(self.references.values(self.planner))
         level, text = with_drops(level, text, drop_note(drops, self._reported))
         self._reported = drops
         if decision.diagnostics.fallback:
@@ -261,9 +272,11 @@ class CorrectorNode(Node):
 
 USAGE = f"""usage: pcpg-corrector [--help] [--ros-args ...]
 
-The PCPG corrector node (Algorithm 3): subscribes ego/odom, agents/odom and
-pcpg/prediction, publishes ego/cmd_accel (geometry_msgs/AccelStamped, stamped with the
-tick it answers), pcpg/corrected_prediction, diagnostics and pcpg/markers.
+The PCPG corrector node (Algorithm 3): subscribes ego/odom, agents/odom,
+pcpg/prediction and, optionally, pcpg/lane_references (each agent's lane line and the
+ego's desired speed, applied from their stamp on), publishes ego/cmd_accel
+(geometry_msgs/AccelStamped, stamped with the tick it answers),
+pcpg/corrected_prediction, diagnostics and pcpg/markers.
 
   pcpg-corrector --ros-args --params-file config/oncoming.yaml -p method:=pcpg
   pcpg-corrector --ros-args -r ego/cmd_accel:=/vehicle/accel_cmd

@@ -4,7 +4,13 @@ Subscribes ``ego/odom`` and ``agents/odom``; per complete snapshot of stamp t it
 :meth:`PCPGPlanner.predict` and publishes the joint PSNE a+(t) on ``pcpg/prediction``
 (stamped t; a trajectory with no points when the predictor failed, which tells the
 corrector to take the safe fallback), its figures on ``diagnostics`` and the agents and
-predicted paths on ``pcpg/markers``.
+predicted paths on ``pcpg/markers``. Also subscribes ``pcpg/lane_references`` (optional:
+a behaviour layer's lane reference per agent and the ego's desired speed): before the
+snapshot of t is solved, the newest references stamped <= t are given to the planner
+(:class:`~pcpg_planner.nodes.common.LaneReferenceInput`); without the topic each agent's
+lane is latched from its first odometry and the desired speed is
+``planner.ego_desired_speed``. The diagnostics then also carry ``lane_reference_stamp``,
+``lane_reference_agents`` and the ego's ``desired_speed`` in force.
 """
 
 from __future__ import annotations
@@ -32,8 +38,10 @@ from pcpg_planner.core.planner import PCPGPlanner, nearest_players
 from .common import (
     PREDICTOR_STATUS,
     FaultPlan,
+    LaneReferenceInput,
     OdometryInput,
     drop_note,
+    input_drops,
     prediction_data,
     predictor_values,
     run_node,
@@ -96,6 +104,8 @@ class PredictorNode(Node):
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS,
                                                      qos_profile(DIAGNOSTICS))
         self.pub_markers = self.create_publisher(MarkerArray, MARKERS, qos_profile(MARKERS))
+        # before the odometry: a reference ready with a tick's odometry is taken first
+        self.references = LaneReferenceInput(self)
         self.input = OdometryInput(self, self.on_snapshot, grace=opts["snapshot_grace"],
                                    max_age=opts["max_age"], ego_timeout=opts["ego_timeout"])
         self.get_logger().info(f"Predictor ready: dt {self.config.dt} s, horizon "
@@ -103,6 +113,7 @@ class PredictorNode(Node):
 
     def on_snapshot(self, snapshot: Snapshot) -> None:
         ego, others = snapshot_to_core(snapshot)
+        self.references.apply(self.planner, snapshot.stamp, ego.id)
         others = nearest_players(ego, others, self.max_players)
         result = self.planner.predict(snapshot.stamp, ego, others)
         if result.prediction is None:
@@ -117,11 +128,12 @@ class PredictorNode(Node):
             data = prediction_data(snapshot.stamp, self.config.dt, result.prediction)
             msg = to_trajectory(data)
         self.pub_prediction.publish(msg)
-        drops = self.input.drops
+        drops = input_drops(self.input.drops, self.references.drops)
         level, text, values = predictor_values(result, drops)
         level, text = with_drops(level, text, drop_note(drops, self._reported))
         self._reported = drops
         values["fallbacks"] = self.fallbacks
+        values.update(self.references.values(self.planner))
         self.pub_diagnostics.publish(make_diagnostics(
             snapshot.stamp, [(PREDICTOR_STATUS, level, text, values)],
             hardware_id=self.get_fully_qualified_name()))
@@ -133,7 +145,9 @@ class PredictorNode(Node):
 USAGE = f"""usage: pcpg-predictor [--help] [--ros-args ...]
 
 The PCPG predictor node (Algorithm 2): subscribes ego/odom and agents/odom
-(nav_msgs/Odometry, agent id in child_frame_id), publishes pcpg/prediction
+(nav_msgs/Odometry, agent id in child_frame_id) and, optionally, pcpg/lane_references
+(trajectory_msgs/MultiDOFJointTrajectory: each agent's lane line and the ego's desired
+speed, applied from their stamp on), publishes pcpg/prediction
 (trajectory_msgs/MultiDOFJointTrajectory), diagnostics and pcpg/markers.
 
   pcpg-predictor --ros-args --params-file config/oncoming.yaml -p use_sim_time:=true

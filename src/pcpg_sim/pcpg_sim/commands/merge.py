@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from pcpg_planner.core.errors import ConfigError
 
 from .. import jsonout
