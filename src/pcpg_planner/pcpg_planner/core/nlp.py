@@ -50,6 +50,15 @@ BUFFERED = True
 #: the answer and the verdict are the same (docs/performance.md).
 QP_MAX_ITER = 20
 
+#: Wall-time cap [s] of one IPOPT solve (its ``max_wall_time``): IPOPT is the fallback
+#: when SQP fails and the solver above SQP_MAX_VARS, and its 500-iteration cap alone does
+#: not bound the time of a pathological problem. 2 s is ten times the nodes' default
+#: decision budget (0.2 s) and over three times the slowest whole decision measured (612
+#: ms, 10-minute soak of 50 agents, docs/reliability.md), so it never cuts a solve that
+#: finishes in the measured runs and makes a runaway return "not converged" (handled as
+#: any failed local solve) instead of holding the tick.
+IPOPT_MAX_WALL_TIME = 2.0
+
 #: QP solver of the 1-variable problems (qrqp corrupts the heap on some; see ``_build``)
 DENSE_1D_QPSOL = "daqp"
 
@@ -71,6 +80,11 @@ _IPOPT_OPTS: dict[str, Any] = {
     "error_on_fail": False,
     "ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-10, "max_iter": 500},
 }
+
+
+def _ipopt_options() -> dict[str, Any]:
+    return {**_IPOPT_OPTS, "ipopt": {**_IPOPT_OPTS["ipopt"],
+                                     "max_wall_time": float(IPOPT_MAX_WALL_TIME)}}
 
 
 @dataclasses.dataclass
@@ -276,7 +290,7 @@ def _build(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX | None, max_iter: int) -> Loca
         opts["qpsol"] = DENSE_1D_QPSOL
         opts["qpsol_options"] = {"error_on_fail": False}
     sqp = ca.nlpsol("sqp", "sqpmethod", nlp, opts)
-    ipopt = ca.nlpsol("ipopt", "ipopt", nlp, _IPOPT_OPTS)
+    ipopt = ca.nlpsol("ipopt", "ipopt", nlp, _ipopt_options())
     obj = ca.Function("f", [x, p], [f])
     n_x, n_p = int(x.numel()), int(p.numel())
     n_g = 0 if g is None else int(g.numel())
