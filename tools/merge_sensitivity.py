@@ -38,6 +38,8 @@ VARIANTS: tuple[tuple[str, dict[str, Any]], ...] = (
     ("accept 0.5 s gaps", {"scenario.accept_lead_headway": 0.5,
                            "scenario.accept_lag_headway": 0.5}),
     ("merge at once (merge_policy immediate)", {"scenario.merge_policy": "immediate"}),
+    ("desired speed: own initial", {"scenario.desired_speed_mode": "initial"}),
+    ("desired speed: traffic ahead", {"scenario.desired_speed_mode": "traffic"}),
 )
 
 
