@@ -234,6 +234,10 @@ class PCPGPlanner:
         h = np.asarray(heading, float)
         self.lanes[agent_id] = (np.asarray(point, float), h / np.linalg.norm(h))
 
+    def set_desired_speed(self, speed: float) -> None:
+        """Set the ego's own desired speed [m/s] (its other cost weights unchanged)."""
+        self.self_cost = dataclasses.replace(self.self_cost, desired_speed=float(speed))
+
     def _state(self, obs: Observation) -> AgentState:
         lane = self.lanes.get(obs.id)
         if lane is None:

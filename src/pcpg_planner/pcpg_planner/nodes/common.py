@@ -10,7 +10,6 @@ with per-step accelerations), and the core speaks heading vectors and constant a
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import sys
 import time
@@ -419,14 +418,13 @@ def apply_lane_references(planner: PCPGPlanner, refs: LaneReferences, ego_id: st
     """Give ``planner`` the lane references of ``refs``: :meth:`PCPGPlanner.set_lane` for
     every agent in it (the line's direction from its yaw, as :func:`to_core` takes an
     odometry's), and, if ``refs`` has a finite speed for ``ego_id``, that desired speed in
-    the planner's own cost (``self_cost``, its other weights unchanged). The others'
+    the planner's own cost (:meth:`PCPGPlanner.set_desired_speed`). The others'
     speeds are ignored: the planner assumes their desired speeds itself. Agents not in
     ``refs`` keep their lanes. The same step as :func:`pcpg_sim.core.merge.apply_plan`."""
     for ref in refs.references:
         planner.set_lane(ref.agent_id, ref.point, heading_of(ref.yaw))
         if ref.agent_id == ego_id and not math.isnan(ref.speed):
-            planner.self_cost = dataclasses.replace(planner.self_cost,
-                                                    desired_speed=float(ref.speed))
+            planner.set_desired_speed(ref.speed)
 
 
 class LaneReferenceInput:

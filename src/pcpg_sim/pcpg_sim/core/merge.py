@@ -51,7 +51,7 @@ import numpy as np
 
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.errors import ConfigError
-from pcpg_planner.core.game import CostParams, FloatArray
+from pcpg_planner.core.game import FloatArray
 from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.params import param
 from pcpg_planner.core.planner import Observation, PCPGPlanner
@@ -775,12 +775,12 @@ class MergeSetup:
                         committed=self.committed, gap=gap)
 
 
-def apply_plan(planner: PCPGPlanner, plan: TickPlan, planner_config: PlannerConfig) -> None:
-    """Give ``planner`` the tick's lane references and the ego's desired speed."""
+def apply_plan(planner: PCPGPlanner, plan: TickPlan) -> None:
+    """Give ``planner`` the tick's lane references and the ego's desired speed (the ROS
+    nodes do the same with what ``pcpg/lane_references`` carries)."""
     for aid, (point, axis) in plan.lanes.items():
         planner.set_lane(aid, point, axis)
-    planner.self_cost = CostParams.typical(planner_config, theta=planner_config.theta_ego,
-                                           desired_speed=plan.desired_speed)
+    planner.set_desired_speed(plan.desired_speed)
 
 
 def integrate(p: FloatArray, v: FloatArray, a: FloatArray,
@@ -820,7 +820,7 @@ def run_episode(episode: Episode, planner_config: PlannerConfig, merge_config: M
     unsafe = 0
     for k in range(episode.steps - 1):
         plan = setup.tick(k, p, v)
-        apply_plan(planner, plan, cfg)
+        apply_plan(planner, plan)
         t0 = time.perf_counter()
         decision = planner.step(k * episode.dt, plan.ego, list(plan.others))
         times.append(time.perf_counter() - t0)
