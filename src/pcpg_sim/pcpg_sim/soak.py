@@ -15,7 +15,8 @@ Measured after ``warmup`` s (problem builds, discovery):
 * per-tick latency: wall time from publishing the ego odometry of a tick to receiving the
   command that answers it; percentiles over the run and p99 per 10 s window;
 * memory: resident set (VmRSS) of each planner process at the end of warm-up and at the
-  end; growth in percent.
+  end; growth in percent; and VmRSS at the end of every 10 s window (``rss_windows_kib``),
+  which tells a step (a one-off first use) from a slope (a leak).
 
 The planner cannot solve a 51-player game at 10 Hz (about 12 s to build its NLP and
 0.2 s per solve on this project's machine), so the nodes get ``max_players`` (default 4:
@@ -62,7 +63,7 @@ from pcpg_msgs_py import (
 from pcpg_planner.core.errors import PCPGError
 from pcpg_planner.nodes.common import steady_clock
 
-__all__ = ["SoakResult", "cpu_seconds", "percentile", "rss_kib", "run_soak"]
+__all__ = ["SoakResult", "Traffic", "cpu_seconds", "percentile", "rss_kib", "run_soak"]
 
 ROAD = 200.0  # [m] half length of the road section around the ego
 WINDOW = 10.0  # [s] p99 window
@@ -90,6 +91,8 @@ class SoakResult:
     p99_windows_ms: list[float]  #: p99 per 10 s window
     rss_kib: dict[str, tuple[int, int]]  #: (after warm-up, at the end) per process
     memory_growth_pct: dict[str, float]
+    rss_windows_kib: dict[str, list[int]] = dataclasses.field(default_factory=dict)
+    """VmRSS at the end of each 10 s window of the measured run, per process [KiB]."""
     cpu_share: dict[str, float] = dataclasses.field(default_factory=dict)
     """CPU time (user + system) per wall second of the measured window, per process
     (``soak`` is this process: the driver); 1.0 is one core."""
@@ -126,14 +129,34 @@ def _deeper(profile: Any, depth: int) -> Any:
     return profile
 
 
-class _Driver(Node):
-    def __init__(self, ns: str, agents: int, rate: float, context: Context) -> None:
-        super().__init__("soak_driver", namespace=ns, context=context)
+class Traffic:
+    """The soak's scene (see the module notes), seeded: the same agents in every run.
+
+    Agent ``ids[i]`` drives on lane ``x = lane_x[i]`` at ``speed[i]`` m/s (north > 0);
+    :meth:`at` gives the positions at time ``t`` [s] after the start. Used by the driver
+    and by ROS-free replays of the soak's traffic (``tools/rss_probe.py``, tests)."""
+
+    def __init__(self, agents: int) -> None:
         rng = np.random.default_rng(0)
         self.ids = [f"a{i:02d}" for i in range(agents)]
         self.lane_x = rng.uniform(-10.0, 10.0, agents)
         self.offset = rng.uniform(-ROAD, ROAD, agents)
         self.speed = rng.uniform(4.0, 6.0, agents) * rng.choice([-1.0, 1.0], agents)
+
+    def at(self, t: float) -> tuple[float, np.ndarray]:
+        """``(ego_y, y)`` at ``t``: the ego's position on x = 0 (5 m/s north) and each
+        agent's, wrapped to stay within ``ROAD`` m of the ego."""
+        ego_y = 5.0 * t
+        rel = (self.offset + self.speed * t + ROAD) % (2 * ROAD) - ROAD
+        return ego_y, ego_y + rel
+
+
+class _Driver(Node):
+    def __init__(self, ns: str, agents: int, rate: float, context: Context) -> None:
+        super().__init__("soak_driver", namespace=ns, context=context)
+        self.traffic = Traffic(agents)
+        self.ids, self.lane_x = self.traffic.ids, self.traffic.lane_x
+        self.speed = self.traffic.speed
         self.t_start = time.time()
         self.sent: dict[int, float] = {}  # tick ns -> wall time the ego went out
         self.answered: dict[int, float] = {}
@@ -162,13 +185,10 @@ class _Driver(Node):
             return
         now = time.time()
         stamp = seconds_to_ns(now) * 1e-9
-        t = now - self.t_start
-        ego_y = 5.0 * t
-        rel = (self.offset + self.speed * t + ROAD) % (2 * ROAD) - ROAD
+        ego_y, y = self.traffic.at(now - self.t_start)
         for i, agent in enumerate(self.ids):
             self.pub_agents.publish(to_odometry(Observation(
-                agent_id=agent, stamp=stamp, position=(float(self.lane_x[i]),
-                                                       float(ego_y + rel[i])),
+                agent_id=agent, stamp=stamp, position=(float(self.lane_x[i]), float(y[i])),
                 velocity=(0.0, float(self.speed[i])),
                 yaw=math.pi / 2 if self.speed[i] > 0 else -math.pi / 2)))
         self.pub_ego.publish(to_odometry(Observation(
@@ -247,7 +267,12 @@ def run_soak(agents: int = 50, rate: float = 10.0, duration: float = 600.0, *,
         pids = {**{n: p.pid for n, p in procs.items()}, "soak": os.getpid()}
         cpu0, wall0 = {n: cpu_seconds(pid) for n, pid in pids.items()}, time.monotonic()
         status0 = {k: dict(v) for k, v in driver.status.items()}
-        _spin_for(executor, duration)
+        rss_windows: dict[str, list[int]] = {n: [] for n in procs}
+        end = time.monotonic() + duration
+        while (left := end - time.monotonic()) > 0:
+            _spin_for(executor, min(WINDOW, left))
+            for n, p in procs.items():
+                rss_windows[n].append(rss_kib(p.pid))
         driver.running = False
         rss1 = {n: rss_kib(p.pid) for n, p in procs.items()}
         wall = time.monotonic() - wall0
@@ -287,7 +312,7 @@ def run_soak(agents: int = 50, rate: float = 10.0, duration: float = 600.0, *,
                       "max": max(v) if v else math.nan} for n, v in driver.solve_ms.items()},
         p99_windows_ms=windows, rss_kib={n: (rss0[n], rss1[n]) for n in procs},
         memory_growth_pct={n: 100.0 * (rss1[n] - rss0[n]) / rss0[n] for n in procs},
-        cpu_share=cpu)
+        rss_windows_kib=rss_windows, cpu_share=cpu)
 
 
 def _tail(log: Any, size: int = 500) -> str:

@@ -10,12 +10,14 @@ with per-step accelerations), and the core speaks heading vectors and constant a
 
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any
 
+import casadi as ca
 import numpy as np
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
@@ -40,6 +42,7 @@ from pcpg_msgs_py import (
     seconds_to_ns,
 )
 from pcpg_msgs_py import Observation as MsgObservation
+from pcpg_planner.core import nlp, solver
 from pcpg_planner.core.errors import ConfigError, PCPGError
 from pcpg_planner.core.planner import (
     Decision,
@@ -65,6 +68,7 @@ __all__ = [
     "heading_of",
     "input_drops",
     "message_observation",
+    "pin_solver_stats",
     "prediction_data",
     "predictor_values",
     "run_node",
@@ -172,19 +176,114 @@ def warm_up(planner: Any, max_others: int, *, correct: bool) -> None:
     """Build the solver problems of every game size up to ``max_others`` + 1 players now
     (a node with a player cap knows them all), so no tick pays a build later and memory
     stops growing after start. Runs dummy ticks through the public API, then forgets
-    them (``reset``). Nothing to do without a cap."""
+    them (``reset``). Nothing more to do without a cap.
+
+    Each size then gets more dummy ticks through the solver paths a tick takes only
+    when SQP fails (:func:`_solver_paths`): every local solve by IPOPT, then every
+    potential local solve by the projected Newton method. Their first use pages in code
+    and sizes the heap once (IPOPT and MUMPS, LAPACK's ``eigh``): in a soak's predictor
+    that came as RSS steps of +3.5 and +0.9 MB at the first SQP failure, minutes into a
+    run (docs/reliability.md, "Memory"; ``tools/rss_probe.py``). With ``correct`` the
+    SQP and IPOPT ticks run once per count of others alongside the ego (0..n), so each
+    of the corrector's constraint-subset problems is solved, not only built (a
+    problem's first solve allocates its workspace). The answers of these ticks are
+    dropped too, so no decision depends on them. With or without a cap, the solvers'
+    statistics keys are kept interned (:func:`pin_solver_stats`)."""
+    pin_solver_stats()
     if max_others <= 0:
         return
     ego = Observation(id="ego", position=np.zeros(2), velocity=np.array([0.0, 5.0]))
     inject, planner.inject = planner.inject, None  # warm-up solves are not counted
-    for n in range(max_others + 1):
-        others = [Observation(id=f"warm{i}", position=np.array([3.0 * i - 6.0, 40.0]),
-                              velocity=np.array([0.0, -5.0])) for i in range(n)]
-        result = planner.predict(0.0, ego, others, deadline=time.perf_counter() + 60.0)
-        if correct:
-            planner.correct(0.0, ego, others, result, deadline=time.perf_counter() + 60.0)
-        planner.reset()
-    planner.inject = inject
+    try:
+        for path in ("sqp", "ipopt", "newton"):
+            with _solver_paths(path):
+                for n in range(max_others + 1):
+                    # the corrector solves the safe problem with the constraints of the
+                    # `near` others only when the rest cannot reach the ego (one problem
+                    # per subset size): one tick per count of near others builds and
+                    # solves each; the predictor's problem depends on n alone
+                    for near in range(n + 1) if correct and path != "newton" else (0,):
+                        _warm_tick(planner, ego, n, near, correct=correct and path != "newton")
+    finally:
+        planner.inject = inject
+
+
+#: Where the warm-up's "near" others drive: alongside the ego, 7 m to its side, at its
+#: speed, so the ego's reach touches their reachable sets (radii up to ~6 m at the first
+#: tick) and their constraints are kept, while safe answers exist (at 5 m there were none
+#: with two of them, and the constrained problem was never solved)
+_NEAR = ((7.0, 0.0), (-7.0, 0.0), (7.0, 10.0), (-7.0, 10.0), (7.0, -10.0), (-7.0, -10.0))
+
+
+def _warm_tick(planner: Any, ego: Observation, n: int, near: int, *, correct: bool) -> None:
+    """One dummy tick of ``n`` others (predict, and correct if asked), forgotten: the
+    first ``near`` alongside the ego (:data:`_NEAR`, another row 30 m on per six), the
+    rest oncoming 40 m ahead (out of its reach)."""
+    others = []
+    for i in range(n):
+        if i < near:
+            x, y = _NEAR[i % len(_NEAR)]
+            pos, vel = np.array([x, y + 30.0 * (i // len(_NEAR))]), np.array([0.0, 5.0])
+        else:
+            pos, vel = np.array([3.0 * i - 6.0, 40.0]), np.array([0.0, -5.0])
+        others.append(Observation(id=f"warm{i}", position=pos, velocity=vel))
+    result = planner.predict(0.0, ego, others, deadline=time.perf_counter() + 60.0)
+    if correct:
+        planner.correct(0.0, ego, others, result, deadline=time.perf_counter() + 60.0)
+    planner.reset()
+
+
+_PINNED_STATS: list[dict[str, Any]] = []
+"""The statistics of one tiny SQP and one tiny IPOPT solve, kept for the process's life."""
+
+
+def pin_solver_stats() -> list[dict[str, Any]]:
+    """Keep the key strings of CasADi's solver statistics alive (idempotent; returns the
+    kept dicts).
+
+    Every local solve reads its solver's ``stats()``: a dict whose ~28 keys CasADi's
+    Python binding makes with ``PyDict_SetItemString``, which interns each key. A key no
+    live object holds is interned and freed again at each call; the dead slots it leaves
+    make CPython rebuild its table of interned strings now and then, and each rebuild
+    moved a node's RSS up by 0.6-1.8 MB in one step (the table of a node process holds
+    tens of thousands of names). While one dict with those keys is alive, ``stats()``
+    finds them interned and the table does not churn (measured in docs/reliability.md,
+    "Memory"). The keys are the same for every ``sqpmethod`` and every ``ipopt`` solver,
+    so a 1-variable problem of each gives them all."""
+    if not _PINNED_STATS:
+        x = ca.SX.sym("x")
+        problem = {"x": x, "f": (x - 1.0) ** 2}
+        quiet: dict[str, dict[str, Any]] = {
+            "sqpmethod": {"qpsol": "qrqp", "print_header": False, "print_iteration": False,
+                          "print_status": False, "print_time": False,
+                          "qpsol_options": {"print_iter": False, "print_header": False}},
+            "ipopt": {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes"}}}
+        for plugin, opts in quiet.items():
+            tiny = ca.nlpsol(f"pin_{plugin}", plugin, problem, opts)
+            tiny(x0=0.0)
+            _PINNED_STATS.append(tiny.stats())
+    return _PINNED_STATS
+
+
+@contextlib.contextmanager
+def _solver_paths(path: str) -> Iterator[None]:
+    """Route the local solves of the ticks inside to one solver path: ``"sqp"`` (as in
+    operation), ``"ipopt"`` (every ``LocalProblem.solve`` by IPOPT: ``nlp.SQP_MAX_VARS``
+    = 0) or ``"newton"`` (every potential local solve by the projected Newton method,
+    IPOPT when it fails: ``solver.SQP_MAX_VARS`` = 0). Restores the limits on exit.
+    For the warm-up only: it sets module limits, so no other thread may solve meanwhile
+    (the nodes warm up in their constructor, before anything spins)."""
+    saved = nlp.SQP_MAX_VARS, solver.SQP_MAX_VARS
+    if path == "ipopt":
+        nlp.SQP_MAX_VARS = 0
+    elif path == "newton":
+        solver.SQP_MAX_VARS = 0
+    elif path != "sqp":
+        raise ValueError(f"solver path {path!r} is not one of 'sqp', 'ipopt', 'newton'")
+    try:
+        yield
+    finally:
+        nlp.SQP_MAX_VARS, solver.SQP_MAX_VARS = saved
 
 
 # -- diagnostics -------------------------------------------------------------------------

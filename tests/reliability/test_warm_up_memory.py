@@ -1,0 +1,131 @@
+"""The nodes' start-up ``warm_up`` leaves nothing for the soak's traffic to build or to use
+for the first time (docs/reliability.md, "Memory"): every solver problem of the capped
+game sizes built, each solved by SQP and by IPOPT (the fallback) once, the solver
+statistics' keys kept interned; and it changes no decision."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from pcpg_planner.core import nlp, solver
+from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.core.game import Model
+from pcpg_planner.core.planner import Observation, PCPGPlanner, Prediction, nearest_players
+from pcpg_planner.nodes.common import _solver_paths, pin_solver_stats, warm_up
+from pcpg_sim.soak import Traffic
+
+MAX_OTHERS = 4  # the soak's max_players
+RATE = 10.0
+
+
+def _scene(traffic: Traffic, t: float) -> tuple[Observation, list[Observation]]:
+    ego_y, y = traffic.at(t)
+    others = [Observation(id=a, position=np.array([traffic.lane_x[i], y[i]]),
+                          velocity=np.array([0.0, traffic.speed[i]]),
+                          heading=np.array([0.0, 1.0 if traffic.speed[i] > 0 else -1.0]))
+              for i, a in enumerate(traffic.ids)]
+    ego = Observation(id="ego", position=np.array([0.0, ego_y]),
+                      velocity=np.array([0.0, 5.0]), heading=np.array([0.0, 1.0]))
+    return ego, nearest_players(ego, others, MAX_OTHERS)
+
+
+class _Used:
+    """Which problems ran SQP (buffered) and IPOPT, by id."""
+
+    def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        self.sqp: set[int] = set()
+        self.ipopt: set[int] = set()
+        sqp, ipopt = nlp.LocalProblem._buffered, nlp.LocalProblem._ipopt
+
+        def buffered(prob, *args, **kwargs):
+            self.sqp.add(id(prob))
+            return sqp(prob, *args, **kwargs)
+
+        def fallback(prob, *args, **kwargs):
+            self.ipopt.add(id(prob))
+            return ipopt(prob, *args, **kwargs)
+
+        monkeypatch.setattr(nlp.LocalProblem, "_buffered", buffered)
+        monkeypatch.setattr(nlp.LocalProblem, "_ipopt", fallback)
+
+
+@pytest.mark.parametrize("role", ["predictor", "corrector"])
+def test_soak_traffic_after_warm_up_builds_and_first_uses_nothing(monkeypatch, role):
+    used = _Used(monkeypatch)
+    planner = PCPGPlanner(PlannerConfig(), model=Model.PLANAR)
+    warm_up(planner, MAX_OTHERS, correct=role == "corrector")
+    built = set(planner.cache._items)
+    problems = {id(p) for p in planner.cache._items.values()}
+    assert len(built) == (5 if role == "predictor" else 14)  # sizes 1-5 (+ safe ones)
+    assert used.sqp >= problems and used.ipopt >= problems  # each solved both ways
+    warm_sqp, warm_ipopt = set(used.sqp), set(used.ipopt)
+    used.sqp.clear()
+    used.ipopt.clear()
+    source = PCPGPlanner(PlannerConfig(), model=Model.PLANAR)  # the corrector's a+
+    traffic = Traffic(50)
+    for k in range(1, 301):  # 30 s of the soak; SQP fails (IPOPT runs) in it
+        t = k / RATE
+        ego, others = _scene(traffic, t)
+        if role == "predictor":
+            planner.predict(1e6 + t, ego, others)
+        else:
+            p = source.predict(1e6 + t, ego, others).prediction
+            planner.correct(1e6 + t, ego, others, None if p is None else Prediction(
+                ids=p.ids, actions={}, positions=p.positions, velocities=p.velocities,
+                accelerations=p.accelerations))
+    mine = {i for i in used.ipopt if i in problems}
+    assert mine, "the run never fell back to IPOPT: it checks nothing"
+    assert set(planner.cache._items) == built  # no new problem
+    assert {i for i in used.sqp if i in problems} <= warm_sqp
+    assert mine <= warm_ipopt  # no first IPOPT call after the warm-up
+
+
+def test_warm_up_changes_no_decision():
+    """A warmed and a cold planner decide the same, bit for bit, on the soak's traffic."""
+    warm = PCPGPlanner(PlannerConfig(), model=Model.PLANAR)
+    warm_up(warm, MAX_OTHERS, correct=True)
+    cold = PCPGPlanner(PlannerConfig(), model=Model.PLANAR)
+    traffic = Traffic(50)
+    for k in range(1, 41):
+        ego, others = _scene(traffic, k / RATE)
+        a = warm.step(1e6 + k / RATE, ego, others)
+        b = cold.step(1e6 + k / RATE, ego, others)
+        assert a.command.tobytes() == b.command.tobytes(), k
+        assert a.prediction.positions.tobytes() == b.prediction.positions.tobytes(), k
+    assert nlp.SQP_MAX_VARS == 12 and solver.SQP_MAX_VARS == 12  # limits restored
+
+
+def test_solver_paths_restore_the_limits_when_a_solve_raises():
+    with pytest.raises(RuntimeError, match="boom"), _solver_paths("ipopt"):
+        assert nlp.SQP_MAX_VARS == 0
+        raise RuntimeError("boom")
+    with _solver_paths("newton"):
+        assert solver.SQP_MAX_VARS == 0 and nlp.SQP_MAX_VARS == 12
+    assert nlp.SQP_MAX_VARS == 12 and solver.SQP_MAX_VARS == 12
+    with pytest.raises(ValueError, match="'bfgs'"), _solver_paths("bfgs"):
+        pass
+
+
+def test_solver_stats_keys_stay_interned():
+    """After the pin, a new solve's statistics reuse the pinned key objects: CasADi's
+    binding found them interned instead of interning (and later freeing) new ones."""
+    pinned = pin_solver_stats()
+    assert pin_solver_stats() is pinned and len(pinned) == 2
+    x = ca.SX.sym("x")
+    problem = {"x": x, "f": (x - 2.0) ** 2}
+    for plugin, keep, opts in (
+            ("sqpmethod", pinned[0], {"qpsol": "qrqp", "print_time": False,
+                                      "print_header": False, "print_iteration": False,
+                                      "print_status": False,
+                                      "qpsol_options": {"print_iter": False,
+                                                        "print_header": False}}),
+            ("ipopt", pinned[1], {"print_time": False,
+                                  "ipopt": {"print_level": 0, "sb": "yes"}})):
+        f = ca.nlpsol("check", plugin, problem, opts)
+        f(x0=0.0)
+        fresh = f.stats()
+        assert set(fresh) == set(keep), plugin
+        same = {k: next(p for p in keep if p == k) for k in fresh}
+        assert all(k is same[k] for k in fresh), plugin
