@@ -172,6 +172,14 @@ class _Memory:
     omega_filtered: dict[str, FloatArray] = dataclasses.field(default_factory=dict)
 
 
+#: Agents whose lane reference a planner remembers (least recently used forgotten first):
+#: a lane is latched from an agent's first odometry and kept while the agent is seen, but
+#: a vehicle on a road meets new ids without end. 1024 is far above the agents one ego
+#: observes within minutes (the 10-minute soak: 50) and bounds the table to ~0.2 MB; an
+#: agent forgotten and seen again latches its lane anew from that odometry.
+LANE_MEMORY = 1024
+
+
 class PCPGPlanner:
     """Predictor-corrector potential game for one decision maker (by default the ego).
 
@@ -232,7 +240,16 @@ class PCPGPlanner:
     def set_lane(self, agent_id: str, point: Sequence[float], heading: Sequence[float]) -> None:
         """Fix an agent's lane reference (a point on its lane centre and its direction)."""
         h = np.asarray(heading, float)
-        self.lanes[agent_id] = (np.asarray(point, float), h / np.linalg.norm(h))
+        self._keep_lane(agent_id, (np.asarray(point, float), h / np.linalg.norm(h)))
+
+    def _keep_lane(self, agent_id: str, lane: tuple[FloatArray, FloatArray]) -> None:
+        """Store ``agent_id``'s lane as the most recently used one; past
+        :data:`LANE_MEMORY` ids, forget the least recently used (a deployment meets new
+        ids without end, and each id's lane is otherwise kept for the process's life)."""
+        self.lanes.pop(agent_id, None)
+        self.lanes[agent_id] = lane
+        while len(self.lanes) > LANE_MEMORY:
+            del self.lanes[next(iter(self.lanes))]
 
     def set_desired_speed(self, speed: float) -> None:
         """Set the ego's own desired speed [m/s] (its other cost weights unchanged)."""
@@ -240,6 +257,8 @@ class PCPGPlanner:
 
     def _state(self, obs: Observation) -> AgentState:
         lane = self.lanes.get(obs.id)
+        if lane is not None and next(reversed(self.lanes)) != obs.id:
+            self._keep_lane(obs.id, lane)  # most recently used
         if lane is None:
             if obs.heading is not None and np.linalg.norm(obs.heading) > 1e-9:
                 h = np.asarray(obs.heading, float)
@@ -248,7 +267,7 @@ class PCPGPlanner:
             else:
                 h = np.array([0.0, 1.0])
             lane = (np.asarray(obs.position, float).copy(), h / np.linalg.norm(h))
-            self.lanes[obs.id] = lane
+            self._keep_lane(obs.id, lane)
         vel = np.asarray(obs.velocity, float)
         if self.model is Model.PATH:  # a path agent's velocity is along its path
             vel = float(vel @ lane[1]) * lane[1]
