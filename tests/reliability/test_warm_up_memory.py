@@ -13,7 +13,7 @@ from pcpg_planner.core import nlp, solver
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.game import Model
 from pcpg_planner.core.planner import Observation, PCPGPlanner, Prediction, nearest_players
-from pcpg_planner.nodes.common import _solver_paths, pin_solver_stats, warm_up
+from pcpg_planner.nodes.common import _solver_paths, warm_up
 from pcpg_sim.soak import Traffic
 
 MAX_OTHERS = 4  # the soak's max_players
@@ -109,23 +109,20 @@ def test_solver_paths_restore_the_limits_when_a_solve_raises():
 
 
 def test_solver_stats_keys_stay_interned():
-    """After the pin, a new solve's statistics reuse the pinned key objects: CasADi's
-    binding found them interned instead of interning (and later freeing) new ones."""
-    pinned = pin_solver_stats()
-    assert pin_solver_stats() is pinned and len(pinned) == 2
+    """A problem keeps its last statistics (``nlp.LocalProblem``), so another solver's
+    statistics reuse those key objects: CasADi's binding found them interned instead of
+    interning (and later freeing) new ones."""
     x = ca.SX.sym("x")
-    problem = {"x": x, "f": (x - 2.0) ** 2}
-    for plugin, keep, opts in (
-            ("sqpmethod", pinned[0], {"qpsol": "qrqp", "print_time": False,
-                                      "print_header": False, "print_iteration": False,
-                                      "print_status": False,
-                                      "qpsol_options": {"print_iter": False,
-                                                        "print_header": False}}),
-            ("ipopt", pinned[1], {"print_time": False,
-                                  "ipopt": {"print_level": 0, "sb": "yes"}})):
-        f = ca.nlpsol("check", plugin, problem, opts)
-        f(x0=0.0)
-        fresh = f.stats()
-        assert set(fresh) == set(keep), plugin
+    kept = nlp._build(x, ca.SX.sym("p", 0), (x - 1.0) ** 2, None, 20)
+    box = np.array([-5.0]), np.array([5.0])
+    assert kept.solve(np.zeros(1), np.zeros(0), *box)[2]  # by SQP
+    with _solver_paths("ipopt"):
+        assert kept.solve(np.zeros(1), np.zeros(0), *box)[2]  # by IPOPT
+    assert set(kept._stats) == {"sqp", "ipopt"}
+    other = nlp._build(x, ca.SX.sym("p", 0), (x - 2.0) ** 2, None, 20)
+    for kind, solve in (("sqp", other.sqp), ("ipopt", other.ipopt)):
+        solve(x0=0.0, lbx=-5.0, ubx=5.0)
+        fresh, keep = solve.stats(), kept._stats[kind]
+        assert set(fresh) == set(keep), kind
         same = {k: next(p for p in keep if p == k) for k in fresh}
-        assert all(k is same[k] for k in fresh), plugin
+        assert all(k is same[k] for k in fresh), kind

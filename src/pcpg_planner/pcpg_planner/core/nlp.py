@@ -105,6 +105,12 @@ class LocalProblem:
     _buf: tuple[Any, Any, np.ndarray, np.ndarray] | None = dataclasses.field(
         default=None, repr=False)
     _buf_lock: threading.Lock = dataclasses.field(default_factory=threading.Lock, repr=False)
+    #: the last statistics dict of each solver, kept alive on purpose: CasADi's binding
+    #: makes every ``stats()`` key with ``PyDict_SetItemString``, which interns it; a key
+    #: no live object holds is interned and freed again at each solve, and the churn
+    #: makes CPython rebuild its interned-string table now and then, each rebuild an RSS
+    #: step of 0.6-1.8 MB (docs/reliability.md, "Memory"). Kept, the keys stay interned.
+    _stats: dict[str, Any] = dataclasses.field(default_factory=dict, repr=False)
 
     def solve(
         self,
@@ -139,6 +145,7 @@ class LocalProblem:
                            **({"lbg": lbg, "ubg": ubg} if self.n_g else {}))
             stats = self.sqp.stats()
             x, f = np.asarray(sol["x"]).reshape(-1), float(sol["f"])
+        self._stats["sqp"] = stats
         ok = bool(stats.get("success", False))
         iters = int(stats.get("iter_count", 0))
         if ok and np.all(np.isfinite(x)) and np.isfinite(f):
@@ -182,6 +189,7 @@ class LocalProblem:
             args["ubg"] = ubg
         sol = self.ipopt(**args)
         stats = self.ipopt.stats()
+        self._stats["ipopt"] = stats
         ok = bool(stats.get("success", False))
         x2 = np.asarray(sol["x"]).reshape(-1)
         f2 = float(sol["f"])

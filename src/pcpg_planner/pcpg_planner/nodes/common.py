@@ -17,7 +17,6 @@ import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any
 
-import casadi as ca
 import numpy as np
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
@@ -68,7 +67,6 @@ __all__ = [
     "heading_of",
     "input_drops",
     "message_observation",
-    "pin_solver_stats",
     "prediction_data",
     "predictor_values",
     "run_node",
@@ -187,9 +185,8 @@ def warm_up(planner: Any, max_others: int, *, correct: bool) -> None:
     SQP and IPOPT ticks run once per count of others alongside the ego (0..n), so each
     of the corrector's constraint-subset problems is solved, not only built (a
     problem's first solve allocates its workspace). The answers of these ticks are
-    dropped too, so no decision depends on them. With or without a cap, the solvers'
-    statistics keys are kept interned (:func:`pin_solver_stats`)."""
-    pin_solver_stats()
+    dropped too, so no decision depends on them. (The solvers' statistics keys stay
+    interned because each problem keeps its last statistics, ``nlp.LocalProblem``.)"""
     if max_others <= 0:
         return
     ego = Observation(id="ego", position=np.zeros(2), velocity=np.array([0.0, 5.0]))
@@ -231,38 +228,6 @@ def _warm_tick(planner: Any, ego: Observation, n: int, near: int, *, correct: bo
     if correct:
         planner.correct(0.0, ego, others, result, deadline=time.perf_counter() + 60.0)
     planner.reset()
-
-
-_PINNED_STATS: list[dict[str, Any]] = []
-"""The statistics of one tiny SQP and one tiny IPOPT solve, kept for the process's life."""
-
-
-def pin_solver_stats() -> list[dict[str, Any]]:
-    """Keep the key strings of CasADi's solver statistics alive (idempotent; returns the
-    kept dicts).
-
-    Every local solve reads its solver's ``stats()``: a dict whose ~28 keys CasADi's
-    Python binding makes with ``PyDict_SetItemString``, which interns each key. A key no
-    live object holds is interned and freed again at each call; the dead slots it leaves
-    make CPython rebuild its table of interned strings now and then, and each rebuild
-    moved a node's RSS up by 0.6-1.8 MB in one step (the table of a node process holds
-    tens of thousands of names). While one dict with those keys is alive, ``stats()``
-    finds them interned and the table does not churn (measured in docs/reliability.md,
-    "Memory"). The keys are the same for every ``sqpmethod`` and every ``ipopt`` solver,
-    so a 1-variable problem of each gives them all."""
-    if not _PINNED_STATS:
-        x = ca.SX.sym("x")
-        problem = {"x": x, "f": (x - 1.0) ** 2}
-        quiet: dict[str, dict[str, Any]] = {
-            "sqpmethod": {"qpsol": "qrqp", "print_header": False, "print_iteration": False,
-                          "print_status": False, "print_time": False,
-                          "qpsol_options": {"print_iter": False, "print_header": False}},
-            "ipopt": {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes"}}}
-        for plugin, opts in quiet.items():
-            tiny = ca.nlpsol(f"pin_{plugin}", plugin, problem, opts)
-            tiny(x0=0.0)
-            _PINNED_STATS.append(tiny.stats())
-    return _PINNED_STATS
 
 
 @contextlib.contextmanager
