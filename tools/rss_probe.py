@@ -77,19 +77,6 @@ def malloc_trim() -> int:
     return before - rss_kib()
 
 
-def observations(traffic: Traffic, t: float) -> tuple[Observation, list[Observation]]:
-    """The core's (ego, others) of the soak's traffic at ``t`` (as the nodes decode the
-    driver's odometry: heading from the yaw, north or south)."""
-    ego_y, y = traffic.at(t)
-    others = [Observation(id=a, position=np.array([traffic.lane_x[i], y[i]]),
-                          velocity=np.array([0.0, traffic.speed[i]]),
-                          heading=np.array([0.0, 1.0 if traffic.speed[i] > 0 else -1.0]))
-              for i, a in enumerate(traffic.ids)]
-    ego = Observation(id="ego", position=np.array([0.0, ego_y]),
-                      velocity=np.array([0.0, 5.0]), heading=np.array([0.0, 1.0]))
-    return ego, others
-
-
 class Counters:
     """Counts the solver paths taken (IPOPT calls per problem, Newton calls)."""
 
@@ -174,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
     solve_s: list[float] = []
     for k in range(1, args.ticks + 1):
         t = k / args.rate
-        ego, others = observations(traffic, t)
+        ego, others = traffic.observations(t)
         others = nearest_players(ego, others, args.max_players)
         s0 = time.perf_counter()
         if pred is None:

@@ -21,13 +21,7 @@ RATE = 10.0
 
 
 def _scene(traffic: Traffic, t: float) -> tuple[Observation, list[Observation]]:
-    ego_y, y = traffic.at(t)
-    others = [Observation(id=a, position=np.array([traffic.lane_x[i], y[i]]),
-                          velocity=np.array([0.0, traffic.speed[i]]),
-                          heading=np.array([0.0, 1.0 if traffic.speed[i] > 0 else -1.0]))
-              for i, a in enumerate(traffic.ids)]
-    ego = Observation(id="ego", position=np.array([0.0, ego_y]),
-                      velocity=np.array([0.0, 5.0]), heading=np.array([0.0, 1.0]))
+    ego, others = traffic.observations(t)
     return ego, nearest_players(ego, others, MAX_OTHERS)
 
 

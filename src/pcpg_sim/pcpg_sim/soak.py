@@ -61,6 +61,7 @@ from pcpg_msgs_py import (
     to_odometry,
 )
 from pcpg_planner.core.errors import PCPGError
+from pcpg_planner.core.planner import Observation as CoreObservation
 from pcpg_planner.nodes.common import steady_clock
 
 __all__ = ["SoakResult", "Traffic", "cpu_seconds", "percentile", "rss_kib", "run_soak"]
@@ -149,6 +150,18 @@ class Traffic:
         ego_y = 5.0 * t
         rel = (self.offset + self.speed * t + ROAD) % (2 * ROAD) - ROAD
         return ego_y, ego_y + rel
+
+    def observations(self, t: float) -> tuple[CoreObservation, list[CoreObservation]]:
+        """The core's (ego, others) at ``t``, as the nodes decode the driver's odometry
+        (heading from the yaw: north or south)."""
+        ego_y, y = self.at(t)
+        others = [CoreObservation(id=a, position=np.array([self.lane_x[i], y[i]]),
+                                  velocity=np.array([0.0, self.speed[i]]),
+                                  heading=np.array([0.0, 1.0 if self.speed[i] > 0 else -1.0]))
+                  for i, a in enumerate(self.ids)]
+        ego = CoreObservation(id="ego", position=np.array([0.0, ego_y]),
+                              velocity=np.array([0.0, 5.0]), heading=np.array([0.0, 1.0]))
+        return ego, others
 
 
 class _Driver(Node):
