@@ -13,7 +13,8 @@ from pcpg_planner.core import nlp, solver
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.game import Model
 from pcpg_planner.core.planner import Observation, PCPGPlanner, Prediction, nearest_players
-from pcpg_planner.nodes.common import _solver_paths, warm_up
+from pcpg_planner.core.solver import forced_solver_path
+from pcpg_planner.nodes.common import warm_up
 from pcpg_sim.soak import Traffic
 
 MAX_OTHERS = 4  # the soak's max_players
@@ -92,13 +93,13 @@ def test_warm_up_changes_no_decision():
 
 
 def test_solver_paths_restore_the_limits_when_a_solve_raises():
-    with pytest.raises(RuntimeError, match="boom"), _solver_paths("ipopt"):
+    with pytest.raises(RuntimeError, match="boom"), forced_solver_path("ipopt"):
         assert nlp.SQP_MAX_VARS == 0
         raise RuntimeError("boom")
-    with _solver_paths("newton"):
+    with forced_solver_path("newton"):
         assert solver.SQP_MAX_VARS == 0 and nlp.SQP_MAX_VARS == 12
     assert nlp.SQP_MAX_VARS == 12 and solver.SQP_MAX_VARS == 12
-    with pytest.raises(ValueError, match="'bfgs'"), _solver_paths("bfgs"):
+    with pytest.raises(ValueError, match="'bfgs'"), forced_solver_path("bfgs"):
         pass
 
 
@@ -110,7 +111,7 @@ def test_solver_stats_keys_stay_interned():
     kept = nlp._build(x, ca.SX.sym("p", 0), (x - 1.0) ** 2, None, 20)
     box = np.array([-5.0]), np.array([5.0])
     assert kept.solve(np.zeros(1), np.zeros(0), *box)[2]  # by SQP
-    with _solver_paths("ipopt"):
+    with forced_solver_path("ipopt"):
         assert kept.solve(np.zeros(1), np.zeros(0), *box)[2]  # by IPOPT
     assert set(kept._stats) == {"sqp", "ipopt"}
     other = nlp._build(x, ca.SX.sym("p", 0), (x - 2.0) ** 2, None, 20)

@@ -20,14 +20,17 @@ Seeds are deterministic, so the same game always gives the same answer.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import itertools
 import time
+from collections.abc import Iterator
 
 import numpy as np
 
 from . import blas
+from . import nlp as _nlp
 from .config import PlannerConfig
 from .game import FloatArray, Game, Model
 from .newton import box_newton
@@ -42,6 +45,7 @@ __all__ = [
     "SolveResult",
     "best_response",
     "best_response_dynamics",
+    "forced_solver_path",
     "reference_minimum",
 ]
 
@@ -416,3 +420,25 @@ def best_response_dynamics(game: Game, solver: PotentialSolver,
             break
     return BestResponseResult(actions=a, converged=converged, sweeps=sweeps,
                               optimizations=opt, solve_time=time.perf_counter() - t0)
+
+
+@contextlib.contextmanager
+def forced_solver_path(path: str) -> Iterator[None]:
+    """Route the local solves inside the block to one solver path: ``"sqp"`` (as in
+    operation), ``"ipopt"`` (every ``LocalProblem.solve`` by IPOPT: ``nlp.SQP_MAX_VARS``
+    = 0) or ``"newton"`` (every potential local solve by the projected Newton method,
+    IPOPT when it fails: this module's ``SQP_MAX_VARS`` = 0); the limits are restored on
+    exit. For a start-up warm-up of the paths a tick takes only when SQP fails: it sets
+    module limits, so no other thread may solve meanwhile."""
+    here = globals()  # this module's SQP_MAX_VARS, read by the solver at each solve
+    saved = _nlp.SQP_MAX_VARS, here["SQP_MAX_VARS"]
+    if path == "ipopt":
+        _nlp.SQP_MAX_VARS = 0
+    elif path == "newton":
+        here["SQP_MAX_VARS"] = 0
+    elif path != "sqp":
+        raise ValueError(f"solver path {path!r} is not one of 'sqp', 'ipopt', 'newton'")
+    try:
+        yield
+    finally:
+        _nlp.SQP_MAX_VARS, here["SQP_MAX_VARS"] = saved

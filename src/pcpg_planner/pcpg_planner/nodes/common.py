@@ -10,11 +10,10 @@ with per-step accelerations), and the core speaks heading vectors and constant a
 
 from __future__ import annotations
 
-import contextlib
 import math
 import sys
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -41,7 +40,7 @@ from pcpg_msgs_py import (
     seconds_to_ns,
 )
 from pcpg_msgs_py import Observation as MsgObservation
-from pcpg_planner.core import nlp, solver
+from pcpg_planner.core import solver
 from pcpg_planner.core.errors import ConfigError, PCPGError
 from pcpg_planner.core.planner import (
     Decision,
@@ -176,24 +175,24 @@ def warm_up(planner: Any, max_others: int, *, correct: bool) -> None:
     stops growing after start. Runs dummy ticks through the public API, then forgets
     them (``reset``). Nothing more to do without a cap.
 
-    Each size then gets more dummy ticks through the solver paths a tick takes only
-    when SQP fails (:func:`_solver_paths`): every local solve by IPOPT, then every
-    potential local solve by the projected Newton method. Their first use pages in code
-    and sizes the heap once (IPOPT and MUMPS, LAPACK's ``eigh``): in a soak's predictor
-    that came as RSS steps of +3.5 and +0.9 MB at the first SQP failure, minutes into a
-    run (docs/reliability.md, "Memory"; ``tools/rss_probe.py``). With ``correct`` the
-    SQP and IPOPT ticks run once per count of others alongside the ego (0..n), so each
-    of the corrector's constraint-subset problems is solved, not only built (a
-    problem's first solve allocates its workspace). The answers of these ticks are
-    dropped too, so no decision depends on them. (The solvers' statistics keys stay
-    interned because each problem keeps its last statistics, ``nlp.LocalProblem``.)"""
+    Each size then gets more dummy ticks through the solver paths a tick takes only when SQP
+    fails (:func:`~pcpg_planner.core.solver.forced_solver_path`): every local solve by
+    IPOPT, then every potential local solve by the projected Newton method. Their first use
+    pages in code and sizes the heap once (IPOPT and MUMPS, LAPACK's ``eigh``): in a soak's
+    predictor that came as RSS steps of +3.5 and +0.9 MB at the first SQP failure, minutes
+    into a run (docs/reliability.md, "Memory"; ``tools/rss_probe.py``). With ``correct`` the
+    SQP and IPOPT ticks run once per count of others alongside the ego (0..n), so each of
+    the corrector's constraint-subset problems is solved, not only built (a problem's first
+    solve allocates its workspace). The answers of these ticks are dropped too, so no
+    decision depends on them. (The solvers' statistics keys stay interned because each
+    problem keeps its last statistics, ``nlp.LocalProblem``.)"""
     if max_others <= 0:
         return
     ego = Observation(id="ego", position=np.zeros(2), velocity=np.array([0.0, 5.0]))
     inject, planner.inject = planner.inject, None  # warm-up solves are not counted
     try:
         for path in ("sqp", "ipopt", "newton"):
-            with _solver_paths(path):
+            with solver.forced_solver_path(path):
                 for n in range(max_others + 1):
                     # the corrector solves the safe problem with the constraints of the
                     # `near` others only when the rest cannot reach the ego (one problem
@@ -228,27 +227,6 @@ def _warm_tick(planner: Any, ego: Observation, n: int, near: int, *, correct: bo
     if correct:
         planner.correct(0.0, ego, others, result, deadline=time.perf_counter() + 60.0)
     planner.reset()
-
-
-@contextlib.contextmanager
-def _solver_paths(path: str) -> Iterator[None]:
-    """Route the local solves of the ticks inside to one solver path: ``"sqp"`` (as in
-    operation), ``"ipopt"`` (every ``LocalProblem.solve`` by IPOPT: ``nlp.SQP_MAX_VARS``
-    = 0) or ``"newton"`` (every potential local solve by the projected Newton method,
-    IPOPT when it fails: ``solver.SQP_MAX_VARS`` = 0). Restores the limits on exit.
-    For the warm-up only: it sets module limits, so no other thread may solve meanwhile
-    (the nodes warm up in their constructor, before anything spins)."""
-    saved = nlp.SQP_MAX_VARS, solver.SQP_MAX_VARS
-    if path == "ipopt":
-        nlp.SQP_MAX_VARS = 0
-    elif path == "newton":
-        solver.SQP_MAX_VARS = 0
-    elif path != "sqp":
-        raise ValueError(f"solver path {path!r} is not one of 'sqp', 'ipopt', 'newton'")
-    try:
-        yield
-    finally:
-        nlp.SQP_MAX_VARS, solver.SQP_MAX_VARS = saved
 
 
 # -- diagnostics -------------------------------------------------------------------------
