@@ -9,8 +9,9 @@ import time
 import numpy as np
 import pytest
 
-from pcpg_planner.core import nlp, solver
+from pcpg_planner.core import nlp
 from pcpg_planner.core.game import Model
+from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.solver import PotentialSolver, _glob
 
 from ..core.helpers import CFG, oncoming_game, planar_game
@@ -22,11 +23,7 @@ def test_packed_sqp_call_equals_the_keyword_call():
     p = np.concatenate([g.params.reshape(-1), _glob(g)])
     for x0 in (np.zeros(4), np.array([1.0, -2.0, 0.5, 2.5])):
         fast = prob.solve(x0, p, g.lower, g.upper)
-        nlp.BUFFERED = False
-        try:
-            dm = prob.solve(x0, p, g.lower, g.upper)
-        finally:
-            nlp.BUFFERED = True
+        dm = prob.solve(x0, p, g.lower, g.upper, options=SolverOptions(buffered=False))
         np.testing.assert_array_equal(fast[0], dm[0])  # buffer == DM call, bit for bit
         assert fast[1:] == dm[1:]
         packed, prob.packed = prob.packed, None
@@ -46,12 +43,9 @@ def test_packed_constrained_call_equals_the_keyword_call():
     lbg, ubg = np.zeros(prob.n_g), np.full(prob.n_g, np.inf)
     x0 = np.array([0.0, 0.0])
     fast = prob.solve(x0, p, g.lower[:2], g.upper[:2], lbg=lbg, ubg=ubg)
-    monkey = nlp.BUFFERED
-    nlp.BUFFERED = False  # the packed call with a DM, not the zero-copy buffer
-    try:
-        dm = prob.solve(x0, p, g.lower[:2], g.upper[:2], lbg=lbg, ubg=ubg)
-    finally:
-        nlp.BUFFERED = monkey
+    # the packed call with a DM, not the zero-copy buffer
+    dm = prob.solve(x0, p, g.lower[:2], g.upper[:2], lbg=lbg, ubg=ubg,
+                    options=SolverOptions(buffered=False))
     prob.packed = None
     plain = prob.solve(x0, p, g.lower[:2], g.upper[:2], lbg=lbg, ubg=ubg)
     assert np.allclose(fast[0], plain[0], atol=1e-10) and fast[2] == plain[2]
@@ -60,7 +54,7 @@ def test_packed_constrained_call_equals_the_keyword_call():
     assert fast[2] and np.max(np.abs(fast[0] - x0)) > 1e-3  # it solved, and moved
 
 
-def test_skipping_dominated_starts_keeps_the_minimum(monkeypatch):
+def test_skipping_dominated_starts_keeps_the_minimum():
     rng = np.random.default_rng(11)
     games = []
     for _ in range(12):
@@ -69,22 +63,22 @@ def test_skipping_dominated_starts_keeps_the_minimum(monkeypatch):
         heads = [[np.cos(a), np.sin(a)] for a in rng.uniform(0, 2 * np.pi, 3)]
         games.append(planar_game(pos.tolist(), vel.tolist(), headings=heads,
                                  thetas=list(rng.uniform(1, 10, 3))))
-    def solve_all() -> list:  # no time budget: a loaded machine must not cut solves short
-        return [PotentialSolver(CFG).solve(g, deadline=time.perf_counter() + 60) for g in games]
+    def solve_all(options: SolverOptions) -> list:  # no time budget: a loaded machine
+        return [PotentialSolver(CFG, options=options).solve(  # must not cut solves short
+            g, deadline=time.perf_counter() + 60) for g in games]
 
-    fast = solve_all()
-    monkeypatch.setattr(solver, "FAST_PATH", False)
-    full = solve_all()
+    fast = solve_all(SolverOptions())
+    full = solve_all(SolverOptions(potential_fast_path=False))
     for a, b in zip(fast, full):
         assert a.value <= b.value + 1e-6 * abs(b.value)
 
 
 def test_large_problems_are_solved_by_ipopt_directly():
-    n = nlp.SQP_MAX_VARS // 2 + 1  # planar agents: 2 variables each
+    n = SolverOptions().sqp_max_vars // 2 + 1  # planar agents: 2 variables each
     rng = np.random.default_rng(5)
     g = planar_game(rng.uniform(-20, 20, size=(n, 2)).tolist(),
                     rng.uniform(-5, 5, size=(n, 2)).tolist())
-    assert g.n_actions > nlp.SQP_MAX_VARS
+    assert g.n_actions > SolverOptions().sqp_max_vars
     prob = nlp.potential_problem(g.models, g.horizon_steps, CFG.max_iter)
     p = np.concatenate([g.params.reshape(-1), _glob(g)])
     x, f, ok, iters, used_fallback = prob.solve(np.zeros(g.n_actions), p, g.lower, g.upper)
@@ -92,7 +86,7 @@ def test_large_problems_are_solved_by_ipopt_directly():
     assert f == pytest.approx(float(g.potential(x)[0]), rel=1e-9)
 
 
-def test_newton_rescues_a_start_the_sqp_ends_above(monkeypatch):
+def test_newton_rescues_a_start_the_sqp_ends_above():
     """Decision 84 of the bench's 5-path-agent scenes (seed 0): every SQP local solve
     either failed or stopped above its start, so the predictor reported no convergence
     and the planner braked; the projected Newton rescue finds F = 271.772, below the
@@ -105,6 +99,6 @@ def test_newton_rescues_a_start_the_sqp_ends_above(monkeypatch):
     game = samples[84].game
     res = PotentialSolver(cfg).solve(game, deadline=time.perf_counter() + 60)
     assert res.success and res.value == pytest.approx(271.7720004367, rel=1e-8)
-    monkeypatch.setattr(solver, "NEWTON", False)
-    old = PotentialSolver(cfg).solve(game, deadline=time.perf_counter() + 60)
+    old = PotentialSolver(cfg, options=SolverOptions(newton=False)).solve(
+        game, deadline=time.perf_counter() + 60)
     assert not old.success and old.value > res.value + 1.0

@@ -3,11 +3,14 @@ change the Monte-Carlo study's collisions: same seeds, the exhaustive solver as 
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import pytest
 
-from pcpg_planner.core import corrector, solver
+from pcpg_planner.core.options import SolverOptions
+from pcpg_planner.core.planner import PCPGPlanner
+from pcpg_sim.core import scenarios
 from pcpg_sim.core.loader import default_config_path
 from pcpg_sim.core.study import run_one
 
@@ -32,8 +35,10 @@ def _collisions(method: str, config: str) -> list[bool]:
 @pytest.mark.parametrize("method", ["pg", "pcpg"])
 def test_fast_path_keeps_the_study_collisions(method, config, monkeypatch):
     fast = _collisions(method, config)
-    monkeypatch.setattr(solver, "FAST_PATH", False)
-    monkeypatch.setattr(corrector, "FAST_PATH", False)
+    # every planner of the scenario (the ego's and the simulated drivers') exhaustive
+    exhaustive_options = SolverOptions(potential_fast_path=False, corrector_fast_path=False)
+    monkeypatch.setattr(scenarios, "PCPGPlanner",
+                        functools.partial(PCPGPlanner, options=exhaustive_options))
     exhaustive = _collisions(method, config)
     assert fast == exhaustive
     if method == "pcpg":

@@ -8,10 +8,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pcpg_planner.core import corrector
 from pcpg_planner.core.corrector import safe_best_response
 from pcpg_planner.core.game import AgentState, CostParams, Game, Model
 from pcpg_planner.core.nlp import ProblemCache
+from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.safety import reach_radii
 
 from .helpers import CFG
@@ -37,24 +37,23 @@ def _scene(seed: int, m: int, model: Model):
     return ego, cost, np.array(others), reach, np.array(axes), game
 
 
-def _respond(scene, cache, path):
+def _respond(scene, cache, path, options=None):
     ego, cost, others, reach, axes, game = scene
     radii = np.zeros_like(reach) if path else reach
     halves = reach if path else np.zeros_like(reach)
     return safe_best_response(ego, cost, others, radii, game_like=game, cache=cache,
                               safe_distance=CFG.safe_distance, use_constraints=True,
-                              half_lengths=halves, axes=axes, substeps=4)
+                              half_lengths=halves, axes=axes, substeps=4, options=options)
 
 
 @pytest.mark.parametrize("model", [Model.PLANAR, Model.PATH])
-def test_subset_and_gate_give_the_exhaustive_answers(model, monkeypatch):
+def test_subset_and_gate_give_the_exhaustive_answers(model):
     path = model is Model.PATH
     scenes = [_scene(s, m, model) for s in range(6) for m in (3, 9)]
     cache = ProblemCache(CFG.max_iter)
     fast = [_respond(sc, cache, path) for sc in scenes]
-    monkeypatch.setattr(corrector, "CONSTRAINT_SUBSET", False)
-    monkeypatch.setattr(corrector, "FAST_PATH", False)
-    full = [_respond(sc, cache, path) for sc in scenes]
+    exhaustive = SolverOptions(constraint_subset=False, corrector_fast_path=False)
+    full = [_respond(sc, cache, path, exhaustive) for sc in scenes]
     for a, b in zip(fast, full):
         assert a.safe == b.safe
         np.testing.assert_allclose(a.action, b.action, atol=1e-6)
@@ -64,11 +63,11 @@ def test_subset_and_gate_give_the_exhaustive_answers(model, monkeypatch):
     assert any(r.safe for r in fast)
 
 
-def test_an_answer_breaking_a_left_out_constraint_is_polished_with_all(monkeypatch):
+def test_an_answer_breaking_a_left_out_constraint_is_polished_with_all():
     # a subset of size 1 where two others are near: the polish may break the second's
     # constraint; the answer must still satisfy every constraint (or be flagged unsafe)
-    monkeypatch.setattr(corrector, "SUBSET_SIZES", (1,))
+    ones = SolverOptions(subset_sizes=(1,))
     for seed in range(8):
         sc = _scene(100 + seed, 6, Model.PLANAR)
-        r = _respond(sc, ProblemCache(CFG.max_iter), False)
+        r = _respond(sc, ProblemCache(CFG.max_iter), False, ones)
         assert r.safe == (r.margin >= -1e-7)

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from pcpg_planner.core import blas
-from pcpg_planner.core import game as game_mod
-from pcpg_planner.core.game import Game
+from pcpg_planner.core.game import ConstantsCache, Game
+from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.safety import reach_radii
 
 from .helpers import CFG, planar_game
@@ -38,9 +38,14 @@ def test_vectorised_radii_equal_the_sum_for_one_and_many_bounds(steps):
 
 
 def test_games_of_one_instant_share_their_constants_and_keep_their_boxes():
-    g = planar_game([[0.0, 0.0], [1.0, 20.0], [-3.5, 8.0]],
-                    [[0.0, 5.0], [0.0, -5.0], [0.0, 4.0]])
-    boxed = Game.build(g.agents, g.costs, CFG, lower=np.full(6, -1.0), upper=np.full(6, 2.0))
+    shared = ConstantsCache(size=2)
+    alone = planar_game([[0.0, 0.0], [1.0, 20.0], [-3.5, 8.0]],
+                        [[0.0, 5.0], [0.0, -5.0], [0.0, 4.0]])
+    g = Game.build(alone.agents, alone.costs, CFG, constants=shared)
+    boxed = Game.build(g.agents, g.costs, CFG, lower=np.full(6, -1.0), upper=np.full(6, 2.0),
+                       constants=shared)
+    assert alone._roll is not g._roll  # a game without a cache keeps its own
+    assert alone._roll.pos0.tobytes() == g._roll.pos0.tobytes()
     assert boxed._roll is g._roll and boxed._selfq is g._selfq and boxed._pairc is g._pairc
     x = np.array([[0.5, -0.2, 1.0, 1.5, -1.0, 0.3]])
     assert float(boxed.potential(x)[0]) == float(g.potential(x)[0])
@@ -48,17 +53,19 @@ def test_games_of_one_instant_share_their_constants_and_keep_their_boxes():
     with pytest.raises(ValueError):  # shared constants are read-only
         g._roll.pos0[0, 0, 0] = 1.0
     # another state is another set of constants, with its own values
-    moved = planar_game([[0.0, 1.0], [1.0, 20.0], [-3.5, 8.0]],
-                        [[0.0, 5.0], [0.0, -5.0], [0.0, 4.0]])
-    assert moved._roll is not g._roll
-    assert moved._roll.pos0[0, 0, 1] == pytest.approx(g._roll.pos0[0, 0, 1] + 1.0)
-    assert len(game_mod._SHARED) <= game_mod._SHARED_MAX
+    for k in range(3):
+        moved = planar_game([[0.0, 1.0 + k], [1.0, 20.0], [-3.5, 8.0]],
+                            [[0.0, 5.0], [0.0, -5.0], [0.0, 4.0]])
+        moved = Game.build(moved.agents, moved.costs, CFG, constants=shared)
+        assert moved._roll is not g._roll
+        assert moved._roll.pos0[0, 0, 1] == pytest.approx(g._roll.pos0[0, 0, 1] + 1.0 + k)
+    assert len(shared) == 2  # the least recently used forgotten
 
 
 def test_blas_is_limited_to_one_thread_when_openblas_is_loaded():
     assert blas.limit_threads()  # NumPy's wheels bring OpenBLAS
     libs = blas.loaded_blas()
-    assert libs and all(lib["num_threads"] == blas.THREADS for lib in libs)
+    assert libs and all(lib["num_threads"] == SolverOptions().blas_threads for lib in libs)
 
 
 @pytest.mark.parametrize("agent", [0, 1, 2])

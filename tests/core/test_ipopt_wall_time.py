@@ -9,6 +9,7 @@ import casadi as ca
 import numpy as np
 
 from pcpg_planner.core import nlp
+from pcpg_planner.core.options import SolverOptions
 
 
 def _chain(n: int = 40):
@@ -27,19 +28,20 @@ def _solve(problem: nlp.LocalProblem, n: int):
 
 
 def test_the_cap_is_set_and_does_not_cut_a_normal_solve():
-    assert 0.2 < nlp.IPOPT_MAX_WALL_TIME <= 10.0
+    assert 0.2 < SolverOptions().ipopt_max_wall_time <= 10.0
     x, p, f = _chain()
-    assert x.numel() > nlp.SQP_MAX_VARS  # IPOPT is the solver here
-    (xs, fs, ok, iters, _), _ = _solve(nlp._build(x, p, f, None, 40), x.numel())
+    assert x.numel() > SolverOptions().sqp_max_vars  # IPOPT is the solver here
+    (xs, fs, ok, iters, _), _ = _solve(nlp._build(x, p, f, None, 40, SolverOptions()),
+                                       x.numel())
     assert ok and iters > 5
     np.testing.assert_allclose(xs, 1.0, atol=1e-6)
     assert fs < 1e-10
 
 
-def test_a_runaway_solve_stops_at_the_cap(monkeypatch):
-    monkeypatch.setattr(nlp, "IPOPT_MAX_WALL_TIME", 1e-4)
+def test_a_runaway_solve_stops_at_the_cap():
     x, p, f = _chain()
-    (xs, fs, ok, iters, _), _ = _solve(nlp._build(x, p, f, None, 40), x.numel())
+    capped = SolverOptions(ipopt_max_wall_time=1e-4)
+    (xs, fs, ok, iters, _), _ = _solve(nlp._build(x, p, f, None, 40, capped), x.numel())
     assert not ok  # Maximum_WallTime_Exceeded: a failed local solve, not an exception
     assert iters < 5  # stopped by the cap (the full solve above takes more than 5)
     assert xs.shape == (x.numel(),) and np.all(np.isfinite(xs)) and np.isfinite(fs)

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pcpg_planner.core import planner as planner_module
 from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.planner import Observation, PCPGPlanner
 
 
@@ -15,9 +15,8 @@ def _car(i: int, x: float) -> Observation:
                        velocity=np.array([0.0, -5.0]))
 
 
-def test_lanes_are_bounded_and_the_agents_in_view_keep_theirs(monkeypatch):
-    monkeypatch.setattr(planner_module, "LANE_MEMORY", 8)
-    planner = PCPGPlanner(PlannerConfig())
+def test_lanes_are_bounded_and_the_agents_in_view_keep_theirs():
+    planner = PCPGPlanner(PlannerConfig(), options=SolverOptions(lane_memory=8))
     ego = Observation(id="ego", position=np.zeros(2), velocity=np.array([0.0, 5.0]))
     keep = _car(0, 1.5)  # in view at every tick
     for k in range(12):  # a new car at every tick: 14 ids in all
@@ -32,9 +31,8 @@ def test_lanes_are_bounded_and_the_agents_in_view_keep_theirs(monkeypatch):
     assert set(list(planner.lanes)[-3:]) == {"ego", "car0", "car12"}  # the last tick's
 
 
-def test_set_lane_counts_as_use_and_is_bounded_too(monkeypatch):
-    monkeypatch.setattr(planner_module, "LANE_MEMORY", 4)
-    planner = PCPGPlanner(PlannerConfig())
+def test_set_lane_counts_as_use_and_is_bounded_too():
+    planner = PCPGPlanner(PlannerConfig(), options=SolverOptions(lane_memory=4))
     for i in range(10):
         planner.set_lane(f"a{i}", [float(i), 0.0], [1.0, 0.0])
     assert list(planner.lanes) == ["a6", "a7", "a8", "a9"]
@@ -45,4 +43,4 @@ def test_set_lane_counts_as_use_and_is_bounded_too(monkeypatch):
 
 
 def test_the_default_bound_is_far_above_what_one_ego_sees():
-    assert planner_module.LANE_MEMORY >= 1000
+    assert SolverOptions().lane_memory >= 1000

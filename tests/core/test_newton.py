@@ -67,10 +67,11 @@ def test_newton_reaches_a_kkt_point_no_worse_than_ipopt_from_zero(game):
 def test_solver_uses_newton_above_the_sqp_size_and_ipopt_when_it_fails(monkeypatch):
     from pcpg_planner.core import solver
     from pcpg_planner.core.newton import NewtonResult
+    from pcpg_planner.core.options import SolverOptions
     from pcpg_planner.core.solver import PotentialSolver
 
     game = GAMES[2]  # 12 planar agents: 24 variables
-    assert game.n_actions > nlp.SQP_MAX_VARS
+    assert game.n_actions > SolverOptions().newton_min_vars
     fast = PotentialSolver(CFG).solve(game)
     assert fast.success and not fast.fallback_used and fast.local_solves >= 1
 
@@ -81,7 +82,6 @@ def test_solver_uses_newton_above_the_sqp_size_and_ipopt_when_it_fails(monkeypat
     robust = PotentialSolver(CFG).solve(game)
     assert robust.success and robust.fallback_used  # IPOPT answered, flagged
     assert robust.value == pytest.approx(float(game.potential(robust.actions)[0]), rel=1e-12)
-    monkeypatch.setattr(solver, "NEWTON", False)
-    ipopt = PotentialSolver(CFG).solve(game)
+    ipopt = PotentialSolver(CFG, options=SolverOptions(newton=False)).solve(game)
     assert not ipopt.fallback_used  # IPOPT as the solver, not as a fallback
     assert robust.value == pytest.approx(ipopt.value, rel=1e-9)

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pcpg_planner.core import solver
 from pcpg_planner.core.game import AgentState, CostParams, Game, Model
+from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.solver import PotentialSolver, _unilateral_batch, _unilateral_grid
 
 from .helpers import CFG, path_game, planar_game
@@ -49,13 +49,13 @@ def test_incremental_unilateral_values_equal_the_full_evaluation(game):
 
 
 @pytest.mark.parametrize("game", _games()[1:], ids=lambda g: f"{g.n_agents}x{g.models[-1].value}")
-def test_incremental_screen_picks_the_same_deviation(game, monkeypatch):
+def test_incremental_screen_picks_the_same_deviation(game):
     s = PotentialSolver(CFG)
     x = np.zeros(game.n_actions)
     fx = float(game.potential(x)[0])
     inc = s._unilateral_improvement(game, x, fx)
-    monkeypatch.setattr(solver, "INCREMENTAL_NASH", False)
-    full = s._unilateral_improvement(game, x, fx)
+    full = PotentialSolver(CFG, options=SolverOptions(incremental_nash=False)
+                           )._unilateral_improvement(game, x, fx)
     assert (inc is None) == (full is None)
     if inc is not None:
         np.testing.assert_array_equal(inc, full)

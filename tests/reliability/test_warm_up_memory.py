@@ -9,11 +9,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from pcpg_planner.core import nlp, solver
+from pcpg_planner.core import nlp
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.game import Model
+from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.planner import Observation, PCPGPlanner, Prediction, nearest_players
-from pcpg_planner.core.solver import forced_solver_path
 from pcpg_planner.nodes.common import warm_up
 from pcpg_sim.soak import Traffic
 
@@ -89,18 +89,22 @@ def test_warm_up_changes_no_decision():
         b = cold.step(1e6 + k / RATE, ego, others)
         assert a.command.tobytes() == b.command.tobytes(), k
         assert a.prediction.positions.tobytes() == b.prediction.positions.tobytes(), k
-    assert nlp.SQP_MAX_VARS == 12 and solver.SQP_MAX_VARS == 12  # limits restored
+    assert warm.options == SolverOptions()  # the warm-up forced its paths on copies
 
 
-def test_solver_paths_restore_the_limits_when_a_solve_raises():
-    with pytest.raises(RuntimeError, match="boom"), forced_solver_path("ipopt"):
-        assert nlp.SQP_MAX_VARS == 0
-        raise RuntimeError("boom")
-    with forced_solver_path("newton"):
-        assert solver.SQP_MAX_VARS == 0 and nlp.SQP_MAX_VARS == 12
-    assert nlp.SQP_MAX_VARS == 12 and solver.SQP_MAX_VARS == 12
-    with pytest.raises(ValueError, match="'bfgs'"), forced_solver_path("bfgs"):
-        pass
+def test_solver_paths_are_options_of_a_copy():
+    base = SolverOptions()
+    assert base.for_solver_path("sqp") is base
+    assert base.for_solver_path("ipopt").sqp_max_vars == 0
+    newton = base.for_solver_path("newton")
+    assert newton.newton_min_vars == 0 and newton.sqp_max_vars == base.sqp_max_vars
+    assert base.sqp_max_vars == 12 and base.newton_min_vars == 12  # unchanged
+    with pytest.raises(ValueError, match="'bfgs'"):
+        base.for_solver_path("bfgs")
+    planner = PCPGPlanner(PlannerConfig())
+    forced = planner.with_options(base.for_solver_path("ipopt"))
+    assert forced.cache is planner.cache and forced.solver.options.sqp_max_vars == 0
+    assert planner.options is base or planner.options == base
 
 
 def test_solver_stats_keys_stay_interned():
@@ -108,13 +112,14 @@ def test_solver_stats_keys_stay_interned():
     statistics reuse those key objects: CasADi's binding found them interned instead of
     interning (and later freeing) new ones."""
     x = ca.SX.sym("x")
-    kept = nlp._build(x, ca.SX.sym("p", 0), (x - 1.0) ** 2, None, 20)
+    opts = SolverOptions()
+    kept = nlp._build(x, ca.SX.sym("p", 0), (x - 1.0) ** 2, None, 20, opts)
     box = np.array([-5.0]), np.array([5.0])
     assert kept.solve(np.zeros(1), np.zeros(0), *box)[2]  # by SQP
-    with forced_solver_path("ipopt"):
-        assert kept.solve(np.zeros(1), np.zeros(0), *box)[2]  # by IPOPT
+    assert kept.solve(np.zeros(1), np.zeros(0), *box,
+                      options=opts.for_solver_path("ipopt"))[2]  # by IPOPT
     assert set(kept._stats) == {"sqp", "ipopt"}
-    other = nlp._build(x, ca.SX.sym("p", 0), (x - 2.0) ** 2, None, 20)
+    other = nlp._build(x, ca.SX.sym("p", 0), (x - 2.0) ** 2, None, 20, opts)
     for kind, solve in (("sqp", other.sqp), ("ipopt", other.ipopt)):
         solve(x0=0.0, lbx=-5.0, ubx=5.0)
         fresh, keep = solve.stats(), kept._stats[kind]

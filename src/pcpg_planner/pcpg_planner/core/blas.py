@@ -8,8 +8,8 @@ for 20 planar agents): 24.2 ms of CPU and 48 ms wall per evaluation with the def
 threads, 1.23 ms CPU and 2.5 ms wall with one thread -- threads that spin while waiting
 for a time slice on a shared machine cost twenty times the work. A tick is a few
 milliseconds of small products, so the planner sets OpenBLAS to one thread
-(:data:`THREADS`; the environment variable ``PCPG_BLAS_THREADS`` overrides it, 0 leaves
-the library's default). It is process-wide, as every BLAS thread setting is.
+(``SolverOptions.blas_threads``; 0 leaves the library's default). It is process-wide, as
+every BLAS thread setting is.
 
 The limit is set with threadpoolctl (the library scikit-learn uses for the same purpose),
 which finds every BLAS loaded in the process; where there is none, nothing is changed
@@ -18,16 +18,13 @@ which finds every BLAS loaded in the process; where there is none, nothing is ch
 
 from __future__ import annotations
 
-import os
 import threading
 
 from threadpoolctl import threadpool_info, threadpool_limits
 
-__all__ = ["THREADS", "limit_threads", "loaded_blas"]
+__all__ = ["limit_threads", "loaded_blas"]
 
-#: BLAS threads for the planner's process (see the module notes).
-THREADS = 1
-_lock = threading.Lock()
+_lock = threading.Lock()  # threadpoolctl's limiter is not documented as thread-safe
 
 
 def loaded_blas() -> list[dict]:
@@ -35,16 +32,12 @@ def loaded_blas() -> list[dict]:
     return [lib for lib in threadpool_info() if lib.get("user_api") == "blas"]
 
 
-def limit_threads() -> bool:
-    """Set every loaded BLAS to :data:`THREADS` threads (call again after loading a library
+def limit_threads(threads: int = 1) -> bool:
+    """Set every loaded BLAS to ``threads`` threads (call again after loading a library
     that brings its own, e.g. CasADi's IPOPT plugin); whether any BLAS is loaded (and so
-    now limited)."""
+    now limited). ``threads`` <= 0 changes nothing."""
     import numpy  # noqa: F401  (make sure NumPy's BLAS is loaded)
 
-    try:
-        threads = int(os.environ.get("PCPG_BLAS_THREADS", THREADS))
-    except ValueError:
-        threads = THREADS
     if threads <= 0:
         return False
     with _lock:

@@ -31,29 +31,9 @@ import numpy as np
 
 from .game import AgentState, CostParams, FloatArray, Game, Model
 from .nlp import ProblemCache
+from .options import SolverOptions
 
-__all__ = ["CONSTRAINT_SUBSET", "FAST_PATH", "SafeResponse", "corrected_actions",
-           "observed_actions", "safe_best_response"]
-
-#: Skip polishing later grid starts that cannot plausibly beat the first polished one
-#: (False: polish every start, the exhaustive behaviour the tests compare against).
-FAST_PATH = True
-#: A later start is polished only if ``J(start) - J_best <= SKIP_FACTOR * gain_1 + SKIP_ABS
-#: * max(1, |J_best|)``, ``gain_1`` being what the first polish gained.
-SKIP_FACTOR = 4.0
-SKIP_ABS = 0.02
-
-#: weight of the squared constraint violation [1/m^2] in the minimum-loss objective
-VIOLATION_WEIGHT = 1e4
-#: Polish with the constraints of the others the ego's box can come near only (issue 7:
-#: at N = 20 the SQP's QP had 2 variables and 228 constraints, ~60 ms per polish). An
-#: answer that breaks a left-out constraint is polished again with all of them, and every
-#: answer is checked against all, so the safety guarantee is unchanged. False: all.
-CONSTRAINT_SUBSET = True
-#: Sizes of the constrained subset (problems are built once per size; the smallest that
-#: holds the near others is used, padded with the next nearest).
-SUBSET_SIZES = (1, 2, 4, 8)
-
+__all__ = ["SafeResponse", "corrected_actions", "observed_actions", "safe_best_response"]
 
 def observed_actions(v_prev: FloatArray, v_now: FloatArray, dt: float) -> FloatArray:
     """``a*(t-1) = (v(t) - v(t-1)) / dt``: the action an agent took, from its velocities."""
@@ -106,6 +86,7 @@ def safe_best_response(
     half_lengths: FloatArray | None = None,
     axes: FloatArray | None = None,
     substeps: int = 1,
+    options: SolverOptions | None = None,
 ) -> SafeResponse:
     """Ego best response to others' predicted positions ``(M, T, 2)``.
 
@@ -120,9 +101,11 @@ def safe_best_response(
     end). ``margin`` is this guaranteed clearance minus ``d_safe + rho``. With n = 1 the
     steps alone are checked, as in the paper.
     ``game_like`` supplies dt, horizon, d_d, delta and the ego's action bounds (its first
-    ``ego.model.dim`` entries).
+    ``ego.model.dim`` entries). ``options`` (default :class:`SolverOptions`) set the fast
+    path, the constraint subset and the local solves' path.
     """
     t0 = time.perf_counter()
+    opts = options if options is not None else SolverOptions()
     steps = game_like.horizon_steps
     dim = ego.model.dim
     lo, hi = game_like.lower[:dim], game_like.upper[:dim]
@@ -219,7 +202,7 @@ def safe_best_response(
         everyone = np.arange(m)
         prob, p, lbg, ubg = problem(everyone, m)
         sub = None  # (problem, p, lbg, ubg) of the constrained subset, if smaller
-        if CONSTRAINT_SUBSET and use_constraints and m > 1:
+        if opts.constraint_subset and use_constraints and m > 1:
             # an other whose reachable set stays farther than `slack` from the ego at
             # every grid action is unlikely to bind anywhere in the box: from any action
             # to its nearest grid point the ego's positions move at most
@@ -229,8 +212,8 @@ def safe_best_response(
             slack = float(cpos[-1]) * cell * math.sqrt(dim)
             closest = margin_each.min(axis=0)  # (M,): each other's least grid margin
             near = int(np.count_nonzero(closest < slack))
-            size = next((s for s in SUBSET_SIZES if near <= s < m), m)
-            for s in SUBSET_SIZES:  # build every size at first use, not in a later tick
+            size = next((s for s in opts.subset_sizes if near <= s < m), m)
+            for s in opts.subset_sizes:  # build every size at first use, not in a later tick
                 if s < m:
                     cache.get(("safe", ego.model, m, steps, n_sub, s))
             if size < m:
@@ -243,7 +226,7 @@ def safe_best_response(
             ``(x, ok, iterations, fallback, cost, margin)``, checked against all."""
             its, fbs = 0, False
             for pr, pv, lg, ug in ([sub] if sub is not None else []) + [(prob, p, lbg, ubg)]:
-                x, _, ok, it, fb = pr.solve(x0, pv, lo, hi, lbg=lg, ubg=ug)
+                x, _, ok, it, fb = pr.solve(x0, pv, lo, hi, lbg=lg, ubg=ug, options=opts)
                 its, fbs = its + it, fbs or fb
                 x = np.clip(x, lo, hi)
                 f, mg = evaluate(x[None])
@@ -264,13 +247,14 @@ def safe_best_response(
         if m > 0:
             gain = None
             for x0 in starts:
-                if FAST_PATH and gain is not None:
+                if opts.corrector_fast_path and gain is not None:
                     # a later start is polished only if it could plausibly end below the
-                    # best: its grid cost would have to fall by more than SKIP_FACTOR
+                    # best: its grid cost would have to fall by more than skip_factor
                     # times what the first polish gained (the grid spacing is fine, so a
                     # polish moves little; measured by the collision test and the bench)
                     f0, _ = evaluate(x0[None])
-                    if f0[0] - best_f > SKIP_FACTOR * gain + SKIP_ABS * max(1.0, abs(best_f)):
+                    if f0[0] - best_f > (opts.corrector_skip_factor * gain
+                                         + opts.corrector_skip_abs * max(1.0, abs(best_f))):
                         continue
                 x, ok, it, fb, f, mg = polish(x0)
                 iters += it
@@ -286,17 +270,17 @@ def safe_best_response(
                             iterations=iters, fallback_used=fallback,
                             solve_time=time.perf_counter() - t0)
     # no safe strategy on the grid: minimum-loss strategy (soft constraints)
-    loss = cost + VIOLATION_WEIGHT * np.minimum(margin, 0.0) ** 2
+    loss = cost + opts.violation_weight * np.minimum(margin, 0.0) ** 2
     k = int(np.argmin(loss))
     best_x = cand[k].copy()
     # the grid may have missed a thin feasible region: try the constrained SQP, unless
-    # (FAST_PATH) every grid point misses by more than the margin can change between grid
+    # (fast path) every grid point misses by more than the margin can change between grid
     # points: the ego's step-T position moves c_T * cell / 2 * sqrt(dim) at most to the
     # nearest grid point, doubled for the chord term (measured, `pcpg bench` path scenes:
     # none of 107 such SQP + IPOPT attempts found a safe point, at 15-80 ms each)
     cell = 2.0 * amax / max(grid_points - 1, 1)
     gate = 2.0 * float(cpos[-1]) * 0.5 * cell * math.sqrt(dim)
-    hopeless = FAST_PATH and use_constraints and float(margin.max()) < -gate
+    hopeless = opts.corrector_fast_path and use_constraints and float(margin.max()) < -gate
     if m > 0 and not hopeless:
         x, ok, it, fb, _, mg = polish(best_x)
         iters += it

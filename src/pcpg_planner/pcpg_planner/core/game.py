@@ -42,6 +42,7 @@ from .errors import PCPGError
 
 __all__ = [
     "AgentState",
+    "ConstantsCache",
     "CostParams",
     "Game",
     "Model",
@@ -132,9 +133,6 @@ class CostParams:
         return cls(theta=theta, desired_speed=desired_speed, q_lon=config.q_lon,
                    q_lat=config.q_lat, r_lon=config.r_lon, r_lat=config.r_lat)
 
-    def with_theta(self, theta: float) -> CostParams:
-        return dataclasses.replace(self, theta=theta)
-
 
 @dataclasses.dataclass(frozen=True)
 class Game:
@@ -152,6 +150,9 @@ class Game:
     delta: float
     lower: FloatArray  # (n_actions,) box bounds
     upper: FloatArray
+    #: where games of one instant share their constants (None: this game keeps its own)
+    constants: ConstantsCache | None = dataclasses.field(default=None, compare=False,
+                                                         repr=False)
 
     @classmethod
     def build(
@@ -162,6 +163,7 @@ class Game:
         *,
         lower: FloatArray | None = None,
         upper: FloatArray | None = None,
+        constants: ConstantsCache | None = None,
     ) -> Game:
         agents = tuple(agents)
         costs = tuple(costs)
@@ -178,7 +180,7 @@ class Game:
         return cls(agents=agents, costs=costs, dt=config.dt,
                    horizon_steps=config.horizon_steps,
                    comfort_distance=config.comfort_distance, delta=config.delta,
-                   lower=lo, upper=hi)
+                   lower=lo, upper=hi, constants=constants)
 
     # -- structure ---------------------------------------------------------------------
     @property
@@ -217,18 +219,16 @@ class Game:
         out.setflags(write=False)
         return out
 
-    def action_map(self) -> FloatArray:
-        """``(n_actions, N, 2)`` linear map from a joint action to world accelerations."""
-        return self._roll.amap.reshape(self.n_actions, self.n_agents, 2).copy()
-
     @functools.cached_property
     def _shared(self) -> dict[str, object]:
         """The constants of every game with these agents, costs and horizon: the planner
         builds several games of one instant (predictor with its box, corrector, the ego's
         solo game), and their rollout and cost constants are the same, so they are
-        computed once (:func:`_shared_constants`; the box is not part of them)."""
-        return _shared_constants((self.params.tobytes(), self.models, self.horizon_steps,
-                                  self.dt))
+        computed once per :attr:`constants` cache (the box is not part of them)."""
+        if self.constants is None:
+            return {}
+        return self.constants.get((self.params.tobytes(), self.models, self.horizon_steps,
+                                   self.dt))
 
     @functools.cached_property
     def _roll(self) -> _Roll:
@@ -267,7 +267,7 @@ class Game:
         hi = self.upper[sl] if upper is None else np.asarray(upper, float)
         out = Game(agents=(self.agents[agent],), costs=(self.costs[agent],), dt=self.dt,
                    horizon_steps=self.horizon_steps, comfort_distance=self.comfort_distance,
-                   delta=self.delta, lower=lo, upper=hi)
+                   delta=self.delta, lower=lo, upper=hi, constants=self.constants)
         n = self.n_agents
         r, q = self._roll, self._selfq
         cols = [2 * agent, 2 * agent + 1]
@@ -502,23 +502,31 @@ def _steps(steps: int, dt: float) -> tuple[FloatArray, FloatArray, FloatArray]:
     return out
 
 
-#: Recently used games' shared constants (see :attr:`Game._shared`), most recent last.
-_SHARED: collections.OrderedDict[tuple[object, ...], dict[str, object]] = \
-    collections.OrderedDict()
-_SHARED_MAX = 16
-_SHARED_LOCK = threading.Lock()
+class ConstantsCache:
+    """The shared constants of recently used games (see :attr:`Game._shared`), most
+    recent last, at most ``size`` of them; owned by a planner and passed to the games it
+    builds. Thread-safe."""
 
+    def __init__(self, size: int = 16) -> None:
+        self.size = size
+        self._items: collections.OrderedDict[tuple[object, ...], dict[str, object]] = \
+            collections.OrderedDict()
+        self._lock = threading.Lock()
 
-def _shared_constants(key: tuple[object, ...]) -> dict[str, object]:
-    with _SHARED_LOCK:
-        c = _SHARED.get(key)
-        if c is None:
-            c = _SHARED[key] = {}
-            while len(_SHARED) > _SHARED_MAX:
-                _SHARED.popitem(last=False)
-        else:
-            _SHARED.move_to_end(key)
-        return c
+    def get(self, key: tuple[object, ...]) -> dict[str, object]:
+        """The (possibly empty, to be filled) constants of the games of ``key``."""
+        with self._lock:
+            c = self._items.get(key)
+            if c is None:
+                c = self._items[key] = {}
+                while len(self._items) > self.size:
+                    self._items.popitem(last=False)
+            else:
+                self._items.move_to_end(key)
+            return c
+
+    def __len__(self) -> int:
+        return len(self._items)
 
 
 def _readonly(consts: _T) -> _T:

@@ -1,6 +1,6 @@
 """A projected Newton method for the potential on its action box (large games).
 
-Above :data:`~pcpg_planner.core.nlp.SQP_MAX_VARS` decision variables the local solves of
+Above ``SolverOptions.newton_min_vars`` decision variables the local solves of
 Algorithm 2 were IPOPT's (about 22 ms of CPU for 40 variables, 22 iterations, half of it
 IPOPT's own per-iteration work and half the SX virtual machine evaluating the dense
 Hessian). ``F`` has closed-form derivatives in the game's constants, so this module

@@ -27,11 +27,9 @@ import numpy as np
 
 from . import blas
 from .game import N_PARAM, Model
+from .options import SolverOptions
 
 __all__ = [
-    "BUFFERED",
-    "QP_MAX_ITER",
-    "SQP_MAX_VARS",
     "LocalProblem",
     "ProblemCache",
     "best_response_problem",
@@ -39,52 +37,8 @@ __all__ = [
     "safe_response_problem",
 ]
 
-#: Largest problem (decision variables) solved by SQP first; larger ones go to IPOPT.
-SQP_MAX_VARS = 12
-#: Call the packed SQP through CasADi's zero-copy buffer (False: build a DM per call).
-BUFFERED = True
-#: Iteration cap of one qrqp QP subproblem: ``max(QP_MAX_ITER, 4 n_x + 10)`` (0: qrqp's
-#: default, 1000). An active-set QP of n_x variables needs a few times n_x iterations;
-#: on degenerate corrector QPs (2 variables, 48 constraints, 5 agents) qrqp cycled to
-#: its 1000 and one SQP solve took 2.7 s of CPU, with the cap 0.06 s, and the iterates,
-#: the answer and the verdict are the same (docs/performance.md).
-QP_MAX_ITER = 20
-
-#: Wall-time cap [s] of one IPOPT solve (its ``max_wall_time``): IPOPT is the fallback
-#: when SQP fails and the solver above SQP_MAX_VARS, and its 500-iteration cap alone does
-#: not bound the time of a pathological problem. 2 s is ten times the nodes' default
-#: decision budget (0.2 s) and over three times the slowest whole decision measured (612
-#: ms, 10-minute soak of 50 agents, docs/reliability.md), so it never cuts a solve that
-#: finishes in the measured runs and makes a runaway return "not converged" (handled as
-#: any failed local solve) instead of holding the tick.
-IPOPT_MAX_WALL_TIME = 2.0
-
 #: QP solver of the 1-variable problems (qrqp corrupts the heap on some; see ``_build``)
 DENSE_1D_QPSOL = "daqp"
-
-_SQP_OPTS: dict[str, Any] = {
-    "qpsol": "qrqp",
-    "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
-    "print_header": False,
-    "print_iteration": False,
-    "print_status": False,
-    "print_time": False,
-    "error_on_fail": False,
-    "hessian_approximation": "exact",
-    "tol_pr": 1e-9,
-    "tol_du": 1e-9,
-    "min_step_size": 1e-12,
-}
-_IPOPT_OPTS: dict[str, Any] = {
-    "print_time": False,
-    "error_on_fail": False,
-    "ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-10, "max_iter": 500},
-}
-
-
-def _ipopt_options() -> dict[str, Any]:
-    return {**_IPOPT_OPTS, "ipopt": {**_IPOPT_OPTS["ipopt"],
-                                     "max_wall_time": float(IPOPT_MAX_WALL_TIME)}}
 
 
 @dataclasses.dataclass
@@ -98,6 +52,8 @@ class LocalProblem:
     ipopt: ca.Function
     objective: ca.Function  # (x, p) -> f
     max_iter: int
+    #: the options the problem was built with (and the default of each solve's)
+    options: SolverOptions = dataclasses.field(default_factory=SolverOptions)
     #: the SQP solver behind one packed input ``[x0; p; lbx; ubx; lbg; ubg]`` and one
     #: packed output ``[x; f]``: converting a NumPy array to a CasADi DM costs tens of
     #: microseconds, so one conversion per call instead of six is most of a fast solve
@@ -122,18 +78,22 @@ class LocalProblem:
         lbg: np.ndarray | None = None,
         ubg: np.ndarray | None = None,
         fallback: bool = True,
+        options: SolverOptions | None = None,
     ) -> tuple[np.ndarray, float, bool, int, bool]:
         """Local solve; returns ``(x, f, success, iterations, used_fallback)``.
 
-        Above :data:`SQP_MAX_VARS` decision variables IPOPT is the solver (not a fallback):
-        there, SQP with qrqp on the indefinite exact Hessian often fails after many
-        iterations and IPOPT is faster outright (``pcpg bench``, docs/performance.md)."""
-        if self.n_x > SQP_MAX_VARS:
+        Above ``options.sqp_max_vars`` decision variables IPOPT is the solver (not a
+        fallback): there, SQP with qrqp on the indefinite exact Hessian often fails after
+        many iterations and IPOPT is faster outright (``pcpg bench``,
+        docs/performance.md). ``options`` (default: the build options) choose the path
+        and the call; the problem's own solvers are the same for any of them."""
+        opts = self.options if options is None else options
+        if self.n_x > opts.sqp_max_vars:
             return self._ipopt(x0, p, lbx, ubx, lbg, ubg, 0, used_fallback=False)
         if self.packed is not None:
             parts = [x0, p, lbx, ubx] + ([lbg, ubg] if self.n_g else [])
             z = np.concatenate([np.asarray(v, float).reshape(-1) for v in parts])
-            got = self._buffered(z) if BUFFERED else None
+            got = self._buffered(z) if opts.buffered else None
             if got is not None:
                 out, stats = got
             else:
@@ -277,15 +237,12 @@ def symbolic_costs(models: Sequence[Model], steps: int) -> tuple[ca.SX, ca.SX, c
     return x, p, f, costs
 
 
-def _build(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX | None, max_iter: int) -> LocalProblem:
+def _build(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX | None, max_iter: int,
+           options: SolverOptions) -> LocalProblem:
     nlp: dict[str, Any] = {"x": x, "p": p, "f": f}
     if g is not None:
         nlp["g"] = g
-    opts = {**_SQP_OPTS, "max_iter": max_iter}
-    if QP_MAX_ITER:
-        n_x = int(x.numel())
-        opts["qpsol_options"] = {**_SQP_OPTS["qpsol_options"],
-                                 "max_iter": max(QP_MAX_ITER, 4 * n_x + 10)}
+    opts = options.sqp_options(int(x.numel()), max_iter)
     if int(x.numel()) == 1:
         # CasADi 3.8.2's qrqp corrupts the heap on 1-D QPs: first seen on a path agent's
         # best response from its lower bound with a negative Hessian ("free(): invalid
@@ -298,7 +255,7 @@ def _build(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX | None, max_iter: int) -> Loca
         opts["qpsol"] = DENSE_1D_QPSOL
         opts["qpsol_options"] = {"error_on_fail": False}
     sqp = ca.nlpsol("sqp", "sqpmethod", nlp, opts)
-    ipopt = ca.nlpsol("ipopt", "ipopt", nlp, _ipopt_options())
+    ipopt = ca.nlpsol("ipopt", "ipopt", nlp, options.ipopt_options())
     obj = ca.Function("f", [x, p], [f])
     n_x, n_p = int(x.numel()), int(p.numel())
     n_g = 0 if g is None else int(g.numel())
@@ -311,17 +268,18 @@ def _build(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX | None, max_iter: int) -> Loca
     res = sqp(**call)
     packed = ca.Function("sqp_packed", [z], [ca.vertcat(res["x"], res["f"])])
     return LocalProblem(n_x=n_x, n_p=n_p, n_g=n_g, sqp=sqp, ipopt=ipopt, objective=obj,
-                        max_iter=max_iter, packed=packed)
+                        max_iter=max_iter, options=options, packed=packed)
 
 
-def potential_problem(models: Sequence[Model], steps: int, max_iter: int) -> LocalProblem:
+def potential_problem(models: Sequence[Model], steps: int, max_iter: int,
+                      options: SolverOptions | None = None) -> LocalProblem:
     """Algorithm 2's NLP: ``min_a F(a)`` in a box; p = agent rows then (dt, d_d^2, delta)."""
     x, p, f, _ = symbolic_costs(models, steps)
-    return _build(x, p, f, None, max_iter)
+    return _build(x, p, f, None, max_iter, options or SolverOptions())
 
 
 def best_response_problem(models: Sequence[Model], steps: int, agent: int,
-                          max_iter: int) -> LocalProblem:
+                          max_iter: int, options: SolverOptions | None = None) -> LocalProblem:
     """Agent ``agent``'s best response: ``min_{a_i} J_i``; p = (joint params, full joint action).
 
     The decision variable is agent ``agent``'s action; the others' actions are parameters
@@ -339,11 +297,13 @@ def best_response_problem(models: Sequence[Model], steps: int, agent: int,
         else:
             parts.append(xfix[k])
     substituted = ca.substitute(costs[agent], x, ca.vertcat(*parts))
-    return _build(xi, ca.vertcat(p, xfix), substituted, None, max_iter)
+    return _build(xi, ca.vertcat(p, xfix), substituted, None, max_iter,
+                  options or SolverOptions())
 
 
 def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int,
-                          substeps: int = 1, n_constrained: int | None = None) -> LocalProblem:
+                          substeps: int = 1, n_constrained: int | None = None,
+                          options: SolverOptions | None = None) -> LocalProblem:
     """The corrector's ego best response to a fixed prediction (eq. 17) with safety (eq. 25).
 
     Each other agent's reachable set at step k is a *capsule*: the segment
@@ -406,14 +366,19 @@ def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int
                 g.append(use * gk)
                 last = d
     p = ca.vertcat(row, others, radii, halves, axes, glob)
-    return _build(xe, p, f, ca.vertcat(*g) if g else None, max_iter)
+    return _build(xe, p, f, ca.vertcat(*g) if g else None, max_iter,
+                  options or SolverOptions())
 
 
 class ProblemCache:
-    """Built problems keyed by structure; build once, reuse every tick. Thread-safe."""
+    """Built problems keyed by structure; build once, reuse every tick. Thread-safe.
 
-    def __init__(self, max_iter: int) -> None:
+    Every problem is built with ``options`` (its QP and IPOPT caps and tolerances); the
+    options that choose a path at solve time are the caller's (``LocalProblem.solve``)."""
+
+    def __init__(self, max_iter: int, options: SolverOptions | None = None) -> None:
         self.max_iter = max_iter
+        self.options = options if options is not None else SolverOptions()
         self._items: dict[tuple[Any, ...], LocalProblem] = {}
         self._lock = threading.Lock()
 
@@ -422,17 +387,18 @@ class ProblemCache:
             prob = self._items.get(key)
             if prob is None:
                 kind = key[0]
+                opts = self.options
                 if kind == "potential":
-                    prob = potential_problem(key[1], key[2], self.max_iter)
+                    prob = potential_problem(key[1], key[2], self.max_iter, opts)
                 elif kind == "best_response":
-                    prob = best_response_problem(key[1], key[2], key[3], self.max_iter)
+                    prob = best_response_problem(key[1], key[2], key[3], self.max_iter, opts)
                 elif kind == "safe":
                     prob = safe_response_problem(key[1], key[2], key[3], self.max_iter,
-                                                 *key[4:6])
+                                                 *key[4:6], options=opts)
                 else:  # pragma: no cover
                     raise KeyError(key)
                 self._items[key] = prob
-                blas.limit_threads()  # IPOPT's plugin brings its own OpenBLAS
+                blas.limit_threads(opts.blas_threads)  # IPOPT's plugin brings its own BLAS
             return prob
 
     def __len__(self) -> int:

@@ -41,9 +41,11 @@ from .errors import SolverError
 from .game import AgentState, CostParams, FloatArray, Game, Model
 from .planner import Decision, Diagnostics, Observation, Prediction
 
-__all__ = ["PCCAController", "PCCASolution", "cbf_terms", "lqr_gain", "solve_pcca_qp"]
+__all__ = ["PCCAController", "PCCASolution", "QPCache", "cbf_terms", "lqr_gain",
+           "solve_pcca_qp"]
 
-_QP_CACHE: dict[tuple[int, int, str], ca.Function] = {}
+#: Built QP solvers by (variables, constraints, plugin); a controller owns one.
+QPCache = dict[tuple[int, int, str], ca.Function]
 
 
 def lqr_gain(dt: float, q_pos: float, q_vel: float, r: float) -> FloatArray:
@@ -89,9 +91,9 @@ class PCCASolution:
     time: float
 
 
-def _qp(nv: int, nc: int, plugin: str) -> ca.Function:
+def _qp(nv: int, nc: int, plugin: str, cache: QPCache) -> ca.Function:
     key = (nv, nc, plugin)
-    fn = _QP_CACHE.get(key)
+    fn = cache.get(key)
     if fn is None:
         opts: dict[str, object] = {"error_on_fail": False}
         if plugin == "qrqp":
@@ -101,17 +103,18 @@ def _qp(nv: int, nc: int, plugin: str) -> ca.Function:
                             "polish": True, "max_iter": 20000}
         fn = ca.conic("pcca", plugin, {"h": ca.Sparsity.dense(nv, nv),
                                        "a": ca.Sparsity.dense(nc, nv)}, opts)
-        _QP_CACHE[key] = fn
+        cache[key] = fn
     return fn
 
 
 def solve_pcca_qp(nominal: FloatArray, ego_map: FloatArray, other_maps: Sequence[FloatArray],
                   b: FloatArray, c: FloatArray, omega_world: FloatArray, *,
-                  plugin: str = "qrqp") -> PCCASolution:
+                  plugin: str = "qrqp", cache: QPCache | None = None) -> PCCASolution:
     """Solve eq. 38.
 
     ``nominal`` is ``a_10`` (d,), ``ego_map`` (2, d) and ``other_maps[j]`` (2, d) map action
     components to world accelerations, ``b`` (M,), ``c`` (M, 2), ``omega_world`` (M, 2).
+    ``cache`` keeps the built QP solvers for the next call (default: built anew).
     """
     t0 = time.perf_counter()
     nominal = np.asarray(nominal, float).reshape(-1)
@@ -130,7 +133,7 @@ def solve_pcca_qp(nominal: FloatArray, ego_map: FloatArray, other_maps: Sequence
     if m == 0:
         return PCCASolution(ego=nominal.copy(), shares=np.zeros((0, d)), success=True,
                             slack=np.zeros(0), iterations=0, time=time.perf_counter() - t0)
-    fn = _qp(nv, m, plugin)
+    fn = _qp(nv, m, plugin, {} if cache is None else cache)
     res = fn(h=h, g=g, a=a, lba=lba, uba=np.full(m, np.inf),
              lbx=np.full(nv, -np.inf), ubx=np.full(nv, np.inf))
     stats = fn.stats()
@@ -163,6 +166,7 @@ class PCCAController:
         self._stamp: float | None = None
         self._velocities: dict[str, FloatArray] = {}
         self._shares: dict[str, FloatArray] = {}
+        self._qps: QPCache = {}
 
     def reset(self) -> None:
         self.lanes.clear()
@@ -236,7 +240,7 @@ class PCCAController:
         fallback = ""
         try:
             sol = solve_pcca_qp(a10, self._map(u_ego), maps, b, c, omega_w,
-                                plugin=cfg.pcca_qp_solver)
+                                plugin=cfg.pcca_qp_solver, cache=self._qps)
             action = sol.ego
         except Exception as exc:  # the stated safe command: brake along the lane
             fallback = f"PCCA QP failed: {type(exc).__name__}: {exc}"

@@ -7,7 +7,7 @@ One call runs one tick of the paper's loop for one decision maker:
    with); the others get the *assumed* typical cost (``assumed_theta``, assumed speed);
 2. observed actions ``a*(t-1) = (v(t) - v(t-1)) / dt`` and deviations
    ``omega = a*(t-1) - a+(t-1)`` (eq. 16); an agent seen for the first time has omega 0;
-3. predictor (Algorithm 2): global minimiser ``a+(t)`` of the potential; with
+3. predictor (Algorithm 2): minimiser over the whole box ``a+(t)`` of the potential; with
    ``enforce_k2`` each other agent's prediction stays within ``K2 dt`` of its last one;
 4. corrector (Algorithm 3): ``a_hat = clip(a+ + omega)`` (eq. 18), reachable sets from
    ``C = K1 + K2`` (Theorem 2), and the ego's safety-conscious best response (eq. 17,
@@ -44,8 +44,9 @@ import numpy as np
 
 from .config import PlannerConfig
 from .corrector import SafeResponse, corrected_actions, observed_actions, safe_best_response
-from .game import AgentState, CostParams, FloatArray, Game, Model
+from .game import AgentState, ConstantsCache, CostParams, FloatArray, Game, Model
 from .nlp import ProblemCache
+from .options import SolverOptions
 from .safety import BoundMonitor, max_box_error, reach_radii
 from .solver import PotentialSolver, SolveResult, best_response_dynamics
 
@@ -172,21 +173,15 @@ class _Memory:
     omega_filtered: dict[str, FloatArray] = dataclasses.field(default_factory=dict)
 
 
-#: Agents whose lane reference a planner remembers (least recently used forgotten first):
-#: a lane is latched from an agent's first odometry and kept while the agent is seen, but
-#: a vehicle on a road meets new ids without end. 1024 is far above the agents one ego
-#: observes within minutes (the 10-minute soak: 50) and bounds the table to ~0.2 MB; an
-#: agent forgotten and seen again latches its lane anew from that odometry.
-LANE_MEMORY = 1024
-
-
 class PCPGPlanner:
     """Predictor-corrector potential game for one decision maker (by default the ego).
 
     ``self_cost`` is the decision maker's own (true) cost; the others get typical costs.
     ``model`` is the agent model of every agent (planar for oncoming and merge, path for
     the intersection). ``self_rate_limit`` [m/s^3], if given, limits how fast the decision
-    maker's own action may change (used for simulated human drivers).
+    maker's own action may change (used for simulated human drivers). ``options`` set the
+    solvers' limits and paths; ``cache`` (default: a new one built with ``options``)
+    holds the built solver problems and may be shared by several planners.
     """
 
     def __init__(
@@ -198,6 +193,7 @@ class PCPGPlanner:
         self_cost: CostParams | None = None,
         self_rate_limit: float | None = None,
         cache: ProblemCache | None = None,
+        options: SolverOptions | None = None,
     ) -> None:
         if method not in METHODS:
             raise ValueError(f"Unknown method {method!r}; use one of {', '.join(METHODS)}.")
@@ -212,8 +208,12 @@ class PCPGPlanner:
         self.self_cost = self_cost or CostParams.typical(
             config, theta=config.theta_ego, desired_speed=config.ego_desired_speed)
         self.self_rate_limit = self_rate_limit
-        self.cache = cache if cache is not None else ProblemCache(config.max_iter)
-        self.solver = PotentialSolver(config, self.cache)
+        self.options = options if options is not None else SolverOptions()
+        self.cache = cache if cache is not None else ProblemCache(config.max_iter,
+                                                                   self.options)
+        self.solver = PotentialSolver(config, self.cache, self.options)
+        #: the constants shared by the games of one instant (predictor, corrector, solo)
+        self.constants = ConstantsCache()
         self.lanes: dict[str, tuple[FloatArray, FloatArray]] = {}
         self.monitor = BoundMonitor(config.error_bound, config.dt, config.horizon_steps)
         self._mem = _Memory()
@@ -227,6 +227,16 @@ class PCPGPlanner:
         #: the real-time nodes; off for batch studies, whose results must not depend on
         #: the machine's load.
         self.overrun_fallback = False
+
+    def with_options(self, options: SolverOptions) -> PCPGPlanner:
+        """A planner of the same config, method, model, own cost and problem cache, with
+        other ``options`` and a fresh memory (for example the node warm-up's forced
+        solver paths); this planner is not changed."""
+        out = PCPGPlanner(self.config, method=self.method, model=self.model,
+                          self_cost=self.self_cost, self_rate_limit=self.self_rate_limit,
+                          cache=self.cache, options=options)
+        out.constants = self.constants
+        return out
 
     # -- beliefs -----------------------------------------------------------------------
     def reset(self) -> None:
@@ -244,11 +254,12 @@ class PCPGPlanner:
 
     def _keep_lane(self, agent_id: str, lane: tuple[FloatArray, FloatArray]) -> None:
         """Store ``agent_id``'s lane as the most recently used one; past
-        :data:`LANE_MEMORY` ids, forget the least recently used (a deployment meets new
-        ids without end, and each id's lane is otherwise kept for the process's life)."""
+        ``options.lane_memory`` ids, forget the least recently used (a deployment meets
+        new ids without end, and each id's lane is otherwise kept for the process's
+        life)."""
         self.lanes.pop(agent_id, None)
         self.lanes[agent_id] = lane
-        while len(self.lanes) > LANE_MEMORY:
+        while len(self.lanes) > self.options.lane_memory:
             del self.lanes[next(iter(self.lanes))]
 
     def set_desired_speed(self, speed: float) -> None:
@@ -299,7 +310,7 @@ class PCPGPlanner:
 
     def predict(self, stamp: float, ego: Observation, others: Sequence[Observation],
                 *, deadline: float | None = None) -> PredictorResult:
-        """Algorithm 2 for one tick: the global minimiser ``a+(t)`` of the potential.
+        """Algorithm 2 for one tick: the minimiser over the whole box ``a+(t)`` of the potential.
 
         Uses only the predictor's own memory (its last ``a+`` for the warm start and the
         K2 and own rate limits), so a predictor in one process and a corrector in another
@@ -332,7 +343,7 @@ class PCPGPlanner:
             sl = slice(i * dim, (i + 1) * dim)
             lo[sl] = np.maximum(lo[sl], np.minimum(prev - limit, cfg.accel_max))
             hi[sl] = np.minimum(hi[sl], np.maximum(prev + limit, -cfg.accel_max))
-        game = Game.build(states, costs, cfg, lower=lo, upper=hi)
+        game = Game.build(states, costs, cfg, lower=lo, upper=hi, constants=self.constants)
         warm = np.concatenate([pm.predicted.get(s.id, np.zeros(dim)) for s in states])
 
         pm.stamp = stamp
@@ -426,7 +437,8 @@ class PCPGPlanner:
             omega[s.id] = w
         bound_held = self.monitor.check(mem.tick, actual) if actual else True
 
-        game = Game.build(states, costs, cfg)  # rollouts, and the ego's full box
+        game = Game.build(states, costs, cfg,  # rollouts, and the ego's full box
+                          constants=self.constants)
         if predicted.prediction is None:
             return self._fallback(stamp, states, game, predicted.fallback, t_start,
                                   bound_held)
@@ -556,7 +568,7 @@ class PCPGPlanner:
         return safe_best_response(states[0], costs[0], others_pos, radii, game_like=game,
                                   cache=self.cache, safe_distance=cfg.safe_distance,
                                   use_constraints=use, half_lengths=halves, axes=axes,
-                                  substeps=cfg.safety_substeps)
+                                  substeps=cfg.safety_substeps, options=self.options)
 
     def _prediction(self, game: Game, ids: tuple[str, ...],
                     actions: dict[str, FloatArray]) -> Prediction:

@@ -2,15 +2,15 @@
 exhaustive-grid reference minimiser the tests and the benchmark compare against.
 
 ``F`` is nonconvex (which side two vehicles pass on is a discrete choice), so a local
-solver alone is not enough for the global minimiser the theory relies on. The fast path:
+solver alone is not enough for the minimiser over the whole box the theory relies on. The fast path:
 
 1. screen a fixed set of candidate joint actions with one vectorised NumPy evaluation of
    ``F``: the warm start (last tick's answer), zero, lateral-split seeds (each pair passing
    on either side) and deterministic pseudo-random points of the box;
 2. refine the best ``local_solves`` distinct candidates: CasADi SQP (qrqp) up to
-   ``nlp.SQP_MAX_VARS`` variables (the projected Newton method of :mod:`.newton` rescues a
-   start the SQP fails on or ends above), the projected Newton method above (IPOPT when
-   it does not converge);
+   ``SolverOptions.newton_min_vars`` variables (the projected Newton method of
+   :mod:`.newton` rescues a start the SQP fails on or ends above), the projected Newton
+   method above (IPOPT when it does not converge);
 3. a unilateral (Nash) screen of the best point, evaluated incrementally, and a refine
    from any improving deviation;
 4. return the best, within the decision's time budget (flagged when it ran out).
@@ -20,54 +20,28 @@ Seeds are deterministic, so the same game always gives the same answer.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import functools
 import itertools
 import time
-from collections.abc import Iterator
 
 import numpy as np
 
 from . import blas
-from . import nlp as _nlp
 from .config import PlannerConfig
 from .game import FloatArray, Game, Model
 from .newton import box_newton
-from .nlp import SQP_MAX_VARS, LocalProblem, ProblemCache
+from .nlp import LocalProblem, ProblemCache
+from .options import SolverOptions
 
 __all__ = [
-    "FAST_PATH",
-    "INCREMENTAL_NASH",
-    "NEWTON",
     "BestResponseResult",
     "PotentialSolver",
     "SolveResult",
     "best_response",
     "best_response_dynamics",
-    "forced_solver_path",
     "reference_minimum",
 ]
-
-
-#: Skip local solves whose screened start cannot plausibly beat the best local minimum
-#: found so far (see :meth:`PotentialSolver.solve`). False restores the exhaustive
-#: behaviour (every chosen start refined); tests compare the two.
-FAST_PATH = True
-#: A start is refined only if ``F(start) - F_best <= SKIP_FACTOR * gain_1 + SKIP_ABS *
-#: max(1, |F_best|)``, where ``gain_1`` is how much the first local solve lowered F.
-SKIP_FACTOR = 4.0
-SKIP_ABS = 0.05
-#: Evaluate the unilateral (Nash) screen incrementally (only the deviating agent's terms);
-#: False evaluates every candidate in full. Both give the same values to rounding.
-INCREMENTAL_NASH = True
-#: Local solves above ``nlp.SQP_MAX_VARS`` variables by the projected Newton method of
-#: :mod:`.newton` (IPOPT when it fails); False: IPOPT directly.
-NEWTON = True
-#: Iteration cap of a Newton local solve before IPOPT takes over: converged solves took
-#: 5-15 iterations at N = 10-20 (`pcpg bench` scenes); one that has not converged by 20
-#: is creeping along the box (40 iterations, 84 ms at N = 10) where IPOPT needs ~6 ms.
-NEWTON_MAX_ITER = 20
 
 
 @dataclasses.dataclass(frozen=True)
@@ -133,12 +107,18 @@ def _structured_seeds(game: Game, amax: float) -> list[FloatArray]:
 
 
 class PotentialSolver:
-    """Algorithm 2 with a global strategy; problems are built once per structure."""
+    """Algorithm 2 searching the whole box; problems are built once per structure.
 
-    def __init__(self, config: PlannerConfig, cache: ProblemCache | None = None) -> None:
+    ``options`` set the solver's limits and paths; ``cache`` (default: a new one built
+    with ``options``) holds the built problems and may be shared."""
+
+    def __init__(self, config: PlannerConfig, cache: ProblemCache | None = None,
+                 options: SolverOptions | None = None) -> None:
         self.config = config
-        self.cache = cache if cache is not None else ProblemCache(config.max_iter)
-        blas.limit_threads()  # small products: one BLAS thread (core/blas.py)
+        self.options = options if options is not None else SolverOptions()
+        self.cache = cache if cache is not None else ProblemCache(config.max_iter,
+                                                                   self.options)
+        blas.limit_threads(self.options.blas_threads)  # small products (core/blas.py)
 
     def candidates(self, game: Game, warm_start: FloatArray | None) -> FloatArray:
         cfg = self.config
@@ -178,7 +158,8 @@ class PotentialSolver:
         exceeded = False
         queue = list(chosen)
         rounds = 0
-        fast = FAST_PATH
+        opts = self.options
+        fast = opts.potential_fast_path
         first_gain = None
         optional = {id(c) for c in chosen[1:]}  # seeds that may be skipped; Nash-screen
         while queue or (rounds < 2 and solves and not exceeded):  # improvements never are
@@ -197,10 +178,11 @@ class PotentialSolver:
                 break
             if fast and first_gain is not None and success and id(x0) in optional:
                 # skip a start that cannot plausibly end below the best local minimum: its
-                # screened F would have to fall by more than SKIP_FACTOR times what the
+                # screened F would have to fall by more than skip_factor times what the
                 # first local solve gained (measured by the hit rate of `pcpg bench`)
                 f0 = screened[id(x0)]
-                if f0 - best_f > SKIP_FACTOR * first_gain + SKIP_ABS * max(1.0, abs(best_f)):
+                if f0 - best_f > (opts.potential_skip_factor * first_gain
+                                  + opts.potential_skip_abs * max(1.0, abs(best_f))):
                     continue
             x, f, ok, it, fb = self._local(prob, game, x0, p)
             solves += 1
@@ -208,7 +190,8 @@ class PotentialSolver:
             fallback = fallback or fb
             x = game.clip(x)
             f = float(game.potential(x)[0])
-            if NEWTON and game.n_actions <= SQP_MAX_VARS and (not ok or f > best_f):
+            if opts.newton and game.n_actions <= opts.newton_min_vars and (
+                    not ok or f > best_f):
                 # SQP on the indefinite Hessian failed, or stopped above the best point
                 # known (it may end above its own start, e.g. a 5-path-agent game of the
                 # bench: 312.26 from a start at 279.73); the projected Newton method
@@ -234,29 +217,30 @@ class PotentialSolver:
     def _local(self, prob: LocalProblem, game: Game, x0: FloatArray, p: FloatArray
                ) -> tuple[FloatArray, float, bool, int, bool]:
         """One local solve ``(x, f, success, iterations, used_fallback)``: SQP (qrqp) up to
-        :data:`~pcpg_planner.core.nlp.SQP_MAX_VARS` variables; above, the projected Newton
-        method of :mod:`.newton` with IPOPT as the fallback when it reports failure
-        (``NEWTON = False``: IPOPT directly, the previous behaviour)."""
-        if NEWTON and game.n_actions > SQP_MAX_VARS:
+        ``options.newton_min_vars`` variables; above, the projected Newton method of
+        :mod:`.newton` with IPOPT as the fallback when it reports failure (``newton``
+        off: the local problem's own path, IPOPT above ``sqp_max_vars``)."""
+        opts = self.options
+        if opts.newton and game.n_actions > opts.newton_min_vars:
             res = box_newton(game, x0, game.lower, game.upper,
-                             max_iter=min(self.config.max_iter, NEWTON_MAX_ITER))
+                             max_iter=min(self.config.max_iter, opts.newton_max_iter))
             if res.success:
                 return res.x, res.f, True, res.iterations, False
-            x, f, ok, it, _ = prob.solve(x0, p, game.lower, game.upper)
+            x, f, ok, it, _ = prob.solve(x0, p, game.lower, game.upper, options=opts)
             return x, f, ok, it + res.iterations, True
-        return prob.solve(x0, p, game.lower, game.upper)
+        return prob.solve(x0, p, game.lower, game.upper, options=opts)
 
     def _unilateral_improvement(self, game: Game, x: FloatArray, fx: float) -> FloatArray | None:
         """The best single-agent deviation of ``x`` on a coarse grid, if it lowers F.
 
         Evaluated incrementally (:meth:`Game.unilateral_potentials`: only the deviating
-        agent's terms change); ``INCREMENTAL_NASH = False`` evaluates every candidate in
-        full (the reference the tests compare with)."""
+        agent's terms change); with ``options.incremental_nash`` off every candidate is
+        evaluated in full (the reference the tests compare with)."""
         pts = self.config.nash_screen_points
         if pts < 2:
             return None
         agent, own = _unilateral_grid(game, pts)
-        if INCREMENTAL_NASH:
+        if self.options.incremental_nash:
             vals = game.unilateral_potentials(x, agent, own, base=fx)
         else:
             vals = game.potential(_unilateral_batch(game, x, agent, own))
@@ -348,7 +332,7 @@ def reference_minimum(game: Game, solver: PotentialSolver, *, points: int = 11,
     prob = solver.cache.get(("potential", game.models, game.horizon_steps))
     p = np.concatenate([game.params.reshape(-1), _glob(game)])
     for x0 in chosen:
-        x, _, _ok, _, _ = prob.solve(x0, p, game.lower, game.upper)
+        x, _, _ok, _, _ = prob.solve(x0, p, game.lower, game.upper, options=solver.options)
         x = game.clip(x)
         f = float(game.potential(x)[0])
         if f < bf:
@@ -369,8 +353,9 @@ class BestResponseResult:
 
 def best_response(game: Game, solver: PotentialSolver, agent: int, actions: FloatArray,
                   *, points: int = 13) -> tuple[FloatArray, float]:
-    """Agent ``agent``'s global best response to the others' ``actions``: a grid screen of
-    its own (1-D or 2-D) box, then SQP from the best grid point. Returns (its action, J_i)."""
+    """Agent ``agent``'s best response to the others' ``actions`` over its whole box: a
+    grid screen of its own (1-D or 2-D) box, then SQP from the best grid point. Returns
+    (its action, J_i)."""
     sl = game.slices()[agent]
     axes = _grid(game.lower[sl], game.upper[sl], points)
     mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, sl.stop - sl.start)
@@ -382,7 +367,8 @@ def best_response(game: Game, solver: PotentialSolver, agent: int, actions: Floa
     start = mesh[int(np.argmin(costs))]
     prob = solver.cache.get(("best_response", game.models, game.horizon_steps, agent))
     p = np.concatenate([game.params.reshape(-1), _glob(game), actions])
-    x, _, _ok, _, _ = prob.solve(start, p, game.lower[sl], game.upper[sl])
+    x, _, _ok, _, _ = prob.solve(start, p, game.lower[sl], game.upper[sl],
+                                 options=solver.options)
     x = np.clip(x, game.lower[sl], game.upper[sl])
     trial = actions.copy()
     trial[sl] = x
@@ -420,25 +406,3 @@ def best_response_dynamics(game: Game, solver: PotentialSolver,
             break
     return BestResponseResult(actions=a, converged=converged, sweeps=sweeps,
                               optimizations=opt, solve_time=time.perf_counter() - t0)
-
-
-@contextlib.contextmanager
-def forced_solver_path(path: str) -> Iterator[None]:
-    """Route the local solves inside the block to one solver path: ``"sqp"`` (as in
-    operation), ``"ipopt"`` (every ``LocalProblem.solve`` by IPOPT: ``nlp.SQP_MAX_VARS``
-    = 0) or ``"newton"`` (every potential local solve by the projected Newton method,
-    IPOPT when it fails: this module's ``SQP_MAX_VARS`` = 0); the limits are restored on
-    exit. For a start-up warm-up of the paths a tick takes only when SQP fails: it sets
-    module limits, so no other thread may solve meanwhile."""
-    here = globals()  # this module's SQP_MAX_VARS, read by the solver at each solve
-    saved = _nlp.SQP_MAX_VARS, here["SQP_MAX_VARS"]
-    if path == "ipopt":
-        _nlp.SQP_MAX_VARS = 0
-    elif path == "newton":
-        here["SQP_MAX_VARS"] = 0
-    elif path != "sqp":
-        raise ValueError(f"solver path {path!r} is not one of 'sqp', 'ipopt', 'newton'")
-    try:
-        yield
-    finally:
-        _nlp.SQP_MAX_VARS, here["SQP_MAX_VARS"] = saved

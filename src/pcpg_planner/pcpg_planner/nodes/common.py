@@ -40,7 +40,6 @@ from pcpg_msgs_py import (
     seconds_to_ns,
 )
 from pcpg_msgs_py import Observation as MsgObservation
-from pcpg_planner.core import solver
 from pcpg_planner.core.errors import ConfigError, PCPGError
 from pcpg_planner.core.planner import (
     Decision,
@@ -176,8 +175,9 @@ def warm_up(planner: Any, max_others: int, *, correct: bool) -> None:
     them (``reset``). Nothing more to do without a cap.
 
     Each size then gets more dummy ticks through the solver paths a tick takes only when SQP
-    fails (:func:`~pcpg_planner.core.solver.forced_solver_path`): every local solve by
-    IPOPT, then every potential local solve by the projected Newton method. Their first use
+    fails (``SolverOptions.for_solver_path``, on a copy of the planner that shares its
+    problem cache): every local solve by IPOPT, then every potential local solve by the
+    projected Newton method. Their first use
     pages in code and sizes the heap once (IPOPT and MUMPS, LAPACK's ``eigh``): in a soak's
     predictor that came as RSS steps of +3.5 and +0.9 MB at the first SQP failure, minutes
     into a run (docs/reliability.md, "Memory"; ``tools/rss_probe.py``). With ``correct`` the
@@ -192,14 +192,14 @@ def warm_up(planner: Any, max_others: int, *, correct: bool) -> None:
     inject, planner.inject = planner.inject, None  # warm-up solves are not counted
     try:
         for path in ("sqp", "ipopt", "newton"):
-            with solver.forced_solver_path(path):
-                for n in range(max_others + 1):
-                    # the corrector solves the safe problem with the constraints of the
-                    # `near` others only when the rest cannot reach the ego (one problem
-                    # per subset size): one tick per count of near others builds and
-                    # solves each; the predictor's problem depends on n alone
-                    for near in range(n + 1) if correct and path != "newton" else (0,):
-                        _warm_tick(planner, ego, n, near, correct=correct and path != "newton")
+            forced = planner.with_options(planner.options.for_solver_path(path))
+            for n in range(max_others + 1):
+                # the corrector solves the safe problem with the constraints of the
+                # `near` others only when the rest cannot reach the ego (one problem
+                # per subset size): one tick per count of near others builds and
+                # solves each; the predictor's problem depends on n alone
+                for near in range(n + 1) if correct and path != "newton" else (0,):
+                    _warm_tick(forced, ego, n, near, correct=correct and path != "newton")
     finally:
         planner.inject = inject
 

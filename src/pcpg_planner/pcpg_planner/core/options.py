@@ -1,0 +1,176 @@
+"""Solver options: every limit, switch and tolerance of the core's solvers as one value.
+
+A :class:`SolverOptions` is frozen and passed in (to :class:`~.solver.PotentialSolver`,
+:class:`~.nlp.ProblemCache`, :func:`~.corrector.safe_best_response` and
+:class:`~.planner.PCPGPlanner`); no core module keeps a setting of its own, so two
+planners in one process (for example the predictor and corrector nodes on one
+multi-threaded executor) can run with different options without touching each other.
+
+The defaults are the options the studies, the golden bags and the nodes run with. The
+switches that turn a fast path off (``potential_fast_path``, ``incremental_nash``,
+``corrector_fast_path``, ``constraint_subset``, ``buffered``) exist so tests can compare
+the fast path with the exhaustive one it must agree with.
+
+Every limit is a count (starts, iterations, screen sizes), never a wall time: the same
+inputs give the same answer on any machine and at any load.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+__all__ = ["PATHS", "SolverOptions"]
+
+#: The decision paths: "reference" is the NumPy/CasADi implementation of this package.
+PATHS: tuple[str, ...] = ("reference",)
+
+
+@dataclasses.dataclass(frozen=True)
+class SolverOptions:
+    """Limits, paths, caps and tolerances of one planner's solvers (see the module notes)."""
+
+    #: which implementation of the decision runs (one of :data:`PATHS`)
+    path: str = "reference"
+
+    # -- potential minimisation (Algorithm 2, core/solver.py) --------------------------
+    #: Skip local solves whose screened start cannot plausibly beat the best local minimum
+    #: found so far (False: every chosen start is refined, the exhaustive behaviour).
+    potential_fast_path: bool = True
+    #: A start is refined only if ``F(start) - F_best <= skip_factor * gain_1 + skip_abs *
+    #: max(1, |F_best|)``, ``gain_1`` being how much the first local solve lowered F.
+    potential_skip_factor: float = 4.0
+    potential_skip_abs: float = 0.05
+    #: Evaluate the unilateral (Nash) screen incrementally (only the deviating agent's
+    #: terms); False evaluates every candidate in full. Both agree to rounding.
+    incremental_nash: bool = True
+    #: Potential local solves of more than ``newton_min_vars`` variables by the projected
+    #: Newton method of core/newton.py (IPOPT when it fails); False: IPOPT directly.
+    newton: bool = True
+    #: Variables above which a potential local solve goes to the projected Newton method
+    #: instead of SQP (0: every potential local solve, as the node warm-up's "newton" path).
+    newton_min_vars: int = 12
+    #: Iteration cap of a Newton local solve before IPOPT takes over: converged solves took
+    #: 5-15 iterations at N = 10-20 (`pcpg bench` scenes); one that has not converged by
+    #: 20 is creeping along the box (40 iterations, 84 ms at N = 10) where IPOPT needs
+    #: ~6 ms.
+    newton_max_iter: int = 20
+
+    # -- CasADi local problems (core/nlp.py) ------------------------------------------
+    #: Largest problem (decision variables) that :meth:`~.nlp.LocalProblem.solve` gives to
+    #: SQP first; larger ones go to IPOPT directly (0: every solve by IPOPT, as the node
+    #: warm-up's "ipopt" path).
+    sqp_max_vars: int = 12
+    #: Call the packed SQP through CasADi's zero-copy buffer (False: build a DM per call).
+    buffered: bool = True
+    #: Iteration cap of one qrqp QP subproblem: ``max(qp_max_iter, 4 n_x + 10)`` (0:
+    #: qrqp's default, 1000). An active-set QP of n_x variables needs a few times n_x
+    #: iterations; on degenerate corrector QPs (2 variables, 48 constraints, 5 agents)
+    #: qrqp cycled to its 1000 and one SQP solve took 2.7 s of CPU, with the cap 0.06 s,
+    #: and the iterates, the answer and the verdict are the same (docs/performance.md).
+    qp_max_iter: int = 20
+    #: SQP (CasADi sqpmethod) primal and dual tolerances and smallest step.
+    sqp_tol_pr: float = 1e-9
+    sqp_tol_du: float = 1e-9
+    sqp_min_step_size: float = 1e-12
+    #: IPOPT's tolerance and iteration cap (IPOPT is the fallback when SQP fails, and the
+    #: solver above ``sqp_max_vars``).
+    ipopt_tol: float = 1e-10
+    ipopt_max_iter: int = 500
+    #: Wall-time cap [s] of one IPOPT solve (its ``max_wall_time``).
+    ipopt_max_wall_time: float = 2.0
+
+    # -- corrector (Algorithm 3, core/corrector.py) -----------------------------------
+    #: Skip polishing later grid starts that cannot plausibly beat the first polished one
+    #: (False: polish every start, the exhaustive behaviour).
+    corrector_fast_path: bool = True
+    #: A later start is polished only if ``J(start) - J_best <= skip_factor * gain_1 +
+    #: skip_abs * max(1, |J_best|)``, ``gain_1`` being what the first polish gained.
+    corrector_skip_factor: float = 4.0
+    corrector_skip_abs: float = 0.02
+    #: Weight of the squared constraint violation [1/m^2] in the minimum-loss objective.
+    violation_weight: float = 1e4
+    #: Polish with the constraints of the others the ego's box can come near only (at
+    #: N = 20 the SQP's QP had 2 variables and 228 constraints, ~60 ms per polish). An
+    #: answer that breaks a left-out constraint is polished again with all of them, and
+    #: every answer is checked against all, so the safety guarantee is unchanged.
+    constraint_subset: bool = True
+    #: Sizes of the constrained subset (problems are built once per size; the smallest
+    #: that holds the near others is used, padded with the next nearest).
+    subset_sizes: tuple[int, ...] = (1, 2, 4, 8)
+
+    # -- process and memory -------------------------------------------------------------
+    #: BLAS threads for the planner's process (core/blas.py; 0 leaves the library's).
+    blas_threads: int = 1
+    #: Agents whose lane reference a planner remembers (least recently used forgotten
+    #: first): a vehicle on a road meets new ids without end. 1024 is far above the agents
+    #: one ego observes within minutes (the 10-minute soak: 50) and bounds the table to
+    #: ~0.2 MB; an agent forgotten and seen again latches its lane anew.
+    lane_memory: int = 1024
+
+    def __post_init__(self) -> None:
+        if self.path not in PATHS:
+            raise ValueError(f"solver path {self.path!r} is not one of "
+                             f"{', '.join(repr(p) for p in PATHS)}.")
+        counts = {"newton_min_vars": self.newton_min_vars,
+                  "newton_max_iter": self.newton_max_iter,
+                  "sqp_max_vars": self.sqp_max_vars, "qp_max_iter": self.qp_max_iter,
+                  "ipopt_max_iter": self.ipopt_max_iter, "blas_threads": self.blas_threads}
+        for name, value in counts.items():
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ValueError(f"{name} must be a whole number >= 0, got {value!r}.")
+        if self.ipopt_max_iter < 1 or self.newton_max_iter < 1:
+            raise ValueError("ipopt_max_iter and newton_max_iter must be at least 1.")
+        if self.lane_memory < 1:
+            raise ValueError(f"lane_memory must be at least 1, got {self.lane_memory!r}.")
+        sizes = tuple(self.subset_sizes)
+        if any(isinstance(s, bool) or not isinstance(s, int) or s < 1 for s in sizes):
+            raise ValueError(f"subset_sizes must be whole numbers >= 1, got {sizes!r}.")
+        object.__setattr__(self, "subset_sizes", tuple(sorted(sizes)))
+
+    def for_solver_path(self, path: str) -> SolverOptions:
+        """These options with every local solve routed to one solver path: ``"sqp"`` (as
+        in operation: unchanged), ``"ipopt"`` (every :meth:`~.nlp.LocalProblem.solve` by
+        IPOPT) or ``"newton"`` (every potential local solve by the projected Newton
+        method, IPOPT when it fails). For a start-up warm-up of the paths a tick takes
+        only when SQP fails."""
+        if path == "sqp":
+            return self
+        if path == "ipopt":
+            return dataclasses.replace(self, sqp_max_vars=0)
+        if path == "newton":
+            return dataclasses.replace(self, newton_min_vars=0)
+        raise ValueError(f"solver path {path!r} is not one of 'sqp', 'ipopt', 'newton'")
+
+    def sqp_options(self, n_x: int, max_iter: int) -> dict[str, Any]:
+        """CasADi ``sqpmethod`` options of a problem of ``n_x`` variables."""
+        qp: dict[str, Any] = {"print_iter": False, "print_header": False,
+                              "error_on_fail": False}
+        if self.qp_max_iter:
+            qp["max_iter"] = max(self.qp_max_iter, 4 * n_x + 10)
+        return {
+            "qpsol": "qrqp",
+            "qpsol_options": qp,
+            "print_header": False,
+            "print_iteration": False,
+            "print_status": False,
+            "print_time": False,
+            "error_on_fail": False,
+            "hessian_approximation": "exact",
+            "tol_pr": self.sqp_tol_pr,
+            "tol_du": self.sqp_tol_du,
+            "min_step_size": self.sqp_min_step_size,
+            "max_iter": max_iter,
+        }
+
+    def ipopt_options(self) -> dict[str, Any]:
+        """CasADi ``ipopt`` options."""
+        return {"print_time": False, "error_on_fail": False,
+                "ipopt": {"print_level": 0, "sb": "yes", "tol": self.ipopt_tol,
+                          "max_iter": self.ipopt_max_iter,
+                          "max_wall_time": float(self.ipopt_max_wall_time)}}
+
+    def build_key(self) -> tuple[Any, ...]:
+        """The options a built problem depends on (the rest are read at solve time)."""
+        return (self.qp_max_iter, self.sqp_tol_pr, self.sqp_tol_du, self.sqp_min_step_size,
+                self.ipopt_tol, self.ipopt_max_iter, self.ipopt_max_wall_time)
