@@ -150,7 +150,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
 
         title = f"{args.scenario} {args.method} seed {args.seed} run {args.run}: " + \
             ", ".join(f"{k}={v:.2f}" for k, v in sample.items())
-        plot_run(trace, args.plot, title=title)
+        plot_run(trace, args.plot, title=title,
+                 safe_distance=scenario.planner_config.safe_distance,
+                 accel_max=scenario.planner_config.accel_max)
     if args.json:
         print(jsonout.dumps(doc, indent=2))
     else:
@@ -178,7 +180,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.plot:
         from .plot import plot_run
 
-        plot_run(out.trace, args.plot, title=_run_title(args, out.summary["sample"]))
+        planner = out.parameters["planner"]
+        plot_run(out.trace, args.plot, title=_run_title(args, out.summary["sample"]),
+                 safe_distance=planner["safe_distance"], accel_max=planner["accel_max"])
         doc["plot"] = args.plot
     if args.json:
         print(jsonout.dumps(doc, indent=2))

@@ -1,78 +1,16 @@
-"""Figures: the paper's Fig. 6 view of one run (trajectories, predicted paths in yellow,
-corrected paths in green). Matplotlib with the Agg backend, PNG output."""
+"""Figures: one run (the paper's Fig. 6 view of the trajectories, predicted paths in
+yellow, corrected paths in green, beside the ego-to-agent distance and the ego's commands
+over time) and a study's summaries. Matplotlib with the Agg backend, PNG output."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from .core.world import RunTrace
-
 __all__ = ["plot_decision_times", "plot_min_distance_histogram", "plot_prediction_error",
-           "plot_run", "plot_study"]
-
-
-
-def _save(fig, path: Path) -> Path:  # type: ignore[no-untyped-def]
-    """Lay out, write the PNG (creating its folder) and free the figure."""
-    import matplotlib.pyplot as plt
-
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
-
-def plot_run(trace: RunTrace, path: str | Path, *, title: str = "", radius: float = 2.0,
-             every: int = 1, margin: float = 30.0) -> Path:
-    """Draw one run: ego (blue) and others (red) with their safety circles at each sample,
-    the others' predicted paths of each tick (yellow, the predictor's a+) and corrected
-    paths (green, the corrector's a_hat)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    path = Path(path)
-    # the view: the ego's own track and `margin` around it (the others are drawn where
-    # they interact, not along their whole run)
-    ego = trace.positions[:, 0]
-    lo = np.maximum(ego.min(axis=0) - margin, trace.positions.reshape(-1, 2).min(axis=0))
-    hi = np.minimum(ego.max(axis=0) + margin, trace.positions.reshape(-1, 2).max(axis=0))
-    lo, hi = lo - radius, hi + radius
-    span = hi - lo
-    aspect = float(np.clip(span[0] / max(span[1], 1e-9), 0.5, 2.5))  # width / height
-    size = (5.5, 7.5) if aspect < 0.75 else (min(4.5 * aspect, 11.0) + 1.0, 5.5)
-    fig, ax = plt.subplots(figsize=size, dpi=90)
-    colours = ["tab:blue", "tab:red", "tab:purple", "tab:orange", "tab:brown", "tab:olive"]
-    for k, dec in enumerate(trace.decisions):
-        if k % every:
-            continue
-        for name, pred, colour in (("predicted", dec.prediction, "gold"),
-                                   ("corrected", dec.corrected, "limegreen")):
-            for j in range(1, len(pred.ids)):
-                start = trace.positions[k, j]
-                line = np.vstack([start, pred.positions[:, j]])
-                ax.plot(line[:, 0], line[:, 1], color=colour, lw=1.0, alpha=0.8,
-                        label=name if (k == 0 and j == 1) else None, zorder=1)
-    for j, aid in enumerate(trace.ids):
-        col = colours[j % len(colours)]
-        p = trace.positions[:, j]
-        ax.plot(p[:, 0], p[:, 1], "o", color=col, ms=3, label=aid, zorder=3)
-        for q in p[::every]:
-            ax.add_patch(plt.Circle(q, radius, fill=False, ls=":", color=col, lw=0.6))
-    ax.set_xlim(lo[0], hi[0])
-    ax.set_ylim(lo[1], hi[1])
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    import textwrap
-
-    ax.set_title("\n".join(textwrap.wrap(title, int(14 * size[0]))), fontsize=8)
-    ax.legend(loc="best", fontsize=7)
-    ax.grid(alpha=0.3)
-    return _save(fig, path)
+           "plot_run", "plot_study", "run_figure"]
 
 
 def _pyplot():  # type: ignore[no-untyped-def]
@@ -82,6 +20,216 @@ def _pyplot():  # type: ignore[no-untyped-def]
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def _save(fig, path: Path) -> Path:  # type: ignore[no-untyped-def]
+    """Lay out, write the PNG (creating its folder) and free the figure."""
+    import matplotlib.pyplot as plt
+
+    if fig.get_layout_engine() is None:
+        fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+#: colours of the ego (first) and the others, the same in every panel of a run
+COLOURS = ("tab:blue", "tab:red", "tab:purple", "tab:orange", "tab:brown", "tab:olive",
+           "tab:cyan", "tab:pink", "tab:gray")
+#: a view whose height exceeds its width by this factor is drawn turned a quarter, so the
+#: road runs across the page instead of down a thin strip
+TURN_ABOVE = 1.6
+#: time marks along every track [s]: positions at the same mark are simultaneous
+MARK_EVERY_S = 5.0
+
+
+def _view(positions: np.ndarray, radius: float, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """The drawn box: the ego's track and ``margin`` around it, cut to where the others
+    are (they are drawn where they interact, not along their whole run)."""
+    ego = positions[:, 0]
+    every = positions.reshape(-1, 2)
+    lo = np.maximum(ego.min(axis=0) - margin, every.min(axis=0)) - radius
+    hi = np.minimum(ego.max(axis=0) + margin, every.max(axis=0)) + radius
+    return lo, hi
+
+
+def _time_axes(trace: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sample times of the positions, the ego commands (one per tick, held for a tick)
+    and their times. A trace may carry ``times`` (a bag's stamps); else ``dt`` spacing."""
+    n = len(trace.positions)
+    times = getattr(trace, "times", None)
+    times = np.asarray(times, float) if times is not None else trace.dt * np.arange(n)
+    cmds = np.asarray(getattr(trace, "commands", np.empty((0, 2))), float).reshape(-1, 2)
+    ctimes = getattr(trace, "command_times", None)
+    ctimes = (np.asarray(ctimes, float) if ctimes is not None
+              else trace.dt * np.arange(len(cmds)))
+    return times, cmds, ctimes
+
+
+def _draw_trajectories(ax: Any, trace: Any, times: np.ndarray, *, radius: float,
+                       every: int, margin: float) -> bool:
+    """The Fig. 6 panel, equal aspect; returns whether the view was turned a quarter
+    (then +y runs to the right and +x down: a rotation, not a mirror image)."""
+    import matplotlib.pyplot as plt
+
+    lo, hi = _view(trace.positions, radius, margin)
+    span = hi - lo
+    turned = bool(span[1] > TURN_ABOVE * span[0])
+
+    def show(p: np.ndarray) -> np.ndarray:
+        return np.asarray(p)[..., ::-1] if turned else np.asarray(p)
+
+    for k, dec in enumerate(trace.decisions):
+        if k % every:
+            continue
+        for name, pred, colour in (("predicted (a+)", dec.prediction, "gold"),
+                                   ("corrected", dec.corrected, "limegreen")):
+            for j in range(1, len(pred.ids)):
+                line = show(np.vstack([trace.positions[k, j], pred.positions[:, j]]))
+                ax.plot(line[:, 0], line[:, 1], color=colour, lw=1.0, alpha=0.8,
+                        label=name if (k == 0 and j == 1) else None, zorder=1)
+    marks = [int(k) for k in np.flatnonzero(np.isclose(np.mod(times - times[0] + 1e-9,
+                                                              MARK_EVERY_S), 0, atol=1e-6))]
+    for j, aid in enumerate(trace.ids):
+        col = COLOURS[j % len(COLOURS)]
+        p = show(trace.positions[:, j])
+        ax.plot(p[:, 0], p[:, 1], "o-", color=col, ms=2.5, lw=0.6, label=aid, zorder=3)
+        for q in p[::every]:
+            ax.add_patch(plt.Circle(tuple(q), radius, fill=False, ls=":", color=col, lw=0.5,
+                                    alpha=0.7))
+        ax.plot(p[marks, 0], p[marks, 1], "o", ms=5, mfc=col, mec="k", mew=0.8, zorder=4)
+        if j == 0:
+            for k in marks:
+                ax.annotate(f"{times[k] - times[0]:g} s", p[k], textcoords="offset points",
+                            xytext=(3, 4), fontsize=6.5, zorder=5)
+    ax.plot([], [], "o", ms=5, mfc="w", mec="k", mew=0.8,
+            label=f"every {MARK_EVERY_S:g} s (same time)")
+    ax.add_patch(plt.Circle((np.nan, np.nan), radius, fill=False, ls=":", color="0.3",
+                            label=f"safety circle (r = {radius:g} m)"))
+    d_lo, d_hi = show(lo), show(hi)
+    ax.set_xlim(min(d_lo[0], d_hi[0]), max(d_lo[0], d_hi[0]))
+    ax.set_ylim(min(d_lo[1], d_hi[1]), max(d_lo[1], d_hi[1]))
+    if turned:
+        ax.invert_yaxis()
+    ax.set_aspect("equal")
+    ax.set_xlabel("y [m]  (view turned: +y to the right)" if turned else "x [m]")
+    ax.set_ylabel("x [m]" if turned else "y [m]")
+    ax.set_title("trajectories", fontsize=9)
+    ax.grid(alpha=0.3)
+    return turned
+
+
+def _draw_distances(ax: Any, trace: Any, times: np.ndarray, safe_distance: float) -> None:
+    """Centre distance of the ego to every other agent at each sample, against d_safe;
+    the exact minimum between samples (the study's metric) in the panel's note."""
+    from pcpg_planner.core.metrics import pairwise_min_distance
+
+    ego = trace.positions[:, 0]
+    best, when = np.inf, (np.nan, np.nan)
+    for j in range(1, len(trace.ids)):
+        d = np.linalg.norm(trace.positions[:, j] - ego, axis=1)
+        ax.plot(times - times[0], d, ".-", color=COLOURS[j % len(COLOURS)], lw=1.2, ms=3,
+                label=trace.ids[j])
+        exact = pairwise_min_distance(ego, trace.positions[:, j])
+        if exact.size and float(exact.min()) < best:
+            k = int(exact.argmin())
+            best, when = float(exact.min()), (times[k] - times[0], times[k + 1] - times[0])
+    ax.axhspan(0.0, safe_distance, color="tab:red", alpha=0.08, lw=0)
+    ax.axhline(safe_distance, color="tab:red", ls="--", lw=1.0,
+               label=f"d_safe = {safe_distance:g} m")
+    if np.isfinite(best):
+        ax.text(0.99, 0.97, f"minimum {best:.2f} m (t {when[0]:g}-{when[1]:g} s)",
+                transform=ax.transAxes, ha="right", va="top", fontsize=7.5,
+                bbox={"fc": "w", "ec": "0.7", "alpha": 0.9})
+        ax.set_ylim(0.0, max(5.0 * safe_distance, 2.0 * best))
+    ax.set_xlim(0.0, times[-1] - times[0])
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("centre distance [m]")
+    ax.set_title("ego-to-agent distance", fontsize=9)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, borderaxespad=0)
+    ax.grid(alpha=0.3)
+
+
+def _draw_commands(ax: Any, cmds: np.ndarray, ctimes: np.ndarray, t0: float, t_end: float,
+                   accel_max: float) -> None:
+    """The ego's commanded accelerations (held over each tick) inside the action box."""
+    ax.axhspan(-accel_max, accel_max, color="tab:green", alpha=0.07, lw=0)
+    for s in (-1.0, 1.0):
+        ax.axhline(s * accel_max, color="tab:green", ls="--", lw=1.0,
+                   label=f"box ±{accel_max:g} m/s² (each axis)" if s > 0 else None)
+    if len(cmds):
+        dt = float(np.median(np.diff(ctimes))) if len(ctimes) > 1 else 0.0
+        t = np.append(ctimes - t0, ctimes[-1] - t0 + dt)
+        for c, name, col in ((0, "a_x", "tab:blue"), (1, "a_y", "tab:orange")):
+            ax.step(t, np.append(cmds[:, c], cmds[-1, c]), where="post", color=col, lw=1.3,
+                    label=name)
+        norm = np.linalg.norm(cmds, axis=1)
+        ax.step(t, np.append(norm, norm[-1]), where="post", color="0.45", lw=0.8, ls=":",
+                label="|a|")
+    else:
+        ax.text(0.5, 0.5, "no ego commands recorded", transform=ax.transAxes, ha="center")
+    lim = 1.1 * max(np.sqrt(2.0) * accel_max, float(np.abs(cmds).max()) if len(cmds) else 0)
+    ax.set_ylim(-lim, lim)
+    ax.set_xlim(0.0, t_end - t0)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("acceleration [m/s²]")
+    ax.set_title("ego command", fontsize=9)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, borderaxespad=0)
+    ax.grid(alpha=0.3)
+
+
+def run_figure(trace: Any, *, title: str = "", safe_distance: float = 4.0,
+               accel_max: float = 3.0, every: int = 1, margin: float = 30.0) -> Any:
+    """The figure of one run: the trajectories (Fig. 6 view, equal aspect: ego blue, the
+    others' predicted paths of each tick yellow, corrected green, safety circles of
+    radius d_safe / 2), the ego-to-agent distance over time against ``safe_distance``,
+    and the ego's commanded accelerations against the +-``accel_max`` box.
+
+    ``trace`` needs ``ids``, ``positions`` (samples x agents x 2), ``decisions`` (each
+    with ``prediction`` and ``corrected``) and ``dt`` or ``times``; ``commands`` (ticks x
+    2) and ``command_times`` are optional. The legends sit outside the data. A long view
+    lies across the top of the figure (turned a quarter if it is tall) with the two time
+    panels below it; a compact one sits left of them."""
+    plt = _pyplot()
+    times, cmds, ctimes = _time_axes(trace)
+    radius = safe_distance / 2.0
+    lo, hi = _view(trace.positions, radius, margin)
+    span = hi - lo
+    ratio = span[1] / span[0] if span[1] > TURN_ABOVE * span[0] else span[0] / span[1]
+    long_view = ratio >= 1.8
+    if long_view:  # across the top, its legend to the right
+        strip = float(np.clip(9.6 / ratio, 1.8, 4.5))
+        fig = plt.figure(figsize=(12.0, strip + 3.6), dpi=90, layout="constrained")
+        grid = fig.add_gridspec(2, 2, height_ratios=[strip, 3.0])
+        ax_t = fig.add_subplot(grid[0, :])
+        ax_d, ax_a = fig.add_subplot(grid[1, 0]), fig.add_subplot(grid[1, 1])
+    else:  # left of the time panels, its legend below
+        side = float(np.clip(6.6 * span[0] / span[1], 4.6, 7.5))
+        fig = plt.figure(figsize=(side + 5.4, 7.6), dpi=90, layout="constrained")
+        grid = fig.add_gridspec(2, 2, width_ratios=[side, 5.4])
+        ax_t = fig.add_subplot(grid[:, 0])
+        ax_d, ax_a = fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
+    _draw_trajectories(ax_t, trace, times, radius=radius, every=every, margin=margin)
+    if long_view:
+        ax_t.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, borderaxespad=0)
+    else:
+        ax_t.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=7, ncol=3)
+    _draw_distances(ax_d, trace, times, safe_distance)
+    _draw_commands(ax_a, cmds, ctimes, times[0], times[-1], accel_max)
+    if title:
+        import textwrap
+
+        fig.suptitle("\n".join(textwrap.wrap(title, int(13 * fig.get_figwidth()))),
+                     fontsize=9)
+    return fig
+
+
+def plot_run(trace: Any, path: str | Path, *, title: str = "", safe_distance: float = 4.0,
+             accel_max: float = 3.0, every: int = 1, margin: float = 30.0) -> Path:
+    """Write :func:`run_figure` of ``trace`` as a PNG at ``path``."""
+    return _save(run_figure(trace, title=title, safe_distance=safe_distance,
+                            accel_max=accel_max, every=every, margin=margin), Path(path))
 
 
 def plot_min_distance_histogram(rows, methods, path: str | Path, *,  # type: ignore[no-untyped-def]
@@ -192,5 +340,5 @@ def plot_study(scenario_name: str, rows, summary, methods, out: str | Path, *,  
                  f"{metrics.min_distance:.2f} m" + (" (collision)" if metrics.collision
                                                     else ""))
         paths.append(plot_run(trace, out / f"run_{run}_{m}.png", title=title,
-                              radius=pc.safe_distance / 2))
+                              safe_distance=pc.safe_distance, accel_max=pc.accel_max))
     return paths

@@ -1,4 +1,6 @@
-"""``pcpg plot RUN_OR_BAG``: the paper's Fig. 6 view of one run or one recorded bag.
+"""``pcpg plot RUN_OR_BAG``: the paper's Fig. 6 view of one run or one recorded bag,
+beside the ego-to-agent distance (against d_safe) and the ego's commands (against the
+action box) over time.
 
 ``RUN_OR_BAG`` is either a rosbag2 folder (or ``.mcap`` file) written by ``pcpg run
 --record`` / ``pcpg demo``, or a run named ``SCENARIO[:METHOD[:SEED[:RUN]]]`` (for example
@@ -28,16 +30,20 @@ def _is_bag(text: str) -> bool:
 
 
 def trace_from_bag(path: str | Path) -> Any:
-    """A trace-like object (``ids``, ``positions``, ``decisions``) of a recorded bag, enough
-    for :func:`pcpg_sim.plot.plot_run`: positions from ``ego/odom`` and ``agents/odom``,
-    each tick's predictions from ``pcpg/prediction`` and ``pcpg/corrected_prediction``."""
-    from pcpg_msgs_py.bag import read_bag
-    from pcpg_msgs_py.convert import from_odometry, from_trajectory
-    from pcpg_msgs_py.topics import AGENTS_ODOM, CORRECTED, EGO_ODOM, PREDICTION
+    """A trace-like object of a recorded bag, enough for :func:`pcpg_sim.plot.plot_run`:
+    ``ids``, ``positions`` and their ``times`` from ``ego/odom`` and ``agents/odom``, each
+    tick's predictions (``decisions``) from ``pcpg/prediction`` and
+    ``pcpg/corrected_prediction``, the ego ``commands`` and their ``command_times`` from
+    ``ego/cmd_accel``, ``dt`` from the predictions (else the stamps), and the recorded
+    ``planner`` parameters (``pcpg/parameters``; empty if the bag has none)."""
+    from pcpg_msgs_py.bag import read_bag, read_parameters
+    from pcpg_msgs_py.convert import from_accel, from_odometry, from_trajectory
+    from pcpg_msgs_py.topics import AGENTS_ODOM, CMD, CORRECTED, EGO_ODOM, PREDICTION
 
-    msgs = read_bag(path, topics=[EGO_ODOM, AGENTS_ODOM, PREDICTION, CORRECTED])
+    msgs = read_bag(path, topics=[EGO_ODOM, AGENTS_ODOM, PREDICTION, CORRECTED, CMD])
     states: dict[float, dict[str, np.ndarray]] = {}
     preds: dict[str, dict[float, Any]] = {PREDICTION: {}, CORRECTED: {}}
+    commands: dict[float, tuple[float, float]] = {}
     ego_id = None
     for m in msgs:
         topic = m.topic.lstrip("/")
@@ -47,6 +53,9 @@ def trace_from_bag(path: str | Path) -> Any:
                 ego_id = obs.agent_id
             states.setdefault(round(obs.stamp, 6), {})[obs.agent_id] = np.asarray(
                 obs.position, float)
+        elif topic == CMD:
+            cmd = from_accel(m.msg)
+            commands[round(cmd.stamp, 6)] = cmd.acceleration
         else:
             data = from_trajectory(m.msg)
             preds[topic][round(data.stamp, 6)] = data
@@ -61,6 +70,9 @@ def trace_from_bag(path: str | Path) -> Any:
         if set(first.ids) == set(ids):
             ids = tuple(first.ids)
     stamps = [t for t in stamps if set(states[t]) >= set(ids)]
+    if not stamps:
+        raise PCPGError(f"The bag {str(path)!r} has no stamp with every agent "
+                        f"({', '.join(ids)}) in view to draw.")
     positions = np.array([[states[t][a] for a in ids] for t in stamps])
     decisions = []
     for t in stamps:
@@ -68,7 +80,17 @@ def trace_from_bag(path: str | Path) -> Any:
         if p is None or c is None or tuple(p.ids) != ids or tuple(c.ids) != ids:
             break
         decisions.append(SimpleNamespace(prediction=p, corrected=c))
-    return SimpleNamespace(ids=ids, positions=positions, decisions=decisions)
+    if decisions:
+        dt = float(decisions[0].prediction.dt)
+    else:
+        dt = float(np.median(np.diff(stamps))) if len(stamps) > 1 else 1.0
+    ticks = [t for t in sorted(commands) if stamps[0] <= t <= stamps[-1]]
+    parameters = read_parameters(path) or {}
+    planner = parameters.get("planner") if isinstance(parameters.get("planner"), dict) else {}
+    return SimpleNamespace(ids=ids, positions=positions, times=np.array(stamps), dt=dt,
+                           decisions=decisions,
+                           commands=np.array([commands[t] for t in ticks], float).reshape(-1, 2),
+                           command_times=np.array(ticks, float), planner=planner)
 
 
 def _parse_run(text: str) -> tuple[str, str, int, int]:
@@ -91,6 +113,8 @@ def _parse_run(text: str) -> tuple[str, str, int, int]:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
+    from pcpg_planner.core.config import PlannerConfig
+
     from ..plot import plot_run
 
     doc: dict[str, Any] = {"source": args.run_or_bag}
@@ -98,6 +122,9 @@ def cmd_plot(args: argparse.Namespace) -> int:
         trace = trace_from_bag(args.run_or_bag)
         title = f"bag {Path(args.run_or_bag).name}: {len(trace.decisions)} ticks"
         out = args.out or str(Path(args.run_or_bag).with_suffix("")) + ".png"
+        # the limits the run was planned with; the schema's defaults for a bag without them
+        limits = {key: float(trace.planner.get(key, getattr(PlannerConfig(), key)))
+                  for key in ("safe_distance", "accel_max")}
     else:
         from ..core.runner import simulate
         from ..core.study import study_scenario
@@ -111,7 +138,9 @@ def cmd_plot(args: argparse.Namespace) -> int:
                  + ", ".join(f"{k}={v:.2f}" for k, v in sample.items()))
         out = args.out or f"{name}_{method}_{seed}_{run}.png"
         doc.update(sample=sample, metrics=metrics.__dict__)
-    plot_run(trace, out, title=title)
+        limits = {"safe_distance": scenario.planner_config.safe_distance,
+                  "accel_max": scenario.planner_config.accel_max}
+    plot_run(trace, out, title=title, **limits)
     doc["plot"] = out
     print(jsonout.dumps(doc, indent=2))
     return 0
@@ -120,7 +149,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = subparsers.add_parser(
         "plot", help="Fig. 6-style picture of one run (SCENARIO[:METHOD[:SEED[:RUN]]]) or "
-        "one recorded bag")
+        "one recorded bag, with the ego-to-agent distance and the ego's commands over time")
     p.add_argument("run_or_bag", metavar="RUN_OR_BAG",
                    help="a bag folder / .mcap file, or SCENARIO[:METHOD[:SEED[:RUN]]]")
     p.add_argument("--out", default=None, help="PNG path (default: beside the bag, or "
