@@ -259,7 +259,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run drawn Fig. 6-style in --out (default: the first pg collision, "
                    "else run 0)")
     s.add_argument("--json", action="store_true", help="print one JSON document")
-    s.add_argument("--progress", action="store_true", help="force the progress bar")
+    s.add_argument("--progress", action="store_true",
+                   help="draw the progress bar (stderr) also off a terminal or with --json")
     s.add_argument("--episodes", nargs="*", default=None,
                    help=f"{MERGE_SCENARIO} only: episode names (default: all in --bags)")
     s.add_argument("--bags", default=None,

@@ -10,14 +10,12 @@ workers there need this package installed and the parameter file at the same pat
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 import sys
-import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 import numpy as np
 
@@ -136,30 +134,35 @@ def dask_submit(address: str) -> Callable[[list[tuple[Any, ...]]], Iterable[Stud
 
 
 class Progress:
-    """A one-line progress bar on stderr: runs done, collisions so far, rate, ETA."""
+    """The study's progress bar on stderr (tqdm): runs done of the total, collisions so
+    far, rate, elapsed time and ETA. Disabled, it draws nothing (``--json`` keeps stdout
+    a clean document either way: the bar never writes there)."""
 
-    def __init__(self, total: int, *, enabled: bool) -> None:
-        self.total = total
-        self.done = 0
+    def __init__(self, total: int, *, enabled: bool, file: TextIO | None = None) -> None:
+        from tqdm import tqdm
+
         self.collisions = 0
-        self.t0 = time.perf_counter()
-        self.enabled = enabled
+        self.bar = tqdm(total=total, desc="runs", unit="run", file=file or sys.stderr,
+                        disable=not enabled, dynamic_ncols=True, leave=True,
+                        postfix={"collisions": 0})
+
+    @property
+    def done(self) -> int:
+        return int(self.bar.n)
 
     def update(self, row: StudyRow) -> None:
-        self.done += 1
         self.collisions += int(row.metrics["collision"])
-        if not self.enabled:
-            return
-        el = time.perf_counter() - self.t0
-        rate = self.done / el if el > 0 else 0.0
-        eta = (self.total - self.done) / rate if rate > 0 else math.inf
-        width = 30
-        fill = int(width * self.done / max(self.total, 1))
-        sys.stderr.write(f"\r[{'#' * fill}{'.' * (width - fill)}] {self.done}/{self.total} runs"
-                         f"  collisions {self.collisions}  {rate:.1f} runs/s  ETA {eta:.0f} s ")
-        if self.done == self.total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
+        self.bar.set_postfix(collisions=self.collisions, refresh=False)
+        self.bar.update(1)
+
+    def close(self) -> None:
+        self.bar.close()
+
+    def __enter__(self) -> Progress:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
 
 def run_study(scenario_name: str, *, runs: int, methods: Sequence[str], seed: int,
@@ -180,24 +183,24 @@ def run_study(scenario_name: str, *, runs: int, methods: Sequence[str], seed: in
     over = dict(overrides or {})
     jobs = [(scenario_name, config_path, m, seed, r, over) for m in methods
             for r in range(runs)]
-    bar = Progress(len(jobs), enabled=progress)
     rows: list[StudyRow] = []
-    if submit is not None:
-        for row in submit(jobs):
-            bar.update(row)
-            rows.append(row)
-    elif (workers or os.cpu_count() or 1) <= 1:
-        for job in jobs:
-            row = run_one(*job)
-            bar.update(row)
-            rows.append(row)
-    else:
-        with ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as pool:
-            futures = [pool.submit(run_one, *job) for job in jobs]
-            for fut in futures:
-                row = fut.result()
+    with Progress(len(jobs), enabled=progress) as bar:
+        if submit is not None:
+            for row in submit(jobs):
                 bar.update(row)
                 rows.append(row)
+        elif (workers or os.cpu_count() or 1) <= 1:
+            for job in jobs:
+                row = run_one(*job)
+                bar.update(row)
+                rows.append(row)
+        else:
+            with ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as pool:
+                futures = [pool.submit(run_one, *job) for job in jobs]
+                for fut in futures:
+                    row = fut.result()
+                    bar.update(row)
+                    rows.append(row)
     order = {m: i for i, m in enumerate(methods)}
     rows.sort(key=lambda r: (order[r.method], r.run))
     return rows
