@@ -8,9 +8,15 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 OUT ?= out
-PYTHON ?= $(shell for p in python3.13 python3.12 python3.11 python3.10 python3; do \
-	  if command -v $$p >/dev/null 2>&1 && $$p -c 'import sys; sys.exit(sys.version_info < (3, 10))'; \
-	  then echo $$p; break; fi; done)
+# The first Python >= 3.10 on PATH, probed quietly (a pyenv shim of a version that is not
+# selected prints "command not found" on stderr) and only once, when first needed
+# (`make PYTHON=...` or PYTHON in the environment skips the probe).
+PYTHON_PROBE := for p in python3.13 python3.12 python3.11 python3.10 python3; do \
+	  if $$p -c 'import sys; sys.exit(sys.version_info < (3, 10))' >/dev/null 2>&1; \
+	  then echo $$p; break; fi; done
+ifeq ($(origin PYTHON),undefined)
+PYTHON = $(eval PYTHON := $(shell $(PYTHON_PROBE)))$(PYTHON)
+endif
 PKGS := src/pcpg_msgs_py src/pcpg_planner src/pcpg_sim
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export PYTHONWARNINGS ?= ignore::DeprecationWarning
