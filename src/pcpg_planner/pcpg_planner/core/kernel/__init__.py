@@ -1,0 +1,66 @@
+"""The compiled decision kernel (numba): the predictor's potential minimisation and the
+corrector's safe best response over flat per-game arrays, behind the reference API.
+
+* :class:`KernelPotentialSolver` -- Algorithm 2 (:mod:`.predictor`, math in :mod:`.potential`);
+* :func:`kernel_safe_best_response` -- Algorithm 3's ego response (:mod:`.corrector`,
+  math in :mod:`.safe`);
+* :func:`warm_up` -- compile (or load from the cache, :func:`cache_dir`) every kernel
+  function, for a node to call at start.
+
+The NumPy/CasADi path (:mod:`..solver`, :mod:`..corrector`) stays the reference oracle;
+tests/core/test_kernel.py holds the two to the same numbers.
+"""
+
+from __future__ import annotations
+
+import time
+
+from .jit import CACHE_ENV, KernelUnavailableError, cache_dir, require
+
+__all__ = ["CACHE_ENV", "KernelPotentialSolver", "KernelUnavailableError", "cache_dir",
+           "kernel_safe_best_response", "require", "warm_up"]
+
+
+def __getattr__(name: str) -> object:
+    # the compiled modules are imported on first use (importing them defines the numba
+    # functions; compiling happens at their first call or in warm_up)
+    if name == "KernelPotentialSolver":
+        from .predictor import KernelPotentialSolver
+        return KernelPotentialSolver
+    if name == "kernel_safe_best_response":
+        from .corrector import kernel_safe_best_response
+        return kernel_safe_best_response
+    raise AttributeError(name)
+
+
+def warm_up() -> float:
+    """Compile every kernel function for both agent models (or load them from the
+    cache) by solving two tiny decisions; returns the wall time it took [s]."""
+    require()
+    import numpy as np
+
+    from ..config import PlannerConfig
+    from ..game import AgentState, CostParams, Game, Model
+    from ..nlp import ProblemCache
+    from .corrector import kernel_safe_best_response
+    from .predictor import KernelPotentialSolver
+
+    t0 = time.perf_counter()
+    cfg = PlannerConfig()
+    cache = ProblemCache(cfg.max_iter)  # built only if a polish needed the reference
+    for model in (Model.PLANAR, Model.PATH):
+        agents = [AgentState("ego", np.zeros(2), np.array([0.0, 5.0]), model=model),
+                  AgentState("other", np.array([0.5, 12.0]), np.array([0.0, -5.0]),
+                             heading=np.array([0.0, -1.0]), model=model)]
+        costs = [CostParams.typical(cfg, theta=1.0, desired_speed=5.0)] * 2
+        game = Game.build(agents, costs, cfg)
+        res = KernelPotentialSolver(cfg, cache).solve(game)
+        pos, _ = game.rollout(res.actions)
+        others = np.transpose(pos[0, :, 1:, :], (1, 0, 2))
+        ones = np.ones((1, cfg.horizon_steps))
+        for halves, radii in ((None, ones), (ones, 0.0 * ones)):
+            kernel_safe_best_response(agents[0], costs[0], others, radii, game_like=game,
+                                      cache=cache, safe_distance=cfg.safe_distance,
+                                      use_constraints=True, half_lengths=halves,
+                                      substeps=cfg.safety_substeps)
+    return time.perf_counter() - t0

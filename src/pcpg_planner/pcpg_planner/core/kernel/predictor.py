@@ -1,0 +1,218 @@
+"""Algorithm 2 on the compiled kernel: the same candidate screen, choice of starts, skip
+rule and unilateral (Nash) screen as :class:`~pcpg_planner.core.solver.PotentialSolver`,
+with every local solve by the compiled projected Newton method.
+
+What differs from the reference path, and why:
+
+* The local solver. The reference refines up to ``nlp.SQP_MAX_VARS`` variables with
+  CasADi's SQP (the Newton method rescuing a start SQP fails on) and above with Newton
+  capped at ``NEWTON_MAX_ITER`` iterations; the kernel uses the compiled Newton method
+  (``max_iter`` iterations) at every size. Both stop at a first-order point of the box
+  problem from the same start; `pcpg bench` reports how often the two reach the same
+  minimum (``same_minimum_rate``).
+* A Newton solve that does not converge is handed to the reference local problem
+  (CasADi SQP, then IPOPT), as the reference hands its own failed Newton solves to IPOPT.
+* No wall clock: the work is bounded by the counts of the configuration (seeds, starts,
+  iterations, two Nash rounds), so ``budget_exceeded`` is always False.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..config import PlannerConfig
+from ..game import FloatArray, Game
+from ..nlp import ProblemCache
+from ..solver import SKIP_ABS, SKIP_FACTOR, SolveResult, _glob, _seed_table
+from .jit import njit, require
+from .potential import arrays_of, box_newton, potential_batch, potential_one, unilateral_best
+
+__all__ = ["KernelPotentialSolver"]
+
+#: The kernel Newton method's stopping tolerance on the projected gradient (relative),
+#: as :func:`~pcpg_planner.core.newton.box_newton`'s default.
+NEWTON_TOL = 1e-9
+
+
+@njit
+def _candidates(pos: FloatArray, heading: FloatArray, start: np.ndarray, path: np.ndarray,
+                amax: float, warm: FloatArray, use_warm: bool, table: FloatArray,
+                lo: FloatArray, hi: FloatArray) -> FloatArray:
+    """The screened starts, in the reference's order (:meth:`PotentialSolver.candidates`):
+    the warm start, zero, all-brake, the lateral splits of the ``2 N`` closest planar
+    pairs (each passing on either side), then the seed table's points of the box."""
+    n = start.size
+    na = lo.size
+    planar = np.empty(n, dtype=np.int64)
+    n_pl = 0
+    for i in range(n):
+        if not path[i]:
+            planar[n_pl] = i
+            n_pl += 1
+    n_pairs = n_pl * (n_pl - 1) // 2
+    pi = np.empty(n_pairs, dtype=np.int64)
+    pj = np.empty(n_pairs, dtype=np.int64)
+    gap = np.empty(n_pairs)
+    q = 0
+    for a in range(n_pl):
+        for b in range(a + 1, n_pl):
+            i, j = planar[a], planar[b]
+            pi[q], pj[q] = i, j
+            gap[q] = np.hypot(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1])
+            q += 1
+    cap = 2 * n
+    keep = np.argsort(gap, kind="mergesort")[:cap] if n_pairs > cap else np.arange(n_pairs)
+    n_split = 0
+    for q in keep:
+        if gap[q] >= 1e-9:
+            n_split += 1
+    rows = (1 if use_warm else 0) + 2 + 2 * n_split + table.shape[0]
+    out = np.zeros((rows, na))
+    r = 0
+    if use_warm:
+        out[r] = warm
+        r += 1
+    r += 1  # zero
+    for i in range(n):
+        s = start[i]
+        if path[i]:
+            out[r, s] = -amax
+        else:
+            out[r, s] = -amax * heading[i, 0]
+            out[r, s + 1] = -amax * heading[i, 1]
+    r += 1
+    for q in keep:
+        dist = gap[q]
+        if dist < 1e-9:
+            continue
+        i, j = pi[q], pj[q]
+        px = -(pos[j, 1] - pos[i, 1]) / dist
+        py = (pos[j, 0] - pos[i, 0]) / dist
+        for sign in (1.0, -1.0):
+            out[r, start[i]] = sign * amax * px
+            out[r, start[i] + 1] = sign * amax * py
+            out[r, start[j]] = -sign * amax * px
+            out[r, start[j] + 1] = -sign * amax * py
+            r += 1
+    for m in range(table.shape[0]):
+        for k in range(na):
+            out[r, k] = lo[k] + table[m, k] * (hi[k] - lo[k])
+        r += 1
+    for m in range(rows):
+        for k in range(na):
+            out[m, k] = min(max(out[m, k], lo[k]), hi[k])
+    return out
+
+
+@njit
+def _starts(cand: FloatArray, order: np.ndarray, count: int, spread: float) -> np.ndarray:
+    """Indices of the best ``count`` candidates that are farther than ``spread`` (inf
+    norm) from every one chosen before them."""
+    chosen = np.empty(count, dtype=np.int64)
+    n = 0
+    for idx in order:
+        far = True
+        for c in range(n):
+            dmax = 0.0
+            for k in range(cand.shape[1]):
+                dmax = max(dmax, abs(cand[idx, k] - cand[chosen[c], k]))
+            if dmax <= spread:
+                far = False
+                break
+        if far:
+            chosen[n] = idx
+            n += 1
+        if n >= count:
+            break
+    return chosen[:n]
+
+
+class KernelPotentialSolver:
+    """Algorithm 2 with the compiled kernel; the interface of :class:`PotentialSolver`
+    (``solve(game, warm_start)`` returns a :class:`SolveResult`)."""
+
+    def __init__(self, config: PlannerConfig, cache: ProblemCache | None = None) -> None:
+        require()
+        self.config = config
+        self.cache = cache if cache is not None else ProblemCache(config.max_iter)
+
+    def candidates(self, game: Game, warm_start: FloatArray | None) -> FloatArray:
+        cfg = self.config
+        use_warm = warm_start is not None and np.shape(warm_start) == (game.n_actions,)
+        warm = (np.asarray(warm_start, float) if use_warm else np.zeros(game.n_actions))
+        g = arrays_of(game)
+        table = _seed_table(game.n_actions, cfg.seeds)
+        return _candidates(np.ascontiguousarray(game.params[:, 0:2]), g.u, g.start, g.path,
+                           float(cfg.accel_max), warm, use_warm, table,
+                           np.ascontiguousarray(game.lower, dtype=float),
+                           np.ascontiguousarray(game.upper, dtype=float))
+
+    def solve(self, game: Game, warm_start: FloatArray | None = None,
+              deadline: float | None = None) -> SolveResult:
+        """Minimise the potential of ``game`` (``deadline`` is ignored: fixed work)."""
+        del deadline
+        t0 = time.perf_counter()
+        cfg = self.config
+        g = arrays_of(game)
+        lo = np.ascontiguousarray(game.lower, dtype=float)
+        hi = np.ascontiguousarray(game.upper, dtype=float)
+        cand = self.candidates(game, warm_start)
+        values = potential_batch(cand, g)
+        order = np.argsort(values, kind="stable")
+        spread = 0.25 * float(np.max(hi - lo))
+        chosen = _starts(cand, order, cfg.local_solves, spread)
+        best_x = cand[order[0]].copy()
+        best_f = float(values[order[0]])
+        iters = solves = rounds = 0
+        success = fallback = False
+        first_gain: float | None = None
+        # (start, screened F or None for a Nash-screen improvement, optional)
+        queue = [(cand[k], float(values[k]), n > 0) for n, k in enumerate(chosen)]
+        while queue or (rounds < 2 and solves):
+            if not queue:
+                rounds += 1
+                better = self._unilateral(g, best_x, best_f, lo, hi)
+                if better is None:
+                    break
+                queue.append((better, float("nan"), False))
+            x0, f0, optional = queue.pop(0)
+            if first_gain is not None and success and optional and \
+                    f0 - best_f > SKIP_FACTOR * first_gain + SKIP_ABS * max(1.0, abs(best_f)):
+                continue
+            x, f, ok, it = box_newton(x0, lo, hi, g, cfg.max_iter, NEWTON_TOL)
+            solves += 1
+            iters += it
+            if not ok:  # as the reference's failed Newton solves: the CasADi local problem
+                prob = self.cache.get(("potential", game.models, game.horizon_steps))
+                p = np.concatenate([game.params.reshape(-1), _glob(game)])
+                xr, _, ok, itr, fb = prob.solve(x0, p, lo, hi)
+                iters += itr
+                fallback = fallback or fb
+                x = np.clip(xr, lo, hi)
+                f = potential_one(x, g)
+            if first_gain is None:
+                first_gain = max(0.0, float(values[order[0]]) - f)
+            if ok and f <= best_f + 1e-12:
+                best_x, best_f, success = x, float(f), True
+            elif ok and not success:
+                success = f <= best_f + 1e-9
+        return SolveResult(actions=best_x, value=best_f, success=success, iterations=iters,
+                           local_solves=solves, fallback_used=fallback,
+                           budget_exceeded=False, solve_time=time.perf_counter() - t0)
+
+    def _unilateral(self, g: object, x: FloatArray, fx: float, lo: FloatArray,
+                    hi: FloatArray) -> FloatArray | None:
+        pts = self.config.nash_screen_points
+        if pts < 2:
+            return None
+        val, agent, o0, o1 = unilateral_best(x, fx, g, lo, hi, pts)
+        if agent >= 0 and val < fx - 1e-9 * max(1.0, abs(fx)):
+            out = np.array(x, dtype=float)
+            s = int(g.start[agent])  # type: ignore[attr-defined]
+            out[s] = o0
+            if not g.path[agent]:  # type: ignore[attr-defined]
+                out[s + 1] = o1
+            return out
+        return None
