@@ -334,7 +334,8 @@ def from_lane_references(msg: MultiDOFJointTrajectory) -> LaneReferences:
 
 
 def to_accel(cmd: EgoCommand, *, frame_id: str = DEFAULT_FRAME) -> AccelStamped:
-    """Return the ego command as geometry_msgs/AccelStamped (world frame)."""
+    """Return the ego command as geometry_msgs/AccelStamped (world frame); its
+    components are not clipped here (the planner keeps each within the action box)."""
     msg = AccelStamped()
     msg.header.stamp = to_time(cmd.stamp)
     msg.header.frame_id = frame_id

@@ -59,6 +59,11 @@ AGENTS_ODOM = "agents/odom"
 PREDICTION = "pcpg/prediction"
 CORRECTED = "pcpg/corrected_prediction"
 CMD = "ego/cmd_accel"
+"""The ego command, geometry_msgs/AccelStamped in the world frame, stamped with the tick it
+answers: ``accel.linear.x`` and ``.y`` each lie in ``[-accel_max, accel_max]`` (the paper's
+action set is a box, clipped per component), so the vector norm reaches
+``sqrt(2) * accel_max`` (4.24 m/s^2 at the default 3); a path-following ego's command lies
+along its path with ``|a| <= accel_max``."""
 DIAGNOSTICS = "diagnostics"
 MARKERS = "pcpg/markers"
 LANE_REFERENCES = "pcpg/lane_references"

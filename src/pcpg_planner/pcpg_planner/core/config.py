@@ -24,7 +24,9 @@ class PlannerConfig:
     horizon_steps: int = param(4, lo=1, hi=20,
                                doc="Horizon T in steps; paper: 2 s at 0.5 s = 4 steps.")
     accel_max: float = param(3.0, unit="m/s^2", lo=0.1, hi=10.0,
-                             doc="Box bound on every action component: paper's [-3, 3].")
+                             doc="Box bound on every action component: paper's [-3, 3]. Each "
+                             "component is clipped on its own, so the norm of a planar "
+                             "command reaches sqrt(2) * accel_max (4.24 m/s^2).")
     comfort_distance: float = param(
         15.0, unit="m", lo=0.1, hi=100.0,
         doc="d_d of eq. 36. 15 m: 1.5 s at the 10 m/s closing speed of the oncoming "

@@ -278,6 +278,10 @@ ego's desired speed, applied from their stamp on), publishes ego/cmd_accel
 (geometry_msgs/AccelStamped, stamped with the tick it answers),
 pcpg/corrected_prediction, diagnostics and pcpg/markers.
 
+The command is a box, not a disc: accel.linear.x and .y each lie in
+[-accel_max, accel_max] (the paper's action set, clipped per component), so its norm
+reaches sqrt(2) * accel_max (4.24 m/s^2 at the default 3 m/s^2).
+
   pcpg-corrector --ros-args --params-file config/oncoming.yaml -p method:=pcpg
   pcpg-corrector --ros-args -r ego/cmd_accel:=/vehicle/accel_cmd
 
