@@ -21,9 +21,10 @@ import time
 
 import numpy as np
 
-from ..corrector import SKIP_ABS, SKIP_FACTOR, VIOLATION_WEIGHT, SafeResponse, _ego_grid
+from ..corrector import SafeResponse, _ego_grid
 from ..game import AgentState, CostParams, FloatArray, Game
 from ..nlp import ProblemCache
+from ..options import SolverOptions
 from .safe import EgoArrays, screen, sqp_polish
 
 __all__ = ["ego_arrays", "kernel_safe_best_response"]
@@ -86,11 +87,14 @@ def kernel_safe_best_response(
     half_lengths: FloatArray | None = None,
     axes: FloatArray | None = None,
     substeps: int = 1,
-    max_iter: int = 40,
+    options: SolverOptions | None = None,
 ) -> SafeResponse:
     """:func:`~pcpg_planner.core.corrector.safe_best_response` on the kernel (same
-    arguments and result; ``max_iter`` caps the SQP iterations of one polish)."""
+    arguments and result). The SQP iterations of one polish are capped by the cache's
+    ``max_iter``, as the reference's problems are; of ``options`` it reads the fast path,
+    its skip rule and the minimum-loss weight."""
     t0 = time.perf_counter()
+    opts = options if options is not None else SolverOptions()
     steps = game_like.horizon_steps
     dim = ego.model.dim
     lo = np.ascontiguousarray(game_like.lower[:dim], dtype=float)
@@ -128,12 +132,14 @@ def kernel_safe_best_response(
     def polish(x0: FloatArray) -> tuple[FloatArray, bool, int, bool, float, float]:
         """The kernel SQP from ``x0`` (the reference problem when it does not converge);
         ``(x, ok, iterations, fallback, cost, margin)``."""
-        x, ok, its = sqp_polish(np.asarray(x0, float), lo, hi, e, use_constraints, max_iter)
+        x, ok, its = sqp_polish(np.asarray(x0, float), lo, hi, e, use_constraints,
+                                cache.max_iter)
         fb = False
         if not ok:
             x, ok, it_r, fb = _reference_polish(x0, ego, solo, others_positions, radii,
                                                 half_lengths, axes, safe_distance,
-                                                use_constraints, substeps, cache, lo, hi)
+                                                use_constraints, substeps, cache, lo, hi,
+                                                opts)
             its += it_r
         x = np.clip(x, lo, hi)
         f, mg = evaluate(x)
@@ -152,9 +158,10 @@ def kernel_safe_best_response(
         if m > 0:
             gain = None
             for x0 in starts:
-                if gain is not None:
+                if opts.corrector_fast_path and gain is not None:
                     f0, _ = evaluate(x0)
-                    if f0 - best_f > SKIP_FACTOR * gain + SKIP_ABS * max(1.0, abs(best_f)):
+                    if f0 - best_f > (opts.corrector_skip_factor * gain
+                                      + opts.corrector_skip_abs * max(1.0, abs(best_f))):
                         continue
                 x, ok, it, fb, f, mg = polish(x0)
                 iters += it
@@ -170,11 +177,11 @@ def kernel_safe_best_response(
                             solve_time=time.perf_counter() - t0)
     # no safe strategy on the grid: the minimum-loss strategy, then a polish unless every
     # grid point misses by more than the margin can change between grid points
-    loss = cost + VIOLATION_WEIGHT * np.minimum(margin, 0.0) ** 2
+    loss = cost + opts.violation_weight * np.minimum(margin, 0.0) ** 2
     best_x = cand[int(np.argmin(loss))].copy()
     cell = 2.0 * amax / max(grid_points - 1, 1)
     gate = 2.0 * float(cpos[-1]) * 0.5 * cell * math.sqrt(dim)
-    hopeless = use_constraints and float(margin.max()) < -gate
+    hopeless = opts.corrector_fast_path and use_constraints and float(margin.max()) < -gate
     if m > 0 and not hopeless:
         x, ok, it, fb, _, mg = polish(best_x)
         iters += it
@@ -190,8 +197,8 @@ def kernel_safe_best_response(
 def _reference_polish(x0: FloatArray, ego: AgentState, solo: Game, others: FloatArray,
                       radii: FloatArray, halves: FloatArray, axes: FloatArray,
                       safe_distance: float, use_constraints: bool, substeps: int,
-                      cache: ProblemCache, lo: FloatArray, hi: FloatArray
-                      ) -> tuple[FloatArray, bool, int, bool]:
+                      cache: ProblemCache, lo: FloatArray, hi: FloatArray,
+                      options: SolverOptions) -> tuple[FloatArray, bool, int, bool]:
     """The reference's constrained local problem with every constraint (CasADi SQP, then
     IPOPT): ``(x, ok, iterations, used_ipopt)``."""
     m, steps = others.shape[0], solo.horizon_steps
@@ -203,6 +210,6 @@ def _reference_polish(x0: FloatArray, ego: AgentState, solo: Game, others: Float
          1.0 if use_constraints else 0.0],
     ])
     x, _, ok, it, fb = prob.solve(np.asarray(x0, float), p, lo, hi, lbg=np.zeros(prob.n_g),
-                                  ubg=np.full(prob.n_g, np.inf))
+                                  ubg=np.full(prob.n_g, np.inf), options=options)
     return np.asarray(x, float), bool(ok), int(it), bool(fb)
 

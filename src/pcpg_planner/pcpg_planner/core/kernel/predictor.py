@@ -4,16 +4,17 @@ with every local solve by the compiled projected Newton method.
 
 What differs from the reference path, and why:
 
-* The local solver. The reference refines up to ``nlp.SQP_MAX_VARS`` variables with
-  CasADi's SQP (the Newton method rescuing a start SQP fails on) and above with Newton
-  capped at ``NEWTON_MAX_ITER`` iterations; the kernel uses the compiled Newton method
-  (``max_iter`` iterations) at every size. Both stop at a first-order point of the box
-  problem from the same start; `pcpg bench` reports how often the two reach the same
-  minimum (``same_minimum_rate``).
+* The local solver. The reference refines up to ``SolverOptions.newton_min_vars``
+  variables with CasADi's SQP (the Newton method rescuing a start SQP fails on) and above
+  with Newton capped at ``SolverOptions.newton_max_iter`` iterations; the kernel uses the
+  compiled Newton method (the configuration's ``max_iter`` iterations) at every size.
+  Both stop at a first-order point of the box problem from the same start; `pcpg bench`
+  reports how often the two reach the same minimum (``same_minimum_rate``).
 * A Newton solve that does not converge is handed to the reference local problem
   (CasADi SQP, then IPOPT), as the reference hands its own failed Newton solves to IPOPT.
 * No wall clock: the work is bounded by the counts of the configuration (seeds, starts,
-  iterations, two Nash rounds), so ``budget_exceeded`` is always False.
+  iterations, two Nash rounds), so ``budget_exceeded`` is always False and the same
+  game gives the same answer at any load.
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ import numpy as np
 from ..config import PlannerConfig
 from ..game import FloatArray, Game
 from ..nlp import ProblemCache
-from ..solver import SKIP_ABS, SKIP_FACTOR, SolveResult, _glob, _seed_table
+from ..options import SolverOptions
+from ..solver import SolveResult, _glob, _seed_table
 from .jit import njit, require
 from .potential import arrays_of, box_newton, potential_batch, potential_one, unilateral_best
 
@@ -131,12 +133,16 @@ def _starts(cand: FloatArray, order: np.ndarray, count: int, spread: float) -> n
 
 class KernelPotentialSolver:
     """Algorithm 2 with the compiled kernel; the interface of :class:`PotentialSolver`
-    (``solve(game, warm_start)`` returns a :class:`SolveResult`)."""
+    (``solve(game, warm_start)`` returns a :class:`SolveResult`). Of ``options`` it reads
+    the fast path and its skip rule, and passes them on to a reference fallback solve."""
 
-    def __init__(self, config: PlannerConfig, cache: ProblemCache | None = None) -> None:
+    def __init__(self, config: PlannerConfig, cache: ProblemCache | None = None,
+                 options: SolverOptions | None = None) -> None:
         require()
         self.config = config
-        self.cache = cache if cache is not None else ProblemCache(config.max_iter)
+        self.options = options if options is not None else SolverOptions()
+        self.cache = cache if cache is not None else ProblemCache(config.max_iter,
+                                                                   self.options)
 
     def candidates(self, game: Game, warm_start: FloatArray | None) -> FloatArray:
         cfg = self.config
@@ -154,7 +160,7 @@ class KernelPotentialSolver:
         """Minimise the potential of ``game`` (``deadline`` is ignored: fixed work)."""
         del deadline
         t0 = time.perf_counter()
-        cfg = self.config
+        cfg, opts = self.config, self.options
         g = arrays_of(game)
         lo = np.ascontiguousarray(game.lower, dtype=float)
         hi = np.ascontiguousarray(game.upper, dtype=float)
@@ -178,8 +184,9 @@ class KernelPotentialSolver:
                     break
                 queue.append((better, float("nan"), False))
             x0, f0, optional = queue.pop(0)
-            if first_gain is not None and success and optional and \
-                    f0 - best_f > SKIP_FACTOR * first_gain + SKIP_ABS * max(1.0, abs(best_f)):
+            if opts.potential_fast_path and first_gain is not None and success and optional \
+                    and f0 - best_f > (opts.potential_skip_factor * first_gain
+                                       + opts.potential_skip_abs * max(1.0, abs(best_f))):
                 continue
             x, f, ok, it = box_newton(x0, lo, hi, g, cfg.max_iter, NEWTON_TOL)
             solves += 1
@@ -187,7 +194,7 @@ class KernelPotentialSolver:
             if not ok:  # as the reference's failed Newton solves: the CasADi local problem
                 prob = self.cache.get(("potential", game.models, game.horizon_steps))
                 p = np.concatenate([game.params.reshape(-1), _glob(game)])
-                xr, _, ok, itr, fb = prob.solve(x0, p, lo, hi)
+                xr, _, ok, itr, fb = prob.solve(x0, p, lo, hi, options=opts)
                 iters += itr
                 fallback = fallback or fb
                 x = np.clip(xr, lo, hi)
