@@ -37,7 +37,7 @@ from pcpg_planner.core import nlp, solver
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.game import Model
 from pcpg_planner.core.planner import Observation, PCPGPlanner, nearest_players
-from pcpg_planner.nodes.common import _warm_tick, warm_up
+from pcpg_planner.nodes.warmup import warm_tick, warm_up
 from pcpg_sim.soak import Traffic
 
 
@@ -139,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
         elif args.warm_up == "sqp-only":
             ego0 = Observation(id="ego", position=np.zeros(2), velocity=np.array([0.0, 5.0]))
             for n in range(args.max_players + 1):
-                _warm_tick(sub, ego0, n, 0, correct=correct)
+                warm_tick(sub, ego0, n, 0, correct=correct)
     warm_s = time.perf_counter() - t0
     traffic = Traffic(args.agents)
     # the probe's own first uses (np.median pages in ~1 MB of NumPy code, json, /proc

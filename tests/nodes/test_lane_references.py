@@ -30,7 +30,7 @@ from pcpg_msgs_py import (
 )
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.planner import PCPGPlanner
-from pcpg_planner.nodes.common import to_core
+from pcpg_planner.nodes.adapters import to_core
 from pcpg_planner.nodes.predictor_node import PredictorNode
 
 from ..reliability.conftest import Graph, odom

@@ -13,7 +13,7 @@ import pytest
 from pcpg_msgs_py import seconds_to_ns
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.errors import ConfigError
-from pcpg_planner.nodes.common import FaultPlan
+from pcpg_planner.testing.faults import FaultPlan
 
 pytestmark = pytest.mark.ros
 

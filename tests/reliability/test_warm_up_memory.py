@@ -14,7 +14,7 @@ from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.game import Model
 from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.planner import Observation, PCPGPlanner, Prediction, nearest_players
-from pcpg_planner.nodes.common import warm_up
+from pcpg_planner.nodes.warmup import warm_up
 from pcpg_sim.soak import Traffic
 
 MAX_OTHERS = 4  # the soak's max_players

@@ -17,7 +17,7 @@ from pcpg_msgs_py import AGENTS_ODOM, CMD, EGO_ODOM, from_odometry
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.params import load_section
 from pcpg_planner.core.planner import PCPGPlanner
-from pcpg_planner.nodes.common import to_core
+from pcpg_planner.nodes.adapters import to_core
 from pcpg_sim.replay import load_bag
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -60,9 +60,9 @@ def test_the_lane_references_reach_the_nodes_as_messages(monkeypatch):
     """The merge decision travels on pcpg/lane_references only: with the nodes' handling
     of that topic switched off, the nodes' ego keeps the lane it started in and does not
     merge, while the study (which sets the references itself) does."""
-    from pcpg_planner.nodes import common
+    from pcpg_planner.nodes import adapters
 
-    monkeypatch.setattr(common, "apply_lane_references", lambda *args, **kwargs: None)
+    monkeypatch.setattr(adapters, "apply_lane_references", lambda *args, **kwargs: None)
     result = merge_closed_loop(EPISODE)
     study, nodes = result.merge_runs
     assert study.pcpg.merged is True and nodes.pcpg.merged is False

@@ -902,7 +902,7 @@ def _merge_nodes_loop(episode: Any, planner_cfg: PlannerConfig, merge_cfg: Any,
         to_lane_references,
         to_odometry,
     )
-    from pcpg_planner.nodes.common import message_observation
+    from pcpg_planner.nodes.adapters import message_observation
     from pcpg_planner.nodes.corrector_node import CorrectorNode
     from pcpg_planner.nodes.predictor_node import PredictorNode
 

@@ -62,7 +62,7 @@ from pcpg_msgs_py import (
 )
 from pcpg_planner.core.errors import PCPGError
 from pcpg_planner.core.planner import Observation as CoreObservation
-from pcpg_planner.nodes.common import steady_clock
+from pcpg_planner.nodes.inputs import steady_clock
 
 __all__ = ["SoakResult", "Traffic", "cpu_seconds", "percentile", "rss_kib", "run_soak"]
 

@@ -19,7 +19,7 @@ brake from: such a tick gets the ERROR status and no command.
 
 Like the predictor it subscribes ``pcpg/lane_references`` (optional): before the tick of
 stamp t is corrected, the newest references stamped <= t are given to its planner (the
-same :class:`~pcpg_planner.nodes.common.LaneReferenceInput` rule, so both planners pose
+same :class:`~pcpg_planner.nodes.inputs.LaneReferenceInput` rule, so both planners pose
 the same game), and its diagnostics carry the references in force.
 """
 
@@ -63,35 +63,18 @@ from pcpg_planner.core.planner import (
     PredictorResult,
     nearest_players,
 )
+from pcpg_planner.testing.faults import FaultPlan
 
-from .common import (
-    CORRECTOR_STATUS,
-    FaultPlan,
-    LaneReferenceInput,
-    OdometryInput,
-    core_prediction,
-    corrector_values,
-    drop_note,
-    input_drops,
-    message_observation,
-    prediction_data,
-    run_node,
-    snapshot_to_core,
-    steady_clock,
-    warm_up,
-    with_drops,
-)
-from .params import METHOD, NodeParam, declare_node_params, declare_section, help_text
-from .predictor_node import NODE_PARAMS as _INPUT_PARAMS
+from .adapters import core_prediction, message_observation, prediction_data, snapshot_to_core
+from .diagnostics import CORRECTOR_STATUS, corrector_values, drop_note, with_drops
+from .entry import run_node
+from .inputs import LaneReferenceInput, OdometryInput, input_drops, steady_clock
+from .params import CORRECTOR_PARAMS, declare_node_params, declare_section, help_text
+from .warmup import warm_up
 
 __all__ = ["NODE_PARAMS", "CorrectorNode", "main"]
 
-PREDICTION_TIMEOUT = NodeParam(
-    "prediction_timeout", 1.0, "Wall time a complete snapshot waits for its pcpg/prediction "
-    "before its tick is answered with the braking fallback (predictor down or late). Five "
-    "times the default time_budget, and below the sim's lockstep timeout (2 s), so the "
-    "brake reaches the sim before it holds the last command.", unit="s", lo=0.01, hi=60.0)
-NODE_PARAMS = (METHOD, *_INPUT_PARAMS, PREDICTION_TIMEOUT)
+NODE_PARAMS = CORRECTOR_PARAMS
 _MAX_PENDING = 32
 
 

@@ -36,9 +36,13 @@ from pcpg_planner.core.params import ParamInfo, describe, load_section, param, t
 from pcpg_planner.core.planner import POTENTIAL_METHODS
 
 __all__ = [
+    "CORRECTOR_PARAMS",
+    "INPUT_PARAMS",
     "METHOD",
     "METHODS",
     "MODEL",
+    "PREDICTION_TIMEOUT",
+    "PREDICTOR_PARAMS",
     "STACK_KEYS",
     "NodeParam",
     "declare_node_params",
@@ -94,6 +98,48 @@ MODEL = NodeParam(
     "The predictor and the corrector must agree.",
     choices=tuple(m.value for m in Model))
 """The ``model`` parameter of the predictor and the corrector."""
+
+INPUT_PARAMS = (
+    NodeParam("snapshot_grace", 0.1, "Wall time a snapshot that has its ego waits for more "
+              "agents before it is planned as it is (first tick, or an agent left).",
+              unit="s", lo=0.0, hi=10.0),
+    NodeParam("publish_markers", True, "Publish pcpg/markers (agents, safety circles, "
+              "predicted paths) for RViz/Foxglove; they are built only while someone "
+              "subscribes."),
+    NodeParam("max_age", 1.0, "A complete snapshot older than this on the node's clock "
+              "(sim time with use_sim_time) is not planned: it is dropped as 'too_old' and "
+              "the corrector answers its tick with the braking fallback. 0 disables the "
+              "check. 1 s is two ticks of the paper's dt, far above lockstep's lag.",
+              unit="s", lo=0.0, hi=3600.0),
+    NodeParam("ego_timeout", 0.5, "Wall time of idle input after which a tick whose agents "
+              "came without its ego/odom is dropped as 'missing_ego'; the corrector then "
+              "answers it with the braking fallback on the ego state dead-reckoned from "
+              "its last tick. The ego comes milliseconds after its agents; 0.5 s is half "
+              "the prediction_timeout and a quarter of the sim's lockstep timeout (2 s), "
+              "so the brake reaches the sim before it holds the last command.",
+              unit="s", lo=0.01, hi=60.0),
+    NodeParam("max_players", 0, "Cap on the other agents in the game: the nearest to the "
+              "ego are kept (ties: smaller id), the rest are not planned for. 0: all, as "
+              "in the paper. For crowded scenes: the game's cost grows with the square of "
+              "its players.", lo=0, hi=1000),
+    NodeParam("fault_injection", "", "TEST ONLY: solves that fail on purpose, "
+              "'fault@index,...' with fault exception, nonconvergence or overrun and index "
+              "this node's solve count from 0 (read once at start). Empty in production."),
+)
+"""The parameters of the odometry and lane-reference inputs and of the planner that the
+predictor and the corrector share (both pose the same game from the same snapshots)."""
+
+PREDICTION_TIMEOUT = NodeParam(
+    "prediction_timeout", 1.0, "Wall time a complete snapshot waits for its pcpg/prediction "
+    "before its tick is answered with the braking fallback (predictor down or late). Five "
+    "times the default time_budget, and below the sim's lockstep timeout (2 s), so the "
+    "brake reaches the sim before it holds the last command.", unit="s", lo=0.01, hi=60.0)
+"""The corrector's wait for the predictor."""
+
+PREDICTOR_PARAMS = (MODEL, *INPUT_PARAMS)
+"""The predictor node's own parameters."""
+CORRECTOR_PARAMS = (METHOD, MODEL, *INPUT_PARAMS, PREDICTION_TIMEOUT)
+"""The corrector node's own parameters."""
 
 
 def _range_text(info: ParamInfo) -> str:

@@ -7,7 +7,7 @@ corrector to take the safe fallback), its figures on ``diagnostics`` and the age
 predicted paths on ``pcpg/markers``. Also subscribes ``pcpg/lane_references`` (optional:
 a behaviour layer's lane reference per agent and the ego's desired speed): before the
 snapshot of t is solved, the newest references stamped <= t are given to the planner
-(:class:`~pcpg_planner.nodes.common.LaneReferenceInput`); without the topic each agent's
+(:class:`~pcpg_planner.nodes.inputs.LaneReferenceInput`); without the topic each agent's
 lane is latched from its first odometry and the desired speed is
 ``planner.ego_desired_speed``. The diagnostics then also carry ``lane_reference_stamp``,
 ``lane_reference_agents`` and the ego's ``desired_speed`` in force.
@@ -34,53 +34,18 @@ from pcpg_msgs_py import (
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.game import Model
 from pcpg_planner.core.planner import PCPGPlanner, nearest_players
+from pcpg_planner.testing.faults import FaultPlan
 
-from .common import (
-    PREDICTOR_STATUS,
-    FaultPlan,
-    LaneReferenceInput,
-    OdometryInput,
-    drop_note,
-    input_drops,
-    prediction_data,
-    predictor_values,
-    run_node,
-    snapshot_to_core,
-    warm_up,
-    with_drops,
-)
-from .params import MODEL, NodeParam, declare_node_params, declare_section, help_text
+from .adapters import prediction_data, snapshot_to_core
+from .diagnostics import PREDICTOR_STATUS, drop_note, predictor_values, with_drops
+from .entry import run_node
+from .inputs import LaneReferenceInput, OdometryInput, input_drops
+from .params import PREDICTOR_PARAMS, declare_node_params, declare_section, help_text
+from .warmup import warm_up
 
 __all__ = ["NODE_PARAMS", "PredictorNode", "main"]
 
-NODE_PARAMS = (
-    MODEL,
-    NodeParam("snapshot_grace", 0.1, "Wall time a snapshot that has its ego waits for more "
-              "agents before it is planned as it is (first tick, or an agent left).",
-              unit="s", lo=0.0, hi=10.0),
-    NodeParam("publish_markers", True, "Publish pcpg/markers (agents, safety circles, "
-              "predicted paths) for RViz/Foxglove; they are built only while someone "
-              "subscribes."),
-    NodeParam("max_age", 1.0, "A complete snapshot older than this on the node's clock "
-              "(sim time with use_sim_time) is not planned: it is dropped as 'too_old' and "
-              "the corrector answers its tick with the braking fallback. 0 disables the "
-              "check. 1 s is two ticks of the paper's dt, far above lockstep's lag.",
-              unit="s", lo=0.0, hi=3600.0),
-    NodeParam("ego_timeout", 0.5, "Wall time of idle input after which a tick whose agents "
-              "came without its ego/odom is dropped as 'missing_ego'; the corrector then "
-              "answers it with the braking fallback on the ego state dead-reckoned from "
-              "its last tick. The ego comes milliseconds after its agents; 0.5 s is half "
-              "the prediction_timeout and a quarter of the sim's lockstep timeout (2 s), "
-              "so the brake reaches the sim before it holds the last command.",
-              unit="s", lo=0.01, hi=60.0),
-    NodeParam("max_players", 0, "Cap on the other agents in the game: the nearest to the "
-              "ego are kept (ties: smaller id), the rest are not planned for. 0: all, as "
-              "in the paper. For crowded scenes: the game's cost grows with the square of "
-              "its players.", lo=0, hi=1000),
-    NodeParam("fault_injection", "", "TEST ONLY: solves that fail on purpose, "
-              "'fault@index,...' with fault exception, nonconvergence or overrun and index "
-              "this node's solve count from 0 (read once at start). Empty in production."),
-)
+NODE_PARAMS = PREDICTOR_PARAMS
 
 
 class PredictorNode(Node):

@@ -22,7 +22,8 @@ from pcpg_msgs_py import PredictionData, seconds_to_ns
 from pcpg_planner.core.game import FloatArray
 from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.planner import Decision, Observation, Prediction
-from pcpg_planner.nodes.common import core_prediction, decision_diagnostics
+from pcpg_planner.nodes.adapters import core_prediction
+from pcpg_planner.nodes.diagnostics import decision_diagnostics
 
 from ..core.world import RunMetrics, RunTrace, World, run_metrics
 

@@ -44,13 +44,10 @@ from pcpg_msgs_py import (
     to_odometry,
 )
 from pcpg_planner.core.config import PlannerConfig
-from pcpg_planner.nodes.common import (
-    CORRECTOR_STATUS,
-    PREDICTOR_STATUS,
-    message_observation,
-    run_node,
-    steady_clock,
-)
+from pcpg_planner.nodes.adapters import message_observation
+from pcpg_planner.nodes.diagnostics import CORRECTOR_STATUS, PREDICTOR_STATUS
+from pcpg_planner.nodes.entry import run_node
+from pcpg_planner.nodes.inputs import steady_clock
 from pcpg_planner.nodes.params import NodeParam, declare_node_params, declare_section, help_text
 
 from .. import jsonout
