@@ -37,7 +37,9 @@ from .core.study import run_study, summarize, write_csv
 #: methods of the ROS graph (``pcpg run``) and of the merge study
 METHODS = POTENTIAL_METHODS
 TABLE_ROWS = (
-    ("Collisions", lambda s: f"{s['collisions']}/{s['runs']}"),
+    ("Collisions [95% Wilson interval of the rate]",
+     lambda s: f"{s['collisions']}/{s['runs']} [{100 * s['collision_rate_ci95'][0]:.1f}%, "
+     f"{100 * s['collision_rate_ci95'][1]:.1f}%]"),
     ("Min distance (m)", lambda s: f"{s['min_distance_min']:.2f}"),
     ("Ave/Max longitudinal speed deviation (m/s)",
      lambda s: f"{s['speed_dev_avg']:.2f}/{s['speed_dev_max']:.2f}"),

@@ -26,6 +26,7 @@ from pcpg_planner.core.params import load_section, to_mapping
 from .loader import load_scenario
 from .runner import prediction_errors, simulate
 from .scenarios import Scenario
+from .stats import wilson_interval
 
 __all__ = ["StudyRow", "dask_submit", "run_one", "run_study", "study_scenario", "summarize",
            "write_csv"]
@@ -217,9 +218,12 @@ def summarize(rows: Sequence[StudyRow], methods: Sequence[str]) -> dict[str, dic
         def col(name: str, ms: list[dict[str, Any]] = ms) -> np.ndarray:
             return np.array([x[name] for x in ms], dtype=float)
 
+        hits = int(col("collision").sum())
         out[m] = {
-            "collisions": int(col("collision").sum()),
+            "collisions": hits,
             "runs": len(ms),
+            "collision_rate": hits / len(ms),
+            "collision_rate_ci95": list(wilson_interval(hits, len(ms))),
             "min_distance_min": float(col("min_distance").min()),
             "speed_dev_avg": float(col("speed_dev_avg").mean()),
             "speed_dev_max": float(col("speed_dev_max").max()),
