@@ -46,6 +46,7 @@ import dataclasses
 import math
 import time
 from collections.abc import Sequence
+from typing import Protocol
 
 import numpy as np
 
@@ -58,6 +59,7 @@ from pcpg_planner.core.planner import Observation, PCPGPlanner
 from pcpg_planner.core.players import Candidate, select_players
 
 __all__ = [
+    "Decider",
     "Episode",
     "GapCheck",
     "Lane",
@@ -65,6 +67,8 @@ __all__ = [
     "MergeMetrics",
     "MergeRun",
     "MergeSetup",
+    "PlannerDecider",
+    "TickDecision",
     "TickPlan",
     "apply_plan",
     "episode_metrics",
@@ -79,6 +83,7 @@ __all__ = [
     "rect_distance",
     "rects_overlap",
     "run_episode",
+    "run_loop",
 ]
 
 
@@ -547,7 +552,7 @@ class MergeSetup:
     reference is the lane-5 centre. ``scenario.merge_policy: immediate`` skips the rule
     (the reference is lane 5 from the start). The ROS-free study
     (:func:`run_episode`) and the closed loop through the ROS nodes
-    (:mod:`pcpg_sim.replay`) both use this object, so they pose the same games.
+    (:mod:`pcpg_sim.replay.merge_loop`) both use this object, so they pose the same games.
     """
 
     def __init__(self, episode: Episode, merge_config: MergeConfig) -> None:
@@ -807,29 +812,66 @@ def finish_run(episode: Episode, setup: MergeSetup, positions: FloatArray,
                     commit_reason=setup.commit_reason)
 
 
-def run_episode(episode: Episode, planner_config: PlannerConfig, merge_config: MergeConfig,
-                *, method: str = "pcpg", cache: ProblemCache | None = None) -> MergeRun:
-    """Replace the merger by the PCPG ego; replay the others as recorded; measure both."""
-    cfg = planner_config
-    cache = cache if cache is not None else ProblemCache(cfg.max_iter)
-    planner = PCPGPlanner(cfg, method=method, cache=cache)
-    setup = MergeSetup(episode, merge_config)
+@dataclasses.dataclass(frozen=True)
+class TickDecision:
+    """A decider's answer to one :class:`TickPlan`."""
+
+    command: FloatArray  #: the ego's acceleration in the plan's scaled lane frame
+    safe: bool | None  #: whether a safe strategy existed (None: the decider cannot tell)
+
+
+class Decider(Protocol):
+    """Who decides the ego's command of a merge episode, tick by tick."""
+
+    def decide(self, t: float, plan: TickPlan) -> TickDecision: ...
+
+
+class PlannerDecider:
+    """The ROS-free decider: one :class:`PCPGPlanner` given each plan's lane references
+    and desired speed, then stepped on its observations."""
+
+    def __init__(self, planner: PCPGPlanner) -> None:
+        self.planner = planner
+
+    def decide(self, t: float, plan: TickPlan) -> TickDecision:
+        apply_plan(self.planner, plan)
+        decision = self.planner.step(t, plan.ego, list(plan.others))
+        return TickDecision(decision.command, bool(decision.diagnostics.safe))
+
+
+def run_loop(episode: Episode, setup: MergeSetup, decider: Decider, accel_max: float,
+             *, steps: int | None = None) -> MergeRun:
+    """The episode loop: each step the set-up poses the game from the ego's simulated
+    state, ``decider`` answers, and the command (mapped to the world, clipped to
+    ``accel_max``) is integrated; the others replay as recorded. ``steps`` caps the
+    decisions (default: every step of the recording but the last)."""
+    n = episode.steps - 1 if steps is None else min(steps, episode.steps - 1)
     p = episode.human_positions[0].copy()
     v = episode.human_velocities[0].copy()
     pos, vel, chosen, times = [p.copy()], [v.copy()], [], []
     unsafe = 0
-    for k in range(episode.steps - 1):
+    for k in range(n):
         plan = setup.tick(k, p, v)
-        apply_plan(planner, plan)
         t0 = time.perf_counter()
-        decision = planner.step(k * episode.dt, plan.ego, list(plan.others))
+        answer = decider.decide(k * episode.dt, plan)
         times.append(time.perf_counter() - t0)
-        unsafe += 0 if decision.diagnostics.safe else 1
+        unsafe += answer.safe is False
         chosen.append(plan.picks)
-        p, v = integrate(p, v, plan.to_world(decision.command, cfg.accel_max), episode.dt)
+        p, v = integrate(p, v, plan.to_world(answer.command, accel_max), episode.dt)
         pos.append(p.copy())
         vel.append(v.copy())
     return finish_run(episode, setup, np.stack(pos), np.stack(vel), chosen, times, unsafe)
+
+
+def run_episode(episode: Episode, planner_config: PlannerConfig, merge_config: MergeConfig,
+                *, method: str = "pcpg", cache: ProblemCache | None = None,
+                steps: int | None = None) -> MergeRun:
+    """Replace the merger by the PCPG ego; replay the others as recorded; measure both."""
+    cfg = planner_config
+    cache = cache if cache is not None else ProblemCache(cfg.max_iter)
+    decider = PlannerDecider(PCPGPlanner(cfg, method=method, cache=cache))
+    return run_loop(episode, MergeSetup(episode, merge_config), decider, cfg.accel_max,
+                    steps=steps)
 
 
 def real_window(episode: Episode, merge_config: MergeConfig) -> bool:
