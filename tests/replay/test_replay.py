@@ -104,6 +104,20 @@ def test_odometry_only_bag_gives_a_command_for_every_tick(tmp_path):
     np.testing.assert_allclose(ours, recorded, rtol=0, atol=1e-9)
 
 
+
+def test_the_nothing_to_diff_line_names_the_out_folder_when_given(tmp_path, capsys):
+    """Issue 18: with --out the report says where the outputs went, not to use --out."""
+    bag = write_odom_only_bag(tmp_path / "av", ticks=3)
+    assert cli_main(["replay", str(bag)]) == 0
+    without = capsys.readouterr().out
+    assert "nothing to diff" in without and "(write them with --out)" in without
+    out = tmp_path / "replayed"
+    assert cli_main(["replay", str(bag), "--out", str(out)]) == 0
+    given = capsys.readouterr().out
+    assert "nothing to diff" in given and "write them with --out" not in given
+    assert f"(written to {out})" in given
+    assert (out / "metadata.yaml").exists()
+
 def _copy_bag(src, dst, *, chunk_size=4096, extra=()):
     """Rewrite ``src`` message by message (small chunks), adding ``extra`` messages."""
     with BagWriter(dst, chunk_size=chunk_size) as writer:

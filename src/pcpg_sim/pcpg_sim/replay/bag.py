@@ -1,0 +1,184 @@
+"""Bag I/O for the replay: read a bag's contract messages, write one, swap a bag folder,
+and the effective parameters of a replay (the bag's, changed only on request)."""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+import shutil
+import warnings
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from pcpg_msgs_py import (
+    CLOCK,
+    EGO_ODOM,
+    MESSAGE_TYPES,
+    PARAMETERS,
+    BagMessage,
+    BagWarning,
+    BagWriter,
+    MsgsError,
+    read_bag,
+    read_parameters,
+)
+from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.core.errors import ConfigError, PCPGError
+from pcpg_planner.core.params import load_section, load_yaml_sections, to_mapping
+
+__all__ = ["RecordedBag", "ReplayError", "effective_parameters", "load_bag",
+           "merge_streams", "param_file", "replace_bag", "stamp_ns", "write_bag"]
+
+
+class ReplayError(PCPGError):
+    """The bag cannot be replayed (unreadable, no ego odometry, bad parameters)."""
+
+
+def stamp_ns(msg: Any, fallback: int) -> int:
+    """A message's stamp [ns]: its header's (a marker array's first marker's), a clock's
+    time, else ``fallback``."""
+    header = getattr(msg, "header", None)
+    if header is None and getattr(msg, "markers", None):
+        header = msg.markers[0].header
+    if header is not None:
+        return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+    clock = getattr(msg, "clock", None)
+    if clock is not None:
+        return int(clock.sec) * 1_000_000_000 + int(clock.nanosec)
+    return fallback
+
+
+@dataclasses.dataclass
+class RecordedBag:
+    """A bag as the harness sees it: contract messages under their contract names."""
+
+    path: Path
+    namespace: str  #: the prefix of the bag's contract topics ('' or e.g. '/car1')
+    messages: list[BagMessage]  #: in the bag's order, stamped by their header stamps
+    parameters: dict[str, Any] | None
+    notes: list[str]
+    truncated: bool
+
+    @property
+    def ticks(self) -> list[int]:
+        """The stamps [ns] of the bag's ego odometry, sorted."""
+        return sorted({m.stamp_ns for m in self.messages if m.topic == EGO_ODOM})
+
+    def topic(self, name: str) -> list[BagMessage]:
+        return [m for m in self.messages if m.topic == name]
+
+
+def load_bag(path: str | Path) -> RecordedBag:
+    """Read a bag for replay; raise :class:`ReplayError` if it cannot be replayed."""
+    path = Path(path)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", BagWarning)
+        try:
+            raw = read_bag(path)
+            parameters = read_parameters(path)
+        except MsgsError as exc:
+            raise ReplayError(f"The bag {path} cannot be read: {exc}") from exc
+    notes = list(dict.fromkeys(str(w.message) for w in caught
+                               if issubclass(w.category, BagWarning)))
+    truncated = any("read in part" in n for n in notes)
+    for note in notes:  # said again, once, to the caller
+        warnings.warn(note, BagWarning, stacklevel=2)
+    egos = [m.topic for m in raw if m.topic.endswith("/" + EGO_ODOM)]
+    if not egos:
+        raise ReplayError(f"The bag {path} holds no {EGO_ODOM} message "
+                          f"(topics: {sorted({m.topic for m in raw}) or 'none'}): nothing "
+                          "to replay.")
+    namespace = egos[0][: -len("/" + EGO_ODOM)]
+    messages: list[BagMessage] = []
+    skipped: collections.Counter[str] = collections.Counter()
+    for m in raw:
+        if m.topic == CLOCK:
+            name = CLOCK
+        elif m.topic.startswith(namespace + "/") and m.topic[len(namespace) + 1:] in MESSAGE_TYPES:
+            name = m.topic[len(namespace) + 1:]
+        else:
+            skipped[f"{m.topic} ({m.msgtype})"] += 1
+            continue
+        if name == PARAMETERS:
+            continue
+        if m.msgtype != MESSAGE_TYPES[name]:
+            skipped[f"{m.topic} ({m.msgtype}, the contract says {MESSAGE_TYPES[name]})"] += 1
+            continue
+        messages.append(BagMessage(name, m.msgtype, stamp_ns(m.msg, m.stamp_ns), m.msg))
+    notes += [f"Skipped {n} message(s) on {what}: not a contract topic." for what, n in
+              sorted(skipped.items())]
+    return RecordedBag(path, namespace, messages, parameters, notes, truncated)
+
+
+def write_bag(path: str | Path, messages: Iterable[BagMessage], *,
+              parameters: Mapping[str, Any] | None, namespace: str = "") -> Path:
+    """Write contract ``messages`` (stamped by ``stamp_ns``) and ``parameters`` as a bag."""
+    path = Path(path)
+    if path.exists():
+        raise ReplayError(f"The bag folder {str(path)!r} exists already; choose a new one.")
+    with BagWriter(path) as writer:
+        if parameters is not None:
+            writer.write_parameters(parameters)
+        for m in messages:
+            topic = CLOCK if m.topic == CLOCK else f"{namespace}/{m.topic}"
+            writer.write(topic, m.msg, m.stamp_ns)
+    return path
+
+
+def effective_parameters(recorded: Mapping[str, Any] | None, params_file: str | Path | None,
+               overrides: Mapping[str, Any] | None) -> tuple[dict[str, Any], list[str]]:
+    """The parameters of the replay: the bag's, changed only by the explicit arguments."""
+    notes: list[str] = []
+    params = yaml.safe_load(yaml.safe_dump(dict(recorded or {})))  # a deep copy
+    if not recorded:
+        notes.append("The bag holds no parameters (pcpg/parameters): the schema defaults "
+                     "are used for the planner, and method pcpg.")
+    params.setdefault("planner", to_mapping(PlannerConfig()))
+    params.setdefault("run", {}).setdefault("method", "pcpg")
+    changes: dict[str, Any] = {}
+    if params_file is not None:
+        for section, values in load_yaml_sections(params_file).items():
+            for key, value in values.items():
+                changes[f"{section}.{key}" if section else key] = value
+    changes.update(overrides or {})
+    for key, value in changes.items():
+        section, _, name = key.rpartition(".")
+        if not section and name == "method":  # the corrector's own parameter
+            section = "run"
+        if section not in ("planner", "scenario", "run"):
+            raise ConfigError(f"Parameter {key!r} is not under planner., scenario. or run.")
+        old = params.setdefault(section, {}).get(name, "<unset>")
+        params[section][name] = value
+        if old != value:
+            notes.append(f"Replayed with another parameter than the bag's: {key} "
+                         f"{old!r} -> {value!r}.")
+    load_section(PlannerConfig, params["planner"], where="planner")  # refuse bad values
+    return params, notes
+
+
+def merge_streams(inputs: Sequence[BagMessage], outputs: Sequence[BagMessage]) -> list[BagMessage]:
+    """Inputs then outputs within each stamp, each in its own order."""
+    tagged = [(m.stamp_ns, 0, i, m) for i, m in enumerate(inputs)]
+    tagged += [(m.stamp_ns, 1, i, m) for i, m in enumerate(outputs)]
+    return [m for *_, m in sorted(tagged, key=lambda t: t[:3])]
+
+
+def replace_bag(target: Path, new: Path) -> None:
+    """Put the bag folder ``new`` where ``target`` is (removing the old one)."""
+    old = new.with_name(new.name + ".old")
+    if target.exists():
+        target.rename(old)
+    new.rename(target)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def param_file(params: Mapping[str, Any], directory: Path) -> Path:
+    """A ROS parameter file of ``params``' planner and scenario sections in ``directory``."""
+    path = directory / "parameters.yaml"
+    doc = {"/**": {"ros__parameters": {"planner": dict(params["planner"]),
+                                       "scenario": dict(params.get("scenario", {}))}}}
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path

@@ -1,0 +1,148 @@
+"""Open loop: a bag's recorded inputs through fresh planner nodes, tick by tick, diffed.
+
+The bag's ``/clock``, ``pcpg/lane_references`` (if it has any), ``ego/odom`` and
+``agents/odom`` (and ``pcpg/prediction`` when only the corrector is replayed) go through
+fresh instances of the real node classes (:mod:`.bus`); what they publish is diffed topic
+by topic against what the bag recorded (:mod:`.diff`). Parameters come from the bag
+(``pcpg/parameters``); other values only through ``params_file`` / ``overrides``, and
+the report says which were changed.
+"""
+
+from __future__ import annotations
+
+import collections
+import tempfile
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from pcpg_msgs_py import (
+    AGENTS_ODOM,
+    CLOCK,
+    DIAGNOSTICS,
+    EGO_ODOM,
+    LANE_REFERENCES,
+    MARKERS,
+    PREDICTION,
+    BagMessage,
+)
+
+from .bag import (
+    RecordedBag,
+    ReplayError,
+    effective_parameters,
+    load_bag,
+    merge_streams,
+    replace_bag,
+    write_bag,
+)
+from .bus import TICK_LIMIT, NodeGraph, node_parameters
+from .diff import ORDER, Tolerance, diff_messages, producer
+from .result import ReplayResult
+
+__all__ = ["INPUTS", "NODES", "replay", "run_nodes", "update"]
+
+NODES = ("predictor", "corrector")
+"""Nodes the harness can replay."""
+INPUTS = (CLOCK, LANE_REFERENCES, AGENTS_ODOM, EGO_ODOM)
+"""Topics fed to the nodes, in this order within a tick (the sim's publishing order; a
+behaviour layer's lane references before the odometry they apply to)."""
+
+
+def run_nodes(bag: RecordedBag, nodes: Sequence[str], params: Mapping[str, Any],
+              markers: bool, notes: list[str]) -> list[BagMessage]:
+    """Feed the bag's inputs through fresh nodes tick by tick; return what they published."""
+    from rclpy.parameter import Parameter
+
+    feed = [*INPUTS, *((PREDICTION,) if "predictor" not in nodes else ())]
+    inputs: dict[int, list[BagMessage]] = collections.defaultdict(list)
+    for m in bag.messages:
+        if m.topic in feed:
+            inputs[m.stamp_ns].append(m)
+    rank = {t: i for i, t in enumerate(feed)}
+    overrides = node_parameters(params, markers)
+    method = Parameter("method", value=str(params["run"]["method"]))
+    with NodeGraph(overrides if "predictor" in nodes else None,
+                   [*overrides, method] if "corrector" in nodes else None) as graph:
+        for stamp in sorted(inputs):
+            for m in sorted(inputs[stamp], key=lambda m: rank[m.topic]):  # stable
+                graph.send(m.topic, m.msg)
+            answered = graph.spin_until(lambda: not graph.bus.queue and all(
+                n.input.assembler.waiting() is None for n in graph.nodes))
+            if not answered:
+                notes.append(f"The tick at {stamp * 1e-9:.3f} s was still waiting after "
+                             f"{TICK_LIMIT:.0f} s of wall time; moved on.")
+        return graph.outputs()
+
+
+def replay(bag: str | Path, *, nodes: Sequence[str] = NODES,
+           tolerances: Sequence[tuple[str, Tolerance]] = (),
+           params_file: str | Path | None = None, overrides: Mapping[str, Any] | None = None,
+           out: str | Path | None = None, markers: bool | None = None) -> ReplayResult:
+    """Open-loop replay of ``bag`` through fresh ``nodes``; diff against the bag.
+
+    ``out`` writes the bag's inputs, the effective parameters and the replayed outputs as
+    a new bag. ``markers`` (default: as the bag has them, or on when it has no outputs)
+    builds pcpg/markers. Raises :class:`ReplayError` for an unusable bag."""
+    unknown = [n for n in nodes if n not in NODES]
+    if unknown or not nodes:
+        raise ReplayError(f"Unknown node {unknown[0] if unknown else '(none)'!r} to replay; "
+                          f"use some of {', '.join(NODES)}.")
+    nodes = tuple(n for n in NODES if n in nodes)
+    loaded = load_bag(bag)
+    params, notes = effective_parameters(loaded.parameters, params_file, overrides)
+    notes = [*loaded.notes, *notes]
+    reference = [m for m in loaded.messages if m.topic in ORDER
+                 and producer(m) in nodes and not (m.topic == PREDICTION
+                                                    and "predictor" not in nodes)]
+    if "predictor" not in nodes and not loaded.topic(PREDICTION):
+        raise ReplayError(f"The bag {loaded.path} holds no {PREDICTION}: the corrector "
+                          "alone cannot be replayed from it; replay the predictor too.")
+    if markers is None:
+        markers = bool(loaded.topic(MARKERS)) or not reference
+    produced = run_nodes(loaded, nodes, params, markers, notes)
+    if not markers:
+        reference = [m for m in reference if m.topic != MARKERS]
+    last = max((m.stamp_ns for m in reference), default=None) if loaded.truncated else None
+    if last is not None:
+        notes.append(f"The bag is truncated: outputs are compared up to its last complete "
+                     f"message (t = {last * 1e-9:.3f} s); later replayed ones are not.")
+    present = {producer(m) for m in reference}
+    unrecorded = [n for n in nodes if n not in present]
+    if reference and unrecorded:
+        notes.append(f"The bag records no output of the {', '.join(unrecorded)}: its "
+                     "outputs are produced but not compared.")
+    divergences = diff_messages(reference, [m for m in produced if producer(m) in present],
+                                loaded.ticks, tolerances=tolerances, compare_extra_after=last)
+    compared = dict(collections.Counter(m.topic for m in reference))
+    budget = [m for m in produced if m.topic == DIAGNOSTICS and any(
+        kv.key == "budget_exceeded" and kv.value == "true" for s in m.msg.status
+        for kv in s.values)]
+    if budget:
+        notes.append(f"The replay hit the planner's time budget "
+                     f"({params['planner'].get('time_budget')} s) in {len(budget)} tick(s), "
+                     f"first at t = {budget[0].stamp_ns * 1e-9:.3f} s: outputs from there "
+                     "on depend on machine load.")
+    result = ReplayResult(loaded.path, f"open loop ({','.join(nodes)})", loaded.ticks, produced,
+                          compared, divergences, notes, params,
+                          out=None if out is None else Path(out))
+    if out is not None:
+        inputs = [m for m in loaded.messages if m.topic in INPUTS
+                  or (m.topic == PREDICTION and "predictor" not in nodes)]
+        write_bag(out, merge_streams(inputs, produced), parameters=params,
+                  namespace=loaded.namespace)
+        notes.append(f"Replayed outputs written to {out}.")
+    return result
+
+
+def update(bag: str | Path, **kwargs: Any) -> ReplayResult:
+    """Replay ``bag`` and rewrite it with the replayed outputs (on purpose); the result's
+    divergences are what changed."""
+    path = Path(bag)
+    with tempfile.TemporaryDirectory(prefix=f".{path.name}.", dir=path.parent) as tmp:
+        new = Path(tmp) / path.name  # the .mcap inside is named after its folder
+        result = replay(path, out=new, **kwargs)
+        replace_bag(path, new)
+    result.out = path
+    result.notes[-1] = f"Golden bag {path} rewritten with the replayed outputs."
+    return result
