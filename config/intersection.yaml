@@ -1,8 +1,9 @@
 # Intersection-crossing scenario (paper section VI-B) -- a ROS 2 parameter file.
-# Read by the nodes (--ros-args --params-file config/intersection.yaml) and by the ROS-free
-# tools (pcpg study/sim) through one typed schema (pcpg_planner.core.config,
-# pcpg_sim.core.scenarios); a bad value is refused with its key and allowed range.
-# The reason for every value the paper leaves open is written beside it.
+# Read by pcpg study/sim/run and by the nodes (--ros-args --params-file
+# config/intersection.yaml) through one typed schema (pcpg_planner.core.config,
+# pcpg_sim.core.scenarios.intersection); a bad value is refused with its key and allowed
+# range. The reason for every value the paper leaves open is written beside it: the
+# planner values this scenario sets carry its own reason.
 # Regenerate with: .venv/bin/python tools/render_config.py intersection > config/intersection.yaml
 /**:
   ros__parameters:

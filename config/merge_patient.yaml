@@ -4,13 +4,6 @@
 # the lateral reference from the first tick. Everything else and every reason as in
 # merge.yaml (the comments below are merge.yaml's and describe its values, not these).
 #   .venv/bin/pcpg study merge --config config/merge_patient.yaml
-# Merging with naturalistic traffic: NGSIM US-101 on-ramp merges (paper section VI-C,
-# Table II) -- a ROS 2 parameter file read through the same typed schema as oncoming.yaml
-# (pcpg_planner.core.config, pcpg_sim.core.merge.MergeConfig).
-# Used by: pcpg study merge (alias pcpg merge-study) and pcpg replay bags/ngsim/EPISODE
-# --closed-loop (bags/ngsim/). Values differing from the oncoming defaults
-# carry the merge reason; the others keep the schema's reason.
-# Regenerate with: .venv/bin/python tools/render_merge_config.py > config/merge.yaml
 /**:
   ros__parameters:
     planner:
@@ -202,39 +195,5 @@
       # m/s^2 lateral bound (bang-bang, 2 sqrt(2.5 m / 1.4 m/s^2)); observed freeway
       # lane changes last 3-6 s. Unit: s; range [0.1, 20].
       lane_change_time: 3.0
-      # Car following (constant time-headway policy), 0 = off: the ego's desired speed
-      # is capped by v_lead + (gap - follow_headway v) / follow_relax, for the nearest
-      # vehicle ahead on its path (its own lane or its lateral reference's). Off:
-      # measured on the 14 episodes with 1.5 s (the IDM's highway time headway,
-      # Treiber, Hennecke and Helbing 2000) the ego fell 10-16% below the human's
-      # average speed in 6 episodes and missed the merge in 18_1 v352; with 1.0 s it
-      # fell >10% below in 2 and kept more room than the human in no more safety-
-      # critical episodes than without it. The game's comfort distance already keeps
-      # the car ahead at a distance. Unit: s; range [0, 10].
-      follow_headway: 0.0
-      # Time over which the headway error of follow_headway is closed (gain 0.5/s): of
-      # the order of the 1-2 s of a driver's reaction and of the game's 1.5 s horizon,
-      # so the cap acts within the window without braking hard. Unit: s; range [0.1,
-      # 60].
-      follow_relax: 2.0
-      # While it waits, adapt the ego's desired speed to line it up with the nearest
-      # acceptable lane-5 gap (align_time, align_speed_offset). Off: measured on the
-      # 14 episodes (docs/results.md, merge section) it kept more room than the human
-      # in one more safety-critical episode but failed to merge in 26_1 v42 and fell
-      # 10.2% below the human's average speed in 27_1 v340 (offset 3 m/s; 1.5 m/s was
-      # worse), so the waiting ego keeps the desired speed of desired_speed_mode.
-      # Unit: -; range true/false.
-      line_up: false
-      # While it waits, the ego lines up with the nearest lane-5 gap that is wide
-      # enough for the acceptance rule: its desired speed is the gap's speed plus
-      # (distance to the nearest acceptable spot in the gap) / align_time. 2 s, under
-      # the 3 s lane change, so the spacing is made before the ego moves over. Unit:
-      # s; range [0.1, 20].
-      align_time: 2.0
-      # The most the ego's desired speed differs from its target gap's speed while
-      # lining up: 3 m/s, about 20% of the 15 m/s of these windows; a larger speed
-      # difference at the lane line is what the acceptance rule's prediction over
-      # lane_change_time refuses anyway. Unit: m/s; range [0, 20].
-      align_speed_offset: 3.0
       # Agent id of the PCPG ego in the game. Unit: -; range [-inf, inf].
       ego_id: "ego"

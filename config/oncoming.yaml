@@ -1,9 +1,10 @@
 # Oncoming-traffic scenario (paper section VI-A) -- a ROS 2 parameter file.
-# Read by the nodes (--ros-args --params-file config/oncoming.yaml) and by the ROS-free
-# tools (pcpg study/sim) through one typed schema (pcpg_planner.core.config,
-# pcpg_sim.core.scenarios); a bad value is refused with its key and allowed range.
-# The reason for every value the paper leaves open is written beside it.
-# Regenerate with: .venv/bin/python tools/render_config.py > config/oncoming.yaml
+# Read by pcpg study/sim/run and by the nodes (--ros-args --params-file
+# config/oncoming.yaml) through one typed schema (pcpg_planner.core.config,
+# pcpg_sim.core.scenarios.oncoming); a bad value is refused with its key and allowed
+# range. The reason for every value the paper leaves open is written beside it: the
+# planner values this scenario sets carry its own reason.
+# Regenerate with: .venv/bin/python tools/render_config.py oncoming > config/oncoming.yaml
 /**:
   ros__parameters:
     planner:

@@ -1,46 +1,38 @@
-"""Regenerate config/<scenario>.yaml from the typed schema (reasons become comments).
+"""Render config/<scenario>.yaml from the scenario registry (reasons become comments).
 
-    .venv/bin/python tools/render_config.py > config/oncoming.yaml
-    .venv/bin/python tools/render_config.py intersection > config/intersection.yaml
+    .venv/bin/python tools/render_config.py oncoming > config/oncoming.yaml
+    .venv/bin/python tools/render_config.py --all        # rewrite every registered one
+
+The planner section is :class:`PlannerConfig` with the scenario's own values
+(``ScenarioSpec.planner``, each with its reason, in ``pcpg_sim.core.scenarios.<name>``);
+the scenario section is the scenario's schema (``ScenarioSpec.config``) at its defaults.
 """
+
+from __future__ import annotations
 
 import sys
 import textwrap
+from pathlib import Path
 
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.params import describe
-from pcpg_sim.core.scenarios import SCENARIOS
+from pcpg_sim.core.scenarios import SCENARIOS, ScenarioSpec
 
-TITLES = {"oncoming": "Oncoming-traffic scenario (paper section VI-A)",
-          "intersection": "Intersection-crossing scenario (paper section VI-B)"}
+CONFIG_DIR = Path(__file__).resolve().parents[1] / "config"
 
-#: Planner values that differ from the schema's defaults per scenario, with the reason.
-PLANNER_OVERRIDES = {
-    "intersection": {
-        "horizon_steps": (6, (
-            "Intersection: 3 s (6 steps), not the oncoming 2 s. The corrector's safety "
-            "constraints look only as far as the horizon, so it must cover stopping plus the "
-            "time a crossing car occupies the conflict zone: 5 m/s / 3 m/s^2 = 1.7 s to stop "
-            "and 2 d_safe / v = 0.5-1.6 s for a crossing car at 5-15 m/s to pass: 2.2-3.3 s, "
-            "so 3 s. With 2 s the ego can enter the strip between two crossing lanes before "
-            "the second car is within the horizon and then find no safe strategy (measured: "
-            "seed 1, run 23, four ticks without one and a collision at 3.42 m). The paper "
-            "does not state its intersection horizon.")),
-    },
-}
-
-HEADER = """\
-# {title} -- a ROS 2 parameter file.
-# Read by the nodes (--ros-args --params-file config/{name}.yaml) and by the ROS-free
-# tools (pcpg study/sim) through one typed schema (pcpg_planner.core.config,
-# pcpg_sim.core.scenarios); a bad value is refused with its key and allowed range.
-# The reason for every value the paper leaves open is written beside it.
-# Regenerate with: .venv/bin/python tools/render_config.py{arg} > config/{name}.yaml
-/**:
-  ros__parameters:"""
+HEADER = (
+    "{title} -- a ROS 2 parameter file.",
+    "Read by {used_by} and by the nodes (--ros-args --params-file config/{name}.yaml) "
+    "through one typed schema (pcpg_planner.core.config, pcpg_sim.core.scenarios.{name}); "
+    "a bad value is refused with its key and allowed range. The reason for every value the "
+    "paper leaves open is written beside it: the planner values this scenario sets carry "
+    "its own reason.",
+    "Regenerate with: .venv/bin/python tools/render_config.py {name} > config/{name}.yaml",
+)
+"""The file's heading, one paragraph per item."""
 
 
-def _range(info):
+def _range(info) -> str:
     if info.type is bool:
         return "true/false"
     if info.choices:
@@ -50,7 +42,7 @@ def _range(info):
     return f"[{lo}, {hi}]"
 
 
-def _value(v):
+def _value(v) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, str):
@@ -58,19 +50,35 @@ def _value(v):
     return repr(v)
 
 
-def section(name, cls, indent=4, overrides=None):
+def section(name: str, cls: type, values: dict | None = None, indent: int = 4) -> str:
+    """One ``name:`` section of ``cls``'s fields: ``values`` maps a field to (value, reason)
+    where they differ from the schema's default and doc."""
     out = [" " * indent + f"{name}:"]
     for info in describe(cls):
-        value, doc = (overrides or {}).get(info.name, (info.default, info.doc))
+        value, doc = (values or {}).get(info.name, (info.default, info.doc))
         text = f"{doc} Unit: {info.unit}; range {_range(info)}."
         out += [" " * (indent + 2) + "# " + line for line in textwrap.wrap(text, 82 - indent)]
         out.append(" " * (indent + 2) + f"{info.name}: {_value(value)}")
     return "\n".join(out)
 
 
+def render(entry: ScenarioSpec) -> str:
+    """The text of ``config/<entry.name>.yaml``."""
+    *paragraphs, command = (p.format(title=entry.title, used_by=entry.used_by,
+                                     name=entry.name) for p in HEADER)
+    lines = [f"# {line}" for para in paragraphs
+             for line in textwrap.wrap(para, 88, break_on_hyphens=False)] + [f"# {command}"]
+    planner = {k: (v.value, v.reason) for k, v in entry.planner.items()}
+    return "\n".join([*lines, "/**:", "  ros__parameters:",
+                      section("planner", PlannerConfig, planner),
+                      section("scenario", entry.config)]) + "\n"
+
+
 if __name__ == "__main__":
-    name = sys.argv[1] if len(sys.argv) > 1 else "oncoming"
-    print(HEADER.format(title=TITLES[name], name=name,
-                        arg="" if name == "oncoming" else f" {name}"))
-    print(section("planner", PlannerConfig, overrides=PLANNER_OVERRIDES.get(name)))
-    print(section("scenario", SCENARIOS[name][1]))
+    names = sys.argv[1:] or ["oncoming"]
+    if names == ["--all"]:
+        for entry in SCENARIOS.values():
+            (CONFIG_DIR / f"{entry.name}.yaml").write_text(render(entry))
+    else:
+        for name in names:
+            sys.stdout.write(render(SCENARIOS[name]))

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from pcpg_sim.core.merge import (
+from pcpg_sim.core.geometry import (
     longitudinal_gap,
     point_in_polygon,
     project,

@@ -47,9 +47,9 @@ def test_merge_config_is_the_rendered_schema():
         3, 3.0, "current")
     assert (merge.longitudinal_scale, merge.max_players, merge.delta_t) == (2.5, 4, 3.0)
     assert (merge.merge_policy, merge.accept_lead_headway, merge.accept_lag_headway,
-            merge.lane_change_time, merge.line_up) == ("gap", 1.0, 1.0, 3.0, False)
-    rendered = subprocess.run([sys.executable, str(ROOT / "tools" / "render_merge_config.py")],
-                              capture_output=True, text=True, check=True).stdout
+            merge.lane_change_time) == ("gap", 1.0, 1.0, 3.0)
+    rendered = subprocess.run([sys.executable, str(ROOT / "tools" / "render_config.py"),
+                               "merge"], capture_output=True, text=True, check=True).stdout
     assert rendered == (ROOT / "config" / "merge.yaml").read_text()
 
 

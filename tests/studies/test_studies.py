@@ -18,6 +18,7 @@ from pcpg_planner.core.planner import Observation, PCPGPlanner
 from pcpg_sim.cli import main as pcpg_main
 from pcpg_sim.core.loader import load_scenario
 from pcpg_sim.core.runner import prediction_errors, simulate
+from pcpg_sim.core.scenarios import sampled
 from pcpg_sim.core.study import TIMING_COLUMNS, run_study, write_csv
 
 # -- intersection acceptance ------------------------------------------------------------
@@ -309,13 +310,12 @@ def test_study_overrides_are_checked_and_applied():
         study_scenario("oncoming", overrides={"nope": 1})
 
 
-@pytest.mark.parametrize("name", ["oncoming", "intersection"])
+@pytest.mark.parametrize("name", sampled())
 def test_every_scenario_runs_every_method(name):
-    """Contract: each registered scenario builds and steps with every ego method."""
-    from pcpg_sim.core.scenarios import METHODS, SCENARIOS
+    """Contract: each registered sampled scenario builds and steps with every ego method."""
+    from pcpg_sim.core.scenarios import METHODS
     from pcpg_sim.core.study import study_scenario
 
-    assert name in SCENARIOS
     sc = study_scenario(name, overrides={"scenario.duration": 1.0})
     sample = sc.sample(np.random.default_rng([0, 0]))
     for method in METHODS:

@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 import time
 from collections.abc import Sequence
@@ -31,7 +32,7 @@ from .commands import override
 from .core.loader import load_scenario
 from .core.runner import simulate
 from .core.scenarios import METHODS as STUDY_METHODS
-from .core.scenarios import SCENARIOS
+from .core.scenarios import SCENARIOS, Kind, sampled, spec
 from .core.study import run_study, summarize, write_csv
 
 #: methods of the ROS graph (``pcpg run``) and of the merge study
@@ -76,17 +77,14 @@ def markdown_table(summary: dict[str, dict], methods: Sequence[str]) -> str:
     return "\n".join(lines)
 
 
-MERGE_SCENARIO = "merge"
-"""``pcpg study merge``: the NGSIM US-101 merges (Table II), run by
-:mod:`pcpg_sim.commands.merge` (the same code as ``pcpg merge-study``)."""
-
-
 def cmd_study(args: argparse.Namespace) -> int:
-    if args.scenario == MERGE_SCENARIO:
-        return _study_merge(args)
+    entry = spec(args.scenario)
+    if entry.kind is Kind.RECORDED:
+        module, _, function = str(entry.study).partition(":")
+        return int(getattr(importlib.import_module(module), function)(args))
     if args.episodes or args.bags:
-        raise SystemExit(f"error: --episodes and --bags are for 'pcpg study "
-                         f"{MERGE_SCENARIO}' only")
+        recorded = "|".join(n for n in SCENARIOS if n not in sampled())
+        raise SystemExit(f"error: --episodes and --bags are for 'pcpg study {recorded}' only")
     args.methods = args.methods or ["pg", "pcpg"]
     t0 = time.perf_counter()
     rows = run_study(args.scenario, runs=args.runs, methods=args.methods, seed=args.seed,
@@ -117,28 +115,6 @@ def cmd_study(args: argparse.Namespace) -> int:
               f"{wall:.1f} s wall")
         print(markdown_table(summary, args.methods))
     return 0
-
-
-def _study_merge(args: argparse.Namespace) -> int:
-    """``pcpg study merge [--episodes ...] [--json] [--out DIR]``: one method (default
-    pcpg), recorded episodes instead of seeded runs."""
-    from .commands.merge import cmd_merge_study
-
-    methods = args.methods or ["pcpg"]
-    bad = [m for m in methods if m not in METHODS]
-    if len(methods) != 1 or bad:
-        raise SystemExit(f"error: 'pcpg study {MERGE_SCENARIO}' runs one method, one of "
-                         f"{', '.join(METHODS)} (got {','.join(methods)})")
-    ignored = [flag for flag, value, default in (
-        ("--runs", args.runs, 100), ("--seed", args.seed, 0), ("--workers", args.workers, None),
-        ("--scheduler", args.scheduler, None), ("--plot-run", args.plot_run, None))
-        if value != default]
-    if ignored:
-        raise SystemExit(f"error: {', '.join(ignored)} do not apply to 'pcpg study "
-                         f"{MERGE_SCENARIO}' (the episodes are recorded, not sampled)")
-    ns = argparse.Namespace(bags=args.bags, episodes=args.episodes, config=args.config,
-                            method=methods[0], json=args.json, out=args.out, set=args.set)
-    return cmd_merge_study(ns)
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
@@ -225,8 +201,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 def cmd_params(args: argparse.Namespace) -> int:
     from pcpg_planner.core.config import PlannerConfig
 
-    _, cfg_cls = SCENARIOS[args.scenario]
-    for section, cls in (("planner", PlannerConfig), ("scenario", cfg_cls)):
+    for section, cls in (("planner", PlannerConfig), ("scenario", spec(args.scenario).config)):
         for info in describe(cls):
             rng = ("one of " + ", ".join(info.choices)) if info.choices else \
                 f"[{info.lo}, {info.hi}]"
@@ -239,12 +214,12 @@ def build_parser() -> argparse.ArgumentParser:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("study", help="seeded Monte-Carlo study, laid out like Table I; "
-                       f"'{MERGE_SCENARIO}': the NGSIM merges, laid out like Table II")
-    s.add_argument("scenario", choices=sorted([*SCENARIOS, MERGE_SCENARIO]))
+                       "'merge': the NGSIM merges, laid out like Table II")
+    s.add_argument("scenario", choices=list(SCENARIOS))
     s.add_argument("--runs", type=int, default=100, help="runs per method (default 100)")
     s.add_argument("--methods", type=_methods, default=None,
                    help=f"comma-separated, from {', '.join(STUDY_METHODS)} (default pg,pcpg; "
-                   f"{MERGE_SCENARIO}: one of {', '.join(METHODS)}, default pcpg)")
+                   f"merge: one of {', '.join(METHODS)}, default pcpg)")
     s.add_argument("--seed", type=int, default=0, help="study seed (default 0)")
     s.add_argument("--workers", type=int, default=None,
                    help="worker processes (default: all cores)")
@@ -264,12 +239,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--progress", action="store_true",
                    help="draw the progress bar (stderr) also off a terminal or with --json")
     s.add_argument("--episodes", nargs="*", default=None,
-                   help=f"{MERGE_SCENARIO} only: episode names (default: all in --bags)")
+                   help="merge only: episode names (default: all in --bags)")
     s.add_argument("--bags", default=None,
-                   help=f"{MERGE_SCENARIO} only: episode folder (default bags/ngsim)")
+                   help="merge only: episode folder (default bags/ngsim)")
     s.set_defaults(func=cmd_study)
     r = sub.add_parser("sim", help="one ROS-free closed-loop run, with a summary and a plot")
-    r.add_argument("scenario", choices=sorted(SCENARIOS))
+    r.add_argument("scenario", choices=sampled())
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--run", type=int, default=0, help="run index within the seed")
     r.add_argument("--method", choices=STUDY_METHODS, default="pcpg")
@@ -279,7 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_sim)
     rr = sub.add_parser("run", help="one closed-loop run through the ROS nodes, in one "
                         "process (sim, predictor, corrector)")
-    rr.add_argument("scenario", choices=sorted(SCENARIOS))
+    rr.add_argument("scenario", choices=sampled())
     rr.add_argument("--seed", type=int, default=0)
     rr.add_argument("--run", type=int, default=0, help="run index within the seed")
     rr.add_argument("--method", choices=METHODS, default="pcpg")
@@ -303,7 +278,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", default="out")
     d.set_defaults(func=cmd_demo)
     pr = sub.add_parser("params", help="print a scenario's parameter schema")
-    pr.add_argument("scenario", choices=sorted(SCENARIOS))
+    pr.add_argument("scenario", choices=list(SCENARIOS))
     pr.set_defaults(func=cmd_params)
     from .commands import register_all
 

@@ -35,7 +35,8 @@ from pcpg_msgs_py.convert import from_odometry, to_clock, to_odometry
 from pcpg_msgs_py.stamps import seconds_to_ns
 from pcpg_msgs_py.types import Observation as MsgObservation
 
-from .core.merge import Episode, Lane, point_in_polygon
+from .core.geometry import Lane, point_in_polygon
+from .core.merge import Episode
 
 __all__ = ["Merger", "Track", "find_mergers", "import_files", "read_episode",
            "read_scenario", "write_episode"]

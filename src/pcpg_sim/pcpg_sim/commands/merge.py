@@ -26,8 +26,9 @@ from pcpg_planner.core.errors import ConfigError
 from .. import jsonout
 from . import override
 
-__all__ = ["default_bags_dir", "load_merge_config", "markdown_table", "observations",
-           "observations_text", "plot_episode", "register", "run_study"]
+__all__ = ["cmd_merge_study", "cmd_study", "default_bags_dir", "load_merge_config",
+           "markdown_table", "observations", "observations_text", "plot_episode", "register",
+           "run_study"]
 
 
 def default_bags_dir() -> Path:
@@ -46,25 +47,9 @@ def load_merge_config(path: str | Path | None = None,
                       overrides: Mapping[str, Any] | None = None) -> tuple[Any, Any]:
     """The planner and merge configs of ``config/merge.yaml`` (or ``path``), with
     ``{"planner.KEY" | "scenario.KEY": value}`` overrides checked like file values."""
-    from pcpg_planner.core.config import PlannerConfig
-    from pcpg_planner.core.params import load_section, load_yaml_sections
+    from ..core.loader import load_configs
 
-    from ..core.loader import default_config_path
-    from ..core.merge import MergeConfig
-
-    sections = load_yaml_sections(path or default_config_path("merge"))
-    extra = set(sections) - {"planner", "scenario", ""}
-    if extra:
-        raise ConfigError(f"Unknown parameter section {sorted(extra)[0]!r} in the merge "
-                          "config; use 'planner' or 'scenario'.")
-    merged = {name: dict(sections.get(name) or {}) for name in ("planner", "scenario")}
-    for key, value in (overrides or {}).items():
-        section, _, name = key.partition(".")
-        if section not in merged or not name:
-            raise ConfigError(f"Override {key!r} must be 'planner.KEY' or 'scenario.KEY'.")
-        merged[section][name] = value
-    return (load_section(PlannerConfig, merged["planner"], where="planner"),
-            load_section(MergeConfig, merged["scenario"], where="scenario"))
+    return load_configs("merge", path, overrides)
 
 
 def run_study(bags: Path, episodes: list[str] | None, *, config: str | None = None,
@@ -265,6 +250,28 @@ def cmd_merge_study(args: argparse.Namespace) -> int:
               "(safety-critical)\n")
         print(observations_text(doc["observations"], merge_cfg))
     return 0
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    """``pcpg study merge [--episodes ...] [--json] [--out DIR]`` (the registry's study of
+    the merge scenario): one method (default pcpg), recorded episodes, not seeded runs."""
+    from pcpg_planner.core.planner import POTENTIAL_METHODS
+
+    methods = args.methods or ["pcpg"]
+    bad = [m for m in methods if m not in POTENTIAL_METHODS]
+    if len(methods) != 1 or bad:
+        raise SystemExit(f"error: 'pcpg study merge' runs one method, one of "
+                         f"{', '.join(POTENTIAL_METHODS)} (got {','.join(methods)})")
+    ignored = [flag for flag, value, default in (
+        ("--runs", args.runs, 100), ("--seed", args.seed, 0), ("--workers", args.workers, None),
+        ("--scheduler", args.scheduler, None), ("--plot-run", args.plot_run, None))
+        if value != default]
+    if ignored:
+        raise SystemExit(f"error: {', '.join(ignored)} do not apply to 'pcpg study merge' "
+                         "(the episodes are recorded, not sampled)")
+    ns = argparse.Namespace(bags=args.bags, episodes=args.episodes, config=args.config,
+                            method=methods[0], json=args.json, out=args.out, set=args.set)
+    return cmd_merge_study(ns)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

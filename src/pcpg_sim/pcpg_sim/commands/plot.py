@@ -94,12 +94,12 @@ def trace_from_bag(path: str | Path) -> Any:
 
 
 def _parse_run(text: str) -> tuple[str, str, int, int]:
-    from ..core.scenarios import METHODS, SCENARIOS
+    from ..core.scenarios import METHODS, sampled
 
     parts = text.split(":")
-    if not 1 <= len(parts) <= 4 or parts[0] not in SCENARIOS:
+    if not 1 <= len(parts) <= 4 or parts[0] not in sampled():
         raise PCPGError(f"{text!r} is neither a bag nor a run SCENARIO[:METHOD[:SEED[:RUN]]] "
-                        f"with a scenario from {', '.join(sorted(SCENARIOS))}.")
+                        f"with a scenario from {', '.join(sampled())}.")
     method = parts[1] if len(parts) > 1 and parts[1] else "pcpg"
     if method not in METHODS:
         raise PCPGError(f"Unknown method {method!r} in {text!r}; use one of "

@@ -54,9 +54,20 @@ from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.errors import ConfigError
 from pcpg_planner.core.game import FloatArray
 from pcpg_planner.core.nlp import ProblemCache
-from pcpg_planner.core.params import param
 from pcpg_planner.core.planner import Observation, PCPGPlanner
 from pcpg_planner.core.players import Candidate, select_players
+
+from .geometry import (
+    Lane,
+    local_frame,
+    longitudinal_gap,
+    point_in_polygon,
+    project,
+    rect_corners,
+    rect_distance,
+    rects_overlap,
+)
+from .scenarios.merge import MergeConfig
 
 __all__ = [
     "Decider",
@@ -74,134 +85,12 @@ __all__ = [
     "episode_metrics",
     "finish_run",
     "integrate",
-    "local_frame",
-    "longitudinal_gap",
-    "point_in_polygon",
-    "project",
     "real_window",
-    "rect_corners",
-    "rect_distance",
-    "rects_overlap",
     "run_episode",
     "run_loop",
 ]
 
 
-# -- geometry ----------------------------------------------------------------------------
-@dataclasses.dataclass(frozen=True)
-class Lane:
-    """One lanelet: its left and right bounds ``(n, 2)`` in driving order."""
-
-    id: str
-    role: str  #: "main1".."main5", "aux", "ramp", "exit"
-    left: FloatArray
-    right: FloatArray
-
-    @property
-    def centre(self) -> FloatArray:
-        return 0.5 * (np.asarray(self.left, float) + np.asarray(self.right, float))
-
-    @property
-    def polygon(self) -> FloatArray:
-        return np.concatenate([np.asarray(self.left, float),
-                               np.asarray(self.right, float)[::-1]])
-
-
-def point_in_polygon(point: FloatArray, polygon: FloatArray) -> bool:
-    """Ray casting: whether ``point`` lies inside ``polygon`` ``(n, 2)``."""
-    x, y = float(point[0]), float(point[1])
-    px, py = polygon[:, 0], polygon[:, 1]
-    qx, qy = np.roll(px, -1), np.roll(py, -1)
-    crosses = (py > y) != (qy > y)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xs = px + (y - py) * (qx - px) / (qy - py)
-    return bool(np.count_nonzero(crosses & (x < xs)) % 2)
-
-
-def project(point: FloatArray, polyline: FloatArray) -> tuple[FloatArray, FloatArray, float]:
-    """Nearest point of a polyline, its unit tangent, and the signed lateral offset
-    (positive to the left of the driving direction) [m]."""
-    p = np.asarray(point, float)
-    a, b = polyline[:-1], polyline[1:]
-    ab = b - a
-    t = np.clip(np.einsum("nd,nd->n", p - a, ab) / np.einsum("nd,nd->n", ab, ab), 0.0, 1.0)
-    near = a + t[:, None] * ab
-    k = int(np.argmin(np.hypot(*(near - p).T)))
-    tangent = ab[k] / np.hypot(*ab[k])
-    d = p - near[k]
-    return near[k], tangent, float(tangent[0] * d[1] - tangent[1] * d[0])
-
-
-def local_frame(point: FloatArray, polyline: FloatArray,
-                half: float = 15.0) -> tuple[FloatArray, FloatArray]:
-    """A straight lane frame at ``point``: the nearest point of ``polyline`` and the unit
-    direction of the chord between the polyline points ``half`` metres before and after it
-    along the line (smooths the digitisation noise of the lanelet bounds)."""
-    near, _, _ = project(point, polyline)
-    seg = np.hypot(*np.diff(polyline, axis=0).T)
-    arc = np.concatenate([[0.0], np.cumsum(seg)])
-    a, b = polyline[:-1], polyline[1:]
-    ab = b - a
-    t = np.clip(np.einsum("nd,nd->n", near - a, ab) / np.maximum(seg**2, 1e-12), 0, 1)
-    k = int(np.argmin(np.hypot(*(a + t[:, None] * ab - near).T)))
-    s0 = arc[k] + t[k] * seg[k]
-    lo = np.array([np.interp(s0 - half, arc, polyline[:, i]) for i in range(2)])
-    hi = np.array([np.interp(s0 + half, arc, polyline[:, i]) for i in range(2)])
-    chord = hi - lo
-    return near, chord / np.hypot(*chord)
-
-
-def rect_corners(centre: FloatArray, yaw: float, length: float, width: float) -> FloatArray:
-    """The 4 corners ``(4, 2)`` of an oriented rectangle."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    u, n = np.array([c, s]), np.array([-s, c])
-    hl, hw = 0.5 * length, 0.5 * width
-    return np.asarray(centre, float) + np.array([hl * u + hw * n, -hl * u + hw * n,
-                                                 -hl * u - hw * n, hl * u - hw * n])
-
-
-def rects_overlap(a: FloatArray, b: FloatArray) -> bool:
-    """Separating axis test for two convex quadrilaterals ``(4, 2)`` (touching counts)."""
-    for poly in (a, b):
-        edges = np.roll(poly, -1, axis=0) - poly
-        for e in edges:
-            axis = np.array([-e[1], e[0]])
-            pa, pb = a @ axis, b @ axis
-            if pa.max() < pb.min() or pb.max() < pa.min():
-                return False
-    return True
-
-
-def _point_segment(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
-    ab = b - a
-    t = float(np.clip((p - a) @ ab / (ab @ ab), 0.0, 1.0))
-    return float(np.hypot(*(p - a - t * ab)))
-
-
-def rect_distance(a: FloatArray, b: FloatArray) -> float:
-    """Minimum Euclidean distance between two rectangles (0 when they overlap) [m]."""
-    if rects_overlap(a, b):
-        return 0.0
-    best = math.inf
-    for p_set, q_set in ((a, b), (b, a)):
-        for p in p_set:
-            for i in range(4):
-                best = min(best, _point_segment(p, q_set[i], q_set[(i + 1) % 4]))
-    return best
-
-
-def longitudinal_gap(a: FloatArray, b: FloatArray, tangent: FloatArray) -> float | None:
-    """Bumper-to-bumper gap along ``tangent`` between rectangles whose projections on the
-    lane normal overlap (None when they do not: not in each other's way) [m]."""
-    n = np.array([-tangent[1], tangent[0]])
-    la, lb = a @ n, b @ n
-    if la.max() < lb.min() or lb.max() < la.min():
-        return None
-    sa, sb = a @ tangent, b @ tangent
-    return float(max(0.0, sb.min() - sa.max(), sa.min() - sb.max()))
-
-
-# -- episodes ----------------------------------------------------------------------------
 @dataclasses.dataclass(frozen=True)
 class Episode:
     """One recorded merge. Arrays are per step ``k = 0..K-1`` (``dt`` apart); the others'
@@ -248,145 +137,6 @@ class Episode:
     def in_roles(self, point: FloatArray, roles: Sequence[str]) -> bool:
         return any(point_in_polygon(point, lane.polygon) for lane in self.lanes
                    if lane.role in roles)
-
-
-@dataclasses.dataclass(frozen=True)
-class MergeConfig:
-    """How the merge episodes are run and judged (section ``scenario`` of merge.yaml)."""
-
-    delta_t: float = param(
-        3.0, unit="s", lo=0.0, hi=60.0,
-        doc="dT of the TTC rule |T_j1 - T_1j| <= dT: 3 s is about twice the 1.5 s time "
-            "headway of dense freeway traffic, so the leader and follower of the gap the "
-            "ego aims for are players and vehicles well ahead or behind are not.")
-    max_players: int = param(
-        4, lo=0, hi=10,
-        doc="Cap on the surrounding players: the paper's merge study used 3, highway "
-            "games up to 6; 4 covers the lane-5 leader and follower plus the lane-6 "
-            "leader and one more.")
-    max_range: float = param(
-        80.0, unit="m", lo=1.0, hi=1000.0,
-        doc="Field of view for player selection: 80 m is over 5 s at the 15 m/s speeds "
-            "of these windows.")
-    lateral_threshold: float = param(
-        2.5, unit="m", lo=0.1, hi=10.0,
-        doc="Lateral offset under which parallel paths share a lane: 2/3 of the 3.7 m "
-            "lane width, so a car in the next lane is not 'in the lane' but one half-way "
-            "through a lane change is.")
-    speed_window: float = param(
-        50.0, unit="m", lo=1.0, hi=1000.0,
-        doc="The vehicles ahead of the ego within this distance, in lane 5 and in the "
-            "ramp/auxiliary lane, set its desired speed (the traffic it follows and merges "
-            "into): 50 m is about 3 s ahead at 15 m/s.")
-    longitudinal_scale: float = param(
-        2.5, lo=1.0, hi=10.0,
-        doc="kappa of the lane-aligned planning frame (s / kappa, d): the planner's circles "
-            "of radius r become ellipses kappa*r long and r wide on the road, so d_safe = "
-            "3 m keeps 7.5 m between centres along the lane (a 4.4 m car plus 3 m) but only "
-            "3 m across (lane centres are 3.7 m apart). The double integrator is linear, so "
-            "the scaled frame is exact; the action box accel_max then bounds lateral "
-            "acceleration by accel_max and longitudinal by kappa * accel_max.")
-    desired_speed_mode: str = param(
-        "max", choices=("traffic", "initial", "max"),
-        doc="The ego's desired speed: 'traffic' = mean speed of the vehicles ahead (see "
-            "speed_window), re-read each tick; 'initial' = the merger's own recorded speed "
-            "at step 0 (the speed it chose to drive); 'max' = the larger of the two: a "
-            "driver keeps its own pace unless the traffic it joins is faster (with "
-            "'traffic' alone the ego fell 14-16% below the humans who drove faster than "
-            "lane 5, e.g. 19_1 v452).")
-    critical_gap: float = param(
-        15.0, unit="m", lo=0.0, hi=1000.0,
-        doc="A human merge is safety-critical when its minimum longitudinal distance is "
-            "below this: 15 m is a 1 s headway at 15 m/s (the paper used 40 m on I-80).")
-    min_window: float = param(
-        1.5, unit="s", lo=0.0, hi=60.0,
-        doc="An episode has a real merge window when the human needed at least this long "
-            "from the episode start to enter lane 5: a lane change takes 1.5-4 s, so a "
-            "merger already crossing at the start leaves nothing to plan.")
-    merge_policy: str = param(
-        "gap", choices=("gap", "immediate"),
-        doc="When the ego's lateral reference moves to lane 5: 'gap' = it keeps the centre "
-            "of its own lane (auxiliary lane or on-ramp) until the lane-5 gap beside it "
-            "passes the acceptance rule (accept_lead_headway, accept_lag_headway) or the "
-            "deadline is near (lane_change_time), as a driver on a US-101 auxiliary lane "
-            "may wait; 'immediate' = lane 5 from the first tick (the earlier set-up, kept "
-            "for comparison: it merged early into the nearest gap and kept less room "
-            "than the humans).")
-    accept_lead_headway: float = param(
-        1.0, unit="s", lo=0.0, hi=10.0,
-        doc="Gap acceptance, ahead: the bumper-to-bumper gap to the lane-5 vehicle ahead "
-            "must be at least this time at the ego's speed. 1 s is the safety-critical "
-            "line of critical_gap (15 m at 15 m/s) and the lower end of the 1-2 s time "
-            "headways of dense freeway traffic, so an accepted merge starts outside the "
-            "critical range.")
-    accept_lag_headway: float = param(
-        1.0, unit="s", lo=0.0, hi=10.0,
-        doc="Gap acceptance, behind: the gap to the lane-5 vehicle behind must be at "
-            "least this time at that vehicle's speed (its time headway once the ego is "
-            "in), 1 s for the same reason as accept_lead_headway.")
-    lane_change_time: float = param(
-        3.0, unit="s", lo=0.1, hi=20.0,
-        doc="Duration of the lane change, used twice: the acceptance rule must still hold "
-            "after it if everyone keeps their speed, and the ego commits to lane 5 (forced "
-            "merge) once less than this is left before the deadline (the end of the "
-            "recorded window or of the mapped lane 5). 3 s: to bring the centre from the "
-            "auxiliary-lane centre (3.7 m off) over the lane line takes ~2.7 s at the 1.4 "
-            "m/s^2 lateral bound (bang-bang, 2 sqrt(2.5 m / 1.4 m/s^2)); observed freeway "
-            "lane changes last 3-6 s.")
-    follow_headway: float = param(
-        0.0, unit="s", lo=0.0, hi=10.0,
-        doc="Car following (constant time-headway policy), 0 = off: the ego's desired "
-            "speed is capped by v_lead + (gap - follow_headway v) / follow_relax, for the "
-            "nearest vehicle ahead on its path (its own lane or its lateral reference's). "
-            "Off: measured on the 14 episodes with 1.5 s (the IDM's highway time headway, "
-            "Treiber, Hennecke and Helbing 2000) the ego fell 10-16% below the human's "
-            "average speed in 6 episodes and missed the merge in 18_1 v352; with 1.0 s it "
-            "fell >10% below in 2 and kept more room than the human in no more "
-            "safety-critical episodes than without it. The game's comfort distance "
-            "already keeps the car ahead at a distance.")
-    follow_relax: float = param(
-        2.0, unit="s", lo=0.1, hi=60.0,
-        doc="Time over which the headway error of follow_headway is closed (gain 0.5/s): "
-            "of the order of the 1-2 s of a driver's reaction and of the game's 1.5 s "
-            "horizon, so the cap acts within the window without braking hard.")
-    match_leader: bool = param(
-        False,
-        doc="Speed matching: the ego does not desire to go faster than the nearest "
-            "vehicle ahead on its path (its own lane or its lateral reference's, as for "
-            "follow_headway) within speed_window; no headway is imposed, only closing on "
-            "the car ahead is not wanted. Off: measured on the 14 episodes (pcpg study "
-            "merge --set scenario.match_leader=true) it kept more room than the human in "
-            "19_1 v452 (10.16 vs 8.03 m) but less in 12_1 v296 (6.10 vs 8.37 m: slower on "
-            "the ramp, the ego met a tighter lane-5 gap), 8 of 13 safety-critical "
-            "episodes as without it, and 27_1 v340 fell 10.7% below its human's average "
-            "speed.")
-    line_up: bool = param(
-        False,
-        doc="While it waits, adapt the ego's desired speed to line it up with the nearest "
-            "acceptable lane-5 gap (align_time, align_speed_offset). Off: measured on the "
-            "14 episodes (docs/results.md, merge section) it kept more room than the human "
-            "in one more safety-critical episode but failed to merge in 26_1 v42 and fell "
-            "10.2% below the human's average speed in 27_1 v340 (offset 3 m/s; 1.5 m/s was "
-            "worse), so the waiting ego keeps the desired speed of desired_speed_mode.")
-    align_time: float = param(
-        2.0, unit="s", lo=0.1, hi=20.0,
-        doc="While it waits, the ego lines up with the nearest lane-5 gap that is wide "
-            "enough for the acceptance rule: its desired speed is the gap's speed plus "
-            "(distance to the nearest acceptable spot in the gap) / align_time. 2 s, "
-            "under the 3 s lane change, so the spacing is made before the ego moves over.")
-    align_speed_offset: float = param(
-        3.0, unit="m/s", lo=0.0, hi=20.0,
-        doc="The most the ego's desired speed differs from its target gap's speed while "
-            "lining up: 3 m/s, about 20% of the 15 m/s of these windows; a larger speed "
-            "difference at the lane line is what the acceptance rule's prediction over "
-            "lane_change_time refuses anyway.")
-    ego_id: str = param("ego", doc="Agent id of the PCPG ego in the game.")
-
-    def check(self) -> None:
-        if self.desired_speed_mode not in ("traffic", "initial", "max"):
-            raise ConfigError(f"desired_speed_mode {self.desired_speed_mode!r} is unknown.")
-        if self.merge_policy not in ("gap", "immediate"):
-            raise ConfigError(f"merge_policy {self.merge_policy!r} is unknown.")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -570,7 +320,6 @@ class MergeSetup:
                             key=lambda ln: ln.role != "aux")
         self._wait_d: float | None = None
         self.gaps: list[GapCheck | None] = []
-        self.targets: list[float | None] = []  #: desired speed while lining up [m/s]
 
     def _arc_of(self, point: FloatArray) -> tuple[float, float]:
         """(s, d) of a world point along the lane-5 centre [m]."""
@@ -624,80 +373,6 @@ class MergeSetup:
                         lead_needed=mc.accept_lead_headway * v_e,
                         lag_needed=mc.accept_lag_headway * lag[1],
                         time_left=min(steps_left, road_left))
-
-    def _lane5(self, k: int, p: FloatArray, tangent: FloatArray
-               ) -> list[tuple[float, float, float]]:
-        """(s, speed along the lane, length) of the lane-5 vehicles within range, by s."""
-        ep, mc = self.episode, self.mc
-        out = []
-        for j in range(ep.positions.shape[1]):
-            q = ep.positions[k, j]
-            if not np.all(np.isfinite(q)) or np.hypot(*(q - p)) > mc.max_range:
-                continue
-            s_j, d_j = self._arc_of(q)
-            if abs(d_j) <= mc.lateral_threshold:
-                out.append((s_j, max(0.0, float(ep.velocities[k, j] @ tangent)),
-                            float(ep.sizes[j, 0])))
-        return sorted(out)
-
-    def align_speed(self, k: int, p: FloatArray, v: FloatArray,
-                    tangent: FloatArray) -> float | None:
-        """The desired speed [m/s] that lines the ego up with the nearest acceptable lane-5
-        gap (None: no lane-5 traffic within range, or no gap wide enough).
-
-        For each gap between consecutive lane-5 vehicles (open-ended before the first and
-        after the last), the ego's centre may be anywhere in ``[s_lag + half lengths +
-        accept_lag_headway v_lag, s_lead - half lengths - accept_lead_headway v_gap]``;
-        the nearest such spot over all gaps is the target, and the speed is the gap's
-        (its lag vehicle's, else its lead's) plus the offset / ``align_time``, within
-        ``align_speed_offset``."""
-        mc = self.mc
-        cars = self._lane5(k, p, tangent)
-        if not cars:
-            return None
-        s_e, _ = self._arc_of(p)
-        half = 0.5 * self.episode.human_size[0]
-        best: tuple[float, float] | None = None  # (offset, gap speed)
-        for i in range(len(cars) + 1):
-            lag = cars[i - 1] if i > 0 else None
-            lead = cars[i] if i < len(cars) else None
-            v_gap = lag[1] if lag is not None else lead[1]  # type: ignore[index]
-            lo = (-math.inf if lag is None else
-                  lag[0] + 0.5 * lag[2] + half + mc.accept_lag_headway * lag[1])
-            hi = (math.inf if lead is None else
-                  lead[0] - 0.5 * lead[2] - half - mc.accept_lead_headway * v_gap)
-            if hi < lo:
-                continue
-            offset = min(max(s_e, lo), hi) - s_e
-            if best is None or abs(offset) < abs(best[0]):
-                best = (offset, v_gap)
-        if best is None:
-            return None
-        offset, v_gap = best
-        dv = float(np.clip(offset / mc.align_time, -mc.align_speed_offset,
-                           mc.align_speed_offset))
-        return max(0.0, v_gap + dv)
-
-    def leader(self, k: int, p: FloatArray, v: FloatArray, tangent: FloatArray,
-               d_ref: float) -> tuple[float, float] | None:
-        """(bumper-to-bumper gap [m], speed along the lane [m/s]) of the nearest vehicle
-        ahead on the ego's path: centre within ``lateral_threshold`` of the ego's lateral
-        position or of its lateral reference ``d_ref`` (None: nobody ahead in range)."""
-        ep, mc = self.episode, self.mc
-        s_e, d_e = self._arc_of(p)
-        half = 0.5 * ep.human_size[0]
-        best: tuple[float, float] | None = None
-        for j in range(ep.positions.shape[1]):
-            q = ep.positions[k, j]
-            if not np.all(np.isfinite(q)) or np.hypot(*(q - p)) > mc.max_range:
-                continue
-            s_j, d_j = self._arc_of(q)
-            if s_j <= s_e or min(abs(d_j - d_e), abs(d_j - d_ref)) > mc.lateral_threshold:
-                continue
-            gap = s_j - s_e - half - 0.5 * ep.sizes[j, 0]
-            if best is None or gap < best[0]:
-                best = (gap, max(0.0, float(ep.velocities[k, j] @ tangent)))
-        return best
 
     def _wait_offset(self, p: FloatArray, near: FloatArray, normal: FloatArray) -> float:
         """Lateral offset [m] from the lane-5 centre of the centre of the side lane
@@ -758,21 +433,6 @@ class MergeSetup:
         if mc.desired_speed_mode != "initial":
             traffic = _traffic_speed(ep, k, p, tangent, self.v0, mc.speed_window)
             desired = traffic if mc.desired_speed_mode == "traffic" else max(traffic, self.v0)
-        target = (None if self.committed or not mc.line_up
-                  else self.align_speed(k, p, v, tangent))
-        self.targets.append(target)
-        if target is not None:
-            desired = target
-        lead = (self.leader(k, p, v, tangent, d_ref)
-                if mc.follow_headway > 0 or mc.match_leader else None)
-        if lead is not None:
-            gap, v_lead = lead
-            v_e = max(0.0, float(v @ tangent))
-            if mc.follow_headway > 0:
-                desired = min(desired, max(0.0, v_lead + (gap - mc.follow_headway * v_e)
-                                           / mc.follow_relax))
-            if mc.match_leader and gap <= mc.speed_window:
-                desired = min(desired, v_lead)
         length, width = ep.human_size
         ego = Observation(mc.ego_id, pe, ve, heading=axis, length=length, width=width)
         return TickPlan(k=k, frame=frame, ego=ego, others=tuple(others), lanes=lanes,
@@ -877,9 +537,3 @@ def run_episode(episode: Episode, planner_config: PlannerConfig, merge_config: M
 def real_window(episode: Episode, merge_config: MergeConfig) -> bool:
     """Whether the human needed at least ``min_window`` to reach lane 5."""
     return episode.merge_step * episode.dt >= merge_config.min_window - 1e-9
-
-
-def check_episodes(episodes: Sequence[Episode]) -> None:
-    ids = [e.id for e in episodes]
-    if len(set(ids)) != len(ids):
-        raise ConfigError(f"Episode ids must be unique, got {ids}.")

@@ -51,7 +51,7 @@ from pcpg_planner.nodes.inputs import steady_clock
 from pcpg_planner.nodes.params import NodeParam, declare_node_params, declare_section, help_text
 
 from .. import jsonout
-from ..core.scenarios import SCENARIOS
+from ..core.scenarios import SCENARIOS, sampled
 from ..core.world import RunTrace
 from .loop import SimLoop
 
@@ -60,7 +60,7 @@ __all__ = ["NODE_PARAMS", "SimNode", "main"]
 _STATUS = (PREDICTOR_STATUS, CORRECTOR_STATUS)
 NODE_PARAMS = (
     NodeParam("scenario_name", "oncoming", "Scenario world to run.",
-              choices=tuple(sorted(SCENARIOS))),
+              choices=sampled()),
     NodeParam("seed", 0, "Seed of the scenario's random parameters (as pcpg sim --seed).",
               lo=0, hi=2**31 - 1),
     NodeParam("run", 0, "Run index within the seed (as pcpg sim --run).", lo=0, hi=2**31 - 1),
@@ -84,9 +84,9 @@ class SimNode(Node):
     def __init__(self, name: str = "pcpg_sim", **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
         self.opts = opts = declare_node_params(self, NODE_PARAMS)
-        cls, cfg_cls = SCENARIOS[opts["scenario_name"]]
+        entry = SCENARIOS[opts["scenario_name"]]
         planner = declare_section(self, "planner", PlannerConfig)
-        self.scenario = cls(declare_section(self, "scenario", cfg_cls), planner)
+        self.scenario = entry.scenario(declare_section(self, "scenario", entry.config), planner)
         self.sample = self.scenario.sample(np.random.default_rng([opts["seed"], opts["run"]]))
         self.loop = SimLoop(self.scenario, self.sample)
         self.finished: Future = Future()
@@ -226,7 +226,8 @@ applies ego/cmd_accel, prints a JSON summary of the run's metrics at the end.
   pcpg-sim --ros-args -p lockstep:=false -p speed:=2.0
 
 parameters:
-{help_text([("planner", PlannerConfig)] + [("scenario", c) for _, c in SCENARIOS.values()],
+{help_text([("planner", PlannerConfig)]
+          + [("scenario", SCENARIOS[n].config) for n in sampled()],
            NODE_PARAMS)}"""
 
 
