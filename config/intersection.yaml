@@ -20,8 +20,9 @@
       # 3.42 m). The paper does not state its intersection horizon. Unit: -; range [1,
       # 20].
       horizon_steps: 6
-      # Box bound on every action component: paper's [-3, 3]. Unit: m/s^2; range [0.1,
-      # 10].
+      # Box bound on every action component: paper's [-3, 3]. Each component is
+      # clipped on its own, so the norm of a planar command reaches sqrt(2) *
+      # accel_max (4.24 m/s^2). Unit: m/s^2; range [0.1, 10].
       accel_max: 3.0
       # d_d of eq. 36. 15 m: 1.5 s at the 10 m/s closing speed of the oncoming
       # scenario, so the interaction is felt early enough to swerve at 3 m/s^2. Unit:
