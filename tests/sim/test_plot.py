@@ -119,3 +119,40 @@ def test_a_tall_view_is_turned_not_squeezed(oncoming_run, tmp_path):
         np.testing.assert_allclose(ego.get_ydata(), trace.positions[:, 0, 0])
     finally:
         plt.close(fig)
+
+
+def test_a_bag_of_agents_coming_and_going_draws_the_closest_named(tmp_path):
+    """An odometry-only bag (as the NGSIM episodes): ego and 10 agents, agent i in view
+    from sample i on. Every sample of the ego is drawn (NaN where an agent is not yet in
+    view), the 6 agents that come closest are named in the legends, the rest are one
+    grey entry, and the distance note is the true minimum over the agents in view."""
+    import matplotlib.pyplot as plt
+
+    from pcpg_msgs_py.bag import BagWriter
+    from pcpg_msgs_py.convert import to_odometry
+    from pcpg_msgs_py.topics import AGENTS_ODOM, EGO_ODOM
+    from pcpg_msgs_py.types import Observation
+
+    bag, dt, n = tmp_path / "bag", 0.1, 20
+    with BagWriter(bag) as writer:
+        for k in range(n):
+            t = k * dt
+            writer.write(EGO_ODOM, to_odometry(Observation("ego", t, (10.0 * t, 0.0),
+                                                           (10.0, 0.0))), round(t * 1e9))
+            for i in range(min(k + 1, 10)):  # a{i} joins at sample i, 5 + 2 i m to the left
+                obs = Observation(f"a{i}", t, (10.0 * t, 5.0 + 2.0 * i), (10.0, 0.0))
+                writer.write(AGENTS_ODOM, to_odometry(obs), round(t * 1e9))
+    trace = trace_from_bag(bag)
+    assert trace.ids[0] == "ego" and len(trace.ids) == 11 and trace.positions.shape == (n, 11, 2)
+    assert np.isnan(trace.positions[:9, 10]).all() and np.isfinite(trace.positions[9:]).all()
+    assert trace.commands.shape == (0, 2) and trace.planner == {}
+    fig = run_figure(trace)
+    try:
+        traj, dist, cmd = _panels(fig)
+        names = {t.get_text() for t in traj.get_legend().get_texts()}
+        assert {"ego", "a0", "a1", "a2", "a3", "a4", "a5", "other agents"} <= names
+        assert not names & {"a6", "a7", "a8", "a9"}
+        assert "minimum 5.00 m" in " ".join(t.get_text() for t in dist.texts)
+        assert "no ego commands recorded" in " ".join(t.get_text() for t in cmd.texts)
+    finally:
+        plt.close(fig)

@@ -42,6 +42,9 @@ COLOURS = ("tab:blue", "tab:red", "tab:purple", "tab:orange", "tab:brown", "tab:
 TURN_ABOVE = 1.6
 #: time marks along every track [s]: positions at the same mark are simultaneous
 MARK_EVERY_S = 5.0
+#: agents named in the legends (the ones that come closest to the ego); the rest are grey
+LABELLED = 6
+OTHERS_COLOUR = "0.65"
 
 
 def _view(positions: np.ndarray, radius: float, margin: float) -> tuple[np.ndarray, np.ndarray]:
@@ -49,9 +52,27 @@ def _view(positions: np.ndarray, radius: float, margin: float) -> tuple[np.ndarr
     are (they are drawn where they interact, not along their whole run)."""
     ego = positions[:, 0]
     every = positions.reshape(-1, 2)
-    lo = np.maximum(ego.min(axis=0) - margin, every.min(axis=0)) - radius
-    hi = np.minimum(ego.max(axis=0) + margin, every.max(axis=0)) + radius
+    lo = np.maximum(np.nanmin(ego, axis=0) - margin, np.nanmin(every, axis=0)) - radius
+    hi = np.minimum(np.nanmax(ego, axis=0) + margin, np.nanmax(every, axis=0)) + radius
     return lo, hi
+
+
+def _labelled(positions: np.ndarray) -> dict[int, str]:
+    """The colour of the ego (index 0) and of the :data:`LABELLED` others that come
+    closest to it, in index order (an agent out of view at a sample has NaN there)."""
+    gaps = np.linalg.norm(positions[:, 1:] - positions[:, :1], axis=2)
+    closest = [np.nanmin(g) if np.isfinite(g).any() else np.inf for g in gaps.T]
+    chosen = sorted(1 + int(j) for j in np.argsort(closest, kind="stable")[:LABELLED])
+    return {j: COLOURS[k % len(COLOURS)] for k, j in enumerate([0, *chosen])}
+
+
+def _style(j: int, labelled: dict[int, str], aid: str,
+           first_grey: bool) -> tuple[str, str | None]:
+    """Colour and legend label of agent ``j``: its own for a labelled one, one shared
+    grey entry for the rest."""
+    if j in labelled:
+        return labelled[j], (f"{aid} (ego)" if j == 0 and aid != "ego" else aid)
+    return OTHERS_COLOUR, "other agents" if first_grey else None
 
 
 def _time_axes(trace: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -91,14 +112,19 @@ def _draw_trajectories(ax: Any, trace: Any, times: np.ndarray, *, radius: float,
                         label=name if (k == 0 and j == 1) else None, zorder=1)
     marks = [int(k) for k in np.flatnonzero(np.isclose(np.mod(times - times[0] + 1e-9,
                                                               MARK_EVERY_S), 0, atol=1e-6))]
+    labelled, grey = _labelled(trace.positions), True
     for j, aid in enumerate(trace.ids):
-        col = COLOURS[j % len(COLOURS)]
+        col, label = _style(j, labelled, aid, grey)
+        grey = grey and j in labelled
         p = show(trace.positions[:, j])
-        ax.plot(p[:, 0], p[:, 1], "o-", color=col, ms=2.5, lw=0.6, label=aid, zorder=3)
+        ax.plot(p[:, 0], p[:, 1], "o-", color=col, ms=2.5, lw=0.6, label=label,
+                zorder=3 if j in labelled else 2)
         for q in p[::every]:
-            ax.add_patch(plt.Circle(tuple(q), radius, fill=False, ls=":", color=col, lw=0.5,
-                                    alpha=0.7))
-        ax.plot(p[marks, 0], p[marks, 1], "o", ms=5, mfc=col, mec="k", mew=0.8, zorder=4)
+            if np.isfinite(q).all():
+                ax.add_patch(plt.Circle(tuple(q), radius, fill=False, ls=":", color=col,
+                                        lw=0.5, alpha=0.7))
+        ax.plot(p[marks, 0], p[marks, 1], "o", ms=5, mfc=col, mec="k", mew=0.8,
+                zorder=4 if j in labelled else 2)
         if j == 0:
             for k in marks:
                 ax.annotate(f"{times[k] - times[0]:g} s", p[k], textcoords="offset points",
@@ -127,14 +153,17 @@ def _draw_distances(ax: Any, trace: Any, times: np.ndarray, safe_distance: float
 
     ego = trace.positions[:, 0]
     best, when = np.inf, (np.nan, np.nan)
+    labelled, grey = _labelled(trace.positions), True
     for j in range(1, len(trace.ids)):
+        col, label = _style(j, labelled, trace.ids[j], grey)
+        grey = grey and j in labelled
         d = np.linalg.norm(trace.positions[:, j] - ego, axis=1)
-        ax.plot(times - times[0], d, ".-", color=COLOURS[j % len(COLOURS)], lw=1.2, ms=3,
-                label=trace.ids[j])
+        ax.plot(times - times[0], d, ".-", color=col, lw=1.2 if j in labelled else 0.7,
+                ms=3, label=label, zorder=3 if j in labelled else 2)
         exact = pairwise_min_distance(ego, trace.positions[:, j])
-        if exact.size and float(exact.min()) < best:
-            k = int(exact.argmin())
-            best, when = float(exact.min()), (times[k] - times[0], times[k + 1] - times[0])
+        if np.isfinite(exact).any() and float(np.nanmin(exact)) < best:
+            k = int(np.nanargmin(exact))
+            best, when = float(exact[k]), (times[k] - times[0], times[k + 1] - times[0])
     ax.axhspan(0.0, safe_distance, color="tab:red", alpha=0.08, lw=0)
     ax.axhline(safe_distance, color="tab:red", ls="--", lw=1.0,
                label=f"d_safe = {safe_distance:g} m")

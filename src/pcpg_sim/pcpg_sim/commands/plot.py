@@ -31,7 +31,8 @@ def _is_bag(text: str) -> bool:
 
 def trace_from_bag(path: str | Path) -> Any:
     """A trace-like object of a recorded bag, enough for :func:`pcpg_sim.plot.plot_run`:
-    ``ids``, ``positions`` and their ``times`` from ``ego/odom`` and ``agents/odom``, each
+    ``ids``, ``positions`` (NaN where an agent is not in view) and their ``times`` (the
+    ego's stamps) from ``ego/odom`` and ``agents/odom``, each
     tick's predictions (``decisions``) from ``pcpg/prediction`` and
     ``pcpg/corrected_prediction``, the ego ``commands`` and their ``command_times`` from
     ``ego/cmd_accel``, ``dt`` from the predictions (else the stamps), and the recorded
@@ -69,11 +70,9 @@ def trace_from_bag(path: str | Path) -> Any:
         first = preds[PREDICTION][min(preds[PREDICTION])]
         if set(first.ids) == set(ids):
             ids = tuple(first.ids)
-    stamps = [t for t in stamps if set(states[t]) >= set(ids)]
-    if not stamps:
-        raise PCPGError(f"The bag {str(path)!r} has no stamp with every agent "
-                        f"({', '.join(ids)}) in view to draw.")
-    positions = np.array([[states[t][a] for a in ids] for t in stamps])
+    stamps = [t for t in stamps if ego_id in states[t]]
+    gone = np.full(2, np.nan)  # an agent not in view at a stamp (it came later, or left)
+    positions = np.array([[states[t].get(a, gone) for a in ids] for t in stamps])
     decisions = []
     for t in stamps:
         p, c = preds[PREDICTION].get(t), preds[CORRECTED].get(t)
@@ -120,7 +119,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
     doc: dict[str, Any] = {"source": args.run_or_bag}
     if _is_bag(args.run_or_bag):
         trace = trace_from_bag(args.run_or_bag)
-        title = f"bag {Path(args.run_or_bag).name}: {len(trace.decisions)} ticks"
+        title = (f"bag {Path(args.run_or_bag).name}: {len(trace.positions)} samples, "
+                 f"{len(trace.decisions)} planned ticks")
         out = args.out or str(Path(args.run_or_bag).with_suffix("")) + ".png"
         # the limits the run was planned with; the schema's defaults for a bag without them
         limits = {key: float(trace.planner.get(key, getattr(PlannerConfig(), key)))
