@@ -9,7 +9,7 @@ import sys
 ROS = ("rclpy", "builtin_interfaces", "nav_msgs", "geometry_msgs", "std_msgs",
        "diagnostic_msgs", "trajectory_msgs", "visualization_msgs", "rosgraph_msgs",
        "rcl_interfaces")
-ROS_FREE = ("pcpg_planner.nodes.adapters", "pcpg_planner.nodes.diagnostics",
+ROS_FREE = ("pcpg_planner.nodes.adapters", "pcpg_msgs_py.status",
             "pcpg_planner.nodes.warmup", "pcpg_planner.testing.faults", "pcpg_sim.nodes.loop")
 
 

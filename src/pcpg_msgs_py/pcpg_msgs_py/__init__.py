@@ -1,7 +1,8 @@
-"""PCPG message layer: topics, QoS, conversions, validation, snapshots and bags.
+"""PCPG message layer: topics, QoS, conversions, validation, snapshots, the diagnostics
+schema and bags.
 
 Names are loaded on first use, so the ROS-free parts (``types``, ``stamps``,
-``validate``, ``snapshot``, ``topics``) import without rclpy or message packages.
+``validate``, ``snapshot``, ``status``, ``topics``) import without rclpy or message packages.
 """
 
 from __future__ import annotations
@@ -29,6 +30,16 @@ if TYPE_CHECKING:
     from .markers import make_markers
     from .snapshot import SnapshotAssembler
     from .stamps import from_time, ns_to_seconds, seconds_to_ns, to_time
+    from .status import (
+        CORRECTOR_STATUS,
+        PREDICTOR_STATUS,
+        CorrectorStatus,
+        LaneReferenceStatus,
+        PredictorStatus,
+        drop_note,
+        parse_status,
+        with_drops,
+    )
     from .topics import (
         AGENTS_ODOM,
         CLOCK,
@@ -63,13 +74,16 @@ _HOME = {  # public name -> defining module
     "CLOCK": "topics",
     "CMD": "topics",
     "CORRECTED": "topics",
+    "CORRECTOR_STATUS": "status",
     "Compression": "bag",
+    "CorrectorStatus": "status",
     "DIAGNOSTICS": "topics",
     "DropCounter": "validate",
     "EGO_ODOM": "topics",
     "EgoCommand": "types",
     "LANE_REFERENCES": "topics",
     "LaneReference": "types",
+    "LaneReferenceStatus": "status",
     "LaneReferences": "types",
     "Level": "diagnostics",
     "MARKERS": "topics",
@@ -78,12 +92,15 @@ _HOME = {  # public name -> defining module
     "Observation": "types",
     "PARAMETERS": "topics",
     "PREDICTION": "topics",
+    "PREDICTOR_STATUS": "status",
     "PredictionData": "types",
+    "PredictorStatus": "status",
     "QosSpec": "topics",
     "Snapshot": "types",
     "SnapshotAssembler": "snapshot",
     "check_lane_references": "validate",
     "check_observation": "validate",
+    "drop_note": "status",
     "from_accel": "convert",
     "from_clock": "convert",
     "from_lane_references": "convert",
@@ -95,6 +112,7 @@ _HOME = {  # public name -> defining module
     "message_type": "topics",
     "ns_to_seconds": "stamps",
     "odometry_from_cdr": "convert",
+    "parse_status": "status",
     "qos_profile": "topics",
     "read_bag": "bag",
     "read_diagnostics": "diagnostics",
@@ -106,6 +124,7 @@ _HOME = {  # public name -> defining module
     "to_odometry": "convert",
     "to_time": "stamps",
     "to_trajectory": "convert",
+    "with_drops": "status",
 }
 
 __all__ = [
@@ -113,6 +132,7 @@ __all__ = [
     "CLOCK",
     "CMD",
     "CORRECTED",
+    "CORRECTOR_STATUS",
     "DIAGNOSTICS",
     "EGO_ODOM",
     "LANE_REFERENCES",
@@ -120,23 +140,28 @@ __all__ = [
     "MESSAGE_TYPES",
     "PARAMETERS",
     "PREDICTION",
+    "PREDICTOR_STATUS",
     "BagMessage",
     "BagWarning",
     "BagWriter",
     "Compression",
+    "CorrectorStatus",
     "DropCounter",
     "EgoCommand",
     "LaneReference",
+    "LaneReferenceStatus",
     "LaneReferences",
     "Level",
     "MsgsError",
     "Observation",
     "PredictionData",
+    "PredictorStatus",
     "QosSpec",
     "Snapshot",
     "SnapshotAssembler",
     "check_lane_references",
     "check_observation",
+    "drop_note",
     "from_accel",
     "from_clock",
     "from_lane_references",
@@ -148,6 +173,7 @@ __all__ = [
     "message_type",
     "ns_to_seconds",
     "odometry_from_cdr",
+    "parse_status",
     "qos_profile",
     "read_bag",
     "read_diagnostics",
@@ -159,6 +185,7 @@ __all__ = [
     "to_odometry",
     "to_time",
     "to_trajectory",
+    "with_drops",
 ]
 
 

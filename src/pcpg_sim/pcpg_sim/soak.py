@@ -51,10 +51,15 @@ from rclpy.node import Node
 from pcpg_msgs_py import (
     AGENTS_ODOM,
     CMD,
+    CORRECTOR_STATUS,
     DIAGNOSTICS,
     EGO_ODOM,
+    PREDICTOR_STATUS,
+    CorrectorStatus,
     Observation,
+    PredictorStatus,
     from_accel,
+    parse_status,
     qos_profile,
     read_diagnostics,
     seconds_to_ns,
@@ -173,8 +178,8 @@ class _Driver(Node):
         self.t_start = time.time()
         self.sent: dict[int, float] = {}  # tick ns -> wall time the ego went out
         self.answered: dict[int, float] = {}
-        self.status: dict[str, dict[str, str]] = {}
-        self.solve_ms: dict[str, list[float]] = {"pcpg_predictor": [], "pcpg_corrector": []}
+        self.status: dict[str, PredictorStatus | CorrectorStatus] = {}
+        self.solve_ms: dict[str, list[float]] = {PREDICTOR_STATUS: [], CORRECTOR_STATUS: []}
         self.reasons: dict[str, int] = {}  # fallback reasons (numbers stripped), counted
         self.running = False
         # the driver's writers keep DEEP_HISTORY messages too: a KEEP_LAST writer drops
@@ -216,11 +221,14 @@ class _Driver(Node):
 
     def on_diag(self, msg: DiagnosticArray) -> None:
         for name, (_, _, values) in read_diagnostics(msg).items():
-            self.status[name] = values
-            key = "solve_time_s" if name == "pcpg_predictor" else "corrector_time_s"
-            if self.running and name in self.solve_ms and key in values:
-                self.solve_ms[name].append(1e3 * float(values[key]))
-            why = values.get("fallback", "")
+            if name not in self.solve_ms:
+                continue
+            status = self.status[name] = parse_status(name, values)
+            if self.running:
+                self.solve_ms[name].append(1e3 * (
+                    status.solve_time_s if isinstance(status, PredictorStatus)
+                    else status.corrector_time_s))
+            why = status.fallback
             if self.running and why:
                 why = f"{name}: " + re.sub(r"[-+]?\d[\d.e+-]*", "#", why)[:120]
                 self.reasons[why] = self.reasons.get(why, 0) + 1
@@ -279,7 +287,7 @@ def run_soak(agents: int = 50, rate: float = 10.0, duration: float = 600.0, *,
         rss0 = {n: rss_kib(p.pid) for n, p in procs.items()}
         pids = {**{n: p.pid for n, p in procs.items()}, "soak": os.getpid()}
         cpu0, wall0 = {n: cpu_seconds(pid) for n, pid in pids.items()}, time.monotonic()
-        status0 = {k: dict(v) for k, v in driver.status.items()}
+        status0 = dict(driver.status)
         rss_windows: dict[str, list[int]] = {n: [] for n in procs}
         end = time.monotonic() + duration
         while (left := end - time.monotonic()) > 0:
@@ -301,14 +309,21 @@ def run_soak(agents: int = 50, rate: float = 10.0, duration: float = 600.0, *,
         if len(chunk) >= per // 2:
             windows.append(percentile(chunk, 99))
 
-    def counter(values: dict[str, str], key: str) -> int:
-        return int(values.get(key, "0"))
+    def counts(status: PredictorStatus | CorrectorStatus | None) -> dict[str, int]:
+        if status is None:
+            return {}
+        out = {f"dropped.{k}": v for k, v in status.dropped.items()}
+        out["fallbacks"] = status.fallbacks
+        if isinstance(status, CorrectorStatus):
+            out["skipped_ticks"] = status.skipped_ticks
+        return out
 
     def since(key: str) -> dict[str, int]:
-        return {n: counter(driver.status.get(n, {}), key) - counter(status0.get(n, {}), key)
-                for n in ("pcpg_predictor", "pcpg_corrector")}
+        return {n: counts(driver.status.get(n)).get(key, 0) - counts(status0.get(n)).get(key, 0)
+                for n in (PREDICTOR_STATUS, CORRECTOR_STATUS)}
 
-    reasons = sorted({k for v in driver.status.values() for k in v if k.startswith("dropped.")})
+    reasons = sorted({k for v in driver.status.values() for k in counts(v)
+                      if k.startswith("dropped.")})
     drops = {f"{node}.{key[8:]}": count for key in reasons
              for node, count in since(key).items() if count}
 
@@ -316,7 +331,7 @@ def run_soak(agents: int = 50, rate: float = 10.0, duration: float = 600.0, *,
         agents=agents, rate=rate, duration=duration, max_players=max_players,
         ticks_sent=len(ticks), ticks_answered=len(lat),
         dropped_snapshots=len(ticks) - len(lat), dropped_inputs=drops,
-        skipped_ticks=since("skipped_ticks")["pcpg_corrector"],
+        skipped_ticks=since("skipped_ticks")[CORRECTOR_STATUS],
         fallbacks=since("fallbacks"), fallback_reasons=dict(driver.reasons),
         latency_ms={"p50": percentile(lat, 50), "p90": percentile(lat, 90),
                     "p99": percentile(lat, 99), "max": max(lat) if lat else math.nan,

@@ -4,27 +4,43 @@
 (:class:`~pcpg_msgs_py.Observation` with a yaw, :class:`~pcpg_msgs_py.PredictionData` with
 per-step accelerations, :class:`~pcpg_msgs_py.LaneReferences` with quaternions), and the
 core speaks heading vectors and constant actions. Every translation between the two lives
-here, so the nodes, the sim loop and the replay convert one way. Nothing here imports
-rclpy or a message package (a test imports this module with them unimportable).
+here, so the nodes, the sim loop and the replay convert one way: observations,
+snapshots, predictions, lane references, and the core's results to the diagnostics schema
+(:mod:`pcpg_msgs_py.status`) and back to the core's :class:`Diagnostics`. Nothing here
+imports rclpy or a message package (a test imports this module with them unimportable).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
 from pcpg_msgs_py.errors import MsgsError
+from pcpg_msgs_py.status import CorrectorStatus, LaneReferenceStatus, PredictorStatus
 from pcpg_msgs_py.types import LaneReferences, PredictionData, Snapshot
 from pcpg_msgs_py.types import Observation as MsgObservation
-from pcpg_planner.core.planner import Observation, PCPGPlanner, Prediction
+from pcpg_planner.core.planner import (
+    Diagnostics,
+    Observation,
+    PCPGPlanner,
+    Prediction,
+    PredictorResult,
+)
 
 __all__ = [
     "apply_lane_references",
     "core_prediction",
+    "corrector_headline",
+    "corrector_status",
+    "decision_diagnostics",
     "heading_of",
+    "lane_reference_status",
     "message_observation",
     "prediction_data",
+    "predictor_status",
     "snapshot_to_core",
     "to_core",
 ]
@@ -91,3 +107,86 @@ def apply_lane_references(planner: PCPGPlanner, refs: LaneReferences, ego_id: st
         planner.set_lane(ref.agent_id, ref.point, heading_of(ref.yaw))
         if ref.agent_id == ego_id and not math.isnan(ref.speed):
             planner.set_desired_speed(ref.speed)
+
+
+def lane_reference_status(refs: LaneReferences | None,
+                          planner: PCPGPlanner) -> LaneReferenceStatus | None:
+    """The diagnostics of the lane references in force (None while none came, so a run
+    without the topic reports what it always did)."""
+    if refs is None:
+        return None
+    return LaneReferenceStatus(lane_reference_stamp=refs.stamp,
+                               lane_reference_agents=len(refs.references),
+                               desired_speed=planner.self_cost.desired_speed)
+
+
+def predictor_status(result: PredictorResult, *, dropped: Mapping[str, int], fallbacks: int,
+                     lane: LaneReferenceStatus | None) -> tuple[str, str, PredictorStatus]:
+    """(level, message, status) of one predictor tick: ERROR with the reason when no
+    prediction was made, WARN when the solve did not converge or ran out of time."""
+    s = result.solve
+    status = PredictorStatus(
+        solve_time_s=result.time,
+        players=0 if result.prediction is None else len(result.prediction.ids),
+        iterations=s.iterations if s else 0, local_solves=s.local_solves if s else 0,
+        potential=s.value if s else math.nan, converged=bool(s and s.success),
+        budget_exceeded=bool(s and s.budget_exceeded),
+        solver_fallback=bool(s and s.fallback_used), fallback=result.fallback,
+        dropped=dropped, fallbacks=fallbacks, lane_references=lane)
+    if result.fallback:
+        return "ERROR", result.fallback, status
+    if s is not None and (not s.success or s.budget_exceeded):
+        return "WARN", "not converged" if not s.success else "time budget spent", status
+    return "OK", "a+ found", status
+
+
+def corrector_status(d: Diagnostics, *, dropped: Mapping[str, int], skipped: int,
+                     fallbacks: int, missing_ego: int,
+                     lane: LaneReferenceStatus | None) -> CorrectorStatus:
+    """The status of one corrector tick from the decision's diagnostics and the node's
+    counters (``Diagnostics()`` for a tick that got no decision)."""
+    return CorrectorStatus(
+        corrector_time_s=d.corrector_time, players=d.players, iterations=d.iterations,
+        omega_norm=d.omega_norm, safe=d.safe, margin_m=d.margin, fallback=d.fallback,
+        bound_held=d.bound_held, bound_violations=d.bound_violations,
+        bound_ticks=d.bound_ticks, empirical_c=d.empirical_c,
+        solver_fallback=d.solver_fallback, skipped_ticks=skipped, dropped=dropped,
+        lane_references=lane, fallbacks=fallbacks, missing_ego_ticks=missing_ego)
+
+
+def corrector_headline(d: Diagnostics) -> tuple[str, str]:
+    """(level, message) of one corrector decision: ERROR with the reason for the braking
+    fallback, WARN without a safe strategy or with the Theorem 2 bound broken."""
+    if d.fallback:
+        return "ERROR", d.fallback
+    if not d.safe:
+        return "WARN", "no safe strategy: minimum-loss command"
+    if not d.bound_held:
+        return "WARN", "Theorem 2 bound broken"
+    return "OK", "command sent"
+
+
+def decision_diagnostics(pred: PredictorStatus | None,
+                         corr: CorrectorStatus | None) -> Diagnostics:
+    """The core's Diagnostics of one tick from the two nodes' statuses. A status that
+    never came (None) contributes nothing: its figures keep ``Diagnostics()``'s values.
+    ``players`` is the corrector's when it came, ``fallback`` the corrector's reason
+    before the predictor's, and the iterations are the sum of both."""
+    fields: dict[str, Any] = {}
+    if pred is not None:
+        fields.update(predictor_time=pred.solve_time_s, iterations=pred.iterations,
+                      local_solves=pred.local_solves, potential=pred.potential,
+                      converged=pred.converged, players=pred.players,
+                      fallback=pred.fallback, solver_fallback=pred.solver_fallback,
+                      budget_exceeded=pred.budget_exceeded)
+    if corr is not None:
+        fields.update(corrector_time=corr.corrector_time_s,
+                      iterations=fields.get("iterations", 0) + corr.iterations,
+                      players=corr.players, omega_norm=corr.omega_norm, safe=corr.safe,
+                      margin=corr.margin_m, fallback=corr.fallback or fields.get("fallback", ""),
+                      solver_fallback=corr.solver_fallback
+                      or fields.get("solver_fallback", False),
+                      bound_held=corr.bound_held, bound_violations=corr.bound_violations,
+                      bound_ticks=corr.bound_ticks, empirical_c=corr.empirical_c)
+    return Diagnostics(**fields)
+

@@ -39,12 +39,14 @@ from visualization_msgs.msg import MarkerArray
 from pcpg_msgs_py import (
     CMD,
     CORRECTED,
+    CORRECTOR_STATUS,
     DIAGNOSTICS,
     MARKERS,
     PREDICTION,
     EgoCommand,
     MsgsError,
     Snapshot,
+    drop_note,
     from_time,
     from_trajectory,
     make_diagnostics,
@@ -53,10 +55,12 @@ from pcpg_msgs_py import (
     seconds_to_ns,
     to_accel,
     to_trajectory,
+    with_drops,
 )
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.game import Model
 from pcpg_planner.core.planner import (
+    Diagnostics,
     Observation,
     PCPGPlanner,
     Prediction,
@@ -65,8 +69,15 @@ from pcpg_planner.core.planner import (
 )
 from pcpg_planner.testing.faults import FaultPlan
 
-from .adapters import core_prediction, message_observation, prediction_data, snapshot_to_core
-from .diagnostics import CORRECTOR_STATUS, corrector_values, drop_note, with_drops
+from .adapters import (
+    core_prediction,
+    corrector_headline,
+    corrector_status,
+    lane_reference_status,
+    message_observation,
+    prediction_data,
+    snapshot_to_core,
+)
 from .entry import run_node
 from .inputs import LaneReferenceInput, OdometryInput, input_drops, steady_clock
 from .params import CORRECTOR_PARAMS, declare_node_params, declare_section, help_text
@@ -152,7 +163,9 @@ class CorrectorNode(Node):
         if self._ego is None:
             self.last = ns
             self._status(lost.stamp, "ERROR", f"missing ego/odom at t={lost.stamp:.3f} s and "
-                         "no earlier ego state: no command", {"fallback": "missing ego/odom"})
+                         "no earlier ego state: no command",
+                         Diagnostics(fallback="missing ego/odom"),
+                         input_drops(self.input.drops, self.references.drops))
             return
         t0, ego, cmd = self._ego
         gap = lost.stamp - t0
@@ -233,23 +246,26 @@ class CorrectorNode(Node):
         drops = input_drops(self.input.drops, self.references.drops)
         if decision.diagnostics.fallback:
             self.fallbacks += 1
-        level, text, values = corrector_values(decision, drops, self.skipped)
-        values.update(self.references.values(self.planner))
+        level, text = corrector_headline(decision.diagnostics)
         level, text = with_drops(level, text, drop_note(drops, self._reported))
         self._reported = drops
         if decision.diagnostics.fallback:
             self.get_logger().warning(f"t={snapshot.stamp:.3f} s: safe fallback: {text}",
                                       throttle_duration_sec=2.0)
-        self._status(snapshot.stamp, level, text, values)
+        self._status(snapshot.stamp, level, text, decision.diagnostics, drops)
         if self.markers and self.pub_markers.get_subscription_count() > 0:  # lazy
             self.pub_markers.publish(make_markers(
                 snapshot, prediction=data, corrected=corrected,
                 safety_radius=0.5 * self.config.safe_distance))
 
-    def _status(self, stamp: float, level: str, text: str, values: dict) -> None:
-        values = {**values, "fallbacks": self.fallbacks, "missing_ego_ticks": self.missing_ego}
+    def _status(self, stamp: float, level: str, text: str, diagnostics: Diagnostics,
+                drops: dict[str, int]) -> None:
+        status = corrector_status(
+            diagnostics, dropped=drops, skipped=self.skipped, fallbacks=self.fallbacks,
+            missing_ego=self.missing_ego,
+            lane=lane_reference_status(self.references.current, self.planner))
         self.pub_diagnostics.publish(make_diagnostics(
-            stamp, [(CORRECTOR_STATUS, level, text, values)],
+            stamp, [(CORRECTOR_STATUS, level, text, status.to_values())],
             hardware_id=self.get_fully_qualified_name()))
 
 

@@ -270,14 +270,3 @@ class LaneReferenceInput:
             adapters.apply_lane_references(planner, refs, ego_id)
             self.current, self._current_ns = refs, due[-1]
         return self.current
-
-    def values(self, planner: PCPGPlanner) -> dict[str, object]:
-        """Diagnostic values of the references in force (none while none came, so a run
-        without the topic reports what it always did)."""
-        if self.current is None:
-            return {}
-        return {"lane_reference_stamp": self.current.stamp,
-                "lane_reference_agents": len(self.current.references),
-                "desired_speed": planner.self_cost.desired_speed}
-
-

@@ -24,20 +24,27 @@ from pcpg_msgs_py import (
     DIAGNOSTICS,
     MARKERS,
     PREDICTION,
+    PREDICTOR_STATUS,
     Snapshot,
+    drop_note,
     make_diagnostics,
     make_markers,
     qos_profile,
     to_time,
     to_trajectory,
+    with_drops,
 )
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.game import Model
 from pcpg_planner.core.planner import PCPGPlanner, nearest_players
 from pcpg_planner.testing.faults import FaultPlan
 
-from .adapters import prediction_data, snapshot_to_core
-from .diagnostics import PREDICTOR_STATUS, drop_note, predictor_values, with_drops
+from .adapters import (
+    lane_reference_status,
+    prediction_data,
+    predictor_status,
+    snapshot_to_core,
+)
 from .entry import run_node
 from .inputs import LaneReferenceInput, OdometryInput, input_drops
 from .params import PREDICTOR_PARAMS, declare_node_params, declare_section, help_text
@@ -94,13 +101,13 @@ class PredictorNode(Node):
             msg = to_trajectory(data)
         self.pub_prediction.publish(msg)
         drops = input_drops(self.input.drops, self.references.drops)
-        level, text, values = predictor_values(result, drops)
+        level, text, status = predictor_status(
+            result, dropped=drops, fallbacks=self.fallbacks,
+            lane=lane_reference_status(self.references.current, self.planner))
         level, text = with_drops(level, text, drop_note(drops, self._reported))
         self._reported = drops
-        values["fallbacks"] = self.fallbacks
-        values.update(self.references.values(self.planner))
         self.pub_diagnostics.publish(make_diagnostics(
-            snapshot.stamp, [(PREDICTOR_STATUS, level, text, values)],
+            snapshot.stamp, [(PREDICTOR_STATUS, level, text, status.to_values())],
             hardware_id=self.get_fully_qualified_name()))
         if self.markers and self.pub_markers.get_subscription_count() > 0:  # lazy
             self.pub_markers.publish(make_markers(

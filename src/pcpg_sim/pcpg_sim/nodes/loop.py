@@ -13,17 +13,20 @@ import dataclasses
 import math
 import statistics
 import time
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
-from pcpg_msgs_py import PredictionData, seconds_to_ns
+from pcpg_msgs_py import (
+    CorrectorStatus,
+    PredictionData,
+    PredictorStatus,
+    seconds_to_ns,
+)
 from pcpg_planner.core.game import FloatArray
 from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.planner import Decision, Observation, Prediction
-from pcpg_planner.nodes.adapters import core_prediction
-from pcpg_planner.nodes.diagnostics import decision_diagnostics
+from pcpg_planner.nodes.adapters import core_prediction, decision_diagnostics
 
 from ..core.world import RunMetrics, RunTrace, World, run_metrics
 
@@ -52,7 +55,8 @@ class TraceRecorder:
         self.ticks: list[TickRecord] = []
         self.predictions: dict[int, PredictionData] = {}
         self.corrected: dict[int, PredictionData] = {}
-        self.status: dict[tuple[int, str], dict[str, str]] = {}
+        self.predictor_status: dict[int, PredictorStatus] = {}
+        self.corrector_status: dict[int, CorrectorStatus] = {}
 
     def step(self, world: World, record: TickRecord) -> None:
         """Record the state after ``world`` stepped with ``record.command``."""
@@ -64,39 +68,46 @@ class TraceRecorder:
         table = self.corrected if corrected else self.predictions
         table[seconds_to_ns(data.stamp)] = data
 
-    def add_status(self, stamp: float, name: str, values: Mapping[str, str]) -> None:
-        self.status[(seconds_to_ns(stamp), name)] = dict(values)
-
-    def has_outputs(self, stamp: float, names: tuple[str, ...]) -> bool:
-        """Whether the corrected prediction and every named status of ``stamp`` are in."""
+    def add_status(self, stamp: float, status: PredictorStatus | CorrectorStatus) -> None:
+        """Keep a planner node's status of the tick ``stamp``."""
         ns = seconds_to_ns(stamp)
-        return ns in self.corrected and all((ns, n) in self.status for n in names)
+        if isinstance(status, PredictorStatus):
+            self.predictor_status[ns] = status
+        else:
+            self.corrector_status[ns] = status
 
-    def _decision(self, tick: TickRecord, names: tuple[str, str]) -> Decision:
+    def has_outputs(self, stamp: float) -> bool:
+        """Whether the corrected prediction and both statuses of ``stamp`` are in."""
+        ns = seconds_to_ns(stamp)
+        return ns in self.corrected and ns in self.predictor_status \
+            and ns in self.corrector_status
+
+    def _decision(self, tick: TickRecord) -> Decision:
         ns = seconds_to_ns(tick.stamp)
         empty = Prediction(ids=self.ids, actions={}, positions=np.full((1, len(self.ids), 2),
                            math.nan), velocities=np.full((1, len(self.ids), 2), math.nan),
                            accelerations=np.full((len(self.ids), 2), math.nan))
         pred = core_prediction(self.predictions[ns]) if ns in self.predictions else empty
         corr = core_prediction(self.corrected[ns]) if ns in self.corrected else empty
-        diag = decision_diagnostics(self.status.get((ns, names[0]), {}),
-                                    self.status.get((ns, names[1]), {}))
+        diag = decision_diagnostics(self.predictor_status.get(ns),
+                                    self.corrector_status.get(ns))
         return Decision(stamp=tick.stamp, command=tick.command, ego_action=tick.command,
                         prediction=pred, corrected=corr, diagnostics=diag)
 
-    def trace(self, names: tuple[str, str]) -> RunTrace:
-        """The run as a RunTrace; ``names`` = (predictor, corrector) status names."""
+    def trace(self) -> RunTrace:
+        """The run as a RunTrace (a tick whose statuses never came has the core's default
+        diagnostics for what is missing)."""
         return RunTrace(ids=self.ids, dt=self.dt, positions=np.stack(self.positions),
                         velocities=np.stack(self.velocities),
                         commands=np.stack([t.command for t in self.ticks]),
-                        decisions=[self._decision(t, names) for t in self.ticks])
+                        decisions=[self._decision(t) for t in self.ticks])
 
     def metrics(self, trace: RunTrace, scenario: Any) -> RunMetrics:
         pc = scenario.planner_config
         return run_metrics(trace, heading=scenario.ego_heading,
                            desired_speed=pc.ego_desired_speed, safe_distance=pc.safe_distance)
 
-    def timing(self, names: tuple[str, str]) -> dict[str, float | int]:
+    def timing(self) -> dict[str, float | int]:
         """Wall-time figures of the ticks [ms] and how many went unanswered.
 
         ``decision_ms_median`` is the planner's own time per tick (the predictor's solve
@@ -109,10 +120,9 @@ class TraceRecorder:
         decided, overhead = [], []
         for t in self.ticks:
             ns = seconds_to_ns(t.stamp)
-            pred = self.status.get((ns, names[0]), {})
-            corr = self.status.get((ns, names[1]), {})
-            if "solve_time_s" in pred and "corrector_time_s" in corr:
-                decided.append(float(pred["solve_time_s"]) + float(corr["corrector_time_s"]))
+            pred, corr = self.predictor_status.get(ns), self.corrector_status.get(ns)
+            if pred is not None and corr is not None:
+                decided.append(pred.solve_time_s + corr.corrector_time_s)
                 if not math.isnan(t.round_trip):
                     overhead.append(t.round_trip - decided[-1])
 
@@ -172,7 +182,7 @@ class SimLoop:
         self.recorder.step(self.world, TickRecord(stamp, cmd, answered, trip,
                                                   self._others_time))
 
-    def result(self, names: tuple[str, str]) -> tuple[RunTrace, RunMetrics, dict[str, Any]]:
+    def result(self) -> tuple[RunTrace, RunMetrics, dict[str, Any]]:
         """The run's trace, metrics and timing figures."""
-        trace = self.recorder.trace(names)
-        return trace, self.recorder.metrics(trace, self.scenario), self.recorder.timing(names)
+        trace = self.recorder.trace()
+        return trace, self.recorder.metrics(trace, self.scenario), self.recorder.timing()

@@ -30,13 +30,16 @@ from pcpg_msgs_py import (
     CLOCK,
     CMD,
     CORRECTED,
+    CORRECTOR_STATUS,
     DIAGNOSTICS,
     EGO_ODOM,
     PREDICTION,
+    PREDICTOR_STATUS,
     MsgsError,
     from_accel,
     from_time,
     from_trajectory,
+    parse_status,
     qos_profile,
     read_diagnostics,
     seconds_to_ns,
@@ -45,7 +48,6 @@ from pcpg_msgs_py import (
 )
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.nodes.adapters import message_observation
-from pcpg_planner.nodes.diagnostics import CORRECTOR_STATUS, PREDICTOR_STATUS
 from pcpg_planner.nodes.entry import run_node
 from pcpg_planner.nodes.inputs import steady_clock
 from pcpg_planner.nodes.params import NodeParam, declare_node_params, declare_section, help_text
@@ -195,18 +197,22 @@ class SimNode(Node):
         stamp = from_time(msg.header.stamp)
         for name, (_, _, values) in read_diagnostics(msg).items():
             if name in _STATUS:
-                self.loop.recorder.add_status(stamp, name, values)
+                try:
+                    self.loop.recorder.add_status(stamp, parse_status(name, values))
+                except MsgsError as exc:
+                    self.get_logger().warning(f"Unreadable diagnostics: {exc}",
+                                              throttle_duration_sec=5.0)
         self._maybe_finish()
 
     def _maybe_finish(self) -> None:
         if self._done and (not self.opts["collect_decisions"] or self.loop.recorder.has_outputs(
-                self.loop.recorder.ticks[-1].stamp, _STATUS)):
+                self.loop.recorder.ticks[-1].stamp)):
             self.finish()
 
     def finish(self) -> None:
         if self.finished.done():
             return
-        self.trace, metrics, timing = self.loop.result(_STATUS)
+        self.trace, metrics, timing = self.loop.result()
         self.summary = {
             "scenario": self.scenario.name, "seed": self.opts["seed"], "run": self.opts["run"],
             "mode": "lockstep" if self.opts["lockstep"] else "free-run",
