@@ -22,6 +22,7 @@ from pcpg_msgs_py.errors import MsgsError
 from pcpg_msgs_py.status import CorrectorStatus, LaneReferenceStatus, PredictorStatus
 from pcpg_msgs_py.types import LaneReferences, PredictionData, Snapshot
 from pcpg_msgs_py.types import Observation as MsgObservation
+from pcpg_planner.core.lanes import LaneLine, apply_lanes
 from pcpg_planner.core.planner import (
     Diagnostics,
     Observation,
@@ -97,16 +98,11 @@ def core_prediction(data: PredictionData) -> Prediction:
 
 
 def apply_lane_references(planner: PCPGPlanner, refs: LaneReferences, ego_id: str) -> None:
-    """Give ``planner`` the lane references of ``refs``: :meth:`PCPGPlanner.set_lane` for
-    every agent in it (the line's direction from its yaw, as :func:`to_core` takes an
-    odometry's), and, if ``refs`` has a finite speed for ``ego_id``, that desired speed in
-    the planner's own cost (:meth:`PCPGPlanner.set_desired_speed`). The others'
-    speeds are ignored: the planner assumes their desired speeds itself. Agents not in
-    ``refs`` keep their lanes. The same step as :func:`pcpg_sim.core.merge.apply_plan`."""
-    for ref in refs.references:
-        planner.set_lane(ref.agent_id, ref.point, heading_of(ref.yaw))
-        if ref.agent_id == ego_id and not math.isnan(ref.speed):
-            planner.set_desired_speed(ref.speed)
+    """Give ``planner`` the lane references of ``refs``
+    (:func:`pcpg_planner.core.lanes.apply_lanes`), each line's direction from its yaw, as
+    :func:`to_core` takes an odometry's."""
+    apply_lanes(planner, (LaneLine(r.agent_id, r.point, heading_of(r.yaw), r.speed)
+                          for r in refs.references), ego_id)
 
 
 def lane_reference_status(refs: LaneReferences | None,

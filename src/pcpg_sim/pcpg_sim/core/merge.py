@@ -53,6 +53,7 @@ import numpy as np
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.errors import ConfigError
 from pcpg_planner.core.game import FloatArray
+from pcpg_planner.core.lanes import LaneLine, apply_lanes
 from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.planner import Observation, PCPGPlanner
 from pcpg_planner.core.players import Candidate, select_players
@@ -81,7 +82,6 @@ __all__ = [
     "PlannerDecider",
     "TickDecision",
     "TickPlan",
-    "apply_plan",
     "episode_metrics",
     "finish_run",
     "integrate",
@@ -283,6 +283,14 @@ class TickPlan:
     committed: bool
     gap: GapCheck | None
 
+    @property
+    def lines(self) -> tuple[LaneLine, ...]:
+        """The plan's lane references as a behaviour layer gives them: every agent's
+        lane line, the ego's with its desired speed."""
+        return tuple(LaneLine(aid, point, axis,
+                              self.desired_speed if aid == self.ego.id else math.nan)
+                     for aid, (point, axis) in self.lanes.items())
+
     def to_world(self, command: Sequence[float], accel_max: float) -> FloatArray:
         """A lane-frame command (clipped to the action box) as a world acceleration."""
         _, tangent, normal, kappa = self.frame
@@ -440,14 +448,6 @@ class MergeSetup:
                         committed=self.committed, gap=gap)
 
 
-def apply_plan(planner: PCPGPlanner, plan: TickPlan) -> None:
-    """Give ``planner`` the tick's lane references and the ego's desired speed (the ROS
-    nodes do the same with what ``pcpg/lane_references`` carries)."""
-    for aid, (point, axis) in plan.lanes.items():
-        planner.set_lane(aid, point, axis)
-    planner.set_desired_speed(plan.desired_speed)
-
-
 def integrate(p: FloatArray, v: FloatArray, a: FloatArray,
               dt: float) -> tuple[FloatArray, FloatArray]:
     """One step of eq. 33 at the recording's step: position with the old velocity."""
@@ -494,7 +494,7 @@ class PlannerDecider:
         self.planner = planner
 
     def decide(self, t: float, plan: TickPlan) -> TickDecision:
-        apply_plan(self.planner, plan)
+        apply_lanes(self.planner, plan.lines, plan.ego.id)
         decision = self.planner.step(t, plan.ego, list(plan.others))
         return TickDecision(decision.command, bool(decision.diagnostics.safe))
 

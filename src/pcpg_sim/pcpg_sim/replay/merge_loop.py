@@ -78,12 +78,9 @@ class NodeDecider:
 
         stamp = seconds_to_ns(t)
         self.ticks.append(stamp)
-        # the merge front end's decision as the behaviour layer's message: every agent's
-        # lane line, the ego's desired speed (the others' are not used)
         references = LaneReferences(t, tuple(
-            LaneReference.along(aid, point, axis,
-                                plan.desired_speed if aid == plan.ego.id else math.nan)
-            for aid, (point, axis) in plan.lanes.items()))
+            LaneReference.along(line.agent_id, line.point, line.direction, line.speed)
+            for line in plan.lines))
         graph = self.graph
         seen = len(graph.bus.published)
         self._send(CLOCK, to_clock(t), stamp)
