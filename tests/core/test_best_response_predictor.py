@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.core.method import Correction, Method, PredictorKind
 from pcpg_planner.core.planner import Observation, PCPGPlanner
 
 
@@ -20,7 +21,7 @@ def test_best_response_predictor_matches_the_potential_minimiser():
     others = [_obs("v2", [0.6, 30.0], [0.0, -5.0]), _obs("v3", [-4.0, 45.0], [0.0, -4.0])]
     pot = PCPGPlanner(cfg, method="pcpg").step(0.0, ego, others)
     br_planner = PCPGPlanner(cfg, method="pcpg-br")
-    assert br_planner.predictor == "best-response" and br_planner.base_method == "pcpg"
+    assert br_planner.method == Method(PredictorKind.BEST_RESPONSE, Correction.SAFE)
     br = br_planner.step(0.0, ego, others)
     assert br.diagnostics.converged and not br.diagnostics.fallback
     for aid in ("ego", "v2", "v3"):

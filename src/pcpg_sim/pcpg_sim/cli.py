@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from pcpg_planner.core.errors import PCPGError
+from pcpg_planner.core.method import POTENTIAL_METHODS
 from pcpg_planner.core.params import describe
-from pcpg_planner.core.planner import POTENTIAL_METHODS
 
 from . import jsonout
 from .commands import override

@@ -45,6 +45,7 @@ import numpy as np
 from .config import PlannerConfig
 from .corrector import SafeResponse, corrected_actions, observed_actions, safe_best_response
 from .game import AgentState, ConstantsCache, CostParams, FloatArray, Game, Model
+from .method import Method, PredictorKind
 from .nlp import ProblemCache
 from .options import SolverOptions
 from .safety import BoundMonitor, max_box_error, reach_radii
@@ -52,17 +53,6 @@ from .solver import PotentialSolver, SolveResult, best_response_dynamics
 
 __all__ = ["Decision", "Diagnostics", "Observation", "PCPGPlanner", "Prediction",
            "PredictorResult", "nearest_players"]
-
-#: ``pcpg-filtered`` is ``pcpg`` with omega smoothed by an exponential filter of time
-#: constant ``omega_filter_tau`` (robustness to observation noise, beyond the paper).
-#: ``pg-br`` and ``pcpg-br`` are ``pg`` and ``pcpg`` whose predictor runs best-response
-#: dynamics (Algorithm 1) from the warm start instead of minimising the potential, so the
-#: two predictors' results and costs can be set side by side.
-METHODS = ("pg", "pcpg", "pcpg-nominal", "pcpg-filtered", "pg-br", "pcpg-br")
-#: the methods whose predictor minimises the potential: the ones the ROS nodes run (the
-#: predictor node has no best-response mode; ``-br`` is for the studies)
-POTENTIAL_METHODS = tuple(m for m in METHODS if not m.endswith("-br"))
-
 
 @dataclasses.dataclass(frozen=True)
 class Observation:
@@ -188,22 +178,16 @@ class PCPGPlanner:
         self,
         config: PlannerConfig,
         *,
-        method: str = "pcpg",
+        method: str | Method = "pcpg",
         model: Model = Model.PLANAR,
         self_cost: CostParams | None = None,
         self_rate_limit: float | None = None,
         cache: ProblemCache | None = None,
         options: SolverOptions | None = None,
     ) -> None:
-        if method not in METHODS:
-            raise ValueError(f"Unknown method {method!r}; use one of {', '.join(METHODS)}.")
         self.config = config
-        self.method = method
-        #: the method without its predictor suffix (``pcpg-br`` behaves as ``pcpg`` after
-        #: the predictor)
-        self.base_method = method.removesuffix("-br")
-        #: "potential" (Algorithm 2) or "best-response" (Algorithm 1)
-        self.predictor = "best-response" if method.endswith("-br") else "potential"
+        #: the predictor kind and the correction rule (a name is parsed: Method.parse)
+        self.method = Method.parse(method)
         self.model = model
         self.self_cost = self_cost or CostParams.typical(
             config, theta=config.theta_ego, desired_speed=config.ego_desired_speed)
@@ -354,7 +338,7 @@ class PCPGPlanner:
                 raise RuntimeError("injected solver exception (test-only fault injection)")
             if fault == "overrun":  # a solve that spends the whole tick budget
                 time.sleep(max(0.0, deadline - time.perf_counter()) + 1e-3)
-            if self.predictor == "best-response":
+            if self.method.predictor is PredictorKind.BEST_RESPONSE:
                 result = self._best_response(game, warm)
             else:
                 result = self.solver.solve(game, warm_start=warm,
@@ -430,7 +414,7 @@ class PCPGPlanner:
                 actual[s.id] = act
                 if s.id in mem.predicted:
                     w = act - mem.predicted[s.id]
-            if self.base_method == "pcpg-filtered":  # exponential smoothing of omega
+            if self.method.correction.filters_omega:  # exponential smoothing of omega
                 gain = 1.0 - math.exp(-cfg.dt / cfg.omega_filter_tau)
                 prev = mem.omega_filtered.get(s.id) if fresh else None
                 w = w if prev is None else prev + gain * (w - prev)
@@ -453,10 +437,10 @@ class PCPGPlanner:
         box_lo, box_hi = np.full(dim, -cfg.accel_max), np.full(dim, cfg.accel_max)
         a_hat = {s.id: corrected_actions(a_plus[s.id], omega[s.id], box_lo, box_hi)
                  if i > 0 else a_plus[s.id] for i, s in enumerate(states)}
-        if self.base_method == "pg":
+        if not self.method.correction.responds:
             a_hat = {k: (v if k == ids[0] else a_plus[k]) for k, v in a_hat.items()}
         response: SafeResponse | None = None
-        if self.base_method != "pg" and len(states) > 1:
+        if self.method.correction.responds and len(states) > 1:
             built = len(self.cache)
             try:
                 if fault == "exception":
@@ -551,7 +535,7 @@ class PCPGPlanner:
         joint = np.concatenate([a_hat[s.id] for s in states])
         pos, _ = game.rollout(joint)
         others_pos = np.transpose(pos[0, :, 1:, :], (1, 0, 2))  # (M, T, 2)
-        use = self.base_method in ("pcpg", "pcpg-filtered")
+        use = self.method.correction.safe
         reach = np.zeros((len(states) - 1, cfg.horizon_steps))
         if use:
             box_lo = np.full(dim, -cfg.accel_max)

@@ -32,8 +32,8 @@ from rclpy.parameter import Parameter
 
 from pcpg_planner.core.errors import ConfigError
 from pcpg_planner.core.game import Model
+from pcpg_planner.core.method import POTENTIAL_METHODS
 from pcpg_planner.core.params import ParamInfo, describe, load_section, param, to_mapping
-from pcpg_planner.core.planner import POTENTIAL_METHODS
 
 __all__ = [
     "CORRECTOR_PARAMS",

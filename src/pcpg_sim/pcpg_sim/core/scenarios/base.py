@@ -17,7 +17,7 @@ from pcpg_planner.core.game import FloatArray, Model
 from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.params import param
 from pcpg_planner.core.pcca import PCCAController
-from pcpg_planner.core.planner import METHODS as PLANNER_METHODS
+from pcpg_planner.core.method import METHODS as PLANNER_METHODS
 from pcpg_planner.core.planner import PCPGPlanner
 
 from ..world import World
