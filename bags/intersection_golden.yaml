@@ -20,7 +20,6 @@
       k1: 2.94
       k2: 2.94
       enforce_k2: true
-      safety_margin: true
       safety_substeps: 4
       seeds: 24
       local_solves: 2

@@ -71,9 +71,6 @@
       # Restrict each other agent's predicted action to within K2*dt of its last
       # prediction, so eq. 20 holds by construction. Unit: -; range true/false.
       enforce_k2: true
-      # Theorem 3 safety-conscious corrector: keep d_safe from the whole reachable set
-      # of the others (false = 'pcpg-nominal'). Unit: -; range true/false.
-      safety_margin: true
       # Points per horizon step at which the corrector's safety constraints are
       # checked (linear interpolation between the steps, as the collision metric
       # judges the motion): between two samples the distance can dip below both (by

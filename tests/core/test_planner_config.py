@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 import textwrap
@@ -133,3 +134,16 @@ def test_core_imports_without_ros():
                          check=False)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "ok"
+
+
+def test_the_retired_safety_margin_is_refused_with_its_reason():
+    from pcpg_planner.core.params import drop_retired
+
+    assert "safety_margin" not in {f.name for f in dataclasses.fields(PlannerConfig)}
+    with pytest.raises(ConfigError, match=r"'planner.safety_margin' was removed: .*'pcpg' "
+                                          r"does, 'pcpg-nominal' does not"):
+        load_section(PlannerConfig, {"safety_margin": True}, where="planner")
+    # a bag's recorded parameters keep it: read without it, the rest unchanged
+    kept, dropped = drop_retired(PlannerConfig, {"safety_margin": True, "dt": 0.25})
+    assert dropped == ["safety_margin"] and kept == {"dt": 0.25}
+    assert load_section(PlannerConfig, kept).dt == 0.25

@@ -8,6 +8,9 @@ default. The values in ``config/*.yaml`` are the ones studies use; these default
 from __future__ import annotations
 
 import dataclasses
+import types
+from collections.abc import Mapping
+from typing import ClassVar
 
 from .errors import ConfigError
 from .params import param
@@ -18,6 +21,13 @@ __all__ = ["PlannerConfig"]
 @dataclasses.dataclass(frozen=True)
 class PlannerConfig:
     """Game, cost, safety and solver parameters shared by predictor and corrector."""
+
+    #: keys a parameter file may no longer set, and why (see core/params.py)
+    RETIRED: ClassVar[Mapping[str, str]] = types.MappingProxyType({
+        "safety_margin": "whether the corrector keeps d_safe from the others' reachable "
+                         "sets is the method's correction rule: 'pcpg' does, "
+                         "'pcpg-nominal' does not (choose the method; delete the key).",
+    })
 
     dt: float = param(0.5, unit="s", lo=0.01, hi=2.0,
                       doc="Sampling time of eq. 33; the paper uses 0.5 s.")
@@ -73,9 +83,6 @@ class PlannerConfig:
     enforce_k2: bool = param(
         True, doc="Restrict each other agent's predicted action to within K2*dt of its last "
                   "prediction, so eq. 20 holds by construction.")
-    safety_margin: bool = param(
-        True, doc="Theorem 3 safety-conscious corrector: keep d_safe from the whole reachable "
-                  "set of the others (false = 'pcpg-nominal').")
     safety_substeps: int = param(
         4, lo=1, hi=20,
         doc="Points per horizon step at which the corrector's safety constraints are checked "

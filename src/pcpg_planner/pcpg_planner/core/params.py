@@ -5,6 +5,11 @@ A schema is a frozen dataclass whose fields carry their unit, allowed range and 
 mapping (a section of a ROS 2 parameter file) and refuses unknown keys, wrong types and
 out-of-range values with a sentence naming the key, the value and the allowed range.
 Keys missing from the mapping take their documented default, as a ROS parameter would.
+
+A schema may list *retired* keys (a class attribute ``RETIRED``: key -> why it went and
+what to use instead): a parameter file that still sets one is refused with that reason,
+so a setting that no longer does anything never passes silently. A recording made while
+the key existed is read with :func:`drop_retired`.
 """
 
 from __future__ import annotations
@@ -19,7 +24,8 @@ import yaml
 
 from .errors import ConfigError
 
-__all__ = ["ParamInfo", "describe", "load_section", "load_yaml_sections", "param", "to_mapping"]
+__all__ = ["ParamInfo", "describe", "drop_retired", "load_section", "load_yaml_sections",
+           "param", "retired", "to_mapping"]
 
 T = TypeVar("T")
 
@@ -125,13 +131,33 @@ def _coerce(info: ParamInfo, value: Any, where: str) -> Any:
     return value
 
 
+def retired(cls: type) -> Mapping[str, str]:
+    """The retired keys of schema ``cls`` and why each went (empty for most schemas)."""
+    return dict(getattr(cls, "RETIRED", {}))
+
+
+def drop_retired(cls: type, mapping: Mapping[str, Any] | None) -> tuple[dict[str, Any],
+                                                                         list[str]]:
+    """``mapping`` without the retired keys of ``cls``, and the keys dropped: for the
+    parameters of a recording made while they existed (a bag), which cannot be edited."""
+    gone = retired(cls)
+    values = dict(mapping or {})
+    dropped = sorted(k for k in values if k in gone)
+    return {k: v for k, v in values.items() if k not in gone}, dropped
+
+
 def load_section(cls: type[T], mapping: Mapping[str, Any] | None, *, where: str = "") -> T:
-    """Build schema ``cls`` from ``mapping``; unknown keys, bad types and ranges raise."""
+    """Build schema ``cls`` from ``mapping``; unknown or retired keys, bad types and
+    ranges raise."""
     mapping = dict(mapping or {})
     infos = {i.name: i for i in describe(cls)}
+    prefix = f"{where}." if where else ""
+    gone = retired(cls)
+    for key in sorted(mapping):
+        if key in gone:
+            raise ConfigError(f"Parameter '{prefix}{key}' was removed: {gone[key]}")
     unknown = sorted(set(mapping) - set(infos))
     if unknown:
-        prefix = f"{where}." if where else ""
         raise ConfigError(
             f"Unknown parameter '{prefix}{unknown[0]}'"
             + (f" (and {len(unknown) - 1} more)" if len(unknown) > 1 else "")

@@ -27,7 +27,7 @@ from pcpg_msgs_py import (
 )
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.errors import ConfigError, PCPGError
-from pcpg_planner.core.params import load_section, load_yaml_sections, to_mapping
+from pcpg_planner.core.params import drop_retired, load_section, load_yaml_sections, to_mapping
 
 __all__ = ["RecordedBag", "ReplayError", "effective_parameters", "load_bag",
            "merge_streams", "param_file", "replace_bag", "stamp_ns", "write_bag"]
@@ -133,6 +133,11 @@ def effective_parameters(recorded: Mapping[str, Any] | None, params_file: str | 
     """The parameters of the replay: the bag's, changed only by the explicit arguments."""
     notes: list[str] = []
     params = yaml.safe_load(yaml.safe_dump(dict(recorded or {})))  # a deep copy
+    if "planner" in params:  # a bag keeps the keys of its day: retired ones change nothing
+        params["planner"], dropped = drop_retired(PlannerConfig, params["planner"])
+        if dropped:
+            notes.append(f"The bag's retired planner parameters {', '.join(dropped)} "
+                         "are not used (they changed nothing when it was recorded).")
     if not recorded:
         notes.append("The bag holds no parameters (pcpg/parameters): the schema defaults "
                      "are used for the planner, and method pcpg.")
