@@ -15,7 +15,7 @@ with warnings.catch_warnings():  # lark's DeprecationWarning, once, outside any 
 
 from pcpg_msgs_py import AGENTS_ODOM, CMD, EGO_ODOM, from_odometry
 from pcpg_planner.core.config import PlannerConfig
-from pcpg_planner.core.params import load_section
+from pcpg_planner.core.params import drop_retired, load_section
 from pcpg_planner.core.planner import PCPGPlanner
 from pcpg_planner.nodes.adapters import to_core
 from pcpg_sim.replay import load_bag
@@ -40,7 +40,8 @@ def core_commands(bag: Path, config: PlannerConfig | None = None, method: str = 
     recorded commands)."""
     loaded = load_bag(bag)
     if config is None:
-        config = load_section(PlannerConfig, loaded.parameters["planner"], where="planner")
+        recorded, _ = drop_retired(PlannerConfig, loaded.parameters["planner"])
+        config = load_section(PlannerConfig, recorded, where="planner")
     predictor, corrector = PCPGPlanner(config), PCPGPlanner(config, method=method)
     ticks = loaded.ticks
     ours = []

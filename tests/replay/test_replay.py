@@ -15,7 +15,7 @@ from std_msgs.msg import String
 from pcpg_msgs_py import BagWarning, BagWriter, read_bag, read_parameters
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.errors import ConfigError
-from pcpg_planner.core.params import load_section
+from pcpg_planner.core.params import drop_retired, load_section
 from pcpg_sim.cli import main as cli_main
 from pcpg_sim.replay import (
     ReplayError,
@@ -42,7 +42,7 @@ def first_changed_tick(golden) -> int:
     core alone (no nodes, no harness) on the golden bag's odometry."""
     _ticks, ours, recorded = core_commands(golden)
     np.testing.assert_allclose(ours, recorded, rtol=0, atol=1e-9)  # the core = the nodes
-    params = load_bag(golden).parameters["planner"]
+    params, _ = drop_retired(PlannerConfig, load_bag(golden).parameters["planner"])
     altered = dataclasses.replace(load_section(PlannerConfig, params), k1=K1)
     _, changed, _ = core_commands(golden, altered)
     differs = np.flatnonzero(np.abs(changed - recorded).max(axis=1) > 1e-6)
