@@ -37,9 +37,9 @@ import numpy as np
 
 from .config import PlannerConfig
 from .corrector import observed_actions
+from .decision import Decision, Diagnostics, Observation, Prediction
 from .errors import SolverError
 from .game import AgentState, CostParams, FloatArray, Game, Model
-from .planner import Decision, Diagnostics, Observation, Prediction
 
 __all__ = ["PCCAController", "PCCASolution", "QPCache", "cbf_terms", "lqr_gain",
            "solve_pcca_qp"]

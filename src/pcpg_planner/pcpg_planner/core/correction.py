@@ -1,0 +1,307 @@
+"""The corrector stage (Algorithm 3): each tick, the ego's command from the predictor's
+``a+(t)`` and what the others actually did.
+
+1. observed actions ``a*(t-1) = (v(t) - v(t-1)) / dt`` and deviations
+   ``omega = a*(t-1) - a+(t-1)`` (eq. 16; an agent seen for the first time has omega 0);
+2. the corrected prediction ``a_hat = clip(a+ + omega)`` (eq. 18);
+3. by the method's correction rule: the ego's best response to it, keeping ``d_safe``
+   from the others' reachable sets under ``C = K1 + K2`` (Theorem 2) for ``pcpg``
+   (eq. 17, Theorem 3), without them for ``pcpg-nominal``; for ``pg`` the predictor's
+   own ego action;
+4. a runtime monitor of the Theorem 2 bound.
+
+The stage remembers the velocities it last observed and the ``a+`` it was last given
+(the previous ``pcpg/prediction``), which is all eq. 16 needs. When there is no
+prediction, or it names other agents, or the best response fails, the ego brakes along
+its lane (the stated safe command) and the decision says why.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from .beliefs import Beliefs
+from .config import PlannerConfig
+from .corrector import SafeResponse, corrected_actions, observed_actions, safe_best_response
+from .decision import (
+    Decision,
+    Diagnostics,
+    Observation,
+    Prediction,
+    PredictorResult,
+    is_fresh,
+    prediction_of,
+)
+from .game import AgentState, ConstantsCache, CostParams, FloatArray, Game, Model
+from .method import Method
+from .nlp import ProblemCache
+from .options import SolverOptions
+from .predictor import FaultHook
+from .safety import BoundMonitor, max_box_error, reach_radii
+
+__all__ = ["Corrector", "CorrectorMemory"]
+
+
+@dataclasses.dataclass
+class CorrectorMemory:
+    """What the corrector carries from one tick to the next."""
+
+    stamp: float | None = None  #: the last corrected tick's stamp
+    velocities: dict[str, FloatArray] = dataclasses.field(default_factory=dict)  #: v(t-1)
+    predicted: dict[str, FloatArray] = dataclasses.field(default_factory=dict)  #: a+(t-1)
+    tick: int = 0  #: ticks corrected so far (the bound monitor's clock)
+    omega_filtered: dict[str, FloatArray] = dataclasses.field(default_factory=dict)
+
+
+class Corrector:
+    """Algorithm 3 for one decision maker, tick by tick.
+
+    ``method`` gives the correction rule. ``beliefs`` (lanes and costs) may be shared with
+    a predictor; by default the stage keeps its own, built from ``model`` and
+    ``self_cost``. ``cache`` (default: a new one built with ``options``) holds the built
+    solver problems and may be shared.
+    """
+
+    def __init__(
+        self,
+        config: PlannerConfig,
+        method: str | Method = "pcpg",
+        *,
+        model: Model = Model.PLANAR,
+        self_cost: CostParams | None = None,
+        cache: ProblemCache | None = None,
+        options: SolverOptions | None = None,
+        beliefs: Beliefs | None = None,
+        constants: ConstantsCache | None = None,
+    ) -> None:
+        self.config = config
+        self.method = Method.parse(method)
+        self.options = options if options is not None else SolverOptions()
+        self.beliefs = beliefs if beliefs is not None else Beliefs(
+            config, model=model, self_cost=self_cost, lane_memory=self.options.lane_memory)
+        self.cache = cache if cache is not None else ProblemCache(config.max_iter,
+                                                                   self.options)
+        #: the constants shared by the games of one instant
+        self.constants = constants if constants is not None else ConstantsCache()
+        self.monitor = BoundMonitor(config.error_bound, config.dt, config.horizon_steps)
+        self.memory = CorrectorMemory()
+        #: test-only fault injection (see :data:`~.predictor.FaultHook`)
+        self.inject: FaultHook | None = None
+        #: Discard an answer that comes after the tick's deadline (brake instead). Set by
+        #: the real-time nodes; off for batch studies.
+        self.overrun_fallback = False
+
+    @property
+    def model(self) -> Model:
+        """Every agent's model (the beliefs')."""
+        return self.beliefs.model
+
+    def reset(self) -> None:
+        """Forget the last tick and the monitor's history (the beliefs are the owner's)."""
+        self.monitor = BoundMonitor(self.config.error_bound, self.config.dt,
+                                    self.config.horizon_steps)
+        self.memory = CorrectorMemory()
+
+    def correct(self, stamp: float, ego: Observation, others: Sequence[Observation],
+                predicted: PredictorResult | Prediction | None,
+                *, deadline: float | None = None) -> Decision:
+        """Algorithm 3 for one tick, given the predictor's ``a+(t)`` (``predicted``).
+
+        ``predicted`` is what :meth:`~.predictor.Predictor.predict` returned, or a bare
+        :class:`Prediction` (for example decoded from another process's
+        ``pcpg/prediction``; its ``actions`` may then be empty: they are read from its
+        world accelerations), or None when the predictor has no answer for this tick (the
+        ego then takes the safe fallback). The deviations ``omega = a*(t-1) - a+(t-1)``
+        use the observed velocities of this and the last corrected tick and the ``a+``
+        this corrector was given last tick.
+        """
+        t_start = time.perf_counter()
+        cfg = self.config
+        if deadline is None:
+            deadline = t_start + cfg.time_budget
+        fault = self.inject("correct") if self.inject is not None else None
+        if predicted is None:
+            predicted = PredictorResult(stamp=stamp, prediction=None, solve=None, time=0.0,
+                                        fallback="predictor failed: no prediction for this tick")
+        elif isinstance(predicted, Prediction):
+            predicted = PredictorResult(stamp=stamp, prediction=predicted, solve=None,
+                                        time=0.0)
+        states, costs = self.beliefs.game_inputs(ego, others)
+        ids = tuple(s.id for s in states)
+        dim = self.model.dim
+        mem = self.memory
+
+        # observed actions of step t-1 and deviations (eq. 16)
+        elapsed = None if mem.stamp is None else stamp - mem.stamp
+        fresh = is_fresh(mem.stamp, stamp, cfg.dt)
+        actual: dict[str, FloatArray] = {}
+        omega: dict[str, FloatArray] = {}
+        for s in states[1:]:
+            w = np.zeros(dim)
+            if fresh and s.id in mem.velocities:
+                acc = observed_actions(mem.velocities[s.id], s.velocity, float(elapsed))
+                act = acc if dim == 2 else np.array([acc @ s.heading])
+                actual[s.id] = act
+                if s.id in mem.predicted:
+                    w = act - mem.predicted[s.id]
+            if self.method.correction.filters_omega:  # exponential smoothing of omega
+                gain = 1.0 - math.exp(-cfg.dt / cfg.omega_filter_tau)
+                prev = mem.omega_filtered.get(s.id) if fresh else None
+                w = w if prev is None else prev + gain * (w - prev)
+            omega[s.id] = w
+        bound_held = self.monitor.check(mem.tick, actual) if actual else True
+
+        game = Game.build(states, costs, cfg,  # rollouts, and the ego's full box
+                          constants=self.constants)
+        if predicted.prediction is None:
+            return self._fallback(stamp, states, game, predicted.fallback, t_start,
+                                  bound_held)
+        a_plus = self._actions(predicted.prediction, states)
+        if a_plus is None:
+            why = (f"prediction for {list(predicted.prediction.ids)} does not match the "
+                   f"observed agents {list(ids)}")
+            return self._fallback(stamp, states, game, why, t_start, bound_held)
+        result = predicted.solve
+        t_pred = time.perf_counter()
+        fallback = ""
+        box_lo, box_hi = np.full(dim, -cfg.accel_max), np.full(dim, cfg.accel_max)
+        a_hat = {s.id: corrected_actions(a_plus[s.id], omega[s.id], box_lo, box_hi)
+                 if i > 0 else a_plus[s.id] for i, s in enumerate(states)}
+        if not self.method.correction.responds:
+            a_hat = {k: (v if k == ids[0] else a_plus[k]) for k, v in a_hat.items()}
+        response: SafeResponse | None = None
+        if self.method.correction.responds and len(states) > 1:
+            built = len(self.cache)
+            try:
+                if fault == "exception":
+                    raise RuntimeError("injected solver exception (test-only fault injection)")
+                if fault == "overrun":
+                    time.sleep(max(0.0, deadline - time.perf_counter()) + 1e-3)
+                response = self._respond(game, states, costs, a_hat)
+            except Exception as exc:
+                fallback = f"corrector failed: {type(exc).__name__}: {exc}"
+            if not fallback and self.overrun_fallback and time.perf_counter() > deadline \
+                    and len(self.cache) == built:
+                fallback = (f"corrector overran the tick deadline: "
+                            f"{time.perf_counter() - t_start:.3f} s")
+        if fallback:
+            return self._fallback(stamp, states, game, fallback, t_start, bound_held)
+        ego_action = response.action if response is not None else a_plus[ids[0]]
+        a_hat[ids[0]] = np.asarray(ego_action, float)
+        t_corr = time.perf_counter()
+
+        # bookkeeping for the next tick
+        mem.velocities = {s.id: s.velocity.copy() for s in states}
+        mem.predicted = a_plus
+        mem.stamp = stamp
+        mem.omega_filtered = {k: v.copy() for k, v in omega.items()}
+        self.monitor.record(mem.tick, {k: v for k, v in a_hat.items() if k != ids[0]})
+        mem.tick += 1
+
+        prediction = (predicted.prediction if predicted.solve is not None
+                      else prediction_of(game, ids, a_plus))
+        corrected = prediction_of(game, ids, a_hat)
+        command = corrected.accelerations[0].copy()
+        diag = Diagnostics(
+            predictor_time=predicted.time, corrector_time=t_corr - t_pred,
+            iterations=(result.iterations if result else 0)
+            + (response.iterations if response else 0),
+            local_solves=result.local_solves if result else 0,
+            potential=result.value if result else math.nan,
+            converged=result.success if result else False, players=len(states),
+            omega_norm=max((float(np.linalg.norm(w)) for w in omega.values()), default=0.0),
+            safe=response.safe if response else True,
+            margin=response.margin if response else math.inf,
+            solver_fallback=bool(result and result.fallback_used)
+            or bool(response and response.fallback_used),
+            budget_exceeded=bool(result and result.budget_exceeded)
+            or time.perf_counter() > deadline,
+            bound_held=bound_held, bound_violations=self.monitor.violations,
+            bound_ticks=self.monitor.ticks, empirical_c=self.monitor.max_ratio)
+        return Decision(stamp=stamp, command=command, ego_action=np.asarray(ego_action, float),
+                        prediction=prediction, corrected=corrected, diagnostics=diag)
+
+    # -- helpers -------------------------------------------------------------------------
+    def _actions(self, prediction: Prediction,
+                 states: list[AgentState]) -> dict[str, FloatArray] | None:
+        """Each agent's action components in ``prediction`` (None: other agents).
+
+        Its ``actions`` are used as they are when complete; otherwise (a prediction read
+        from a message) they are read from its world accelerations: as they are for a
+        planar agent (exact), along the lane for a path agent.
+        """
+        ids = tuple(s.id for s in states)
+        if tuple(prediction.ids) != ids:
+            return None
+        dim = self.model.dim
+        given = prediction.actions
+        if all(k in given and np.shape(given[k]) == (dim,) for k in ids):
+            return {k: np.asarray(given[k], float).copy() for k in ids}
+        acc = np.asarray(prediction.accelerations, float)
+        if acc.shape != (len(ids), 2):
+            return None
+        if dim == 2:
+            return {k: acc[j].copy() for j, k in enumerate(ids)}
+        return {s.id: np.array([float(acc[j] @ s.heading)]) for j, s in enumerate(states)}
+
+    def _respond(self, game: Game, states: list[AgentState], costs: list[CostParams],
+                 a_hat: dict[str, FloatArray]) -> SafeResponse:
+        cfg = self.config
+        dim = self.model.dim
+        joint = np.concatenate([a_hat[s.id] for s in states])
+        pos, _ = game.rollout(joint)
+        others_pos = np.transpose(pos[0, :, 1:, :], (1, 0, 2))  # (M, T, 2)
+        use = self.method.correction.safe
+        reach = np.zeros((len(states) - 1, cfg.horizon_steps))
+        if use:
+            box_lo = np.full(dim, -cfg.accel_max)
+            box_hi = np.full(dim, cfg.accel_max)
+            emax = np.array([max_box_error(a_hat[s.id], box_lo, box_hi) for s in states[1:]])
+            reach = reach_radii(cfg.error_bound, cfg.dt, cfg.horizon_steps, emax)
+        # a planar agent can reach a ball of radius r_k; a path agent only the segment of
+        # half-length r_k along its path (Theorem 2 bounds its error along the path)
+        path = self.model is Model.PATH
+        radii = np.zeros_like(reach) if path else reach
+        halves = reach if path else np.zeros_like(reach)
+        axes = np.array([s.heading for s in states[1:]]).reshape(-1, 2)
+        # `game` has the ego's full box (no rate limit) and this instant's constants
+        return safe_best_response(states[0], costs[0], others_pos, radii, game_like=game,
+                                  cache=self.cache, safe_distance=cfg.safe_distance,
+                                  use_constraints=use, half_lengths=halves, axes=axes,
+                                  substeps=cfg.safety_substeps, options=self.options)
+
+    def _fallback(self, stamp: float, states: list[AgentState], game: Game, why: str,
+                  t_start: float, bound_held: bool) -> Decision:
+        """Braking along the lane, bounded by the action box: the stated safe command."""
+        cfg = self.config
+        dim = self.model.dim
+        ids = tuple(s.id for s in states)
+        ego = states[0]
+        brake = np.zeros(dim)
+        if dim == 2:
+            v = ego.velocity
+            speed = float(np.linalg.norm(v))
+            if speed > 1e-6:
+                a = -min(cfg.accel_max, speed / cfg.dt) * v / speed
+                brake = np.clip(a, -cfg.accel_max, cfg.accel_max)
+        else:
+            brake = np.array([-min(cfg.accel_max, max(0.0, ego.speed_along) / cfg.dt)])
+        actions = {s.id: np.zeros(dim) for s in states}
+        actions[ids[0]] = brake
+        mem = self.memory
+        mem.stamp = stamp
+        mem.velocities = {s.id: s.velocity.copy() for s in states}
+        mem.predicted = {}  # no a+ of a failed tick: the next omega is 0
+        mem.tick += 1
+        pred = prediction_of(game, ids, actions)
+        diag = Diagnostics(predictor_time=time.perf_counter() - t_start, players=len(states),
+                           converged=False, safe=False, fallback=why, bound_held=bound_held,
+                           bound_violations=self.monitor.violations,
+                           bound_ticks=self.monitor.ticks, empirical_c=self.monitor.max_ratio)
+        return Decision(stamp=stamp, command=pred.accelerations[0].copy(), ego_action=brake,
+                        prediction=pred, corrected=pred, diagnostics=diag)
