@@ -255,7 +255,7 @@ def cmd_merge_study(args: argparse.Namespace) -> int:
 def cmd_study(args: argparse.Namespace) -> int:
     """``pcpg study merge [--episodes ...] [--json] [--out DIR]`` (the registry's study of
     the merge scenario): one method (default pcpg), recorded episodes, not seeded runs."""
-    from pcpg_planner.core.planner import POTENTIAL_METHODS
+    from pcpg_planner.core.method import POTENTIAL_METHODS
 
     methods = args.methods or ["pcpg"]
     bad = [m for m in methods if m not in POTENTIAL_METHODS]

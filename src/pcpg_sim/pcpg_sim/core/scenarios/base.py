@@ -14,10 +14,10 @@ import numpy as np
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.errors import ConfigError
 from pcpg_planner.core.game import FloatArray, Model
+from pcpg_planner.core.method import METHODS as PLANNER_METHODS
 from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.params import param
 from pcpg_planner.core.pcca import PCCAController
-from pcpg_planner.core.method import METHODS as PLANNER_METHODS
 from pcpg_planner.core.planner import PCPGPlanner
 
 from ..world import World
