@@ -275,6 +275,8 @@ def cmd_study(args: argparse.Namespace) -> int:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    from pcpg_planner.core.planner import POTENTIAL_METHODS
+
     p = subparsers.add_parser(
         "merge-study",
         help="alias of 'pcpg study merge': NGSIM US-101 merges, PCPG vs the human merger, "
@@ -282,7 +284,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     p.add_argument("--episodes", nargs="*", help="episode names (default: all in --bags)")
     p.add_argument("--bags", help="episode folder (default: the checkout's bags/ngsim)")
     p.add_argument("--config", help="parameter file (default config/merge.yaml)")
-    p.add_argument("--method", default="pcpg", choices=("pg", "pcpg", "pcpg-nominal"))
+    p.add_argument("--method", default="pcpg", choices=POTENTIAL_METHODS)
     p.add_argument("--json", action="store_true", help="print the per-episode JSON")
     p.add_argument("--out", help="write one PNG per episode and merge.json here")
     p.add_argument("--set", action="append", type=override, metavar="SECTION.KEY=VALUE",

@@ -28,7 +28,7 @@ from typing import Any
 from pcpg_msgs_py import CLOCK, MESSAGE_TYPES, BagMessage
 
 from .bag import stamp_ns
-from .diff import ORDER
+from .contract import ORDER
 
 __all__ = ["TICK_LIMIT", "Bus", "NodeGraph", "TapPublisher", "node_parameters", "tapped"]
 

@@ -17,15 +17,13 @@ import math
 from collections.abc import Iterable, Sequence
 from typing import Any
 
-from pcpg_msgs_py import CMD, CORRECTED, DIAGNOSTICS, MARKERS, PREDICTION, BagMessage
+from pcpg_msgs_py import BagMessage
 from pcpg_planner.core.errors import ConfigError
 
-__all__ = ["DEFAULT_TOLERANCES", "IGNORE", "ORDER", "Divergence", "Tolerance", "close",
-           "diff_messages", "flatten", "lookup", "parse_tolerance", "producer"]
+from .contract import ORDER, signature
 
-ORDER = (PREDICTION, CORRECTED, CMD, DIAGNOSTICS, MARKERS)
-"""The output topics, in their causal order within a tick."""
-_STATUS = {"pcpg_predictor": "predictor", "pcpg_corrector": "corrector"}
+__all__ = ["DEFAULT_TOLERANCES", "IGNORE", "Divergence", "Tolerance", "close",
+           "diff_messages", "flatten", "lookup", "parse_tolerance"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -177,28 +175,6 @@ class Divergence:
         return what
 
 
-def _signature(msg: Any) -> str:
-    """What tells apart two messages of one topic and stamp (the node that sent them)."""
-    if hasattr(msg, "status"):
-        return ",".join(s.name for s in msg.status)
-    if hasattr(msg, "markers"):
-        return "corrector" if any(m.ns == "corrected" for m in msg.markers) else "predictor"
-    return ""
-
-
-def producer(m: BagMessage) -> str | None:
-    if m.topic == PREDICTION:
-        return "predictor"
-    if m.topic in (CORRECTED, CMD):
-        return "corrector"
-    if m.topic == DIAGNOSTICS:
-        names = {_STATUS.get(s.name) for s in m.msg.status}
-        return names.pop() if len(names) == 1 else None
-    if m.topic == MARKERS:
-        return _signature(m.msg)
-    return None
-
-
 def diff_messages(expected: Sequence[BagMessage], got: Sequence[BagMessage],
                   ticks: Sequence[int], *, tolerances: Sequence[tuple[str, Tolerance]] = (),
                   compare_extra_after: int | None = None) -> list[Divergence]:
@@ -212,7 +188,7 @@ def diff_messages(expected: Sequence[BagMessage], got: Sequence[BagMessage],
     def group(messages: Iterable[BagMessage]) -> dict[tuple, list[BagMessage]]:
         table: dict[tuple, list[BagMessage]] = collections.defaultdict(list)
         for m in messages:
-            table[(m.stamp_ns, m.topic, _signature(m.msg))].append(m)
+            table[(m.stamp_ns, m.topic, signature(m.msg))].append(m)
         return table
 
     want, have = group(expected), group(got)

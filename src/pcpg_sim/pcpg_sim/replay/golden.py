@@ -19,7 +19,8 @@ from pcpg_msgs_py import DIAGNOSTICS
 from pcpg_planner.core.params import load_yaml_sections
 
 from .bag import RecordedBag, ReplayError, load_bag, replace_bag
-from .diff import ORDER, diff_messages
+from .contract import ORDER
+from .diff import diff_messages
 from .open_loop import replay
 
 __all__ = ["BAGS_DIR", "GOLDEN", "GOLDEN_BUDGET", "Golden", "golden_config",

@@ -17,11 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from pcpg_msgs_py import (
-    AGENTS_ODOM,
-    CLOCK,
     DIAGNOSTICS,
-    EGO_ODOM,
-    LANE_REFERENCES,
     MARKERS,
     PREDICTION,
     BagMessage,
@@ -37,16 +33,12 @@ from .bag import (
     write_bag,
 )
 from .bus import TICK_LIMIT, NodeGraph, node_parameters
-from .diff import ORDER, Tolerance, diff_messages, producer
+from .contract import INPUTS, NODES, ORDER, producer
+from .diff import Tolerance, diff_messages
 from .result import ReplayResult
 
-__all__ = ["INPUTS", "NODES", "replay", "run_nodes", "update"]
+__all__ = ["replay", "run_nodes", "update"]
 
-NODES = ("predictor", "corrector")
-"""Nodes the harness can replay."""
-INPUTS = (CLOCK, LANE_REFERENCES, AGENTS_ODOM, EGO_ODOM)
-"""Topics fed to the nodes, in this order within a tick (the sim's publishing order; a
-behaviour layer's lane references before the odometry they apply to)."""
 
 
 def run_nodes(bag: RecordedBag, nodes: Sequence[str], params: Mapping[str, Any],
