@@ -275,7 +275,7 @@ def cmd_study(args: argparse.Namespace) -> int:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    from pcpg_planner.core.planner import POTENTIAL_METHODS
+    from pcpg_planner.core.method import POTENTIAL_METHODS
 
     p = subparsers.add_parser(
         "merge-study",
