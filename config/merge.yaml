@@ -168,6 +168,12 @@
       # merger already crossing at the start leaves nothing to plan. Unit: s; range
       # [0, 60].
       min_window: 1.5
+      # Table II's safety comparison (observation 2): PCPG's minimum longitudinal
+      # distance (over the steps after its first command) within this of the human's
+      # is a tie and counts as not worse. 0.05 m (the decided criterion, DESIGN.md
+      # section 7) is about 1% of a car length, a difference no driver perceives, so
+      # it is counted neither way. Unit: m; range [0, 10].
+      distance_tie: 0.05
       # When the ego's lateral reference moves to lane 5: 'gap' = it keeps the centre
       # of its own lane (auxiliary lane or on-ramp) until the lane-5 gap beside it
       # passes the acceptance rule (accept_lead_headway, accept_lag_headway) or the

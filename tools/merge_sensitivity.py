@@ -54,9 +54,11 @@ def run_variant(overrides: dict[str, Any], bags: str) -> dict[str, Any]:
 def row(label: str, overrides: dict[str, Any], obs: dict[str, Any]) -> str:
     sets = " ".join(f"`{k}={v}`" for k, v in overrides.items()) or "-"
     lo, hi = obs["speed_diff_pct"]
-    short = ", ".join(e.removeprefix("US101-") for e in obs["critical_not_larger"])
+    short = ", ".join(e.removeprefix("US101-") for e in obs["critical_worse"])
     return (f"| {label} | {sets} | {obs['merged_safe']}/{obs['episodes']} | "
-            f"{obs['critical_larger']}/{obs['critical']} ({short or 'none'}) | "
+            f"{obs['critical_not_worse']}/{obs['critical']} "
+            f"({obs['critical_window_not_worse']}/{obs['critical_window']} with a window; "
+            f"worse: {short or 'none'}) | "
             f"{obs['speed_within_10pct']}/{obs['episodes']} ({lo:+.1f}% to {hi:+.1f}%) |")
 
 

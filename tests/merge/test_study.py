@@ -114,32 +114,46 @@ def test_study_merge_set_refuses_a_bad_value(capsys):
 
 def _run(name: str, *, human: float, pcpg: float, merged: bool = True,
          collision: bool = False, speed: tuple[float, float] = (15.0, 15.0),
-         merge_step: int = 30):
+         merge_step: int = 30, human_all: float | None = None,
+         pcpg_all: float | None = None):
+    """A hand-made run: ``human``/``pcpg`` the minimum distances after step 0, ``*_all``
+    those over every step (default the same)."""
     from types import SimpleNamespace as Ns
 
     return Ns(episode=Ns(id=name, merge_step=merge_step, dt=0.1),
-              human=Ns(min_distance=human, avg_speed=speed[0]),
-              pcpg=Ns(min_distance=pcpg, merged=merged, collision=collision,
+              human=Ns(min_distance=human if human_all is None else human_all,
+                       min_distance_judged=human, avg_speed=speed[0]),
+              pcpg=Ns(min_distance=pcpg if pcpg_all is None else pcpg_all,
+                      min_distance_judged=pcpg, merged=merged, collision=collision,
                       avg_speed=speed[1]))
 
 
 def test_observations_count_the_done_when_items():
-    """Hand-made runs: strictly larger counts, a tie does not; 10% is the speed line."""
+    """Hand-made runs: larger or within 0.05 m counts as not worse (observation 2, over
+    the critical episodes and those of them with a window); 10% is the speed line."""
     from pcpg_sim.commands.merge import load_merge_config, observations, observations_text
 
-    _, mc = load_merge_config()  # critical_gap 15 m, min_window 1.5 s
+    _, mc = load_merge_config()  # critical_gap 15 m, min_window 1.5 s, distance_tie 0.05
     runs = [_run("a", human=5.0, pcpg=6.0),
-            _run("tie", human=11.55, pcpg=11.55),
+            # equal over every step (the shared step 0); after it, 0.04 m short: a tie
+            _run("tie", human=12.00, pcpg=11.96, human_all=11.55, pcpg_all=11.55),
             _run("b", human=7.0, pcpg=4.6, speed=(10.0, 11.2)),  # +12%
             _run("open", human=22.0, pcpg=15.0),  # not safety-critical
             _run("late", human=3.0, pcpg=9.0, merged=False, merge_step=5),  # no window
-            _run("hit", human=4.0, pcpg=4.5, collision=True, speed=(15.0, 13.6))]  # -9.3%
+            _run("hit", human=4.0, pcpg=4.5, collision=True, speed=(15.0, 13.6)),  # -9.3%
+            _run("short", human=8.0, pcpg=7.94)]  # 0.06 m short: worse
     obs = observations(runs, mc)
-    assert (obs["episodes"], obs["merged_safe"]) == (6, 4)
-    assert (obs["real_window"], obs["real_window_merged_safe"]) == (5, 4)
-    assert (obs["critical"], obs["critical_larger"]) == (5, 3)
-    assert obs["critical_not_larger"] == ["tie", "b"]
-    assert obs["speed_within_10pct"] == 5
+    assert (obs["episodes"], obs["merged_safe"]) == (7, 5)
+    assert (obs["real_window"], obs["real_window_merged_safe"]) == (6, 5)
+    assert (obs["critical"], obs["critical_not_worse"]) == (6, 4)
+    assert (obs["critical_wins"], obs["critical_ties"]) == (3, 1)
+    assert obs["critical_worse"] == ["b", "short"]
+    assert (obs["critical_window"], obs["critical_window_not_worse"]) == (5, 3)
+    # the old wording: strictly larger over every step; the tie is not
+    assert (obs["critical_larger_all_steps"], obs["critical_window_larger_all_steps"]) \
+        == (3, 2)
+    assert obs["speed_within_10pct"] == 6
     assert obs["speed_diff_pct"] == [-9.3, 12.0]
     text = observations_text(obs, mc)
-    assert "3 of 5 safety-critical" in text and "not larger: tie, b" in text
+    assert "in 4 of 6 safety-critical" in text and "in 3 of the 5 of them" in text
+    assert "worse: b, short" in text

@@ -82,23 +82,31 @@ def _f(x: float | None, digits: int = 2) -> str:
 
 
 def markdown_table(runs: list[Any], merge_cfg: Any) -> str:
-    """Table II layout: min inter-vehicle distance and average speed, human vs PCPG."""
-    from ..core.merge import real_window
+    """Table II layout: min inter-vehicle distance and average speed, human vs PCPG.
+
+    Two minimum longitudinal distances: over the steps after the first commanded one
+    (what observation 2 judges, with its outcome) and over every step."""
+    from ..core.merge import judge_distance, real_window
 
     head = ("| episode | merge window | merged (step) human / PCPG | collision human / PCPG "
-            "| min long. distance (m) human / PCPG | min box gap (m) human / PCPG "
+            "| min long. distance after step 0 (m) human / PCPG | obs. 2 "
+            "| min long. distance all steps (m) human / PCPG | min box gap (m) human / PCPG "
             "| ave speed (m/s) human / PCPG | speed diff | PCPG to lane 5 (step, why) |")
-    lines = [head, "|" + "---|" * 9]
+    lines = [head, "|" + "---|" * 11]
     for r in runs:
         h, p = r.human, r.pcpg
         window = f"{r.episode.merge_step * r.episode.dt:.1f} s" + (
             "" if real_window(r.episode, merge_cfg) else " (none)")
-        crit = " *" if h.min_distance < merge_cfg.critical_gap else ""
+        critical = h.min_distance < merge_cfg.critical_gap
+        verdict = judge_distance(p.min_distance_judged, h.min_distance_judged,
+                                 merge_cfg.distance_tie) if critical else "-"
         diff = 100.0 * (p.avg_speed - h.avg_speed) / h.avg_speed
         lines.append(
-            f"| {r.episode.id}{crit} | {window} | {h.merge_step} / "
+            f"| {r.episode.id}{' *' if critical else ''} | {window} | {h.merge_step} / "
             f"{p.merge_step if p.merged else 'no'} | {'yes' if h.collision else 'no'} / "
-            f"{'yes' if p.collision else 'no'} | {_f(h.min_distance)} / {_f(p.min_distance)} "
+            f"{'yes' if p.collision else 'no'} "
+            f"| {_f(h.min_distance_judged)} / {_f(p.min_distance_judged)} | {verdict} "
+            f"| {_f(h.min_distance)} / {_f(p.min_distance)} "
             f"| {_f(h.min_box_gap)} / {_f(p.min_box_gap)} | {_f(h.avg_speed)} / "
             f"{_f(p.avg_speed)} | {diff:+.1f}% | {r.commit_step}, {r.commit_reason} |")
     return "\n".join(lines)
@@ -108,10 +116,14 @@ def observations(runs: list[Any], merge_cfg: Any) -> dict[str, Any]:
     """The paper's three observations counted over ``runs`` (the issue's done-when):
 
     1. merged with no collision, over all episodes and over those with a real window;
-    2. in the safety-critical episodes (human min longitudinal distance below
-       ``critical_gap``), PCPG's minimum distance strictly larger than the human's;
+    2. in the safety-critical episodes (human min longitudinal distance over every step
+       below ``critical_gap``), PCPG's minimum distance over the steps after its first
+       command not worse than the human's (:func:`~pcpg_sim.core.merge.judge_distance`:
+       within ``distance_tie`` is a tie, counted as not worse), over all of them and
+       over those with a real merge window; the old wording (strictly larger, every
+       step) is counted beside it;
     3. average speed within 10% of the human's."""
-    from ..core.merge import real_window
+    from ..core.merge import judge_distance, real_window
 
     crit = [r for r in runs if r.human.min_distance < merge_cfg.critical_gap]
     window = [r for r in runs if real_window(r.episode, merge_cfg)]
@@ -122,13 +134,28 @@ def observations(runs: list[Any], merge_cfg: Any) -> dict[str, Any]:
     def speed(r: Any) -> float:
         return 100.0 * (r.pcpg.avg_speed - r.human.avg_speed) / r.human.avg_speed
 
+    verdict = {r.episode.id: judge_distance(r.pcpg.min_distance_judged,
+                                            r.human.min_distance_judged,
+                                            merge_cfg.distance_tie) for r in crit}
+    crit_window = [r for r in crit if real_window(r.episode, merge_cfg)]
+
+    def count(rs: list[Any], *kinds: str) -> int:
+        return sum(verdict[r.episode.id] in kinds for r in rs)
+
     larger = [r for r in crit if r.pcpg.min_distance > r.human.min_distance]
     return {
         "episodes": len(runs),
         "merged_safe": sum(ok(r) for r in runs),
         "real_window": len(window), "real_window_merged_safe": sum(ok(r) for r in window),
-        "critical": len(crit), "critical_larger": len(larger),
-        "critical_not_larger": [r.episode.id for r in crit if r not in larger],
+        "critical": len(crit),
+        "critical_not_worse": count(crit, "win", "tie"),
+        "critical_wins": count(crit, "win"), "critical_ties": count(crit, "tie"),
+        "critical_worse": [r.episode.id for r in crit if verdict[r.episode.id] == "loss"],
+        "critical_window": len(crit_window),
+        "critical_window_not_worse": count(crit_window, "win", "tie"),
+        "critical_verdicts": verdict,
+        "critical_larger_all_steps": len(larger),
+        "critical_window_larger_all_steps": sum(r in larger for r in crit_window),
         "speed_within_10pct": sum(abs(speed(r)) <= 10.0 for r in runs),
         "speed_diff_pct": [round(min(map(speed, runs)), 1), round(max(map(speed, runs)), 1)]
         if runs else [],
@@ -137,14 +164,20 @@ def observations(runs: list[Any], merge_cfg: Any) -> dict[str, Any]:
 
 def observations_text(obs: dict[str, Any], merge_cfg: Any) -> str:
     """One line per observation, for the end of the table."""
-    miss = ", ".join(obs["critical_not_larger"]) or "none"
+    miss = ", ".join(obs["critical_worse"]) or "none"
     return "\n".join([
         f"observation 1: merged with no collision in {obs['merged_safe']} of "
         f"{obs['episodes']} episodes ({obs['real_window_merged_safe']} of the "
         f"{obs['real_window']} with a real merge window)",
-        f"observation 2: PCPG keeps a larger minimum distance than the human in "
-        f"{obs['critical_larger']} of {obs['critical']} safety-critical episodes (human "
-        f"below {merge_cfg.critical_gap:g} m; not larger: {miss})",
+        f"observation 2: PCPG's minimum longitudinal distance after its first command is "
+        f"not worse than the human's (within {merge_cfg.distance_tie:g} m a tie) in "
+        f"{obs['critical_not_worse']} of {obs['critical']} safety-critical episodes "
+        f"({obs['critical_wins']} larger, {obs['critical_ties']} ties; human below "
+        f"{merge_cfg.critical_gap:g} m) and in {obs['critical_window_not_worse']} of the "
+        f"{obs['critical_window']} of them with a real merge window; worse: {miss}. "
+        f"Old wording (strictly larger, every step): {obs['critical_larger_all_steps']} of "
+        f"{obs['critical']}, {obs['critical_window_larger_all_steps']} of "
+        f"{obs['critical_window']}",
         f"observation 3: average speed within 10% of the human's in "
         f"{obs['speed_within_10pct']} of {obs['episodes']} episodes (range "
         + " to ".join(f"{x:+.1f}%" for x in obs["speed_diff_pct"]) + ")"])

@@ -34,7 +34,11 @@ Metrics, computed the same way for the PCPG ego and the human merger over the sa
   vehicles: along the lane direction, the bumper-to-bumper gap between the two
   rectangles' projections, over the vehicles whose lateral projections overlap the ego's
   (those in its way; a car beside in the next lane has no longitudinal gap to keep).
-  0 means the rectangles overlap along the lane while sharing lateral space;
+  0 means the rectangles overlap along the lane while sharing lateral space. Over every
+  step (``min_distance``) and over the steps after the first commanded one
+  (``min_distance_judged``, steps ``JUDGED_FROM_STEP``..K-1): step 0 is the recorded
+  state both trajectories start from, which no planner changes, so Table II's
+  comparison (:func:`judge_distance`) leaves it out;
 * ``min_box_gap``: the minimum Euclidean distance between the two rectangles (any
   direction, any vehicle): reported beside it;
 * ``avg_speed``: the mean of the ego's speed over the samples.
@@ -71,6 +75,7 @@ from .geometry import (
 from .scenarios.merge import MergeConfig
 
 __all__ = [
+    "JUDGED_FROM_STEP",
     "Decider",
     "Episode",
     "GapCheck",
@@ -85,6 +90,7 @@ __all__ = [
     "episode_metrics",
     "finish_run",
     "integrate",
+    "judge_distance",
     "real_window",
     "run_episode",
     "run_loop",
@@ -139,6 +145,11 @@ class Episode:
                    if lane.role in roles)
 
 
+JUDGED_FROM_STEP = 1
+"""The first step Table II's distance is judged at: the ego's first command is given at
+step 0 from the recorded state, so steps 1.. are the ones after it."""
+
+
 @dataclasses.dataclass(frozen=True)
 class MergeMetrics:
     """The Table II figures of one trajectory (PCPG or human) over an episode."""
@@ -146,7 +157,10 @@ class MergeMetrics:
     merged: bool
     merge_step: int | None
     collision: bool
-    min_distance: float  #: min longitudinal gap [m] (inf: nobody in the ego's way)
+    min_distance: float  #: min longitudinal gap over every step [m] (inf: nobody in the way)
+    min_distance_judged: float  #: the same from step JUDGED_FROM_STEP on [m]
+    min_distance_step: int | None  #: the step of ``min_distance_judged`` (None: inf)
+    min_distance_vehicle: str | None  #: the other vehicle it is to
     min_box_gap: float  #: min Euclidean rectangle distance [m]
     avg_speed: float  #: [m/s]
 
@@ -173,6 +187,12 @@ class MergeRun:
                 "collision": self.pcpg.collision, "min_distance": num(self.pcpg.min_distance),
                 "avg_speed": num(self.pcpg.avg_speed),
                 "human_min_distance": num(self.human.min_distance),
+                "min_distance_judged": num(self.pcpg.min_distance_judged),
+                "human_min_distance_judged": num(self.human.min_distance_judged),
+                "min_distance_step": self.pcpg.min_distance_step,
+                "min_distance_vehicle": self.pcpg.min_distance_vehicle,
+                "human_min_distance_step": self.human.min_distance_step,
+                "human_min_distance_vehicle": self.human.min_distance_vehicle,
                 "human_avg_speed": num(self.human.avg_speed),
                 "merge_step": self.pcpg.merge_step, "human_merge_step": self.human.merge_step,
                 "min_box_gap": num(self.pcpg.min_box_gap),
@@ -196,7 +216,9 @@ def episode_metrics(episode: Episode, positions: FloatArray, velocities: FloatAr
     centre = episode.target_centre
     merge_step = None
     collision = False
-    dmin = math.inf
+    dmin = math.inf  # every step
+    judged = math.inf  # from JUDGED_FROM_STEP on
+    judged_at: tuple[int | None, str | None] = (None, None)
     box = math.inf
     for k in range(positions.shape[0]):
         p = positions[k]
@@ -214,15 +236,19 @@ def episode_metrics(episode: Episode, positions: FloatArray, velocities: FloatAr
             if rects_overlap(ego_rect, rect):
                 collision = True
                 box = 0.0
-                dmin = 0.0
-                continue
-            box = min(box, rect_distance(ego_rect, rect))
-            gap = longitudinal_gap(ego_rect, rect, tangent)
+                gap: float | None = 0.0
+            else:
+                box = min(box, rect_distance(ego_rect, rect))
+                gap = longitudinal_gap(ego_rect, rect, tangent)
             if gap is not None:
                 dmin = min(dmin, gap)
+                if k >= JUDGED_FROM_STEP and gap < judged:
+                    judged, judged_at = gap, (k, episode.other_ids[j])
     speeds = np.hypot(velocities[:, 0], velocities[:, 1])
     return MergeMetrics(merged=merge_step is not None, merge_step=merge_step,
-                        collision=collision, min_distance=dmin, min_box_gap=box,
+                        collision=collision, min_distance=dmin,
+                        min_distance_judged=judged, min_distance_step=judged_at[0],
+                        min_distance_vehicle=judged_at[1], min_box_gap=box,
                         avg_speed=float(np.mean(speeds)))
 
 
@@ -532,6 +558,16 @@ def run_episode(episode: Episode, planner_config: PlannerConfig, merge_config: M
     decider = PlannerDecider(PCPGPlanner(cfg, method=method, cache=cache))
     return run_loop(episode, MergeSetup(episode, merge_config), decider, cfg.accel_max,
                     steps=steps)
+
+
+def judge_distance(pcpg: float, human: float, tie: float) -> str:
+    """Table II's safety comparison of two minimum distances [m] (the judged ones):
+    ``"win"`` when PCPG keeps more than ``tie`` beyond the human, ``"tie"`` within
+    ``tie`` either way (counted as not worse), ``"loss"`` otherwise. Infinite minima
+    (nobody in the way) compare as equal to each other and larger than any finite one."""
+    if pcpg == human or abs(pcpg - human) <= tie:
+        return "tie"
+    return "win" if pcpg > human else "loss"
 
 
 def real_window(episode: Episode, merge_config: MergeConfig) -> bool:

@@ -71,6 +71,13 @@ class MergeConfig:
         doc="An episode has a real merge window when the human needed at least this long "
             "from the episode start to enter lane 5: a lane change takes 1.5-4 s, so a "
             "merger already crossing at the start leaves nothing to plan.")
+    distance_tie: float = param(
+        0.05, unit="m", lo=0.0, hi=10.0,
+        doc="Table II's safety comparison (observation 2): PCPG's minimum longitudinal "
+            "distance (over the steps after its first command) within this of the "
+            "human's is a tie and counts as not worse. 0.05 m (the decided criterion, "
+            "DESIGN.md section 7) is about 1% of a car length, a difference no driver "
+            "perceives, so it is counted neither way.")
     merge_policy: str = param(
         "gap", choices=("gap", "immediate"),
         doc="When the ego's lateral reference moves to lane 5: 'gap' = it keeps the centre "
