@@ -178,9 +178,9 @@
       # of its own lane (auxiliary lane or on-ramp) until the lane-5 gap beside it
       # passes the acceptance rule (accept_lead_headway, accept_lag_headway) or the
       # deadline is near (lane_change_time), as a driver on a US-101 auxiliary lane
-      # may wait; 'immediate' = lane 5 from the first tick (the earlier set-up, kept
-      # for comparison: it merged early into the nearest gap and kept less room than
-      # the humans). Unit: -; range one of gap, immediate.
+      # may wait; 'immediate' = lane 5 from the first tick, for comparison: it merges
+      # early into the nearest gap and keeps less room than the humans
+      # (docs/results.md, merge section). Unit: -; range one of gap, immediate.
       merge_policy: "gap"
       # Gap acceptance, ahead: the bumper-to-bumper gap to the lane-5 vehicle ahead
       # must be at least this time at the ego's speed. 1 s is the safety-critical line

@@ -1,4 +1,4 @@
-# A more patient variant of the earlier merge set-up (merge_policy immediate), kept to
+# A patient variant of merge.yaml with merge_policy immediate, kept to
 # document the trade-off in docs/results.md (merge section): 2 s horizon, q_lat 0.5,
 # accel_max 1.2, d_d 6, K1 = K2 = 2.94, desired speed from the traffic alone, lane 5 as
 # the lateral reference from the first tick. Everything else and every reason as in

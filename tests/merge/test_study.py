@@ -55,7 +55,10 @@ def test_merge_config_is_the_rendered_schema():
 
 def test_study_merge_is_the_merge_study(capsys, tmp_path):
     """``pcpg study merge`` (the issue's spelling) gives merge-study's strict JSON."""
-    argv = ["--episodes", EPISODE, "--json", "--bags", str(ROOT / "bags" / "ngsim")]
+    # the golden budget: with merge.yaml's 0.2 s a loaded machine cuts solves short
+    # differently in the two runs compared below
+    argv = ["--episodes", EPISODE, "--json", "--bags", str(ROOT / "bags" / "ngsim"),
+            "--set", "planner.time_budget=10"]
     assert main(["study", "merge", *argv, "--out", str(tmp_path)]) == 0
     text = capsys.readouterr().out
     doc = json.loads(text, parse_constant=lambda c: (_ for _ in ()).throw(ValueError(c)))

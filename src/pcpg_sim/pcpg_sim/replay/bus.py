@@ -97,7 +97,7 @@ def node_parameters(params: Mapping[str, Any], markers: bool) -> list[Any]:
     """The nodes' parameter overrides for a replay with ``params`` (a bag's parameters)."""
     from rclpy.parameter import Parameter
 
-    # bags recorded before the model was a node parameter are the planar oncoming runs
+    # a bag whose run parameters name no model is a planar run
     values = {**{f"planner.{k}": v for k, v in params["planner"].items()},
               "use_sim_time": True, "publish_markers": markers,
               "model": str(params.get("run", {}).get("model", "planar"))}
