@@ -68,3 +68,12 @@ def test_the_lane_references_reach_the_nodes_as_messages(monkeypatch):
     assert study.pcpg.merged is True and nodes.pcpg.merged is False
     assert result.exit_code == 1
     assert result.divergences[0].field == "merged"
+
+
+def test_ticks_without_a_safe_strategy_are_counted_through_the_nodes():
+    """12_1 v296 has ticks where the corrector finds no safe strategy: the node run reads
+    them from the corrector's diagnostics, and they are the study's."""
+    result = merge_closed_loop(ROOT / "bags" / "ngsim" / "US101-12_1_v296")
+    study, nodes = result.merge_runs
+    assert result.exit_code == 0, result.report()
+    assert nodes.unsafe_ticks == study.unsafe_ticks > 0

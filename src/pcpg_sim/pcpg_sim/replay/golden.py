@@ -15,7 +15,7 @@ from typing import Any
 
 import yaml
 
-from pcpg_msgs_py import DIAGNOSTICS
+from pcpg_msgs_py import CORRECTOR_STATUS, DIAGNOSTICS, CorrectorStatus
 from pcpg_planner.core.params import load_yaml_sections
 
 from .bag import RecordedBag, ReplayError, load_bag, replace_bag
@@ -95,10 +95,10 @@ def _margin_ticks(bag: RecordedBag) -> list[int]:
     out = []
     for m in bag.topic(DIAGNOSTICS):
         for s in m.msg.status:
-            values = {kv.key: kv.value for kv in s.values}
-            if (s.name == "pcpg_corrector" and values.get("safe") == "true"
-                    and abs(float(values.get("margin_m", "inf"))) < 1e-6
-                    and m.stamp_ns in ticks):
+            if s.name != CORRECTOR_STATUS or m.stamp_ns not in ticks:
+                continue
+            status = CorrectorStatus.from_values({kv.key: kv.value for kv in s.values})
+            if status.safe and abs(status.margin_m) < 1e-6:
                 out.append(ticks.index(m.stamp_ns))
     return sorted(out)
 

@@ -20,9 +20,12 @@ from pcpg_msgs_py import (
     AGENTS_ODOM,
     CLOCK,
     CMD,
+    CORRECTOR_STATUS,
+    DIAGNOSTICS,
     EGO_ODOM,
     LANE_REFERENCES,
     BagMessage,
+    CorrectorStatus,
     LaneReference,
     LaneReferences,
     from_accel,
@@ -101,7 +104,19 @@ class NodeDecider:
         if not graph.spin_until(answered):
             raise ReplayError(f"{self.episode_id}: no ego/cmd_accel for t = {t:.1f} s "
                               f"after {TICK_LIMIT:.0f} s of wall time.")
-        return TickDecision(command[0], None)
+        return TickDecision(command[0], self._safe(seen, stamp))
+
+    def _safe(self, seen: int, stamp: int) -> bool | None:
+        """Whether the corrector found a safe strategy at ``stamp``, from its diagnostics
+        (published in the callback that sent the command); None if it sent none."""
+        topic = self.graph.resolved[DIAGNOSTICS]
+        for topic_name, msg in self.graph.bus.published[seen:]:
+            if topic_name == topic and stamp_ns(msg, -1) == stamp:
+                for status in msg.status:
+                    if status.name == CORRECTOR_STATUS:
+                        values = {kv.key: kv.value for kv in status.values}
+                        return CorrectorStatus.from_values(values).safe
+        return None
 
 
 def run_nodes(episode: Any, planner_cfg: Any, merge_cfg: Any, notes: list[str], *,
@@ -152,7 +167,7 @@ def merge_closed_loop(bag: str | Path, *, params_file: str | Path | None = None,
     (``planner.KEY`` / ``scenario.KEY``); ``planner.time_budget`` is raised to
     :data:`~.golden.GOLDEN_BUDGET` for both runs unless overridden, so a loaded machine
     does not cut a solve short in one of them. Divergences: ``outcome`` fields
-    ``merged``, ``collision`` (exact) and ``min_distance`` (within
+    ``merged``, ``collision``, ``unsafe_ticks`` (exact) and ``min_distance`` (within
     ``distance_tolerance`` [m])."""
     import numpy as np
 
@@ -184,7 +199,8 @@ def merge_closed_loop(bag: str | Path, *, params_file: str | Path | None = None,
             ("merged", study.pcpg.merged, nodes_run.pcpg.merged, Tolerance(0.0)),
             ("collision", study.pcpg.collision, nodes_run.pcpg.collision, Tolerance(0.0)),
             ("min_distance", study.pcpg.min_distance, nodes_run.pcpg.min_distance,
-             Tolerance(distance_tolerance))):
+             Tolerance(distance_tolerance)),
+            ("unsafe_ticks", study.unsafe_ticks, nodes_run.unsafe_ticks, Tolerance(0.0))):
         if not close(want, got, tol):
             divergences.append(Divergence(-1, 0.0, "outcome", field, want, got, tol))
     gap = float(np.max(np.hypot(*(study.positions - nodes_run.positions).T)))
@@ -194,9 +210,10 @@ def merge_closed_loop(bag: str | Path, *, params_file: str | Path | None = None,
         f"through the nodes: merged {nodes_run.pcpg.merged} (step "
         f"{nodes_run.pcpg.merge_step}), collision {nodes_run.pcpg.collision}, min distance "
         f"{nodes_run.pcpg.min_distance:.3f} m (tolerance {distance_tolerance:g} m); lane 5 "
-        f"committed at step {study.commit_step} / {nodes_run.commit_step}; largest ego "
+        f"committed at step {study.commit_step} / {nodes_run.commit_step}; ticks without a "
+        f"safe strategy {study.unsafe_ticks} / {nodes_run.unsafe_ticks}; largest ego "
         f"position difference {gap:.3g} m.")
     params = {"planner": to_mapping(planner_cfg), "scenario": to_mapping(merge_cfg)}
     return ReplayResult(loaded.path, "closed loop (merge episode, ROS node classes)",
-                        ticks, [], {"outcome": 3}, divergences, notes, params,
+                        ticks, [], {"outcome": 4}, divergences, notes, params,
                         out=None if out is None else Path(out), merge_runs=(study, nodes_run))
