@@ -6,7 +6,7 @@
                                 NGSIM US-101 merges vs the humans, laid out like Table II
   pcpg sim oncoming --seed 0 --run 0 --method pcpg [--plot run.png] [--json]
   pcpg run oncoming [--seed S] [--run R] [--method M] [--record DIR] [--free-run]
-                    [--config PATH] [--plot PNG] [--json]
+                    [--config PATH] [--plot PNG] [--foxglove PORT] [--json]
                                 the ROS graph: sim, predictor, corrector in one process
   pcpg demo [--out out]         pcpg run oncoming --record out/demo_bag --plot out/demo.png
   pcpg params oncoming          print the parameter schema (key, default, unit, range, reason)
@@ -146,12 +146,16 @@ def _run_title(args: argparse.Namespace, sample: dict[str, float]) -> str:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from pcpg_planner.nodes.live_view import LiveViewOptions
+
     from .ros_run import run_ros
 
+    port = getattr(args, "foxglove", None)
+    live = None if port is None else LiveViewOptions(port, args.foxglove_host)
     out = run_ros(args.scenario, seed=args.seed, run=args.run, method=args.method,
                   config=args.config, free_run=args.free_run, speed=args.speed,
                   timeout=args.timeout, record=args.record,
-                  executor=args.executor)
+                  executor=args.executor, live_view=live)
     doc = dict(out.summary)
     if args.record:
         doc["bag"] = str(out.bag)
@@ -271,6 +275,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help="rclpy executor of the composed nodes (default single; see "
                     "pcpg_sim.ros_run for why)")
     rr.add_argument("--plot", default=None, help="PNG path for the Fig. 6-style plot")
+    rr.add_argument("--foxglove", type=int, default=None, metavar="PORT",
+                    help="serve the contract topics live on a Foxglove WebSocket "
+                    "(0: any free port; use with --free-run to watch in real time)")
+    rr.add_argument("--foxglove-host", default="127.0.0.1", metavar="ADDR",
+                    help="address of the live view (default 127.0.0.1, this machine only)")
     rr.add_argument("--json", action="store_true")
     rr.set_defaults(func=cmd_run)
     d = sub.add_parser("demo", help="the main job on the embedded default (make demo): "

@@ -54,6 +54,7 @@ from pcpg_msgs_py import (
 from pcpg_planner.core.errors import ConfigError, PCPGError
 from pcpg_planner.core.params import load_yaml_sections, to_mapping
 from pcpg_planner.nodes.corrector_node import CorrectorNode
+from pcpg_planner.nodes.live_view import LiveViewOptions, attach_live_view
 from pcpg_planner.nodes.predictor_node import PredictorNode
 
 from .core.loader import default_config_path, load_scenario
@@ -155,12 +156,14 @@ def _overrides(values: Mapping[str, Any]) -> list[Parameter]:
 def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: str = "pcpg",
             config: str | Path | None = None, free_run: bool = False, speed: float = 1.0,
             timeout: float = 2.0, record: str | Path | None = None,
-            markers: bool = True, executor: str = "single") -> RosRun:
+            markers: bool = True, executor: str = "single",
+            live_view: LiveViewOptions | None = None) -> RosRun:
     """Run ``scenario`` through the three nodes in this process; return its outcome.
 
     ``executor`` is ``"single"`` (one SingleThreadedExecutor, the default) or ``"multi"``
     (rclpy's MultiThreadedExecutor, one thread per node and one spare); see the module
-    notes for why the default is single.
+    notes for why the default is single. ``live_view`` serves the contract topics on a
+    Foxglove WebSocket (:mod:`pcpg_planner.nodes.live_view`) from before the first tick.
     """
     if executor not in EXECUTORS:
         raise ConfigError(f"Unknown executor {executor!r}; use one of {', '.join(EXECUTORS)}.")
@@ -198,6 +201,8 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
         if writer is not None:
             recorder = Recorder(writer, parameters, context=context)
             nodes.append(recorder)
+        if live_view is not None:
+            nodes.append(attach_live_view(nodes[0], live_view))
         sim = SimNode(context=context, parameter_overrides=_overrides(sim_params))
         nodes.append(sim)
         spinner = (SingleThreadedExecutor(context=context) if executor == "single"

@@ -1,0 +1,146 @@
+"""Per-tick overhead of the Foxglove live view on ``pcpg run oncoming`` (lockstep, seed 0).
+
+Runs :func:`pcpg_sim.ros_run.run_ros` ``--repeats`` times in each of three modes,
+interleaved (off, on, watched, off, on, ...) so a change of machine load hits all three:
+
+* ``off``: no live view;
+* ``on``: ``--foxglove PORT``, no client (the view then holds no ROS subscription);
+* ``watched``: ``--foxglove PORT`` and a Foxglove client (tests/live/foxglove_client.py)
+  subscribed to every channel from before the first tick, counting what it receives.
+
+The figure per run is the sim's ``overhead_ms_median`` (per tick: round trip from
+publishing the tick to receiving its command, less the predictor's and corrector's own
+solve times) net of the other agent's decision on the same thread, as ``pcpg bench --ros``
+reports it; the ratio is each mode's median over the off median. ``cpu_s`` is the process
+CPU time of the whole run (all threads: the nodes' start-up with its warm-up, the 30 ticks,
+the server's threads), a second figure that load disturbs less than latencies.
+
+    ROS_DOMAIN_ID=57 .venv/bin/python tools/live_view_overhead.py --repeats 5 --json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import socket
+import statistics
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+MODES = ("off", "on", "watched")
+
+
+def free_port() -> int:
+    """A port free now on loopback (the watched mode's client must know it in advance)."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return int(probe.getsockname()[1])
+
+
+class Watcher(threading.Thread):
+    """Connects as soon as the server is up, subscribes to every channel, counts messages
+    until the server goes away."""
+
+    def __init__(self, port: int, channels: int) -> None:
+        super().__init__(daemon=True)
+        self.port, self.channels = port, channels
+        self.received = 0
+        self.subscribed = threading.Event()
+        self.error = ""
+
+    def run(self) -> None:
+        from tests.live.foxglove_client import FoxgloveClient
+
+        deadline = time.monotonic() + 60.0
+        while True:
+            try:
+                client = FoxgloveClient(f"ws://127.0.0.1:{self.port}", timeout=5.0)
+                break
+            except OSError as exc:  # not listening yet
+                if time.monotonic() > deadline:
+                    self.error = f"no server on port {self.port}: {exc}"
+                    self.subscribed.set()
+                    return
+                time.sleep(0.005)
+        with client:
+            client.subscribe(list(client.advertised(self.channels)))
+            self.subscribed.set()
+            while not client.closed:
+                if client.next_message(timeout=1.0) is not None:
+                    self.received += 1
+
+
+def one_run(mode: str, seed: int) -> dict[str, Any]:
+    from pcpg_msgs_py import MESSAGE_TYPES
+    from pcpg_planner.nodes.live_view import LiveViewOptions
+    from pcpg_sim.ros_run import run_ros
+
+    watcher = None
+    live = None
+    if mode != "off":
+        live = LiveViewOptions(free_port())
+    if mode == "watched":
+        watcher = Watcher(live.port, len(MESSAGE_TYPES))
+        watcher.start()
+    cpu = time.process_time()
+    res = run_ros("oncoming", seed=seed, markers=True, live_view=live)
+    cpu = time.process_time() - cpu
+    s = res.summary
+    out = {"mode": mode, "round_trip_ms_median": s["round_trip_ms_median"],
+           "overhead_ms_median": s["overhead_ms_median"],
+           "others_time_ms_median": s["others_time_ms_median"],
+           "overhead_ms_median_net": s["overhead_ms_median"] - s["others_time_ms_median"],
+           "wall_time_s": s["wall_time_s"], "unanswered_ticks": s["unanswered_ticks"],
+           "cpu_s": cpu}
+    if watcher is not None:
+        watcher.join(timeout=30)
+        out["client_messages"] = watcher.received
+        if watcher.error:
+            out["client_error"] = watcher.error
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--repeats", type=int, default=5, help="runs per mode (default 5)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", action="store_true", help="print one JSON document")
+    args = p.parse_args(argv)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    started = time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())
+    load_before = os.getloadavg()
+    runs = [one_run(mode, args.seed) for _ in range(args.repeats) for mode in MODES]
+    medians = {m: statistics.median(r["overhead_ms_median_net"] for r in runs
+                                    if r["mode"] == m) for m in MODES}
+    trips = {m: statistics.median(r["round_trip_ms_median"] for r in runs if r["mode"] == m)
+             for m in MODES}
+    cpu = {m: statistics.median(r["cpu_s"] for r in runs if r["mode"] == m) for m in MODES}
+    doc = {"started": started, "load_before": load_before, "load_after": os.getloadavg(),
+           "domain_id": os.environ.get("ROS_DOMAIN_ID", "0"), "repeats": args.repeats,
+           "overhead_ms_median_net": medians, "round_trip_ms_median": trips,
+           "ratio_to_off": {m: medians[m] / medians["off"] for m in MODES},
+           "round_trip_ratio_to_off": {m: trips[m] / trips["off"] for m in MODES},
+           "cpu_s_median": cpu, "cpu_ratio_to_off": {m: cpu[m] / cpu["off"] for m in MODES},
+           "runs": runs}
+    if args.json:
+        print(json.dumps(doc, indent=2))
+    else:
+        for m in MODES:
+            print(f"{m:8s} overhead/tick median {medians[m]:6.2f} ms "
+                  f"(x{doc['ratio_to_off'][m]:.2f}), round trip {trips[m]:6.2f} ms "
+                  f"(x{doc['round_trip_ratio_to_off'][m]:.2f}), process CPU {cpu[m]:.2f} s "
+                  f"(x{doc['cpu_ratio_to_off'][m]:.2f})")
+        print(f"load {load_before[0]:.2f} -> {doc['load_after'][0]:.2f}, {started}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
