@@ -29,21 +29,31 @@ def run_node(prog: str, usage: str, factory: Callable[[], Node], args: list[str]
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
+    from .live_view import LIVE_VIEW_HELP, attach_live_view, parse_live_view_args
+
     argv = sys.argv[1:] if args is None else list(args)
     extra = user_args(argv)
     if "-h" in extra or "--help" in extra:
-        print(usage)
+        print(usage + LIVE_VIEW_HELP)
         return 0
+    try:
+        live, extra = parse_live_view_args(extra)
+    except PCPGError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
     if extra:
         print(f"{prog}: error: unknown argument {extra[0]!r}; see {prog} --help.",
               file=sys.stderr)
         return 2
     rclpy.init(args=[prog, *argv])
-    node = None
+    node = view = None
     try:
         node = factory()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        if live is not None:  # --foxglove PORT
+            view = attach_live_view(node, live)
+            executor.add_node(view)
         finished = getattr(node, "finished", None)
         if finished is None:
             executor.spin()
@@ -56,6 +66,8 @@ def run_node(prog: str, usage: str, factory: Callable[[], Node], args: list[str]
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
     finally:
+        if view is not None:
+            view.destroy_node()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
