@@ -5,7 +5,7 @@ interleaved (off, on, watched, off, on, ...) so a change of machine load hits al
 
 * ``off``: no live view;
 * ``on``: ``--foxglove PORT``, no client (the view then holds no ROS subscription);
-* ``watched``: ``--foxglove PORT`` and a Foxglove client (tests/live/foxglove_client.py)
+* ``watched``: ``--foxglove PORT`` and a Foxglove client (tests/ros/foxglove_client.py)
   subscribed to every channel from before the first tick, counting what it receives.
 
 The figure per run is the sim's ``overhead_ms_median`` (per tick: round trip from
@@ -56,7 +56,7 @@ class Watcher(threading.Thread):
         self.error = ""
 
     def run(self) -> None:
-        from tests.live.foxglove_client import FoxgloveClient
+        from tests.ros.foxglove_client import FoxgloveClient
 
         deadline = time.monotonic() + 60.0
         while True:

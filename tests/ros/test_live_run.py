@@ -1,39 +1,35 @@
 """``--foxglove PORT`` on ``pcpg run`` and on the node executables: a Foxglove client
-watches the live graph (tests/live/foxglove_client.py); every wait is bounded."""
+watches the live graph (tests/ros/foxglove_client.py); every wait is bounded."""
 
 from __future__ import annotations
 
-import os
 import queue
 import re
 import signal
 import subprocess
-import sys
 import threading
 import time
-from pathlib import Path
 
 import pytest
 
 from pcpg_msgs_py import MESSAGE_TYPES, from_time, read_bag
 from pcpg_sim.cli import main as cli_main
 
+from .conftest import CONFIG, ROOT, executable
 from .foxglove_client import FoxgloveClient
 
 pytestmark = pytest.mark.ros
 
-ROOT = Path(__file__).resolve().parents[2]
-BIN = Path(sys.executable).parent
 URL = re.compile(r"Foxglove live view on (ws://127\.0\.0\.1:\d+)")
 WATCHED = ["/ego/cmd_accel", "/pcpg/prediction", "/diagnostics", "/pcpg/markers"]
 
 
-def start(args: list[str]) -> tuple[subprocess.Popen, queue.Queue[str]]:
+def start(args: list[str], env: dict[str, str],
+          processes: list[subprocess.Popen]) -> tuple[subprocess.Popen, queue.Queue[str]]:
     """Start a child; its stderr lines go to a queue (read by a thread, so never blocked)."""
-    env = {**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-           "PYTHONWARNINGS": "ignore::DeprecationWarning", "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
+    processes.append(proc)
     lines: queue.Queue[str] = queue.Queue()
     assert proc.stderr is not None
     stderr = proc.stderr
@@ -56,25 +52,14 @@ def live_url(proc: subprocess.Popen, lines: queue.Queue[str], timeout: float) ->
     pytest.fail(f"no live-view URL within {timeout} s; stderr: {''.join(seen)[-2000:]}")
 
 
-@pytest.fixture
-def children():
-    started: list[subprocess.Popen] = []
-    yield started
-    for proc in started:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait(timeout=10)
-
-
 def test_pcpg_run_serves_the_live_graph_and_the_client_decodes_what_the_bag_records(
-        tmp_path, children):
+        tmp_path, ros_env, processes):
     """A free run at speed 2 (30 ticks in 7.5 s of wall time) with --record: each command
     and prediction the client decodes with the embedded schema equals the recorded one of
     its stamp, and the diagnostics and markers decode into the nodes' fields."""
     bag = tmp_path / "bag"
-    proc, lines = start([str(BIN / "pcpg"), "run", "oncoming", "--free-run", "--speed", "2",
-                         "--foxglove", "0", "--record", str(bag), "--json"])
-    children.append(proc)
+    proc, lines = start([executable("pcpg"), "run", "oncoming", "--free-run", "--speed", "2",
+                         "--foxglove", "0", "--record", str(bag), "--json"], ros_env, processes)
     url = live_url(proc, lines, timeout=120.0)
     got: dict[str, list] = {topic: [] for topic in WATCHED}
     with FoxgloveClient(url) as client:
@@ -108,11 +93,10 @@ def test_pcpg_run_serves_the_live_graph_and_the_client_decodes_what_the_bag_reco
         assert markers.markers and {m.header.frame_id for m in markers.markers} == {"map"}
 
 
-def test_the_predictor_executable_serves_its_remapped_topics(children):
-    proc, lines = start([str(BIN / "pcpg-predictor"), "--foxglove", "0", "--ros-args",
-                         "--params-file", "config/oncoming.yaml",
-                         "-r", "__ns:=/car1", "-r", "ego/odom:=/loc/odom"])
-    children.append(proc)
+def test_the_predictor_executable_serves_its_remapped_topics(ros_env, processes):
+    proc, lines = start([executable("pcpg-predictor"), "--foxglove", "0", "--ros-args",
+                         "--params-file", str(CONFIG),
+                         "-r", "__ns:=/car1", "-r", "ego/odom:=/loc/odom"], ros_env, processes)
     with FoxgloveClient(live_url(proc, lines, timeout=120.0)) as client:
         channels = client.advertised(len(MESSAGE_TYPES))
     assert {"/loc/odom", "/car1/agents/odom", "/car1/pcpg/prediction", "/clock"} \
@@ -124,11 +108,11 @@ def test_the_predictor_executable_serves_its_remapped_topics(children):
 
 @pytest.mark.parametrize("exe", ["pcpg-predictor", "pcpg-corrector"])
 def test_the_executables_refuse_a_bad_port_and_document_the_option(exe):
-    bad = subprocess.run([str(BIN / exe), "--foxglove", "70000"], check=False,
+    bad = subprocess.run([executable(exe), "--foxglove", "70000"], check=False,
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2
     assert "--foxglove PORT must be an integer in [0, 65535], got 70000" in bad.stderr
-    usage = subprocess.run([str(BIN / exe), "--help"], check=False, capture_output=True,
+    usage = subprocess.run([executable(exe), "--help"], check=False, capture_output=True,
                            text=True, timeout=60)
     assert usage.returncode == 0 and "--foxglove PORT" in usage.stdout
 

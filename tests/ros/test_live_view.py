@@ -1,5 +1,5 @@
 """The Foxglove live view: a real WebSocket client subscribes and decodes with the schema
-the server embedded (tests/live/foxglove_client.py); every wait is bounded."""
+the server embedded (tests/ros/foxglove_client.py); every wait is bounded."""
 
 from __future__ import annotations
 
@@ -26,17 +26,10 @@ from pcpg_planner.nodes.live_view import (
     parse_live_view_args,
 )
 
+from .conftest import wait_for
 from .foxglove_client import SUBPROTOCOLS, FoxgloveClient
 
 pytestmark = pytest.mark.ros
-
-
-def wait_until(condition, timeout: float, what: str) -> None:
-    end = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > end:
-            pytest.fail(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(0.02)
 
 
 @pytest.fixture
@@ -147,7 +140,7 @@ def test_a_client_subscribes_and_decodes_a_contract_topic_with_the_embedded_sche
         assert view.watched == ["ego/odom"] and view.forwarded["ego/odom"] >= 1
 
         client.unsubscribe(sub)
-        wait_until(lambda: view.watched == [], 10.0, "the ROS subscription to be dropped")
+        wait_for(lambda: view.watched == [], 10.0, "the ROS subscription to be dropped")
     view.destroy_node()
     executor.remove_node(view)
     with pytest.raises(OSError):  # the server is gone with its node
@@ -163,9 +156,9 @@ def test_a_disconnecting_client_releases_its_subscriptions(ros):
     with FoxgloveClient(view.url) as client:
         client.advertised(len(MESSAGE_TYPES))
         client.subscribe(["/diagnostics", "/pcpg/markers"])
-        wait_until(lambda: view.watched == ["diagnostics", "pcpg/markers"], 10.0,
+        wait_for(lambda: view.watched == ["diagnostics", "pcpg/markers"], 10.0,
                    "the ROS subscriptions of the watched channels")
-    wait_until(lambda: view.watched == [], 10.0, "the subscriptions to go with the client")
+    wait_for(lambda: view.watched == [], 10.0, "the subscriptions to go with the client")
 
 
 @pytest.mark.parametrize(("args", "options", "rest"), [
