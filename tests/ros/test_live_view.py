@@ -143,8 +143,8 @@ def test_a_client_subscribes_and_decodes_a_contract_topic_with_the_embedded_sche
         wait_for(lambda: view.watched == [], 10.0, "the ROS subscription to be dropped")
     view.destroy_node()
     executor.remove_node(view)
-    with pytest.raises(OSError):  # the server is gone with its node
-        socket.create_connection((DEFAULT_HOST, view.port), timeout=5).close()
+    wait_for(lambda: not listening_addresses(view.port), 10.0,
+             "the server to stop listening with its node")  # it stops asynchronously
 
 
 def test_a_disconnecting_client_releases_its_subscriptions(ros):
