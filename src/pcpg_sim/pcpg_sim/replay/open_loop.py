@@ -37,8 +37,20 @@ from .contract import INPUTS, NODES, ORDER, producer
 from .diff import Tolerance, diff_messages
 from .result import ReplayResult
 
-__all__ = ["replay", "run_nodes", "update"]
+__all__ = ["lockstep_ticks", "replay", "run_nodes", "update"]
 
+
+def lockstep_ticks(bag: RecordedBag, feed: Sequence[str]) -> list[tuple[int, list[BagMessage]]]:
+    """The bag's messages on the ``feed`` topics as ticks: grouped by header stamp [ns] in
+    stamp order, each group in ``feed``'s topic order (then the bag's). Each tick is fed
+    whole and answered before the next (lockstep, as the stack's own runs are recorded)."""
+    groups: dict[int, list[BagMessage]] = collections.defaultdict(list)
+    for m in bag.messages:
+        if m.topic in feed:
+            groups[m.stamp_ns].append(m)
+    rank = {t: i for i, t in enumerate(feed)}
+    return [(stamp, sorted(groups[stamp], key=lambda m: rank[m.topic]))  # stable
+            for stamp in sorted(groups)]
 
 
 def run_nodes(bag: RecordedBag, nodes: Sequence[str], params: Mapping[str, Any],
@@ -47,17 +59,12 @@ def run_nodes(bag: RecordedBag, nodes: Sequence[str], params: Mapping[str, Any],
     from rclpy.parameter import Parameter
 
     feed = [*INPUTS, *((PREDICTION,) if "predictor" not in nodes else ())]
-    inputs: dict[int, list[BagMessage]] = collections.defaultdict(list)
-    for m in bag.messages:
-        if m.topic in feed:
-            inputs[m.stamp_ns].append(m)
-    rank = {t: i for i, t in enumerate(feed)}
     overrides = node_parameters(params, markers)
     method = Parameter("method", value=str(params["run"]["method"]))
     with NodeGraph(overrides if "predictor" in nodes else None,
                    [*overrides, method] if "corrector" in nodes else None) as graph:
-        for stamp in sorted(inputs):
-            for m in sorted(inputs[stamp], key=lambda m: rank[m.topic]):  # stable
+        for stamp, messages in lockstep_ticks(bag, feed):
+            for m in messages:
                 graph.send(m.topic, m.msg)
             answered = graph.spin_until(lambda: not graph.bus.queue and all(
                 n.input.assembler.waiting() is None for n in graph.nodes))
