@@ -32,15 +32,19 @@ __all__ = ["cmd_merge_study", "cmd_study", "default_bags_dir", "load_merge_confi
 
 
 def default_bags_dir() -> Path:
-    """``bags/ngsim`` of the checkout (or ``$PCPG_NGSIM_BAGS``)."""
+    """The merge episodes' folder of the checkout (``bags/`` + the registry's
+    ``episodes``, i.e. ``bags/ngsim``), or ``$PCPG_NGSIM_BAGS``."""
+    from ..core.scenarios import spec
+
     env = os.environ.get("PCPG_NGSIM_BAGS")
     if env:
         return Path(env)
+    folder = Path("bags") / str(spec("merge").episodes)
     for parent in Path(__file__).resolve().parents:
-        cand = parent / "bags" / "ngsim"
+        cand = parent / folder
         if cand.is_dir():
             return cand
-    return Path("bags/ngsim")
+    return folder
 
 
 def load_merge_config(path: str | Path | None = None,

@@ -76,11 +76,6 @@ class ScenarioSpec:
             raise ConfigError(f"Scenario {self.name!r} sets unknown planner values "
                               f"{sorted(unknown)}.")
 
-    def planner_defaults(self) -> PlannerConfig:
-        """:class:`PlannerConfig` with this scenario's values (what its file holds)."""
-        return dataclasses.replace(PlannerConfig(),
-                                   **{k: v.value for k, v in self.planner.items()})
-
 
 class Scenario(Protocol):
     """What a sampled scenario provides to the runner."""
