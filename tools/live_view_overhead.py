@@ -1,12 +1,15 @@
 """Per-tick overhead of the Foxglove live view on ``pcpg run oncoming`` (lockstep, seed 0).
 
-Runs :func:`pcpg_sim.ros_run.run_ros` ``--repeats`` times in each of three modes,
-interleaved (off, on, watched, off, on, ...) so a change of machine load hits all three:
+Runs :func:`pcpg_sim.ros_run.run_ros` ``--repeats`` times in each of four modes,
+interleaved (off, on, watched, ..., off, on, ...) so a change of machine load hits all:
 
 * ``off``: no live view;
 * ``on``: ``--foxglove PORT``, no client (the view then holds no ROS subscription);
-* ``watched``: ``--foxglove PORT`` and a Foxglove client (tests/ros/foxglove_client.py)
-  subscribed to every channel from before the first tick, counting what it receives.
+* ``watched``: ``--foxglove PORT`` and a Foxglove client (tests/ros/foxglove_client.py,
+  in a process of its own as the Foxglove app would be) subscribed to every channel from
+  the moment the server is up, counting what it receives; the nodes then also build their
+  markers, which they skip while nobody subscribes to ``pcpg/markers``;
+* ``watched-no-markers``: the same client subscribed to every channel but the markers.
 
 The figure per run is the sim's ``overhead_ms_median`` (per tick: round trip from
 publishing the tick to receiving its command, less the predictor's and corrector's own
@@ -25,8 +28,8 @@ import json
 import os
 import socket
 import statistics
+import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -34,7 +37,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-MODES = ("off", "on", "watched")
+MODES = ("off", "on", "watched", "watched-no-markers")
 
 
 def free_port() -> int:
@@ -44,51 +47,43 @@ def free_port() -> int:
         return int(probe.getsockname()[1])
 
 
-class Watcher(threading.Thread):
-    """Connects as soon as the server is up, subscribes to every channel, counts messages
-    until the server goes away."""
+def watch(port: int, skip: list[str]) -> int:
+    """``--watch PORT``: connect as soon as the server is up, subscribe to every channel but
+    ``skip``, count messages until the server goes away; print the count as JSON."""
+    from pcpg_msgs_py import MESSAGE_TYPES
+    from tests.ros.foxglove_client import FoxgloveClient
 
-    def __init__(self, port: int, channels: int) -> None:
-        super().__init__(daemon=True)
-        self.port, self.channels = port, channels
-        self.received = 0
-        self.subscribed = threading.Event()
-        self.error = ""
-
-    def run(self) -> None:
-        from tests.ros.foxglove_client import FoxgloveClient
-
-        deadline = time.monotonic() + 60.0
-        while True:
-            try:
-                client = FoxgloveClient(f"ws://127.0.0.1:{self.port}", timeout=5.0)
-                break
-            except OSError as exc:  # not listening yet
-                if time.monotonic() > deadline:
-                    self.error = f"no server on port {self.port}: {exc}"
-                    self.subscribed.set()
-                    return
-                time.sleep(0.005)
-        with client:
-            client.subscribe(list(client.advertised(self.channels)))
-            self.subscribed.set()
-            while not client.closed:
-                if client.next_message(timeout=1.0) is not None:
-                    self.received += 1
+    deadline = time.monotonic() + 60.0
+    while True:
+        try:
+            client = FoxgloveClient(f"ws://127.0.0.1:{port}", timeout=5.0)
+            break
+        except OSError as exc:  # not listening yet
+            if time.monotonic() > deadline:
+                print(json.dumps({"received": 0, "error": f"no server on {port}: {exc}"}))
+                return 1
+            time.sleep(0.005)
+    received = 0
+    with client:
+        topics = [t for t in client.advertised(len(MESSAGE_TYPES)) if t not in skip]
+        client.subscribe(topics)
+        while not client.closed:
+            if client.next_message(timeout=1.0) is not None:
+                received += 1
+    print(json.dumps({"received": received, "topics": len(topics)}))
+    return 0
 
 
 def one_run(mode: str, seed: int) -> dict[str, Any]:
-    from pcpg_msgs_py import MESSAGE_TYPES
     from pcpg_planner.nodes.live_view import LiveViewOptions
     from pcpg_sim.ros_run import run_ros
 
+    live = None if mode == "off" else LiveViewOptions(free_port())
     watcher = None
-    live = None
-    if mode != "off":
-        live = LiveViewOptions(free_port())
-    if mode == "watched":
-        watcher = Watcher(live.port, len(MESSAGE_TYPES))
-        watcher.start()
+    if mode.startswith("watched"):  # a separate process, as the Foxglove app would be
+        skip = ["--skip", "/pcpg/markers"] if mode == "watched-no-markers" else []
+        watcher = subprocess.Popen([sys.executable, __file__, "--watch", str(live.port), *skip],
+                                   stdout=subprocess.PIPE, text=True)
     cpu = time.process_time()
     res = run_ros("oncoming", seed=seed, markers=True, live_view=live)
     cpu = time.process_time() - cpu
@@ -100,10 +95,8 @@ def one_run(mode: str, seed: int) -> dict[str, Any]:
            "wall_time_s": s["wall_time_s"], "unanswered_ticks": s["unanswered_ticks"],
            "cpu_s": cpu}
     if watcher is not None:
-        watcher.join(timeout=30)
-        out["client_messages"] = watcher.received
-        if watcher.error:
-            out["client_error"] = watcher.error
+        report, _ = watcher.communicate(timeout=60)
+        out["client"] = json.loads(report)
     return out
 
 
@@ -113,7 +106,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repeats", type=int, default=5, help="runs per mode (default 5)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true", help="print one JSON document")
+    p.add_argument("--watch", type=int, default=None, metavar="PORT", help=argparse.SUPPRESS)
+    p.add_argument("--skip", action="append", default=[], help=argparse.SUPPRESS)
     args = p.parse_args(argv)
+    if args.watch is not None:
+        return watch(args.watch, args.skip)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     started = time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())
     load_before = os.getloadavg()
@@ -134,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(doc, indent=2))
     else:
         for m in MODES:
-            print(f"{m:8s} overhead/tick median {medians[m]:6.2f} ms "
+            print(f"{m:18s} overhead/tick median {medians[m]:6.2f} ms "
                   f"(x{doc['ratio_to_off'][m]:.2f}), round trip {trips[m]:6.2f} ms "
                   f"(x{doc['round_trip_ratio_to_off'][m]:.2f}), process CPU {cpu[m]:.2f} s "
                   f"(x{doc['cpu_ratio_to_off'][m]:.2f})")
