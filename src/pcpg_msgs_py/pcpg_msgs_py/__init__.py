@@ -1,8 +1,8 @@
-"""PCPG message layer: topics, QoS, conversions, validation, snapshots, the diagnostics
-schema and bags.
+"""PCPG message layer: topics, QoS, conversions, validation, snapshots, tick pairing, the
+diagnostics schema and bags.
 
-Names are loaded on first use, so the ROS-free parts (``types``, ``stamps``,
-``validate``, ``snapshot``, ``status``, ``topics``) import without rclpy or message packages.
+Names are loaded on first use, so the ROS-free parts (``types``, ``stamps``, ``validate``,
+``snapshot``, ``status``, ``ticks``, ``topics``) import without rclpy or message packages.
 """
 
 from __future__ import annotations
@@ -40,6 +40,7 @@ if TYPE_CHECKING:
         parse_status,
         with_drops,
     )
+    from .ticks import TickPairing, dead_reckon
     from .topics import (
         AGENTS_ODOM,
         CLOCK,
@@ -98,8 +99,10 @@ _HOME = {  # public name -> defining module
     "QosSpec": "topics",
     "Snapshot": "types",
     "SnapshotAssembler": "snapshot",
+    "TickPairing": "ticks",
     "check_lane_references": "validate",
     "check_observation": "validate",
+    "dead_reckon": "ticks",
     "drop_note": "status",
     "from_accel": "convert",
     "from_clock": "convert",
@@ -159,8 +162,10 @@ __all__ = [
     "QosSpec",
     "Snapshot",
     "SnapshotAssembler",
+    "TickPairing",
     "check_lane_references",
     "check_observation",
+    "dead_reckon",
     "drop_note",
     "from_accel",
     "from_clock",

@@ -1,7 +1,7 @@
 """``pcpg-corrector``: snapshot + prediction -> omega -> ego best response -> ``ego/cmd_accel``.
 
 Pairs each complete odometry snapshot of stamp t with the ``pcpg/prediction`` of the same
-stamp and runs :meth:`PCPGPlanner.correct` (Algorithm 3): omega from the observed
+stamp (:class:`~pcpg_msgs_py.ticks.TickPairing`) and runs :meth:`PCPGPlanner.correct` (Algorithm 3): omega from the observed
 velocities of t-1 and t and the a+(t-1) of the previous prediction it was given, the
 corrected prediction, the safety-conscious best response. Publishes the command on
 ``ego/cmd_accel`` (stamped t, the tick it answers), the corrected prediction of the others
@@ -12,8 +12,9 @@ Faults get the core's braking fallback, flagged ERROR: a snapshot whose predicti
 come ``prediction_timeout`` s (wall) after it (the predictor is down or late), a snapshot
 older than ``max_age``, a failed or empty prediction, a failed corrector solve, and a tick
 whose agents came without its ``ego/odom`` (``ego_timeout``): that tick is answered with
-the brake on the ego state dead-reckoned from the last tick answered (its position and
-velocity moved on by the last command, a speed that would reverse stopping at 0), and the
+the brake on the ego state dead-reckoned from the last tick answered
+(:func:`~pcpg_msgs_py.ticks.dead_reckon`: moved on by the last command, a speed that would
+reverse stopping at 0), and the
 status counts it in ``missing_ego_ticks``. Before any ego was seen there is no state to
 brake from: such a tick gets the ERROR status and no command.
 
@@ -27,7 +28,6 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
 from rclpy.event_handler import QoSSubscriptionMatchedInfo, SubscriptionEventCallbacks
@@ -46,6 +46,8 @@ from pcpg_msgs_py import (
     EgoCommand,
     MsgsError,
     Snapshot,
+    TickPairing,
+    dead_reckon,
     drop_note,
     from_time,
     from_trajectory,
@@ -57,11 +59,11 @@ from pcpg_msgs_py import (
     to_trajectory,
     with_drops,
 )
+from pcpg_msgs_py import Observation as MsgObservation
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.game import Model
 from pcpg_planner.core.planner import (
     Diagnostics,
-    Observation,
     PCPGPlanner,
     Prediction,
     PredictorResult,
@@ -74,7 +76,6 @@ from .adapters import (
     corrector_headline,
     corrector_status,
     lane_reference_status,
-    message_observation,
     prediction_data,
     snapshot_to_core,
 )
@@ -86,7 +87,6 @@ from .warmup import warm_up
 __all__ = ["NODE_PARAMS", "CorrectorNode", "main"]
 
 NODE_PARAMS = CORRECTOR_PARAMS
-_MAX_PENDING = 32
 
 
 class CorrectorNode(Node):
@@ -108,13 +108,9 @@ class CorrectorNode(Node):
         warm_up(self.planner, self.max_players, correct=True)
         self.fallbacks = 0
         self._reported: dict[str, int] = {}
-        self._arrived: dict[int, float] = {}  # ns -> wall time the snapshot was complete
-        self.snapshots: dict[int, Snapshot] = {}
-        self.predictions: dict[int, MultiDOFJointTrajectory] = {}
-        self.last: int | None = None  # ns of the last tick answered
-        self.skipped = 0
+        self.ticks: TickPairing[Snapshot, MultiDOFJointTrajectory] = TickPairing()
         self.missing_ego = 0  # ticks answered without their ego/odom
-        self._ego: tuple[float, Observation, np.ndarray] | None = None  # last (t, ego, cmd)
+        self._ego: tuple[MsgObservation, tuple[float, float]] | None = None  # last answered
         self.pub_cmd: Publisher | None = None  # advertised once a predictor is matched
         self.pub_corrected = self.create_publisher(MultiDOFJointTrajectory, CORRECTED,
                                                    qos_profile(CORRECTED))
@@ -134,6 +130,11 @@ class CorrectorNode(Node):
                           clock=steady_clock())
         self.get_logger().info(f"Corrector ready: method {opts['method']}.")
 
+    @property
+    def skipped(self) -> int:
+        """Ticks skipped so far (their snapshot or prediction never came)."""
+        return self.ticks.skipped
+
     def on_matched(self, info: QoSSubscriptionMatchedInfo) -> None:
         """Advertise ``ego/cmd_accel`` once a prediction source is matched, so a lockstep
         sim that waits for a command publisher knows the whole pipeline is connected."""
@@ -142,88 +143,71 @@ class CorrectorNode(Node):
             self.get_logger().info("Prediction source matched: ego/cmd_accel advertised.")
 
     def on_snapshot(self, snapshot: Snapshot) -> None:
-        ns = seconds_to_ns(snapshot.stamp)
-        self._arrived.setdefault(ns, time.monotonic())
-        self._offer(self.snapshots, ns, snapshot)
+        if self.ticks.add_snapshot(seconds_to_ns(snapshot.stamp), snapshot, time.monotonic()):
+            self._answer_complete()
+
+    def on_prediction(self, msg: MultiDOFJointTrajectory) -> None:
+        if self.ticks.add_prediction(seconds_to_ns(from_time(msg.header.stamp)), msg):
+            self._answer_complete()
+
+    def _answer_complete(self) -> None:
+        for ns in self.ticks.complete():
+            snapshot, msg, skipped = self.ticks.take(ns)
+            self._warn_skipped(skipped)
+            self._decide(snapshot, msg)
 
     def on_stale(self, snapshot: Snapshot, age: float) -> None:
         """A snapshot older than max_age: its tick gets the braking fallback at once."""
         ns = seconds_to_ns(snapshot.stamp)
-        if self.last is None or ns > self.last:
-            self._answer(ns, snapshot, None, why=f"snapshot too old: {age:.3f} s > max_age "
+        if not self.ticks.done(ns):
+            self._warn_skipped(self.ticks.close(ns))
+            self._decide(snapshot, None, why=f"snapshot too old: {age:.3f} s > max_age "
                          f"{self.max_age} s")
 
     def on_missing_ego(self, lost: Snapshot) -> None:
         """A tick whose agents came but whose ego/odom did not: brake from the ego state
         dead-reckoned from the last tick answered (ERROR, counted)."""
         ns = seconds_to_ns(lost.stamp)
-        if self.last is not None and ns <= self.last:
+        if self.ticks.done(ns):
             return
         self.missing_ego += 1
+        self._warn_skipped(self.ticks.close(ns))
         if self._ego is None:
-            self.last = ns
             self._status(lost.stamp, "ERROR", f"missing ego/odom at t={lost.stamp:.3f} s and "
                          "no earlier ego state: no command",
                          Diagnostics(fallback="missing ego/odom"),
                          input_drops(self.input.drops, self.references.drops))
             return
-        t0, ego, cmd = self._ego
-        gap = lost.stamp - t0
-        velocity = ego.velocity + cmd * gap
-        if float(velocity @ ego.velocity) < 0.0:  # a brake stops; it does not reverse
-            velocity = np.zeros(2)
-            gap_stop = float(np.linalg.norm(ego.velocity) / max(np.linalg.norm(cmd), 1e-9))
-            position = ego.position + 0.5 * ego.velocity * gap_stop
-        else:
-            position = ego.position + 0.5 * (ego.velocity + velocity) * gap
-        reckoned = Observation(id=ego.id, position=position, velocity=velocity,
-                               heading=ego.heading, length=ego.length, width=ego.width)
-        agents = tuple(a for a in lost.agents if a.agent_id != ego.id)  # as the assembler
-        snapshot = Snapshot(lost.stamp, message_observation(reckoned, lost.stamp), agents)
-        self._answer(ns, snapshot, None, why=(
+        last, command = self._ego
+        ego = dead_reckon(last, command, lost.stamp)
+        agents = tuple(a for a in lost.agents if a.agent_id != ego.agent_id)  # as assembled
+        self._decide(Snapshot(lost.stamp, ego, agents), None, why=(
             f"missing ego/odom at t={lost.stamp:.3f} s: braking from the ego state "
-            f"dead-reckoned from t={t0:.3f} s"))
+            f"dead-reckoned from t={last.stamp:.3f} s"))
 
     def on_watchdog(self) -> None:
         """Answer the oldest snapshot whose prediction is overdue with the brake."""
-        now = time.monotonic()
-        for ns in sorted(self.snapshots):
-            if ns not in self.predictions and now - self._arrived.get(ns, now) \
-                    >= self.prediction_timeout:
-                self._answer(ns, self.snapshots.pop(ns), None, why=(
-                    f"no pcpg/prediction within prediction_timeout "
-                    f"{self.prediction_timeout} s (predictor down or late)"))
-            break
+        ns = self.ticks.overdue(time.monotonic(), self.prediction_timeout)
+        if ns is not None:
+            snapshot = self.ticks.snapshots[ns]
+            self._warn_skipped(self.ticks.close(ns))
+            self._decide(snapshot, None, why=(
+                f"no pcpg/prediction within prediction_timeout "
+                f"{self.prediction_timeout} s (predictor down or late)"))
 
-    def on_prediction(self, msg: MultiDOFJointTrajectory) -> None:
-        self._offer(self.predictions, seconds_to_ns(from_time(msg.header.stamp)), msg)
+    def _warn_skipped(self, skipped: list[int]) -> None:
+        for old in skipped:
+            self.get_logger().warning(f"Tick {old * 1e-9:.3f} s skipped: its snapshot "
+                                      f"or prediction never came ({self.skipped} so far).",
+                                      throttle_duration_sec=2.0)
 
-    def _offer(self, table: dict, ns: int, item: object) -> None:
-        if self.last is not None and ns <= self.last:
-            return  # a repeat or a late partner of a tick already answered or skipped
-        table[ns] = item
-        for old in sorted(table)[:-_MAX_PENDING]:
-            del table[old]
-        for tick in sorted(set(self.snapshots) & set(self.predictions)):
-            self._answer(tick, self.snapshots.pop(tick), self.predictions.pop(tick))
-
-    def _answer(self, ns: int, snapshot: Snapshot, msg: MultiDOFJointTrajectory | None,
+    def _decide(self, snapshot: Snapshot, msg: MultiDOFJointTrajectory | None,
                 *, why: str = "") -> None:
-        for table in (self.snapshots, self.predictions):
-            for old in [k for k in table if k < ns]:
-                del table[old]
-                self.skipped += 1
-                self.get_logger().warning(f"Tick {old * 1e-9:.3f} s skipped: its snapshot "
-                                          f"or prediction never came ({self.skipped} so far).",
-                                          throttle_duration_sec=2.0)
-        for table in (self.snapshots, self.predictions, self._arrived):
-            table.pop(ns, None)
-        for old in [k for k in self._arrived if k < ns]:
-            del self._arrived[old]
-        self.last = ns
+        """Correct the tick of ``snapshot`` with its prediction ``msg`` (None: none to use,
+        the core's braking fallback for ``why``) and publish the command and figures."""
         prediction: Prediction | PredictorResult | None = None
         data = None
-        if msg is None:  # no prediction to use: the core's braking fallback, with why
+        if msg is None:
             prediction = PredictorResult(stamp=snapshot.stamp, prediction=None, solve=None,
                                          time=0.0, fallback=why)
         elif msg.points:  # no points: the predictor failed for this tick
@@ -236,8 +220,9 @@ class CorrectorNode(Node):
         self.references.apply(self.planner, snapshot.stamp, ego.id)
         others = nearest_players(ego, others, self.max_players)
         decision = self.planner.correct(snapshot.stamp, ego, others, prediction)
-        self._ego = (snapshot.stamp, ego, np.asarray(decision.command, float))
         command = EgoCommand(snapshot.stamp, tuple(decision.command))
+        if snapshot.ego is not None:  # always (snapshot_to_core checked it)
+            self._ego = (snapshot.ego, command.acceleration)
         if self.pub_cmd is None:  # a prediction came before its matched event
             self.pub_cmd = self.create_publisher(AccelStamped, CMD, qos_profile(CMD))
         self.pub_cmd.publish(to_accel(command))

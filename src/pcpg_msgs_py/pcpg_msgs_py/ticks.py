@@ -1,0 +1,123 @@
+"""The corrector's per-tick bookkeeping, ROS-free: pairing each tick's snapshot with its
+prediction by stamp (:class:`TickPairing`), and the ego state of a tick whose
+``ego/odom`` never came (:func:`dead_reckon`).
+
+Time is passed in (``now``, any monotonic clock in seconds), so the rules are tested
+without a node or a clock.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Generic, TypeVar
+
+import numpy as np
+
+from .types import Observation
+
+__all__ = ["TickPairing", "dead_reckon"]
+
+S = TypeVar("S")
+P = TypeVar("P")
+T = TypeVar("T")
+
+
+def _keep(table: dict[int, T], ns: int, item: T, most: int) -> None:
+    table[ns] = item
+    for old in sorted(table)[:-most]:
+        del table[old]
+
+
+class TickPairing(Generic[S, P]):
+    """Pairs each tick's snapshot (``S``) with its prediction (``P``) by stamp [ns].
+
+    Each waits until its partner comes (at most ``max_pending`` of each; the newest are
+    kept). A tick is *answered* either with its pair (:meth:`take`) or without one
+    (:meth:`close`: the caller answers it with a fallback). Answering tick t skips every
+    older tick still waiting: its partner never came and a newer tick is answered; each
+    waiting snapshot or prediction of those ticks counts once in :attr:`skipped`. An item
+    for a tick at or before the last one answered is ignored (a repeat, or the late
+    partner of a tick already answered or skipped).
+    """
+
+    def __init__(self, *, max_pending: int = 32) -> None:
+        self.max_pending = max_pending
+        self.snapshots: dict[int, S] = {}
+        self.predictions: dict[int, P] = {}
+        self._arrived: dict[int, float] = {}  # ns -> when its snapshot came
+        self.last: int | None = None  #: ns of the last tick answered
+        self.skipped = 0  #: waiting snapshots and predictions of ticks skipped so far
+
+    def done(self, ns: int) -> bool:
+        """Whether the tick ``ns`` is answered or skipped already."""
+        return self.last is not None and ns <= self.last
+
+    def add_snapshot(self, ns: int, snapshot: S, now: float) -> bool:
+        """Keep the complete snapshot of tick ``ns`` that came at ``now`` [s]; False if the
+        tick is done (ignored)."""
+        if self.done(ns):
+            return False
+        self._arrived.setdefault(ns, now)
+        _keep(self.snapshots, ns, snapshot, self.max_pending)
+        return True
+
+    def add_prediction(self, ns: int, prediction: P) -> bool:
+        """Keep the prediction of tick ``ns``; False if the tick is done (ignored)."""
+        if self.done(ns):
+            return False
+        _keep(self.predictions, ns, prediction, self.max_pending)
+        return True
+
+    def complete(self) -> list[int]:
+        """The ticks that have both their snapshot and their prediction, oldest first."""
+        return sorted(set(self.snapshots) & set(self.predictions))
+
+    def take(self, ns: int) -> tuple[S, P, list[int]]:
+        """Answer tick ``ns`` with its pair: (snapshot, prediction, stamps of the ticks
+        skipped by it)."""
+        snapshot, prediction = self.snapshots[ns], self.predictions[ns]
+        return snapshot, prediction, self.close(ns)
+
+    def close(self, ns: int) -> list[int]:
+        """Answer tick ``ns`` (with or without its pair); return the stamps [ns] of the
+        waiting items of older ticks it skips (one entry per item, oldest first)."""
+        skipped = sorted(k for table in (self.snapshots, self.predictions)
+                         for k in table if k < ns)
+        for table in (self.snapshots, self.predictions, self._arrived):
+            for k in [k for k in table if k <= ns]:
+                del table[k]
+        self.skipped += len(skipped)
+        self.last = ns
+        return skipped
+
+    def overdue(self, now: float, timeout: float) -> int | None:
+        """The oldest waiting snapshot's tick if its prediction has not come within
+        ``timeout`` [s] of it (None: none is overdue)."""
+        if not self.snapshots:
+            return None
+        ns = min(self.snapshots)
+        if ns not in self.predictions and now - self._arrived.get(ns, now) >= timeout:
+            return ns
+        return None
+
+
+def dead_reckon(ego: Observation, command: tuple[float, float], stamp: float) -> Observation:
+    """The ego at ``stamp`` [s], moved on from ``ego`` (at ``ego.stamp``) under the
+    constant world acceleration ``command`` [m/s^2]: velocity ``v + a t`` and position by
+    the trapezoid rule, except that a speed the command would reverse stops at 0 (a
+    brake stops a car; it does not drive it backwards), after travelling ``|v|^2 / (2|a|)``
+    along ``v``. Heading, size and frame stay."""
+    v0 = np.array(ego.velocity, float)
+    p0 = np.array(ego.position, float)
+    a = np.array(command, float)
+    gap = stamp - ego.stamp
+    velocity = v0 + a * gap
+    if float(velocity @ v0) < 0.0:
+        velocity = np.zeros(2)
+        gap_stop = float(np.linalg.norm(v0) / max(np.linalg.norm(a), 1e-9))
+        position = p0 + 0.5 * v0 * gap_stop
+    else:
+        position = p0 + 0.5 * (v0 + velocity) * gap
+    return dataclasses.replace(ego, stamp=stamp, position=(float(position[0]),
+                                                           float(position[1])),
+                               velocity=(float(velocity[0]), float(velocity[1])))
