@@ -1,13 +1,13 @@
 """Where a planner node's resident memory goes during a soak, without ROS.
 
 Replays the traffic of ``pcpg soak`` (``pcpg_sim.soak.Traffic``: the same seeded agents,
-the ego north at 5 m/s, the nearest ``max_players`` agents as players) through one
-:class:`PCPGPlanner` as the predictor node (``predict``) or the corrector node
-(``predict`` on a second planner, then ``correct`` given the bare prediction, as the node
-decodes it) uses it, after the node's start-up ``warm_up``. Every ``--every`` ticks it
-samples VmRSS and glibc's ``mallinfo2`` and says what was new since the last sample:
-problems built in the ProblemCache (keys), IPOPT calls (first IPOPT call of a problem,
-counted), projected-Newton calls, the traced Python heap (``--tracemalloc``).
+the ego north at 5 m/s, the nearest ``max_players`` agents as players) through the
+stage a planner node runs: the predictor node's ``Predictor`` (``predict``) or the
+corrector node's ``Corrector`` (``correct`` given the bare prediction of a second,
+``Predictor``, as the node decodes it), after the node's start-up ``warm_up``. Every
+``--every`` ticks it samples VmRSS and glibc's ``mallinfo2`` and says what was new since
+the last sample: problems built in the ProblemCache (keys), IPOPT calls (first IPOPT call
+of a problem, counted), projected-Newton calls, the traced Python heap (``--tracemalloc``).
 ``--trim`` calls ``malloc_trim(0)`` after each sample and prints what it gave back (then
 the RSS after a trim is the live data plus what glibc cannot return).
 
@@ -35,8 +35,10 @@ import numpy as np
 
 from pcpg_planner.core import nlp, solver
 from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.core.correction import Corrector
+from pcpg_planner.core.decision import Observation, nearest_players
 from pcpg_planner.core.game import Model
-from pcpg_planner.core.planner import Observation, PCPGPlanner, nearest_players
+from pcpg_planner.core.predictor import Predictor
 from pcpg_planner.nodes.warmup import warm_tick, warm_up
 from pcpg_sim.soak import Traffic
 
@@ -124,22 +126,23 @@ def main(argv: list[str] | None = None) -> int:
 
     counters = Counters()
     cfg = PlannerConfig()
-    planner = PCPGPlanner(cfg, model=Model.PLANAR)
+    # the stage the node runs; the corrector node gets a+ from another process
+    planner: Predictor | Corrector = (Corrector if args.role == "corrector" else Predictor)(
+        cfg, model=Model.PLANAR)
     planner.overrun_fallback = True
     pred = None
-    if args.role == "corrector":  # the corrector node gets a+ from another process
-        pred = PCPGPlanner(cfg, model=Model.PLANAR, cache=None)
+    if args.role == "corrector":
+        pred = Predictor(cfg, model=Model.PLANAR)
         pred.overrun_fallback = True
     t0 = time.perf_counter()
     rss_start = rss_kib()
-    for sub, correct in [(planner, args.role == "corrector")] + (
-            [(pred, False)] if pred is not None else []):
+    for sub in [planner] + ([pred] if pred is not None else []):
         if args.warm_up == "node":
-            warm_up(sub, args.max_players, correct=correct)
+            warm_up(sub, args.max_players)
         elif args.warm_up == "sqp-only":
             ego0 = Observation(id="ego", position=np.zeros(2), velocity=np.array([0.0, 5.0]))
             for n in range(args.max_players + 1):
-                warm_tick(sub, ego0, n, 0, correct=correct)
+                warm_tick(sub, ego0, n, 0, source=Predictor(cfg, model=Model.PLANAR))
     warm_s = time.perf_counter() - t0
     traffic = Traffic(args.agents)
     # the probe's own first uses (np.median pages in ~1 MB of NumPy code, json, /proc
@@ -164,10 +167,11 @@ def main(argv: list[str] | None = None) -> int:
         ego, others = traffic.observations(t)
         others = nearest_players(ego, others, args.max_players)
         s0 = time.perf_counter()
-        if pred is None:
+        if isinstance(planner, Predictor):
             res = planner.predict(stamp0 + t, ego, others)
             fallbacks += bool(res.fallback)
         else:
+            assert pred is not None
             res = pred.predict(stamp0 + t, ego, others)
             dec = planner.correct(stamp0 + t, ego, others,
                                   None if res.prediction is None else

@@ -28,6 +28,7 @@ from pcpg_msgs_py import (
     seconds_to_ns,
     to_lane_references,
 )
+from pcpg_planner.core.beliefs import Beliefs
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.planner import PCPGPlanner
 from pcpg_planner.nodes.adapters import to_core
@@ -50,8 +51,9 @@ def graph() -> Iterator[Graph]:
     g.close()
 
 
-def planners(g: Graph) -> tuple[PCPGPlanner, PCPGPlanner]:
-    return g.predictor.planner, g.corrector.planner
+def planners(g: Graph) -> tuple[Beliefs, Beliefs]:
+    """What each node's stage believes (lanes, own cost)."""
+    return g.predictor.stage.beliefs, g.corrector.stage.beliefs
 
 
 def publish(g: Graph, refs: LaneReferences, *, dropped: str | None = None) -> None:
@@ -70,8 +72,8 @@ def publish(g: Graph, refs: LaneReferences, *, dropped: str | None = None) -> No
                      f"the lane references dropped as {dropped}")
 
 
-def lane(planner: PCPGPlanner, agent_id: str) -> tuple[list[float], list[float]]:
-    point, heading = planner.lanes[agent_id]
+def lane(beliefs: Beliefs, agent_id: str) -> tuple[list[float], list[float]]:
+    point, heading = beliefs.lanes[agent_id]
     return point.tolist(), heading.tolist()
 
 
@@ -146,7 +148,7 @@ def test_a_reference_applies_from_its_stamp_and_nan_keeps_the_speed(graph) -> No
     publish(g, LaneReferences(g.stamp(5), (LaneReference.along("ego", (9.0, 0.0),
                                                                (0.0, 1.0), 9.0),)))
     g.tick(3)
-    assert lane(g.predictor.planner, "ego")[0] == [-1.0, 0.0]
+    assert lane(g.predictor.stage.beliefs, "ego")[0] == [-1.0, 0.0]
     _, (_, _, values) = g.tick(4)
     for p in planners(g):
         assert lane(p, "ego")[0] == [2.0, 0.0]

@@ -11,9 +11,11 @@ import pytest
 
 from pcpg_planner.core import nlp
 from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.core.correction import Corrector
 from pcpg_planner.core.game import Model
 from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.planner import Observation, PCPGPlanner, Prediction, nearest_players
+from pcpg_planner.core.predictor import Predictor
 from pcpg_planner.nodes.warmup import warm_up
 from pcpg_sim.soak import Traffic
 
@@ -48,39 +50,49 @@ class _Used:
 
 @pytest.mark.parametrize("role", ["predictor", "corrector"])
 def test_soak_traffic_after_warm_up_builds_and_first_uses_nothing(monkeypatch, role):
+    """Each node warms the stage it runs: the predictor its potential problems (one per
+    game size, 1-5 players), the corrector only its safe best responses' problems."""
     used = _Used(monkeypatch)
-    planner = PCPGPlanner(PlannerConfig(), model=Model.PLANAR)
-    warm_up(planner, MAX_OTHERS, correct=role == "corrector")
-    built = set(planner.cache._items)
-    problems = {id(p) for p in planner.cache._items.values()}
-    assert len(built) == (5 if role == "predictor" else 14)  # sizes 1-5 (+ safe ones)
+    stage = (Predictor if role == "predictor" else Corrector)(PlannerConfig(),
+                                                              model=Model.PLANAR)
+    warm_up(stage, MAX_OTHERS)
+    built = set(stage.cache._items)
+    problems = {id(p) for p in stage.cache._items.values()}
+    assert len(built) == (5 if role == "predictor" else 9)
     assert used.sqp >= problems and used.ipopt >= problems  # each solved both ways
     warm_sqp, warm_ipopt = set(used.sqp), set(used.ipopt)
     used.sqp.clear()
     used.ipopt.clear()
-    source = PCPGPlanner(PlannerConfig(), model=Model.PLANAR)  # the corrector's a+
+    source = Predictor(PlannerConfig(), model=Model.PLANAR)  # the corrector's a+
     traffic = Traffic(50)
     for k in range(1, 301):  # 30 s of the soak; SQP fails (IPOPT runs) in it
         t = k / RATE
         ego, others = _scene(traffic, t)
         if role == "predictor":
-            planner.predict(1e6 + t, ego, others)
+            stage.predict(1e6 + t, ego, others)
         else:
             p = source.predict(1e6 + t, ego, others).prediction
-            planner.correct(1e6 + t, ego, others, None if p is None else Prediction(
+            stage.correct(1e6 + t, ego, others, None if p is None else Prediction(
                 ids=p.ids, actions={}, positions=p.positions, velocities=p.velocities,
                 accelerations=p.accelerations))
     mine = {i for i in used.ipopt if i in problems}
     assert mine, "the run never fell back to IPOPT: it checks nothing"
-    assert set(planner.cache._items) == built  # no new problem
+    assert set(stage.cache._items) == built  # no new problem
     assert {i for i in used.sqp if i in problems} <= warm_sqp
     assert mine <= warm_ipopt  # no first IPOPT call after the warm-up
 
 
 def test_warm_up_changes_no_decision():
-    """A warmed and a cold planner decide the same, bit for bit, on the soak's traffic."""
+    """A planner whose stages were warmed and a cold one decide the same, bit for bit, on
+    the soak's traffic, and the warmed stages kept no memory, lanes or counted solve."""
     warm = PCPGPlanner(PlannerConfig(), model=Model.PLANAR)
-    warm_up(warm, MAX_OTHERS, correct=True)
+    calls = []
+    warm.inject = calls.append  # returns None: no fault
+    warm_up(warm.predictor, MAX_OTHERS)
+    warm_up(warm.corrector, MAX_OTHERS)
+    assert not warm.lanes and warm.predictor.memory.stamp is None and not calls
+    assert warm.corrector.memory.stamp is None and warm.monitor.ticks == 0
+    warm.inject = None
     cold = PCPGPlanner(PlannerConfig(), model=Model.PLANAR)
     traffic = Traffic(50)
     for k in range(1, 41):

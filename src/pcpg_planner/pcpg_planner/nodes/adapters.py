@@ -22,14 +22,9 @@ from pcpg_msgs_py.errors import MsgsError
 from pcpg_msgs_py.status import CorrectorStatus, LaneReferenceStatus, PredictorStatus
 from pcpg_msgs_py.types import LaneReferences, PredictionData, Snapshot
 from pcpg_msgs_py.types import Observation as MsgObservation
+from pcpg_planner.core.beliefs import Beliefs
+from pcpg_planner.core.decision import Diagnostics, Observation, Prediction, PredictorResult
 from pcpg_planner.core.lanes import LaneLine, apply_lanes
-from pcpg_planner.core.planner import (
-    Diagnostics,
-    Observation,
-    PCPGPlanner,
-    Prediction,
-    PredictorResult,
-)
 
 __all__ = [
     "apply_lane_references",
@@ -97,23 +92,23 @@ def core_prediction(data: PredictionData) -> Prediction:
                       accelerations=np.array(data.accelerations[0]))
 
 
-def apply_lane_references(planner: PCPGPlanner, refs: LaneReferences, ego_id: str) -> None:
-    """Give ``planner`` the lane references of ``refs``
-    (:func:`pcpg_planner.core.lanes.apply_lanes`), each line's direction from its yaw, as
-    :func:`to_core` takes an odometry's."""
-    apply_lanes(planner, (LaneLine(r.agent_id, r.point, heading_of(r.yaw), r.speed)
+def apply_lane_references(beliefs: Beliefs, refs: LaneReferences, ego_id: str) -> None:
+    """Give ``beliefs`` (a stage's, or a planner with the same setters) the lane
+    references of ``refs`` (:func:`pcpg_planner.core.lanes.apply_lanes`), each line's
+    direction from its yaw, as :func:`to_core` takes an odometry's."""
+    apply_lanes(beliefs, (LaneLine(r.agent_id, r.point, heading_of(r.yaw), r.speed)
                           for r in refs.references), ego_id)
 
 
 def lane_reference_status(refs: LaneReferences | None,
-                          planner: PCPGPlanner) -> LaneReferenceStatus | None:
+                          beliefs: Beliefs) -> LaneReferenceStatus | None:
     """The diagnostics of the lane references in force (None while none came, so a run
     without the topic reports what it always did)."""
     if refs is None:
         return None
     return LaneReferenceStatus(lane_reference_stamp=refs.stamp,
                                lane_reference_agents=len(refs.references),
-                               desired_speed=planner.self_cost.desired_speed)
+                               desired_speed=beliefs.self_cost.desired_speed)
 
 
 def predictor_status(result: PredictorResult, *, dropped: Mapping[str, int], fallbacks: int,

@@ -1,9 +1,10 @@
 """``pcpg-corrector``: snapshot + prediction -> omega -> ego best response -> ``ego/cmd_accel``.
 
 Pairs each complete odometry snapshot of stamp t with the ``pcpg/prediction`` of the same
-stamp (:class:`~pcpg_msgs_py.ticks.TickPairing`) and runs :meth:`PCPGPlanner.correct` (Algorithm 3): omega from the observed
-velocities of t-1 and t and the a+(t-1) of the previous prediction it was given, the
-corrected prediction, the safety-conscious best response. Publishes the command on
+stamp (:class:`~pcpg_msgs_py.ticks.TickPairing`) and runs the corrector stage
+(:meth:`~pcpg_planner.core.correction.Corrector.correct`, Algorithm 3): omega from the
+observed velocities of t-1 and t and the a+(t-1) of the previous prediction it was given,
+the corrected prediction, the safety-conscious best response. Publishes the command on
 ``ego/cmd_accel`` (stamped t, the tick it answers), the corrected prediction of the others
 with the ego's response on ``pcpg/corrected_prediction``, diagnostics and markers. A tick
 whose partner never comes is skipped (counted, warned) once a newer pair is complete.
@@ -19,7 +20,7 @@ status counts it in ``missing_ego_ticks``. Before any ego was seen there is no s
 brake from: such a tick gets the ERROR status and no command.
 
 Like the predictor it subscribes ``pcpg/lane_references`` (optional): before the tick of
-stamp t is corrected, the newest references stamped <= t are given to its planner (the
+stamp t is corrected, the newest references stamped <= t are given to its stage (the
 same :class:`~pcpg_planner.nodes.inputs.LaneReferenceInput` rule, so both planners pose
 the same game), and its diagnostics carry the references in force.
 """
@@ -61,14 +62,14 @@ from pcpg_msgs_py import (
 )
 from pcpg_msgs_py import Observation as MsgObservation
 from pcpg_planner.core.config import PlannerConfig
-from pcpg_planner.core.game import Model
-from pcpg_planner.core.planner import (
+from pcpg_planner.core.correction import Corrector
+from pcpg_planner.core.decision import (
     Diagnostics,
-    PCPGPlanner,
     Prediction,
     PredictorResult,
     nearest_players,
 )
+from pcpg_planner.core.game import Model
 from pcpg_planner.testing.faults import FaultPlan
 
 from .adapters import (
@@ -96,16 +97,15 @@ class CorrectorNode(Node):
         super().__init__(name, **kwargs)
         self.config = declare_section(self, "planner", PlannerConfig)
         opts = declare_node_params(self, NODE_PARAMS)
-        self.planner = PCPGPlanner(self.config, method=opts["method"],
-                                   model=Model(opts["model"]))
+        self.stage = Corrector(self.config, opts["method"], model=Model(opts["model"]))
         if opts["fault_injection"]:
-            self.planner.inject = FaultPlan(opts["fault_injection"])
+            self.stage.inject = FaultPlan(opts["fault_injection"])
         self.markers = bool(opts["publish_markers"])
         self.prediction_timeout = float(opts["prediction_timeout"])
         self.max_age = float(opts["max_age"])
-        self.planner.overrun_fallback = True  # real time: a late answer is not used
+        self.stage.overrun_fallback = True  # real time: a late answer is not used
         self.max_players = int(opts["max_players"])
-        warm_up(self.planner, self.max_players, correct=True)
+        warm_up(self.stage, self.max_players)
         self.fallbacks = 0
         self._reported: dict[str, int] = {}
         self.ticks: TickPairing[Snapshot, MultiDOFJointTrajectory] = TickPairing()
@@ -217,9 +217,9 @@ class CorrectorNode(Node):
             except MsgsError as exc:
                 self.get_logger().warning(f"Unreadable prediction at {snapshot.stamp} s: {exc}")
         ego, others = snapshot_to_core(snapshot)
-        self.references.apply(self.planner, snapshot.stamp, ego.id)
+        self.references.apply(self.stage.beliefs, snapshot.stamp, ego.id)
         others = nearest_players(ego, others, self.max_players)
-        decision = self.planner.correct(snapshot.stamp, ego, others, prediction)
+        decision = self.stage.correct(snapshot.stamp, ego, others, prediction)
         command = EgoCommand(snapshot.stamp, tuple(decision.command))
         if snapshot.ego is not None:  # always (snapshot_to_core checked it)
             self._ego = (snapshot.ego, command.acceleration)
@@ -248,7 +248,7 @@ class CorrectorNode(Node):
         status = corrector_status(
             diagnostics, dropped=drops, skipped=self.skipped, fallbacks=self.fallbacks,
             missing_ego=self.missing_ego,
-            lane=lane_reference_status(self.references.current, self.planner))
+            lane=lane_reference_status(self.references.current, self.stage.beliefs))
         self.pub_diagnostics.publish(make_diagnostics(
             stamp, [(CORRECTOR_STATUS, level, text, status.to_values())],
             hardware_id=self.get_fully_qualified_name()))

@@ -36,7 +36,7 @@ from pcpg_msgs_py import (
     seconds_to_ns,
 )
 from pcpg_msgs_py import Observation as MsgObservation
-from pcpg_planner.core.planner import PCPGPlanner
+from pcpg_planner.core.beliefs import Beliefs
 
 from . import adapters
 
@@ -200,7 +200,7 @@ _MAX_PENDING_REFERENCES = 32
 
 
 class LaneReferenceInput:
-    """``pcpg/lane_references`` -> the references in force at each tick, given to a planner.
+    """``pcpg/lane_references`` -> the references in force at each tick, given to a stage.
 
     A valid message waits (by stamp) until a tick is due for it: at the tick of stamp t
     the newest message stamped <= t is applied
@@ -208,7 +208,7 @@ class LaneReferenceInput:
     forgotten; later ones keep waiting. Before choosing, :meth:`apply` takes the messages
     already queued on the subscription, so a reference published before a tick's
     odometry applies to that tick even when the executor would have run the odometry
-    callback first. No message at all: the planner keeps the lanes it latches from each
+    callback first. No message at all: the stage keeps the lanes it latches from each
     agent's first odometry and the configured desired speed. A message that cannot be
     decoded or fails :func:`~pcpg_msgs_py.validate.check_lane_references` is dropped as a
     whole (logged, counted in :attr:`drops` as ``lane_reference.<reason>``); the
@@ -257,9 +257,10 @@ class LaneReferenceInput:
         self._node.get_logger().warning(f"Dropped {text}; the references in force stay.",
                                         throttle_duration_sec=5.0)
 
-    def apply(self, planner: PCPGPlanner, stamp: float, ego_id: str) -> LaneReferences | None:
-        """Give ``planner`` the references due at the tick ``stamp`` [s] (``ego_id``: the
-        snapshot's ego); return the references in force (None: none ever came)."""
+    def apply(self, beliefs: Beliefs, stamp: float, ego_id: str) -> LaneReferences | None:
+        """Give ``beliefs`` (the node's stage's) the references due at the tick ``stamp``
+        [s] (``ego_id``: the snapshot's ego); return the references in force (None: none
+        ever came)."""
         take_queued(self.sub, self.on_message)
         ns = seconds_to_ns(stamp)
         due = sorted(k for k in self.pending if k <= ns)
@@ -267,6 +268,6 @@ class LaneReferenceInput:
             refs = self.pending[due[-1]]
             for k in due:
                 del self.pending[k]
-            adapters.apply_lane_references(planner, refs, ego_id)
+            adapters.apply_lane_references(beliefs, refs, ego_id)
             self.current, self._current_ns = refs, due[-1]
         return self.current

@@ -1,12 +1,13 @@
 """``pcpg-predictor``: odometry snapshot -> potential game (Algorithm 2) -> ``pcpg/prediction``.
 
-Subscribes ``ego/odom`` and ``agents/odom``; per complete snapshot of stamp t it runs
-:meth:`PCPGPlanner.predict` and publishes the joint PSNE a+(t) on ``pcpg/prediction``
+Subscribes ``ego/odom`` and ``agents/odom``; per complete snapshot of stamp t it runs the
+predictor stage (:meth:`~pcpg_planner.core.predictor.Predictor.predict`; the node builds
+no corrector) and publishes the joint PSNE a+(t) on ``pcpg/prediction``
 (stamped t; a trajectory with no points when the predictor failed, which tells the
 corrector to take the safe fallback), its figures on ``diagnostics`` and the agents and
 predicted paths on ``pcpg/markers``. Also subscribes ``pcpg/lane_references`` (optional:
 a behaviour layer's lane reference per agent and the ego's desired speed): before the
-snapshot of t is solved, the newest references stamped <= t are given to the planner
+snapshot of t is solved, the newest references stamped <= t are given to the stage
 (:class:`~pcpg_planner.nodes.inputs.LaneReferenceInput`); without the topic each agent's
 lane is latched from its first odometry and the desired speed is
 ``planner.ego_desired_speed``. The diagnostics then also carry ``lane_reference_stamp``,
@@ -35,8 +36,9 @@ from pcpg_msgs_py import (
     with_drops,
 )
 from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.core.decision import nearest_players
 from pcpg_planner.core.game import Model
-from pcpg_planner.core.planner import PCPGPlanner, nearest_players
+from pcpg_planner.core.predictor import Predictor
 from pcpg_planner.testing.faults import FaultPlan
 
 from .adapters import (
@@ -62,12 +64,12 @@ class PredictorNode(Node):
         super().__init__(name, **kwargs)
         self.config = declare_section(self, "planner", PlannerConfig)
         opts = declare_node_params(self, NODE_PARAMS)
-        self.planner = PCPGPlanner(self.config, model=Model(opts["model"]))
+        self.stage = Predictor(self.config, model=Model(opts["model"]))
         if opts["fault_injection"]:
-            self.planner.inject = FaultPlan(opts["fault_injection"])
-        self.planner.overrun_fallback = True  # real time: a late answer is not used
+            self.stage.inject = FaultPlan(opts["fault_injection"])
+        self.stage.overrun_fallback = True  # real time: a late answer is not used
         self.max_players = int(opts["max_players"])
-        warm_up(self.planner, self.max_players, correct=False)
+        warm_up(self.stage, self.max_players)
         self.fallbacks = 0
         self._reported: dict[str, int] = {}
         self.markers = bool(opts["publish_markers"])
@@ -85,9 +87,9 @@ class PredictorNode(Node):
 
     def on_snapshot(self, snapshot: Snapshot) -> None:
         ego, others = snapshot_to_core(snapshot)
-        self.references.apply(self.planner, snapshot.stamp, ego.id)
+        self.references.apply(self.stage.beliefs, snapshot.stamp, ego.id)
         others = nearest_players(ego, others, self.max_players)
-        result = self.planner.predict(snapshot.stamp, ego, others)
+        result = self.stage.predict(snapshot.stamp, ego, others)
         if result.prediction is None:
             msg = MultiDOFJointTrajectory(joint_names=list(snapshot.ids))
             msg.header.stamp = to_time(snapshot.stamp)
@@ -103,7 +105,7 @@ class PredictorNode(Node):
         drops = input_drops(self.input.drops, self.references.drops)
         level, text, status = predictor_status(
             result, dropped=drops, fallbacks=self.fallbacks,
-            lane=lane_reference_status(self.references.current, self.planner))
+            lane=lane_reference_status(self.references.current, self.stage.beliefs))
         level, text = with_drops(level, text, drop_note(drops, self._reported))
         self._reported = drops
         self.pub_diagnostics.publish(make_diagnostics(

@@ -1,9 +1,9 @@
 """Test-only fault injection: which of a planner's solves fail on purpose.
 
 A node reads its ``fault_injection`` parameter once at start and, when it is not empty,
-installs a :class:`FaultPlan` as the planner's ``inject`` hook
-(:attr:`pcpg_planner.core.planner.PCPGPlanner.inject`). The reliability tests use it to
-make a solve raise, not converge or overrun at a chosen tick.
+installs a :class:`FaultPlan` as its stage's ``inject`` hook
+(:attr:`pcpg_planner.core.predictor.Predictor.inject`, the corrector's alike). The
+reliability tests use it to make a solve raise, not converge or overrun at a chosen tick.
 """
 
 from __future__ import annotations
@@ -20,9 +20,9 @@ class FaultPlan:
     """Which of a node's solves fail on purpose, by the solve's index.
 
     Parsed from comma-separated ``fault@index`` items (``"exception@3,overrun@5"``),
-    where index counts this node's calls of ``PCPGPlanner.predict`` (predictor) or
-    ``correct`` (corrector) from 0. Called by the planner once per solve with the stage
-    name; returns the fault of that solve (None: none). Empty spec: no faults.
+    where index counts this node's calls of ``Predictor.predict`` (predictor node) or
+    ``Corrector.correct`` (corrector node) from 0. Called by the stage once per solve
+    with its name; returns the fault of that solve (None: none). Empty spec: no faults.
     """
 
     def __init__(self, spec: str, *, key: str = "fault_injection") -> None:
