@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from pcpg_planner.core.game import Model
+from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.solver import PotentialSolver, reference_minimum
 from pcpg_sim import bench
 from pcpg_sim.cli import main as pcpg_main
@@ -116,6 +117,41 @@ def test_pcpg_bench_json_shape(capsys):
     assert {"median_s", "optimizations_avg"} <= set(size["best_response"])
     assert size["model"] == "planar" and size["path"]["model"] == "path"
     assert "ros" not in out
+    # the kernel path, with the reference path's figures of the same ticks beside it
+    assert out["solver_path"] == "kernel" and out["kernel_warm_up_s"] > 0.0
+    for fig in (size, size["path"]):
+        assert fig["solver_path"] == "kernel"
+        for part in ("total", "predictor", "corrector", "step_cpu"):
+            assert set(fig["reference"][part]) == STATS
+        assert fig["speedup"] == pytest.approx(fig["reference"]["total"]["median_s"]
+                                               / fig["total"]["median_s"])
+        assert fig["speedup_predictor"] > 0.0 and fig["speedup_corrector"] > 0.0
+        assert 0.0 <= fig["same_minimum_rate"] <= 1.0
+
+
+def test_same_minimum_is_within_1e6_relative_either_way():
+    assert bench.same_minimum(10.0, 10.0 * (1 + 0.9e-6))
+    assert bench.same_minimum(10.0 * (1 + 0.9e-6), 10.0)
+    assert not bench.same_minimum(10.0, 10.0 * (1 + 2e-6))
+    assert not bench.same_minimum(9.0, 10.0)  # unlike a hit, a lower value is not the same
+    assert bench.same_minimum(math.nan, math.nan) and not bench.same_minimum(1.0, math.nan)
+
+
+def test_the_reference_path_alone_has_no_comparison():
+    fig = bench.run_size(2, Model.PLANAR, decisions=2, warmup=0, br_decisions=1,
+                         episode_ticks=2, path="reference")
+    assert fig["solver_path"] == "reference"
+    assert "reference" not in fig and "speedup" not in fig
+
+
+def test_kernel_and_reference_planners_see_the_same_ticks():
+    """With ``compare``, every sample holds the reference planner's figures of its tick;
+    on these small games both reach the same minimum."""
+    samples = bench._decisions(3, Model.PLANAR, 6, warmup=1, seed=0, episode_ticks=4,
+                               config=bench.bench_config(), keep_games=False,
+                               options=SolverOptions(path="kernel"), compare=True)
+    assert len(samples) == 6 and all(s.ref is not None for s in samples)
+    assert all(bench.same_minimum(s.potential, s.ref.potential) for s in samples)
 
 
 def test_pcpg_bench_table_and_argument_checks(capsys):

@@ -17,7 +17,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pcpg_planner.core import correction as correction_module
+from pcpg_planner.core import paths
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.corrector import safe_best_response
 from pcpg_planner.core.game import AgentState, CostParams, Game, Model
@@ -177,7 +177,7 @@ def test_kernel_safe_response_equals_the_reference_on_planner_inputs(model, monk
         calls.append((args, kwargs))
         return safe_best_response(*args, **kwargs)
 
-    monkeypatch.setattr(correction_module, "safe_best_response", record)
+    monkeypatch.setattr(paths, "safe_response", lambda options: record)
     for n in (2, 5):
         bench._decisions(n, model, 40, warmup=0, seed=3, episode_ticks=20,
                          config=bench.bench_config(), keep_games=False)

@@ -37,7 +37,8 @@ import numpy as np
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.game import FloatArray, Game, Model
 from pcpg_planner.core.nlp import ProblemCache
-from pcpg_planner.core.planner import Observation, PCPGPlanner
+from pcpg_planner.core.options import SolverOptions
+from pcpg_planner.core.planner import Decision, Observation, PCPGPlanner
 from pcpg_planner.core.solver import (
     PotentialSolver,
     SolveResult,
@@ -58,6 +59,7 @@ __all__ = [
     "run_bench",
     "run_ros_bench",
     "run_size",
+    "same_minimum",
     "scene",
     "summary_stats",
 ]
@@ -122,15 +124,21 @@ def rss_bytes() -> int:
         return 0
 
 
-class RecordingSolver(PotentialSolver):
-    """A :class:`PotentialSolver` that keeps the last game it solved (for the reference)."""
+class RecordingSolver:
+    """A potential solver of either path (``inner``) that keeps the last game it solved
+    (for the global-optimum reference); every other attribute is the inner solver's."""
 
-    last_game: Game | None = None
+    def __init__(self, inner: Any) -> None:
+        self.inner = inner
+        self.last_game: Game | None = None
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
 
     def solve(self, game: Game, warm_start: FloatArray | None = None,
               deadline: float | None = None) -> SolveResult:
         self.last_game = game
-        return super().solve(game, warm_start, deadline)
+        return self.inner.solve(game, warm_start, deadline)  # type: ignore[no-any-return]
 
 
 @dataclasses.dataclass
@@ -204,6 +212,8 @@ class _Sample:
     fallback: bool = False  #: the planner's safe fallback command was used
     budget_exceeded: bool = False
     cpu: float = math.nan  #: CPU time of the whole step (this process) [s]
+    #: the reference planner's figures of the same tick (see :func:`_decisions`)
+    ref: _Sample | None = None
 
 
 #: The benchmark's planner budget [s]: large, so every decision is measured to its end
@@ -216,17 +226,33 @@ def bench_config() -> PlannerConfig:
     return dataclasses.replace(PlannerConfig(), time_budget=BENCH_TIME_BUDGET)
 
 
+def _sample(dec: Decision, cpu: float, game: Game | None) -> _Sample:
+    d = dec.diagnostics
+    return _Sample(d.predictor_time, d.corrector_time, d.iterations, d.potential, game,
+                   fallback=bool(d.fallback), budget_exceeded=d.budget_exceeded, cpu=cpu)
+
+
 def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
                episode_ticks: int, config: PlannerConfig, keep_games: bool,
                on_tick: Callable[[int], None] | None = None,
-               cache: ProblemCache | None = None, store: bool = True) -> list[_Sample]:
+               cache: ProblemCache | None = None, store: bool = True,
+               options: SolverOptions | None = None, compare: bool = False
+               ) -> list[_Sample]:
     """``count`` closed-loop decisions after ``warmup``; with ``store=False`` nothing is
-    kept (the memory run must not measure its own list of samples)."""
+    kept (the memory run must not measure its own list of samples).
+
+    ``options`` choose the planner's solver path (default: the reference). With
+    ``compare``, a second planner on the reference path decides every tick too, on the
+    same observations (it is not driving: the scene follows the first planner's
+    commands), and its figures are the samples' ``ref``."""
     rng = np.random.default_rng([seed, n, 0 if model is Model.PLANAR else 1])
-    cache = cache if cache is not None else ProblemCache(config.max_iter)
-    planner = PCPGPlanner(config, method="pcpg", model=model, cache=cache)
-    solver = RecordingSolver(config, cache)
+    opts = options if options is not None else SolverOptions()
+    cache = cache if cache is not None else ProblemCache(config.max_iter, opts)
+    planner = PCPGPlanner(config, method="pcpg", model=model, cache=cache, options=opts)
+    solver = RecordingSolver(planner.solver)
     planner.solver = solver
+    reference = (PCPGPlanner(config, method="pcpg", model=model, cache=cache)
+                 if compare else None)
     out: list[_Sample] = []
     done = 0
     agents: list[_Agent] = []
@@ -235,16 +261,20 @@ def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
         if tick >= episode_ticks:
             agents, tick = scene(rng, n, model), 0
             planner.reset()
+            if reference is not None:
+                reference.reset()
         obs = [a.observation() for a in agents]
         cpu0 = time.process_time()
         dec = planner.step(tick * config.dt, obs[0], obs[1:])
         cpu = time.process_time() - cpu0
-        d = dec.diagnostics
         if done >= warmup and store:
-            out.append(_Sample(d.predictor_time, d.corrector_time, d.iterations, d.potential,
-                               solver.last_game if keep_games else None,
-                               fallback=bool(d.fallback), budget_exceeded=d.budget_exceeded,
-                               cpu=cpu))
+            out.append(_sample(dec, cpu, solver.last_game if keep_games else None))
+        if reference is not None:
+            cpu0 = time.process_time()
+            ref = reference.step(tick * config.dt, obs[0], obs[1:])
+            cpu = time.process_time() - cpu0
+            if done >= warmup and store:
+                out[-1].ref = _sample(ref, cpu, None)
         done += 1
         if on_tick is not None:
             on_tick(done)
@@ -253,34 +283,68 @@ def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
     return out
 
 
-def run_size(n: int, model: Model, *, decisions: int = 200, warmup: int = 20, seed: int = 0,
-             episode_ticks: int = 20, config: PlannerConfig | None = None,
-             reference: bool | None = None, br_decisions: int = 50,
-             br_budget: float = 30.0) -> dict[str, Any]:
-    """Figures of one size and model (see :func:`run_bench` for the keys).
-
-    Best-response dynamics runs on up to ``br_decisions`` of the timed games, evenly
-    spaced, and stops taking new games after ``br_budget`` s (at least one game)."""
-    cfg = config or bench_config()
-    if reference is None:
-        reference = reference_affordable(model, n)
-    samples = _decisions(n, model, decisions, warmup=warmup, seed=seed,
-                         episode_ticks=episode_ticks, config=cfg, keep_games=True)
-    pred = [s.predictor for s in samples]
-    corr = [s.corrector for s in samples]
-    total = [s.predictor + s.corrector for s in samples]
-    out: dict[str, Any] = {
-        "model": model.value, "decisions": len(samples),
-        "total": summary_stats(total), "predictor": summary_stats(pred),
-        "corrector": summary_stats(corr),
+def _timings(samples: Sequence[_Sample]) -> dict[str, Any]:
+    return {
+        "total": summary_stats([s.predictor + s.corrector for s in samples]),
+        "predictor": summary_stats([s.predictor for s in samples]),
+        "corrector": summary_stats([s.corrector for s in samples]),
         # CPU time of the whole step (process time, so other processes' load inflates it
         # far less than the wall times above; BLAS is single-threaded, core/blas.py)
         "step_cpu": summary_stats([s.cpu for s in samples]),
         "iterations_avg": float(np.mean([s.iterations for s in samples])),
         "fallbacks": sum(s.fallback for s in samples),
         "budget_exceeded": sum(s.budget_exceeded for s in samples),
-        "global_hit_rate": None, "reference_decisions": 0,
     }
+
+
+def same_minimum(a: float, b: float) -> bool:
+    """Whether two potential values are the same minimum (within :data:`HIT_TOLERANCE`
+    relative; two failed decisions, NaN, count as the same)."""
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    return abs(a - b) <= HIT_TOLERANCE * max(abs(a), abs(b))
+
+
+def _comparison(samples: Sequence[_Sample]) -> dict[str, Any]:
+    """The reference planner's figures of the same ticks, the speed-ups (reference median
+    over this path's median) and the rate of ticks where both found the same minimum."""
+    refs = [s.ref for s in samples if s.ref is not None]
+    out: dict[str, Any] = {"reference": _timings(refs)}
+    mine = _timings(samples)
+    for part in ("total", "predictor", "corrector"):
+        ref_med, med = out["reference"][part]["median_s"], mine[part]["median_s"]
+        key = "speedup" if part == "total" else f"speedup_{part}"
+        out[key] = ref_med / med if med > 0 else math.nan
+    out["same_minimum_rate"] = (sum(same_minimum(s.potential, s.ref.potential)
+                                    for s in samples if s.ref is not None) / len(refs)
+                                if refs else math.nan)
+    return out
+
+
+def run_size(n: int, model: Model, *, decisions: int = 200, warmup: int = 20, seed: int = 0,
+             episode_ticks: int = 20, config: PlannerConfig | None = None,
+             reference: bool | None = None, br_decisions: int = 50,
+             br_budget: float = 30.0, path: str = "reference",
+             compare: bool | None = None) -> dict[str, Any]:
+    """Figures of one size and model (see :func:`run_bench` for the keys).
+
+    ``path`` is the planner's solver path; ``compare`` (default: when the path is not the
+    reference) also runs the reference planner on the same ticks (:func:`_comparison`).
+    Best-response dynamics runs on up to ``br_decisions`` of the timed games, evenly
+    spaced, and stops taking new games after ``br_budget`` s (at least one game)."""
+    cfg = config or bench_config()
+    if reference is None:
+        reference = reference_affordable(model, n)
+    if compare is None:
+        compare = path != "reference"
+    samples = _decisions(n, model, decisions, warmup=warmup, seed=seed,
+                         episode_ticks=episode_ticks, config=cfg, keep_games=True,
+                         options=SolverOptions(path=path), compare=compare)
+    out: dict[str, Any] = {"model": model.value, "solver_path": path,
+                           "decisions": len(samples), **_timings(samples),
+                           "global_hit_rate": None, "reference_decisions": 0}
+    if compare:
+        out.update(_comparison(samples))
     solver = PotentialSolver(cfg)
     games = [s.game for s in samples if s.game is not None]
     if reference and games:
@@ -383,24 +447,36 @@ def run_bench(agents: Sequence[int] = (2, 3, 5, 10, 20), *, decisions: int = 200
                                                                         Model.PATH),
               br_decisions: int = 50, memory_decisions: int | None = None,
               use_tracemalloc: bool = False, ros: bool = False,
-              progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+              progress: Callable[[str], None] | None = None,
+              path: str = "kernel") -> dict[str, Any]:
     """The whole benchmark as a JSON-ready dict.
 
     ``sizes[str(N)]`` holds the planar figures (``total``, ``predictor``, ``corrector``
     with ``median_s``, ``p90_s``, ``p99_s``, ``max_s``; ``iterations_avg``;
     ``global_hit_rate`` (None where the reference is not computed); ``best_response``
     with ``median_s`` and ``optimizations_avg``; ``br_to_potential_ratio``) and, under
-    ``"path"``, the same figures for path agents.
+    ``"path"``, the same figures for path agents. The figures are of the solver ``path``
+    (``solver_path``); for a path other than the reference, ``reference`` holds the
+    reference planner's ``total``, ``predictor``, ``corrector`` and ``step_cpu`` on the
+    same ticks, ``speedup`` (and ``speedup_predictor``, ``speedup_corrector``) the
+    reference median over this path's, and ``same_minimum_rate`` the fraction of ticks
+    where both reached the same potential within 1e-6 relative.
     """
     out: dict[str, Any] = {"machine": machine(), "decisions_per_size": decisions,
-                           "warmup": warmup, "seed": seed, "sizes": {}}
+                           "warmup": warmup, "seed": seed, "solver_path": path, "sizes": {}}
+    if path == "kernel":
+        from pcpg_planner.core.kernel import warm_up
+
+        if progress:
+            progress("kernel warm-up (compiles on the first run, then loads the cache)")
+        out["kernel_warm_up_s"] = warm_up()
     for n in agents:
         entry: dict[str, Any] = {}
         for model in models:
             if progress:
                 progress(f"size {n} {model.value}")
             fig = run_size(n, model, decisions=decisions, warmup=warmup, seed=seed,
-                           br_decisions=br_decisions)
+                           br_decisions=br_decisions, path=path)
             if model is models[0]:
                 entry.update(fig)
             else:

@@ -25,9 +25,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from . import paths
 from .beliefs import Beliefs
 from .config import PlannerConfig
-from .corrector import SafeResponse, corrected_actions, observed_actions, safe_best_response
+from .corrector import SafeResponse, corrected_actions, observed_actions
 from .decision import (
     Decision,
     Diagnostics,
@@ -86,6 +87,8 @@ class Corrector:
             config, model=model, self_cost=self_cost, lane_memory=self.options.lane_memory)
         self.cache = cache if cache is not None else ProblemCache(config.max_iter,
                                                                    self.options)
+        #: the safe best response of ``options.path`` (core/paths.py)
+        self.safe_response = paths.safe_response(self.options)
         #: the constants shared by the games of one instant
         self.constants = constants if constants is not None else ConstantsCache()
         self.monitor = BoundMonitor(config.error_bound, config.dt, config.horizon_steps)
@@ -270,7 +273,7 @@ class Corrector:
         halves = reach if path else np.zeros_like(reach)
         axes = np.array([s.heading for s in states[1:]]).reshape(-1, 2)
         # `game` has the ego's full box (no rate limit) and this instant's constants
-        return safe_best_response(states[0], costs[0], others_pos, radii, game_like=game,
+        return self.safe_response(states[0], costs[0], others_pos, radii, game_like=game,
                                   cache=self.cache, safe_distance=cfg.safe_distance,
                                   use_constraints=use, half_lengths=halves, axes=axes,
                                   substeps=cfg.safety_substeps, options=self.options)

@@ -22,8 +22,9 @@ from typing import Any
 
 __all__ = ["PATHS", "SolverOptions"]
 
-#: The decision paths: "reference" is the NumPy/CasADi implementation of this package.
-PATHS: tuple[str, ...] = ("reference",)
+#: The decision paths (core/paths.py): "reference" is the NumPy/CasADi implementation,
+#: "kernel" the compiled decision kernel (core/kernel, numba) tested against it.
+PATHS: tuple[str, ...] = ("reference", "kernel")
 
 
 @dataclasses.dataclass(frozen=True)

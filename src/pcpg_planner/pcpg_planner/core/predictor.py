@@ -20,6 +20,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from . import paths
 from .beliefs import Beliefs
 from .config import PlannerConfig
 from .decision import Observation, PredictorResult, is_fresh, prediction_of
@@ -27,7 +28,7 @@ from .game import ConstantsCache, CostParams, FloatArray, Game, Model
 from .method import Method, PredictorKind
 from .nlp import ProblemCache
 from .options import SolverOptions
-from .solver import PotentialSolver, SolveResult, best_response_dynamics
+from .solver import SolveResult, best_response_dynamics
 
 __all__ = ["Predictor", "PredictorMemory"]
 
@@ -75,7 +76,8 @@ class Predictor:
         self.self_rate_limit = self_rate_limit
         self.cache = cache if cache is not None else ProblemCache(config.max_iter,
                                                                    self.options)
-        self.solver = PotentialSolver(config, self.cache, self.options)
+        #: the potential solver of ``options.path`` (core/paths.py)
+        self.solver = paths.potential_solver(config, self.cache, self.options)
         #: the constants shared by the games of one instant
         self.constants = constants if constants is not None else ConstantsCache()
         self.memory = PredictorMemory()

@@ -40,13 +40,13 @@ def _table(result: dict[str, Any]) -> str:
     m = result["machine"]
     lines = [f"machine: {m['cpu']}, {m['cores']} cores, load {m['load_1min']:.2f}; "
              f"{result['decisions_per_size']} decisions per size after {result['warmup']} "
-             "warm-up", "",
+             f"warm-up; solver path {result['solver_path']}", "",
              "| N | model | total med/p90/p99/max (ms) | predictor med (ms) | corrector med (ms)"
-             " | step CPU med/p99 (ms) | iters | hit rate | BR med (ms) | BR opts |"
-             " BR/potential |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             " | step CPU med/p99 (ms) | iters | hit rate | reference total med/p99 (ms) |"
+             " speedup | same minimum | BR med (ms) | BR opts | BR/potential |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for n, entry in result["sizes"].items():
-        for fig in [entry] + [v for v in entry.values() if isinstance(v, dict) and "total" in v]:
+        for fig in [entry] + [v for v in entry.values() if isinstance(v, dict) and "model" in v]:
             t = fig["total"]
             hr = fig["global_hit_rate"]
             lines.append(
@@ -56,6 +56,7 @@ def _table(result: dict[str, Any]) -> str:
                 f"{_ms(fig['step_cpu']['median_s'])}/{_ms(fig['step_cpu']['p99_s'])} | "
                 f"{fig['iterations_avg']:.1f} | "
                 f"{'-' if hr is None else f'{100 * hr:.1f}%'} | "
+                f"{_reference(fig)} | "
                 f"{_ms(fig['best_response']['median_s'])} | "
                 f"{fig['best_response']['optimizations_avg']:.1f} | "
                 f"{fig['br_to_potential_ratio']:.1f} |")
@@ -82,6 +83,15 @@ def _table(result: dict[str, Any]) -> str:
         elif p:
             lines.append(f"ros 3 processes: {p['error']}")
     return "\n".join(lines)
+
+
+def _reference(fig: dict[str, Any]) -> str:
+    """The reference columns of one row ("-" where the run was on the reference path)."""
+    if "reference" not in fig:
+        return "- | - | -"
+    t = fig["reference"]["total"]
+    return (f"{_ms(t['median_s'])}/{_ms(t['p99_s'])} | {fig['speedup']:.1f}x | "
+            f"{100 * fig['same_minimum_rate']:.1f}%")
 
 
 def _profile(args: argparse.Namespace) -> int:
@@ -116,7 +126,7 @@ def _run(args: argparse.Namespace) -> int:
     result = run_bench(args.agents, decisions=args.decisions, warmup=args.warmup,
                        seed=args.seed, br_decisions=args.br_decisions,
                        memory_decisions=args.memory, use_tracemalloc=args.tracemalloc,
-                       ros=args.ros, progress=progress)
+                       ros=args.ros, progress=progress, path=args.path)
     if args.json:
         print(json.dumps(result, default=float))
     else:
@@ -130,7 +140,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         description="Time per decision (predictor, corrector, total: median/p90/p99/max), "
                     "SQP iterations, global-optimum hit rate against the exhaustive-grid "
                     "reference (N <= 3 planar, N <= 5 path), best-response dynamics on the "
-                    "same games, and memory growth, on seeded synthetic scenes. A "
+                    "same games, and memory growth, on seeded synthetic scenes; with the "
+                    "kernel path, the reference path's times on the same ticks. A "
                     "benchmark: it reports, it does not judge.")
     p.add_argument("--agents", type=_sizes, default=[2, 3, 5, 10, 20],
                    help="comma-separated sizes N (default 2,3,5,10,20)")
@@ -150,6 +161,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     p.add_argument("--profile", choices=("planar", "path"), default=None,
                    help="instead of the benchmark, profile --decisions decisions of the first "
                         "--agents size with this model (cProfile, CPU time)")
+    p.add_argument("--path", choices=("kernel", "reference"), default="kernel",
+                   help="solver path timed (default kernel: the compiled decision kernel, "
+                        "with the reference path run on the same ticks for the speed-up "
+                        "and same-minimum figures; reference: the NumPy/CasADi path alone)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=_run)

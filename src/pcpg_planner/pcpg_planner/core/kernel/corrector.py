@@ -25,49 +25,56 @@ from ..corrector import SafeResponse, _ego_grid
 from ..game import AgentState, CostParams, FloatArray, Game
 from ..nlp import ProblemCache
 from ..options import SolverOptions
+from .potential import self_quad
 from .safe import EgoArrays, screen, sqp_polish
 
 __all__ = ["ego_arrays", "kernel_safe_best_response"]
 
 
 @functools.lru_cache(maxsize=32)
-def _interp(steps: int, n_sub: int) -> FloatArray:
-    """``(S + 1, T)`` weights of the constraint points (the reference's ``interp``;
-    structural, cached per horizon and substeps, read-only)."""
+def _interp(steps: int, n_sub: int) -> tuple[FloatArray, np.ndarray, FloatArray]:
+    """``(S + 1, T)`` weights of the constraint points (the reference's ``interp``), and
+    for each point its earlier step and the later step's weight (structural, cached per
+    horizon and substeps, read-only)."""
     k_of = np.concatenate([[1], np.repeat(np.arange(1, steps), n_sub)])
     lam = np.concatenate([[0.0], np.tile(np.arange(1, n_sub + 1) / n_sub, max(steps - 1, 0))])
     interp = np.zeros((k_of.size, steps))
     interp[np.arange(k_of.size), k_of] = lam
     interp[np.arange(k_of.size), k_of - 1] = 1.0 - lam
-    interp.setflags(write=False)
-    return interp
+    out = (interp, (k_of - 1).astype(np.int64), lam.astype(float))
+    for arr in out:
+        arr.setflags(write=False)
+    return out
 
 
 def ego_arrays(game: Game, others_positions: FloatArray, radii: FloatArray,
                half_lengths: FloatArray, axes: FloatArray, safe_distance: float,
                substeps: int) -> EgoArrays:
     """The kernel's view of one corrector decision; the ego is agent 0 of ``game`` (its
-    rollout and cost constants are read from the game's, as :meth:`Game.solo` does)."""
+    rollout constants are read from the game's, as :meth:`Game.solo` does; its own-cost
+    quadratic is computed by :func:`~.potential.self_quad`)."""
     steps = game.horizon_steps
     m = others_positions.shape[0]
     roll = game._roll
     dim = game.dims[0]
     n_sub = max(1, int(substeps))
     if m and steps > 1:
-        interp = _interp(steps, n_sub)
+        interp, pk, pw = _interp(steps, n_sub)
         need = ((safe_distance + radii) @ interp.T)[:, 1:]
         half = (half_lengths @ interp.T)[:, 1:]
     else:
         interp = np.zeros((1 if steps else 0, steps))
+        pk, pw = np.zeros(interp.shape[0], dtype=np.int64), np.zeros(interp.shape[0])
         need = half = np.zeros((m, 0))
     u = game.params[0, 4:6]
+    quad = self_quad(np.ascontiguousarray(game.params[:1]), roll.cpos, roll.cvel, roll.pos0)
     return EgoArrays(
-        amap=np.ascontiguousarray(roll.amap[:dim, 0:2]), u=np.ascontiguousarray(u),
-        nrm=np.array([-u[1], u[0]]), quad=np.ascontiguousarray(game._selfq.quad[:, 0]),
+        amap=np.array(roll.amap[:dim, 0:2]), u=np.array(u),
+        nrm=np.array([-u[1], u[0]]), quad=quad[:, 0].copy(),
         theta=float(game.costs[0].theta), cpos=np.ascontiguousarray(roll.cpos),
         rel0=np.ascontiguousarray(roll.pos0[None, :, 0, :] - others_positions),
-        interp=interp, need=np.ascontiguousarray(need), half=np.ascontiguousarray(half),
-        axes=np.ascontiguousarray(axes, dtype=float),
+        interp=interp, pk=pk, pw=pw, need=np.ascontiguousarray(need),
+        half=np.ascontiguousarray(half), axes=np.ascontiguousarray(axes, dtype=float),
         capsules=bool(np.any(half_lengths > 0.0)), chord=n_sub > 1,
         dd2=float(game.comfort_distance**2), delta=float(game.delta))
 

@@ -21,7 +21,7 @@ from ..game import FloatArray, Game, Model
 from .jit import njit
 
 __all__ = ["GameArrays", "arrays_of", "box_newton", "derivatives", "potential_batch",
-           "potential_one", "unilateral_best"]
+           "potential_one", "self_quad", "unilateral_best"]
 
 
 class GameArrays(NamedTuple):
@@ -40,18 +40,56 @@ class GameArrays(NamedTuple):
 
 
 def arrays_of(game: Game) -> GameArrays:
-    """The kernel's view of ``game`` (from the game's cached constants; no copy of the
-    rollout and cost constants beyond making them contiguous)."""
+    """The kernel's view of ``game``: its parameter rows and its rollout constants, and
+    the own-cost quadratics computed here (:func:`self_quad`, compiled) rather than by
+    the game's NumPy constants."""
     par = game.params
+    roll = game._roll
     start = np.cumsum((0, *game.dims[:-1])).astype(np.int64)
     path = np.array([m is Model.PATH for m in game.models], dtype=np.bool_)
     u = np.ascontiguousarray(par[:, 4:6])
     nrm = np.ascontiguousarray(np.stack([-u[:, 1], u[:, 0]], axis=1))
     return GameArrays(start, path, u, nrm, np.ascontiguousarray(par[:, 9]),
-                      np.ascontiguousarray(game._selfq.quad),
-                      np.ascontiguousarray(game._roll.cpos),
-                      np.ascontiguousarray(game._roll.pos0),
-                      float(game.comfort_distance**2), float(game.delta))
+                      self_quad(np.ascontiguousarray(par), roll.cpos, roll.cvel, roll.pos0),
+                      roll.cpos, roll.pos0, float(game.comfort_distance**2),
+                      float(game.delta))
+
+
+@njit
+def self_quad(par: FloatArray, cpos: FloatArray, cvel: FloatArray, pos0: FloatArray
+              ) -> FloatArray:
+    """``(5, N)`` coefficients ``A_s, B_s, A_l, B_l, C`` of each agent's own cost (eq. 35)
+    as a quadratic in ``s = a.u`` and ``l = a.n`` (the math of ``game._self_quad_of``):
+    ``sum_k w (z0_k + c_k s)^2 = s^2 w sum c_k^2 + s 2 w sum c_k z0_k + w sum z0_k^2``."""
+    n, steps = par.shape[0], cpos.size
+    s_cp2 = s_cv2 = s_cv = 0.0
+    for k in range(steps):
+        s_cp2 += cpos[k] * cpos[k]
+        s_cv2 += cvel[k] * cvel[k]
+        s_cv += cvel[k]
+    out = np.empty((5, n))
+    for i in range(n):
+        ux, uy = par[i, 4], par[i, 5]
+        nx, ny = -uy, ux
+        vlon0 = (par[i, 2] * ux + par[i, 3] * uy) - par[i, 8]
+        vlat0 = par[i, 2] * nx + par[i, 3] * ny
+        q_lon, q_lat, r_lon, r_lat = par[i, 10], par[i, 11], par[i, 12], par[i, 13]
+        c_lon = c_lat = z_lon = z_lat = 0.0
+        for k in range(steps):
+            dx, dy = pos0[k, i, 0] - par[i, 6], pos0[k, i, 1] - par[i, 7]
+            lon0 = dx * ux + dy * uy
+            lat0 = dx * nx + dy * ny
+            c_lon += cpos[k] * lon0
+            c_lat += cpos[k] * lat0
+            z_lon += lon0 * lon0
+            z_lat += lat0 * lat0
+        out[0, i] = q_lon * s_cp2 + r_lon * s_cv2
+        out[1, i] = 2.0 * (q_lon * c_lon + r_lon * s_cv * vlon0)
+        out[2, i] = q_lat * s_cp2 + r_lat * s_cv2
+        out[3, i] = 2.0 * (q_lat * c_lat + r_lat * s_cv * vlat0)
+        out[4, i] = q_lon * z_lon + q_lat * z_lat + steps * (r_lon * vlon0 * vlon0
+                                                            + r_lat * vlat0 * vlat0)
+    return out
 
 
 @njit
@@ -257,6 +295,64 @@ def _clip(x: FloatArray, lo: FloatArray, hi: FloatArray) -> FloatArray:
 
 
 @njit
+def _cholesky_solve(h: FloatArray, g: FloatArray) -> tuple[FloatArray, bool]:
+    """``h^-1 g`` by Cholesky, and whether ``h`` is clearly positive definite (every
+    pivot above ``1e-6`` of the largest diagonal entry)."""
+    n = g.size
+    low = np.zeros((n, n))
+    big = 0.0
+    for a in range(n):
+        big = max(big, abs(h[a, a]))
+    for j in range(n):
+        s = h[j, j]
+        for k in range(j):
+            s -= low[j, k] * low[j, k]
+        if not s > 1e-6 * big:
+            return g, False
+        low[j, j] = np.sqrt(s)
+        for i in range(j + 1, n):
+            t = h[i, j]
+            for k in range(j):
+                t -= low[i, k] * low[j, k]
+            low[i, j] = t / low[j, j]
+    y = np.empty(n)
+    for i in range(n):
+        t = g[i]
+        for k in range(i):
+            t -= low[i, k] * y[k]
+        y[i] = t / low[i, i]
+    x = np.empty(n)
+    for i in range(n - 1, -1, -1):
+        t = y[i]
+        for k in range(i + 1, n):
+            t -= low[k, i] * x[k]
+        x[i] = t / low[i, i]
+    return x, True
+
+
+@njit
+def _newton_step(h: FloatArray, g: FloatArray) -> FloatArray:
+    """``H^-1 g`` with ``H``'s eigenvalues reflected and floored at ``1e-8`` of the
+    largest (:func:`newton.box_newton`'s descent direction on a nonconvex ``F``). A
+    clearly positive definite ``H`` is solved by Cholesky instead, about ten times cheaper
+    than the eigendecomposition at 100 variables: the step is the plain Newton step both
+    ways unless an eigenvalue is below the floor, which such pivots make rare;
+    tests/core/test_kernel.py holds the two methods to the same minima."""
+    x, ok = _cholesky_solve(h, g)
+    if ok:
+        return x
+    lam, vec = np.linalg.eigh(h)
+    big = 0.0
+    for a in range(lam.size):
+        big = max(big, abs(lam[a]))
+    floor = max(1e-8 * big, 1e-12)
+    proj = vec.T @ g
+    for a in range(lam.size):
+        proj[a] = proj[a] / max(abs(lam[a]), floor)
+    return vec @ proj
+
+
+@njit
 def box_newton(x0: FloatArray, lo: FloatArray, hi: FloatArray, g: GameArrays,
                max_iter: int, tol: float) -> tuple[FloatArray, float, bool, int]:
     """Projected Newton on the box, step for step :func:`newton.box_newton`:
@@ -301,15 +397,7 @@ def box_newton(x0: FloatArray, lo: FloatArray, hi: FloatArray, g: GameArrays,
                 gf[a] = grad[free[a]]
                 for b in range(nf):
                     hf[a, b] = hess[free[a], free[b]]
-            lam, vec = np.linalg.eigh(hf)
-            big = 0.0
-            for a in range(nf):
-                big = max(big, abs(lam[a]))
-            floor = max(1e-8 * big, 1e-12)
-            proj = vec.T @ gf
-            for a in range(nf):
-                proj[a] = proj[a] / max(abs(lam[a]), floor)
-            step = vec @ proj
+            step = _newton_step(hf, gf)
             for a in range(nf):
                 d[free[a]] = -step[a]
         alpha = 1.0

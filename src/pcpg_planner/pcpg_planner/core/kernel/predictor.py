@@ -29,7 +29,14 @@ from ..nlp import ProblemCache
 from ..options import SolverOptions
 from ..solver import SolveResult, _glob, _seed_table
 from .jit import njit, require
-from .potential import arrays_of, box_newton, potential_batch, potential_one, unilateral_best
+from .potential import (
+    GameArrays,
+    arrays_of,
+    box_newton,
+    potential_batch,
+    potential_one,
+    unilateral_best,
+)
 
 __all__ = ["KernelPotentialSolver"]
 
@@ -144,11 +151,13 @@ class KernelPotentialSolver:
         self.cache = cache if cache is not None else ProblemCache(config.max_iter,
                                                                    self.options)
 
-    def candidates(self, game: Game, warm_start: FloatArray | None) -> FloatArray:
+    def candidates(self, game: Game, warm_start: FloatArray | None,
+                   g: GameArrays | None = None) -> FloatArray:
+        """The screened starts (:func:`_candidates`); ``g`` is ``arrays_of(game)`` if known."""
         cfg = self.config
         use_warm = warm_start is not None and np.shape(warm_start) == (game.n_actions,)
         warm = (np.asarray(warm_start, float) if use_warm else np.zeros(game.n_actions))
-        g = arrays_of(game)
+        g = arrays_of(game) if g is None else g
         table = _seed_table(game.n_actions, cfg.seeds)
         return _candidates(np.ascontiguousarray(game.params[:, 0:2]), g.u, g.start, g.path,
                            float(cfg.accel_max), warm, use_warm, table,
@@ -164,7 +173,7 @@ class KernelPotentialSolver:
         g = arrays_of(game)
         lo = np.ascontiguousarray(game.lower, dtype=float)
         hi = np.ascontiguousarray(game.upper, dtype=float)
-        cand = self.candidates(game, warm_start)
+        cand = self.candidates(game, warm_start, g)
         values = potential_batch(cand, g)
         order = np.argsort(values, kind="stable")
         spread = 0.25 * float(np.max(hi - lo))
@@ -209,7 +218,7 @@ class KernelPotentialSolver:
                            local_solves=solves, fallback_used=fallback,
                            budget_exceeded=False, solve_time=time.perf_counter() - t0)
 
-    def _unilateral(self, g: object, x: FloatArray, fx: float, lo: FloatArray,
+    def _unilateral(self, g: GameArrays, x: FloatArray, fx: float, lo: FloatArray,
                     hi: FloatArray) -> FloatArray | None:
         pts = self.config.nash_screen_points
         if pts < 2:
@@ -217,9 +226,9 @@ class KernelPotentialSolver:
         val, agent, o0, o1 = unilateral_best(x, fx, g, lo, hi, pts)
         if agent >= 0 and val < fx - 1e-9 * max(1.0, abs(fx)):
             out = np.array(x, dtype=float)
-            s = int(g.start[agent])  # type: ignore[attr-defined]
+            s = int(g.start[agent])
             out[s] = o0
-            if not g.path[agent]:  # type: ignore[attr-defined]
+            if not g.path[agent]:
                 out[s + 1] = o1
             return out
         return None

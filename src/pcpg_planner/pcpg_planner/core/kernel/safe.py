@@ -29,6 +29,10 @@ from .jit import njit
 
 __all__ = ["EgoArrays", "screen", "sqp_polish"]
 
+#: Stationarity tolerance of the SQP polish: the inf-norm of the Lagrangian's gradient
+#: (CasADi's ``tol_du`` of the reference problems, SolverOptions.sqp_tol_du default).
+KKT_TOL = 1e-9
+
 
 class EgoArrays(NamedTuple):
     """The ego's problem as flat arrays (one corrector decision)."""
@@ -41,6 +45,8 @@ class EgoArrays(NamedTuple):
     cpos: FloatArray  #: (T,)
     rel0: FloatArray  #: (M, T, 2) ego zero-action position minus the others' predictions
     interp: FloatArray  #: (S + 1, T) constraint points as weights of the steps
+    pk: np.ndarray  #: (S + 1,) int64: point t lies between steps pk[t] and pk[t] + 1
+    pw: FloatArray  #: (S + 1,) the weight of step pk[t] + 1 (interp's two entries)
     need: FloatArray  #: (M, S) d_safe + rho at the points 1..S
     half: FloatArray  #: (M, S) capsule half-lengths at the points 1..S
     axes: FloatArray  #: (M, 2) capsule axes
@@ -76,20 +82,26 @@ def _cost(e: EgoArrays, ax: float, ay: float) -> float:
 @njit
 def _margins(e: EgoArrays, ax: float, ay: float, out: FloatArray) -> None:
     """Each other's least clearance minus ``d_safe + rho`` over the points 1..S (inf for
-    a horizon without such points), as the reference's ``evaluate``."""
+    a horizon without such points), as the reference's ``evaluate``: point ``t`` is
+    ``(1 - w_t) d[k_t] + w_t d[k_t + 1]`` of the relative positions ``d`` of the steps."""
     m, steps = e.rel0.shape[0], e.cpos.size
-    n_pts = e.interp.shape[0]
+    n_pts = e.pk.size
+    dxs = np.empty(steps + 1)
+    dys = np.empty(steps + 1)
+    dxs[steps] = dys[steps] = 0.0  # (weight 0: point 0 reads one step past k = 0 only)
     for j in range(m):
         out[j] = np.inf
         if n_pts < 2:
             continue
+        for k in range(steps):
+            dxs[k] = e.rel0[j, k, 0] + e.cpos[k] * ax
+            dys[k] = e.rel0[j, k, 1] + e.cpos[k] * ay
         px_prev = py_prev = 0.0
+        ux, uy = e.axes[j, 0], e.axes[j, 1]
         for t in range(n_pts):
-            px = py = 0.0
-            for k in range(steps):
-                w = e.interp[t, k]
-                px += (e.rel0[j, k, 0] + e.cpos[k] * ax) * w
-                py += (e.rel0[j, k, 1] + e.cpos[k] * ay) * w
+            k, w = e.pk[t], e.pw[t]
+            px = dxs[k] * (1.0 - w) + dxs[k + 1] * w
+            py = dys[k] * (1.0 - w) + dys[k + 1] * w
             if t > 0:
                 dip = 0.0
                 if e.chord:
@@ -97,9 +109,9 @@ def _margins(e: EgoArrays, ax: float, ay: float, out: FloatArray) -> None:
                 dx, dy = px, py
                 if e.capsules:
                     h = e.half[j, t - 1]
-                    s = min(max(dx * e.axes[j, 0] + dy * e.axes[j, 1], -h), h)
-                    dx = dx - s * e.axes[j, 0]
-                    dy = dy - s * e.axes[j, 1]
+                    sc = min(max(dx * ux + dy * uy, -h), h)
+                    dx = dx - sc * ux
+                    dy = dy - sc * uy
                 clear = np.sqrt(max(dx * dx + dy * dy - dip, 0.0))
                 out[j] = min(out[j], clear - e.need[j, t - 1])
             px_prev, py_prev = px, py
@@ -328,9 +340,10 @@ def sqp_polish(x0: FloatArray, lo: FloatArray, hi: FloatArray, e: EgoArrays,
                constrained: bool, max_iter: int) -> tuple[FloatArray, bool, int]:
     """Local SQP of the ego's safe problem from ``x0``: ``(x, converged, iterations)``.
 
-    Converged: the QP step is below ``1e-10`` (relative) with every constraint met to
-    ``1e-9``; not converged: an infeasible QP, a line search that cannot lower the merit
-    function, or ``max_iter`` iterations."""
+    Converged: the QP step is below ``1e-10`` (relative) or the Lagrangian's gradient
+    below :data:`KKT_TOL`, with every constraint met to ``1e-9``; not converged: an
+    infeasible QP, a line search that cannot lower the merit function, or ``max_iter``
+    iterations."""
     dim = x0.size
     m = e.rel0.shape[0]
     n_pts = e.interp.shape[0]
@@ -405,7 +418,13 @@ def sqp_polish(x0: FloatArray, lo: FloatArray, hi: FloatArray, e: EgoArrays,
         for c in range(dim):
             step = max(step, abs(d[c]))
             size = max(size, abs(x[c]))
-        if step <= 1e-10 * size and viol <= 1e-9:
+        # B d = A'mu - g: the QP step's size in the gradient's units is the Lagrangian's
+        # gradient at x (what CasADi's sqpmethod measures against tol_du)
+        resid = 0.0
+        bd = bmat @ d
+        for c in range(dim):
+            resid = max(resid, abs(bd[c]))
+        if (step <= 1e-10 * size or resid <= KKT_TOL) and viol <= 1e-9:
             return x, True, it
         penalty = max(penalty, 1.5 * big_mu + 1e-8)
         phi = f + penalty * viol
@@ -413,17 +432,21 @@ def sqp_polish(x0: FloatArray, lo: FloatArray, hi: FloatArray, e: EgoArrays,
         alpha = 1.0
         accepted = False
         xn = x
+        # a decrease the merit function cannot resolve (below its rounding) is not
+        # searched for: the full step is taken
+        tiny = -slope <= 1e-13 * (1.0 + abs(phi))
         for _ in range(40):
             xn = np.empty(dim)
             for c in range(dim):
                 xn[c] = min(max(x[c] + alpha * d[c], lo[c]), hi[c])
             fn, vn = _merit_terms(e, pr, cp, xn, n_con, val, cgrad, chess)
-            if fn + penalty * vn <= phi + 1e-4 * alpha * min(slope, 0.0):
+            if fn + penalty * vn <= phi + 1e-4 * alpha * min(slope, 0.0) or \
+                    (tiny and vn <= max(viol, 1e-9)):
                 accepted = True
                 break
             alpha *= 0.5
         if not accepted:
-            return x, step <= 1e-7 * size and viol <= 1e-9, it
+            return x, (step <= 1e-7 * size or resid <= KKT_TOL) and viol <= 1e-9, it
         for r in range(n_con):
             lam[r] += alpha * (mu_nl[r] - lam[r])
         x = xn

@@ -1,0 +1,44 @@
+"""The decision paths: which implementation runs a planner's predictor and corrector.
+
+``SolverOptions.path`` chooses it:
+
+* ``"reference"`` -- the NumPy/CasADi implementation (:class:`~.solver.PotentialSolver`,
+  :func:`~.corrector.safe_best_response`): the oracle every other path is tested against;
+* ``"kernel"`` -- the compiled decision kernel (:mod:`.kernel`, numba): the same
+  algorithms over flat per-game arrays, compiled once and cached on disk.
+
+Both take the same arguments and return the same result types, so a planner asks this
+module once, at construction, and calls what it gets.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from .config import PlannerConfig
+from .corrector import SafeResponse, safe_best_response
+from .nlp import ProblemCache
+from .options import SolverOptions
+from .solver import PotentialSolver
+
+__all__ = ["potential_solver", "safe_response"]
+
+
+def potential_solver(config: PlannerConfig, cache: ProblemCache,
+                     options: SolverOptions) -> Any:
+    """The potential solver of ``options.path`` (``solve(game, warm_start)`` returns a
+    :class:`~.solver.SolveResult` on either path)."""
+    if options.path == "kernel":
+        from .kernel.predictor import KernelPotentialSolver
+        return KernelPotentialSolver(config, cache, options)
+    return PotentialSolver(config, cache, options)
+
+
+def safe_response(options: SolverOptions) -> Callable[..., SafeResponse]:
+    """The corrector's safe best response of ``options.path`` (the arguments of
+    :func:`~.corrector.safe_best_response`)."""
+    if options.path == "kernel":
+        from .kernel.corrector import kernel_safe_best_response
+        return kernel_safe_best_response
+    return safe_best_response
