@@ -208,3 +208,28 @@ def test_cache_directory_precedence(tmp_path, monkeypatch):
     monkeypatch.setenv(jit.CACHE_ENV, str(blocker / "below"))
     assert jit._choose_cache_dir() == xdg / "pcpg" / "numba"
     assert Path(jit.cache_dir()).is_dir()
+
+
+def test_the_kernel_path_is_chosen_by_the_options_or_the_cache():
+    from pcpg_planner.core.nlp import ProblemCache
+    from pcpg_planner.core.options import SolverOptions
+    from pcpg_planner.core.planner import PCPGPlanner
+
+    kernel = SolverOptions(path="kernel")
+    by_options = PCPGPlanner(CFG, options=kernel)
+    by_cache = PCPGPlanner(CFG, cache=ProblemCache(CFG.max_iter, kernel))
+    for planner in (by_options, by_cache):
+        assert isinstance(planner.solver, KernelPotentialSolver)
+        assert planner.corrector.safe_response is kernel_safe_best_response
+    reference = PCPGPlanner(CFG)
+    assert isinstance(reference.solver, PotentialSolver)
+    assert reference.corrector.safe_response is safe_best_response
+    with pytest.raises(ValueError, match="'compiled' is not one of 'reference', 'kernel'"):
+        SolverOptions(path="compiled")
+
+
+def test_a_recorded_study_refuses_the_kernel_path():
+    from pcpg_sim.cli import main as pcpg_main
+
+    with pytest.raises(SystemExit, match="--path kernel is for the sampled studies"):
+        pcpg_main(["study", "merge", "--path", "kernel"])

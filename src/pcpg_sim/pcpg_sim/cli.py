@@ -80,6 +80,10 @@ def markdown_table(summary: dict[str, dict], methods: Sequence[str]) -> str:
 def cmd_study(args: argparse.Namespace) -> int:
     entry = spec(args.scenario)
     if entry.kind is Kind.RECORDED:
+        if args.path != "reference":
+            raise SystemExit(f"error: --path {args.path} is for the sampled studies "
+                             f"({'|'.join(sampled())}); 'pcpg study {args.scenario}' runs "
+                             "the reference path")
         module, _, function = str(entry.study).partition(":")
         return int(getattr(importlib.import_module(module), function)(args))
     if args.episodes or args.bags:
@@ -90,11 +94,12 @@ def cmd_study(args: argparse.Namespace) -> int:
     rows = run_study(args.scenario, runs=args.runs, methods=args.methods, seed=args.seed,
                      workers=args.workers, config_path=args.config,
                      progress=(not args.json and sys.stderr.isatty()) or args.progress,
-                     scheduler=args.scheduler, overrides=dict(args.set or []))
+                     scheduler=args.scheduler, overrides=dict(args.set or []),
+                     path=args.path)
     summary = summarize(rows, args.methods)
     wall = time.perf_counter() - t0
     doc = {"scenario": args.scenario, "runs": args.runs, "seed": args.seed,
-           "methods": summary, "wall_time_s": wall}
+           "methods": summary, "wall_time_s": wall, "solver_path": args.path}
     if args.set:
         doc["overrides"] = dict(args.set)
     if args.out:
@@ -240,6 +245,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run drawn Fig. 6-style in --out (default: the first pg collision, "
                    "else run 0)")
     s.add_argument("--json", action="store_true", help="print one JSON document")
+    s.add_argument("--path", choices=("reference", "kernel"), default="reference",
+                   help="solver path of every planner (default reference: NumPy/CasADi; "
+                        "kernel: the compiled decision kernel)")
     s.add_argument("--progress", action="store_true",
                    help="draw the progress bar (stderr) also off a terminal or with --json")
     s.add_argument("--episodes", nargs="*", default=None,

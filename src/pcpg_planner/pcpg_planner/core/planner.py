@@ -89,7 +89,10 @@ class PCPGPlanner:
         self.config = config
         #: the predictor kind and the correction rule (a name is parsed: Method.parse)
         self.method = Method.parse(method)
-        self.options = options if options is not None else SolverOptions()
+        # no options: those the given cache was built with (a study hands every planner
+        # of a run one cache, and so one solver path), else the defaults
+        self.options = options if options is not None else (
+            cache.options if cache is not None else SolverOptions())
         self.cache = cache if cache is not None else ProblemCache(config.max_iter,
                                                                    self.options)
         #: lanes and costs, read by both stages

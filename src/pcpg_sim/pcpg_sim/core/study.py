@@ -21,6 +21,7 @@ import numpy as np
 
 from pcpg_planner.core.errors import ConfigError, PCPGError
 from pcpg_planner.core.nlp import ProblemCache
+from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.params import load_section, to_mapping
 
 from .loader import load_scenario
@@ -88,13 +89,18 @@ def study_scenario(scenario_name: str, config_path: str | None = None,
 
 
 def run_one(scenario_name: str, config_path: str | None, method: str, seed: int,
-            run: int, overrides: Mapping[str, Any] | None = None) -> StudyRow:
-    """One seeded run (picklable entry point for worker processes)."""
+            run: int, overrides: Mapping[str, Any] | None = None,
+            path: str = "reference") -> StudyRow:
+    """One seeded run (picklable entry point for worker processes); every planner of the
+    run decides on the solver ``path`` (SolverOptions.path, through the run's cache)."""
     budget = apply_overrides(load_scenario(scenario_name, config_path),
                              overrides).planner_config.time_budget
     scenario = study_scenario(scenario_name, config_path, overrides)
-    key = f"{scenario_name}:{config_path}:{sorted((overrides or {}).items())}"
-    cache = _CACHE.setdefault(key, ProblemCache(scenario.planner_config.max_iter))
+    key = f"{scenario_name}:{config_path}:{sorted((overrides or {}).items())}:{path}"
+    cache = _CACHE.get(key)
+    if cache is None:
+        cache = _CACHE[key] = ProblemCache(scenario.planner_config.max_iter,
+                                           SolverOptions(path=path))
     sample = scenario.sample(np.random.default_rng([seed, run]))
     trace, metrics = simulate(scenario, sample, method, cache,
                               noise_rng=np.random.default_rng([seed, run, 1]))
@@ -172,17 +178,18 @@ def run_study(scenario_name: str, *, runs: int, methods: Sequence[str], seed: in
               submit: Callable[[list[tuple[Any, ...]]], Iterable[StudyRow]] | None = None,
               scheduler: str | None = None,
               overrides: Mapping[str, Any] | None = None,
+              path: str = "reference",
               ) -> list[StudyRow]:
     """All ``runs x methods`` runs; rows sorted by (method order, run).
 
     ``scheduler`` (a Dask scheduler address) runs them on that cluster instead of a local
     process pool of ``workers`` processes. ``overrides`` (``{"scenario.KEY": value}``)
-    change parameters of the file for this study.
+    change parameters of the file for this study. ``path`` is the planners' solver path.
     """
     if scheduler is not None and submit is None:
         submit = dask_submit(scheduler)
     over = dict(overrides or {})
-    jobs = [(scenario_name, config_path, m, seed, r, over) for m in methods
+    jobs = [(scenario_name, config_path, m, seed, r, over, path) for m in methods
             for r in range(runs)]
     rows: list[StudyRow] = []
     with Progress(len(jobs), enabled=progress) as bar:
