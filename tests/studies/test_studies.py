@@ -282,7 +282,8 @@ def test_study_out_writes_table_csv_json_and_plots(tmp_path, capsys):
     import json
 
     doc = json.loads(capsys.readouterr().out)
-    assert set(doc) == {"scenario", "runs", "seed", "methods", "wall_time_s"}
+    assert set(doc) == {"scenario", "runs", "seed", "methods", "wall_time_s", "solver_path"}
+    assert doc["solver_path"] == "reference"
     s = doc["methods"]["pg"]
     steps = load_scenario("intersection").planner_config.horizon_steps  # one per step
     assert len(s["prediction_error_m"]) == steps and s["prediction_error_m"][0] == 0.0
