@@ -151,6 +151,8 @@ def test_kernel_and_reference_planners_see_the_same_ticks():
                                config=bench.bench_config(), keep_games=False,
                                options=SolverOptions(path="kernel"), compare=True)
     assert len(samples) == 6 and all(s.ref is not None for s in samples)
+    assert {s.solver_path for s in samples} == {"kernel"}
+    assert {s.ref.solver_path for s in samples} == {"reference"}
     assert all(bench.same_minimum(s.potential, s.ref.potential) for s in samples)
 
 

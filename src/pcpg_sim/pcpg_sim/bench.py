@@ -214,6 +214,7 @@ class _Sample:
     cpu: float = math.nan  #: CPU time of the whole step (this process) [s]
     #: the reference planner's figures of the same tick (see :func:`_decisions`)
     ref: _Sample | None = None
+    solver_path: str = "reference"  #: the path of the planner that decided
 
 
 #: The benchmark's planner budget [s]: large, so every decision is measured to its end
@@ -226,10 +227,11 @@ def bench_config() -> PlannerConfig:
     return dataclasses.replace(PlannerConfig(), time_budget=BENCH_TIME_BUDGET)
 
 
-def _sample(dec: Decision, cpu: float, game: Game | None) -> _Sample:
+def _sample(dec: Decision, cpu: float, game: Game | None, path: str) -> _Sample:
     d = dec.diagnostics
     return _Sample(d.predictor_time, d.corrector_time, d.iterations, d.potential, game,
-                   fallback=bool(d.fallback), budget_exceeded=d.budget_exceeded, cpu=cpu)
+                   fallback=bool(d.fallback), budget_exceeded=d.budget_exceeded, cpu=cpu,
+                   solver_path=path)
 
 
 def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
@@ -251,8 +253,8 @@ def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
     planner = PCPGPlanner(config, method="pcpg", model=model, cache=cache, options=opts)
     solver = RecordingSolver(planner.solver)
     planner.solver = solver
-    reference = (PCPGPlanner(config, method="pcpg", model=model, cache=cache)
-                 if compare else None)
+    reference = (PCPGPlanner(config, method="pcpg", model=model, cache=cache,
+                             options=SolverOptions()) if compare else None)
     out: list[_Sample] = []
     done = 0
     agents: list[_Agent] = []
@@ -268,13 +270,14 @@ def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
         dec = planner.step(tick * config.dt, obs[0], obs[1:])
         cpu = time.process_time() - cpu0
         if done >= warmup and store:
-            out.append(_sample(dec, cpu, solver.last_game if keep_games else None))
+            out.append(_sample(dec, cpu, solver.last_game if keep_games else None,
+                               planner.options.path))
         if reference is not None:
             cpu0 = time.process_time()
             ref = reference.step(tick * config.dt, obs[0], obs[1:])
             cpu = time.process_time() - cpu0
             if done >= warmup and store:
-                out[-1].ref = _sample(ref, cpu, None)
+                out[-1].ref = _sample(ref, cpu, None, reference.options.path)
         done += 1
         if on_tick is not None:
             on_tick(done)
