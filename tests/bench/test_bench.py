@@ -126,6 +126,8 @@ def test_pcpg_bench_json_shape(capsys):
         assert fig["speedup"] == pytest.approx(fig["reference"]["total"]["median_s"]
                                                / fig["total"]["median_s"])
         assert fig["speedup_predictor"] > 0.0 and fig["speedup_corrector"] > 0.0
+        assert fig["speedup_cpu"] == pytest.approx(fig["reference"]["step_cpu"]["median_s"]
+                                                   / fig["step_cpu"]["median_s"])
         assert 0.0 <= fig["same_minimum_rate"] <= 1.0
 
 

@@ -318,6 +318,10 @@ def _comparison(samples: Sequence[_Sample]) -> dict[str, Any]:
         ref_med, med = out["reference"][part]["median_s"], mine[part]["median_s"]
         key = "speedup" if part == "total" else f"speedup_{part}"
         out[key] = ref_med / med if med > 0 else math.nan
+    # CPU time of the whole step: on a loaded machine the wall-time ratio mixes in the
+    # other processes' share of the cores
+    ref_cpu, cpu = out["reference"]["step_cpu"]["median_s"], mine["step_cpu"]["median_s"]
+    out["speedup_cpu"] = ref_cpu / cpu if cpu > 0 else math.nan
     out["same_minimum_rate"] = (sum(same_minimum(s.potential, s.ref.potential)
                                     for s in samples if s.ref is not None) / len(refs)
                                 if refs else math.nan)
@@ -462,7 +466,8 @@ def run_bench(agents: Sequence[int] = (2, 3, 5, 10, 20), *, decisions: int = 200
     (``solver_path``); for a path other than the reference, ``reference`` holds the
     reference planner's ``total``, ``predictor``, ``corrector`` and ``step_cpu`` on the
     same ticks, ``speedup`` (and ``speedup_predictor``, ``speedup_corrector``) the
-    reference median over this path's, and ``same_minimum_rate`` the fraction of ticks
+    reference median over this path's (``speedup_cpu``: of the step's CPU time), and
+    ``same_minimum_rate`` the fraction of ticks
     where both reached the same potential within 1e-6 relative.
     """
     out: dict[str, Any] = {"machine": machine(), "decisions_per_size": decisions,

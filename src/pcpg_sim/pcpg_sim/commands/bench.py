@@ -90,7 +90,8 @@ def _reference(fig: dict[str, Any]) -> str:
     if "reference" not in fig:
         return "- | - | -"
     t = fig["reference"]["total"]
-    return (f"{_ms(t['median_s'])}/{_ms(t['p99_s'])} | {fig['speedup']:.1f}x | "
+    return (f"{_ms(t['median_s'])}/{_ms(t['p99_s'])} | {fig['speedup']:.1f}x "
+            f"({fig['speedup_cpu']:.1f}x CPU) | "
             f"{100 * fig['same_minimum_rate']:.1f}%")
 
 
