@@ -156,6 +156,7 @@ def test_kernel_and_reference_planners_see_the_same_ticks():
     assert {s.solver_path for s in samples} == {"kernel"}
     assert {s.ref.solver_path for s in samples} == {"reference"}
     assert all(bench.same_minimum(s.potential, s.ref.potential) for s in samples)
+    assert all(bench.same_minimum(s.potential, s.same_game_reference) for s in samples)
 
 
 def test_pcpg_bench_table_and_argument_checks(capsys):

@@ -57,7 +57,6 @@ __all__ = [
     "profile",
     "reference_affordable",
     "run_bench",
-    "run_ros_bench",
     "run_size",
     "same_minimum",
     "scene",
@@ -131,13 +130,14 @@ class RecordingSolver:
     def __init__(self, inner: Any) -> None:
         self.inner = inner
         self.last_game: Game | None = None
+        self.last_warm_start: FloatArray | None = None
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self.inner, name)
 
     def solve(self, game: Game, warm_start: FloatArray | None = None,
               deadline: float | None = None) -> SolveResult:
-        self.last_game = game
+        self.last_game, self.last_warm_start = game, warm_start
         return self.inner.solve(game, warm_start, deadline)  # type: ignore[no-any-return]
 
 
@@ -215,6 +215,8 @@ class _Sample:
     #: the reference planner's figures of the same tick (see :func:`_decisions`)
     ref: _Sample | None = None
     solver_path: str = "reference"  #: the path of the planner that decided
+    #: the reference solver's minimum of this tick's very game and warm start (compare)
+    same_game_reference: float = math.nan
 
 
 #: The benchmark's planner budget [s]: large, so every decision is measured to its end
@@ -246,7 +248,10 @@ def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
     ``options`` choose the planner's solver path (default: the reference). With
     ``compare``, a second planner on the reference path decides every tick too, on the
     same observations (it is not driving: the scene follows the first planner's
-    commands), and its figures are the samples' ``ref``."""
+    commands), and its figures are the samples' ``ref``; and the reference potential
+    solver solves the first planner's very game of each tick from the same warm start
+    (``same_game_reference``: the two planners' own games differ once their answers
+    have, through the warm start and the K2 box)."""
     rng = np.random.default_rng([seed, n, 0 if model is Model.PLANAR else 1])
     opts = options if options is not None else SolverOptions()
     cache = cache if cache is not None else ProblemCache(config.max_iter, opts)
@@ -255,6 +260,7 @@ def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
     planner.solver = solver
     reference = (PCPGPlanner(config, method="pcpg", model=model, cache=cache,
                              options=SolverOptions()) if compare else None)
+    same_game = PotentialSolver(config, cache) if compare else None
     out: list[_Sample] = []
     done = 0
     agents: list[_Agent] = []
@@ -272,12 +278,15 @@ def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
         if done >= warmup and store:
             out.append(_sample(dec, cpu, solver.last_game if keep_games else None,
                                planner.options.path))
-        if reference is not None:
+        if reference is not None and same_game is not None:
             cpu0 = time.process_time()
             ref = reference.step(tick * config.dt, obs[0], obs[1:])
             cpu = time.process_time() - cpu0
             if done >= warmup and store:
                 out[-1].ref = _sample(ref, cpu, None, reference.options.path)
+                if solver.last_game is not None and not math.isnan(dec.diagnostics.potential):
+                    out[-1].same_game_reference = same_game.solve(
+                        solver.last_game, solver.last_warm_start).value
         done += 1
         if on_tick is not None:
             on_tick(done)
@@ -322,9 +331,18 @@ def _comparison(samples: Sequence[_Sample]) -> dict[str, Any]:
     # other processes' share of the cores
     ref_cpu, cpu = out["reference"]["step_cpu"]["median_s"], mine["step_cpu"]["median_s"]
     out["speedup_cpu"] = ref_cpu / cpu if cpu > 0 else math.nan
-    out["same_minimum_rate"] = (sum(same_minimum(s.potential, s.ref.potential)
-                                    for s in samples if s.ref is not None) / len(refs)
-                                if refs else math.nan)
+    same = [(s.potential, s.same_game_reference) for s in samples
+            if not math.isnan(s.same_game_reference)]
+    out["same_minimum_rate"] = (sum(same_minimum(a, b) for a, b in same) / len(same)
+                                if same else math.nan)
+    out["same_minimum_games"] = len(same)
+    # where they differ, the share of those games where this path found the lower F
+    lower = [a < b for a, b in same if not same_minimum(a, b)]
+    out["lower_when_different"] = sum(lower) / len(lower) if lower else math.nan
+    # the two planners' own potentials of each tick (their games drift apart)
+    out["same_potential_rate_own_games"] = (
+        sum(same_minimum(s.potential, s.ref.potential) for s in samples
+            if s.ref is not None) / len(refs) if refs else math.nan)
     return out
 
 
@@ -468,7 +486,10 @@ def run_bench(agents: Sequence[int] = (2, 3, 5, 10, 20), *, decisions: int = 200
     same ticks, ``speedup`` (and ``speedup_predictor``, ``speedup_corrector``) the
     reference median over this path's (``speedup_cpu``: of the step's CPU time), and
     ``same_minimum_rate`` the fraction of ticks
-    where both reached the same potential within 1e-6 relative.
+    whose very game (and warm start) the reference solver minimises to the same potential
+    within 1e-6 relative (``same_minimum_games`` of them; ``lower_when_different``: the
+    share of the others where this path's is lower; ``same_potential_rate_own_games``:
+    the same rate for the two planners' own games, which drift apart).
     """
     out: dict[str, Any] = {"machine": machine(), "decisions_per_size": decisions,
                            "warmup": warmup, "seed": seed, "solver_path": path, "sizes": {}}
@@ -498,104 +519,8 @@ def run_bench(agents: Sequence[int] = (2, 3, 5, 10, 20), *, decisions: int = 200
     if ros:
         if progress:
             progress("ros")
+        from .bench_ros import run_ros_bench
+
         out["ros"] = run_ros_bench()
     out["machine"]["load_1min_end"] = machine()["load_1min"]
     return out
-
-
-def _ros_figures(summary: dict[str, Any]) -> dict[str, Any]:
-    keys = ("wall_time_s", "ticks", "unanswered_ticks", "round_trip_ms_median",
-            "round_trip_ms_max", "decision_ms_median", "overhead_ms_median",
-            "others_time_ms_median")
-    out = {k: summary.get(k) for k in keys}
-    return out
-
-
-def run_ros_bench(*, seed: int = 0, run: int = 0, repeats: int = 2,
-                  processes: bool = True, timeout: float = 120.0) -> dict[str, Any]:
-    """The ROS graph's per-tick overhead and a lockstep oncoming run's wall time.
-
-    ``in_process``: :func:`pcpg_sim.ros_run.run_ros` (the three nodes on one executor in
-    this process, ``repeats`` times). ``processes``: ``pcpg-predictor``, ``pcpg-corrector``
-    and ``pcpg-sim`` as three OS processes (the ``ros2 run`` way). Per tick, the sim
-    measures the round trip from publishing tick t to receiving its command; the overhead
-    is that minus the predictor's and corrector's own solve times (as they report them);
-    in one process the other agent's own decision is also on that thread
-    (``others_time_ms_median``), so ``overhead_ms_median_net`` subtracts it. The wall
-    time is counted from the moment the sim sees the graph connected (after discovery).
-    The run uses this process's ``ROS_DOMAIN_ID``.
-    """
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    import warnings
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
-        from .ros_run import run_ros
-    runs = []
-    for _ in range(repeats):
-        res = run_ros("oncoming", seed=seed, run=run, markers=True)
-        fig = _ros_figures(res.summary)
-        fig["collision"] = bool(res.metrics.collision)
-        if fig["overhead_ms_median"] is not None and fig["others_time_ms_median"] is not None:
-            fig["overhead_ms_median_net"] = (fig["overhead_ms_median"]
-                                             - fig["others_time_ms_median"])
-        runs.append(fig)
-    out: dict[str, Any] = {"domain_id": os.environ.get("ROS_DOMAIN_ID", "0"),
-                           "in_process": runs}
-    if processes:
-        out["processes"] = _three_processes(seed=seed, run=run, timeout=timeout)
-    return out
-
-
-def _three_processes(*, seed: int, run: int, timeout: float) -> dict[str, Any]:
-    import json
-    import shutil
-    import signal
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    from .core.loader import default_config_path
-
-    def exe(name: str) -> str:
-        here = Path(sys.executable).parent / name
-        found = str(here) if here.exists() else shutil.which(name)
-        if found is None:
-            raise FileNotFoundError(f"{name} is not installed (pip install -e src/pcpg_sim).")
-        return found
-
-    env = dict(os.environ)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env["PYTHONWARNINGS"] = "ignore::DeprecationWarning"
-    common = ["--ros-args", "--params-file", str(default_config_path("oncoming")),
-              "-r", "__ns:=/pcpg_bench"]
-    procs = []
-    t0 = time.perf_counter()
-    try:
-        for name in ("pcpg-predictor", "pcpg-corrector"):
-            procs.append(subprocess.Popen([exe(name), *common, "-p", "use_sim_time:=true"],
-                                          env=env, stdout=subprocess.DEVNULL,
-                                          stderr=subprocess.DEVNULL))
-        sim = subprocess.Popen([exe("pcpg-sim"), *common, "-p", f"seed:={seed}", "-p",
-                                f"run:={run}"], env=env, stdout=subprocess.PIPE,
-                               stderr=subprocess.DEVNULL, text=True)
-        procs.append(sim)
-        stdout, _ = sim.communicate(timeout=timeout)
-        total = time.perf_counter() - t0
-        if sim.returncode != 0:
-            return {"error": f"pcpg-sim exited with {sim.returncode}"}
-        summary = json.loads(stdout.strip().splitlines()[-1])
-        fig = _ros_figures(summary)
-        fig["collision"] = bool(summary["metrics"]["collision"])
-        fig["start_to_end_s"] = total  # process start-up and discovery included
-        return fig
-    finally:
-        for proc in procs:
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-        for proc in procs:
-            try:
-                proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=10)
