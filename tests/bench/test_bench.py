@@ -173,7 +173,9 @@ def test_pcpg_bench_table_and_argument_checks(capsys):
 
 
 def test_profile_lists_the_hot_functions():
-    rows = bench.profile(2, Model.PLANAR, decisions=3, top=8)
-    assert 1 <= len(rows) <= 8
+    # (3 decisions are a few ms of CPU: with a short list the timer's granularity on a
+    # loaded machine could push the solver below the cut)
+    rows = bench.profile(2, Model.PLANAR, decisions=3, top=40)
+    assert 1 <= len(rows) <= 40
     assert {"function", "calls", "cumulative_s", "own_s"} <= set(rows[0])
     assert any("solve" in r["function"] for r in rows)
