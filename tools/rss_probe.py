@@ -129,11 +129,9 @@ def main(argv: list[str] | None = None) -> int:
     # the stage the node runs; the corrector node gets a+ from another process
     planner: Predictor | Corrector = (Corrector if args.role == "corrector" else Predictor)(
         cfg, model=Model.PLANAR)
-    planner.overrun_fallback = True
     pred = None
     if args.role == "corrector":
         pred = Predictor(cfg, model=Model.PLANAR)
-        pred.overrun_fallback = True
     t0 = time.perf_counter()
     rss_start = rss_kib()
     for sub in [planner] + ([pred] if pred is not None else []):

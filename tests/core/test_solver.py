@@ -4,6 +4,8 @@ reaches a PSNE too."""
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -68,11 +70,13 @@ def test_solution_stays_in_the_box_and_reports_its_work():
     assert r.value == pytest.approx(float(g.potential(r.actions)[0]))
 
 
-def test_time_budget_returns_the_best_so_far_flagged():
+def test_an_expired_deadline_is_flagged_and_changes_no_work():
     g = oncoming_game()
-    r = PotentialSolver(CFG).solve(g, deadline=0.0)  # already expired
-    assert r.budget_exceeded and r.local_solves == 0
-    assert np.isfinite(r.value) and r.actions.shape == (4,)
+    late = PotentialSolver(CFG).solve(g, deadline=0.0)  # expired before it started
+    free = PotentialSolver(CFG).solve(g, deadline=time.perf_counter() + 60.0)
+    assert late.budget_exceeded and not free.budget_exceeded
+    assert late.local_solves == free.local_solves >= 1 and late.iterations == free.iterations
+    assert late.actions.tobytes() == free.actions.tobytes() and late.value == free.value
 
 
 def _nash_gaps(g, solver, a):

@@ -1,7 +1,8 @@
 """Injected solver faults (the test-only ``fault_injection`` parameter) in running nodes:
-each falls back within the tick's budget to the braking command, flagged ERROR, and the
-next tick recovers. A predictor that goes away gets the same fallback after
-``prediction_timeout``."""
+a failed solve falls back within the tick's budget to the braking command, flagged ERROR,
+and the next tick recovers; a solve that overruns the time budget is reported and its
+command sent as it is (the budget is a watchdog). A predictor that goes away gets the
+braking fallback after ``prediction_timeout``."""
 
 from __future__ import annotations
 
@@ -28,14 +29,19 @@ def timed_tick(g, k):
 
 
 def test_injected_faults_fall_back_flagged_and_the_next_tick_recovers(graph_factory):
-    g = graph_factory(predictor={"fault_injection": "exception@1,nonconvergence@3,overrun@5"},
-                      corrector={"fault_injection": "exception@7,overrun@9"})
+    failures = {"predictor": "exception@1,nonconvergence@3", "corrector": "exception@7"}
+    g = graph_factory(predictor={"fault_injection": failures["predictor"] + ",overrun@5"},
+                      corrector={"fault_injection": failures["corrector"] + ",overrun@9"})
+    twin = graph_factory(predictor={"fault_injection": failures["predictor"]},
+                         corrector={"fault_injection": failures["corrector"]})
     expected = {1: "injected solver exception", 3: "predictor did not converge",
-                5: "predictor overran the tick deadline", 7: "corrector failed: RuntimeError",
-                9: "corrector overran the tick deadline"}
+                7: "corrector failed: RuntimeError"}
+    overran = {5, 9}
     g.tick(0)  # builds the solver problems
+    twin.tick(0)
     for k in range(1, 11):
         cmd, (level, text, values), wall = timed_tick(g, k)
+        twin_cmd, _ = twin.tick(k)
         if k in expected:
             assert level == "ERROR", (k, text)
             assert values["fallback"] and values["safe"] == "false"
@@ -47,15 +53,22 @@ def test_injected_faults_fall_back_flagged_and_the_next_tick_recovers(graph_fact
                 assert "predictor failed" in text
             else:
                 assert expected[k] in text
-            # the 30 ms the driver leaves between agents and ego, transport, and for an
-            # overrun the budget it spent: the brake is out within the tick's budget
-            # (+ 0.15 s for transport and this busy machine)
+            # the 30 ms the driver leaves between agents and ego, transport: the brake
+            # is out within the tick's budget (+ 0.15 s for transport and this busy
+            # machine)
             assert wall < 0.03 + BUDGET + 0.15, (k, wall)
         else:
             assert level in ("OK", "WARN") and values["fallback"] == "", (k, text)
             assert values["players"] == "2"
+        if k in overran:  # over the budget, reported, and the command is the same
+            assert wall > BUDGET, (k, wall)
+            if k == 5:
+                plevel, ptext, pvalues = g.pstatus[seconds_to_ns(g.stamp(k))]
+                assert pvalues["budget_exceeded"] == "true" and plevel == "WARN", ptext
+        # every command, the overrun ticks' included, is the twin's, bit for bit
+        assert cmd == twin_cmd, (k, cmd, twin_cmd)
     assert values["fallbacks"] == str(len(expected))  # counted by the corrector
-    assert g.predictor.fallbacks == 3
+    assert g.predictor.fallbacks == 2
 
 
 def test_fault_plan_refuses_a_bad_spec_naming_the_key():

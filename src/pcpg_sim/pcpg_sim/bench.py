@@ -219,8 +219,8 @@ class _Sample:
     same_game_reference: float = math.nan
 
 
-#: The benchmark's planner budget [s]: large, so every decision is measured to its end
-#: (with the default 0.2 s a slow large game would be cut short and look fast).
+#: The benchmark's planner budget [s]: the watchdog's (a decision's work never depends
+#: on it); large, so ``budget_exceeded`` counts only decisions slower than 10 s.
 BENCH_TIME_BUDGET = 10.0
 
 

@@ -103,8 +103,11 @@ class PlannerConfig:
     max_iter: int = param(40, lo=1, hi=1000, doc="SQP iteration cap per local solve.")
     time_budget: float = param(
         0.2, unit="s", lo=1e-4, hi=10.0,
-        doc="Wall-time budget of one decision; when spent, the best answer so far is "
-            "returned and flagged.")
+        doc="Wall-time watchdog of one decision. Every decision does its full fixed work, "
+            "bounded by counts (seeds, local_solves, max_iter, the screens), never by the "
+            "clock, so the same inputs give the same command on any machine and load; a "
+            "decision that takes longer than this is reported (diagnostics "
+            "budget_exceeded, a counter) and its command is used as it is.")
     omega_filter_tau: float = param(
         1.0, unit="s", lo=1e-3, hi=100.0,
         doc="Time constant of the exponential filter on omega in method 'pcpg-filtered' "

@@ -13,7 +13,9 @@
 The stage remembers the velocities it last observed and the ``a+`` it was last given
 (the previous ``pcpg/prediction``), which is all eq. 16 needs. When there is no
 prediction, or it names other agents, or the best response fails, the ego brakes along
-its lane (the stated safe command) and the decision says why.
+its lane (the stated safe command) and the decision says why. The work of a tick is fixed
+by counts; a decision that takes longer than ``time_budget`` is reported
+(``budget_exceeded``, counted in ``budget_overruns``) and its command used as it is.
 """
 
 from __future__ import annotations
@@ -95,9 +97,8 @@ class Corrector:
         self.memory = CorrectorMemory()
         #: test-only fault injection (see :data:`~.predictor.FaultHook`)
         self.inject: FaultHook | None = None
-        #: Discard an answer that comes after the tick's deadline (brake instead). Set by
-        #: the real-time nodes; off for batch studies.
-        self.overrun_fallback = False
+        #: decisions that took longer than ``time_budget`` (reported; their commands used)
+        self.overruns = 0
 
     @property
     def model(self) -> Model:
@@ -105,10 +106,12 @@ class Corrector:
         return self.beliefs.model
 
     def reset(self) -> None:
-        """Forget the last tick and the monitor's history (the beliefs are the owner's)."""
+        """Forget the last tick, the monitor's history and the overrun count (the beliefs
+        are the owner's)."""
         self.monitor = BoundMonitor(self.config.error_bound, self.config.dt,
                                     self.config.horizon_steps)
         self.memory = CorrectorMemory()
+        self.overruns = 0
 
     def correct(self, stamp: float, ego: Observation, others: Sequence[Observation],
                 predicted: PredictorResult | Prediction | None,
@@ -121,7 +124,9 @@ class Corrector:
         world accelerations), or None when the predictor has no answer for this tick (the
         ego then takes the safe fallback). The deviations ``omega = a*(t-1) - a+(t-1)``
         use the observed velocities of this and the last corrected tick and the ``a+``
-        this corrector was given last tick.
+        this corrector was given last tick. ``deadline`` (a ``time.perf_counter()``
+        instant; default: ``time_budget`` from now) is the watchdog's: it changes no
+        answer.
         """
         t_start = time.perf_counter()
         cfg = self.config
@@ -163,12 +168,12 @@ class Corrector:
                           constants=self.constants)
         if predicted.prediction is None:
             return self._fallback(stamp, states, game, predicted.fallback, t_start,
-                                  bound_held)
+                                  bound_held, deadline)
         a_plus = self._actions(predicted.prediction, states)
         if a_plus is None:
             why = (f"prediction for {list(predicted.prediction.ids)} does not match the "
                    f"observed agents {list(ids)}")
-            return self._fallback(stamp, states, game, why, t_start, bound_held)
+            return self._fallback(stamp, states, game, why, t_start, bound_held, deadline)
         result = predicted.solve
         t_pred = time.perf_counter()
         fallback = ""
@@ -179,21 +184,17 @@ class Corrector:
             a_hat = {k: (v if k == ids[0] else a_plus[k]) for k, v in a_hat.items()}
         response: SafeResponse | None = None
         if self.method.correction.responds and len(states) > 1:
-            built = len(self.cache)
             try:
                 if fault == "exception":
                     raise RuntimeError("injected solver exception (test-only fault injection)")
-                if fault == "overrun":
+                if fault == "overrun":  # a tick that takes longer than its budget
                     time.sleep(max(0.0, deadline - time.perf_counter()) + 1e-3)
                 response = self._respond(game, states, costs, a_hat)
             except Exception as exc:
                 fallback = f"corrector failed: {type(exc).__name__}: {exc}"
-            if not fallback and self.overrun_fallback and time.perf_counter() > deadline \
-                    and len(self.cache) == built:
-                fallback = (f"corrector overran the tick deadline: "
-                            f"{time.perf_counter() - t_start:.3f} s")
         if fallback:
-            return self._fallback(stamp, states, game, fallback, t_start, bound_held)
+            return self._fallback(stamp, states, game, fallback, t_start, bound_held,
+                                  deadline)
         ego_action = response.action if response is not None else a_plus[ids[0]]
         a_hat[ids[0]] = np.asarray(ego_action, float)
         t_corr = time.perf_counter()
@@ -210,6 +211,8 @@ class Corrector:
                       else prediction_of(game, ids, a_plus))
         corrected = prediction_of(game, ids, a_hat)
         command = corrected.accelerations[0].copy()
+        over = bool(result and result.budget_exceeded) or time.perf_counter() > deadline
+        self.overruns += over
         diag = Diagnostics(
             predictor_time=predicted.time, corrector_time=t_corr - t_pred,
             iterations=(result.iterations if result else 0)
@@ -222,10 +225,9 @@ class Corrector:
             margin=response.margin if response else math.inf,
             solver_fallback=bool(result and result.fallback_used)
             or bool(response and response.fallback_used),
-            budget_exceeded=bool(result and result.budget_exceeded)
-            or time.perf_counter() > deadline,
-            bound_held=bound_held, bound_violations=self.monitor.violations,
-            bound_ticks=self.monitor.ticks, empirical_c=self.monitor.max_ratio)
+            budget_exceeded=over, budget_overruns=self.overruns, bound_held=bound_held,
+            bound_violations=self.monitor.violations, bound_ticks=self.monitor.ticks,
+            empirical_c=self.monitor.max_ratio)
         return Decision(stamp=stamp, command=command, ego_action=np.asarray(ego_action, float),
                         prediction=prediction, corrected=corrected, diagnostics=diag)
 
@@ -279,7 +281,7 @@ class Corrector:
                                   substeps=cfg.safety_substeps, options=self.options)
 
     def _fallback(self, stamp: float, states: list[AgentState], game: Game, why: str,
-                  t_start: float, bound_held: bool) -> Decision:
+                  t_start: float, bound_held: bool, deadline: float) -> Decision:
         """Braking along the lane, bounded by the action box: the stated safe command."""
         cfg = self.config
         dim = self.model.dim
@@ -302,8 +304,11 @@ class Corrector:
         mem.predicted = {}  # no a+ of a failed tick: the next omega is 0
         mem.tick += 1
         pred = prediction_of(game, ids, actions)
+        over = time.perf_counter() > deadline
+        self.overruns += over
         diag = Diagnostics(predictor_time=time.perf_counter() - t_start, players=len(states),
-                           converged=False, safe=False, fallback=why, bound_held=bound_held,
+                           converged=False, safe=False, fallback=why, budget_exceeded=over,
+                           budget_overruns=self.overruns, bound_held=bound_held,
                            bound_violations=self.monitor.violations,
                            bound_ticks=self.monitor.ticks, empirical_c=self.monitor.max_ratio)
         return Decision(stamp=stamp, command=pred.accelerations[0].copy(), ego_action=brake,

@@ -78,7 +78,8 @@ class Diagnostics:
     margin: float = math.inf
     fallback: str = ""  #: "" or why the safe fallback command was used
     solver_fallback: bool = False  #: IPOPT was needed
-    budget_exceeded: bool = False
+    budget_exceeded: bool = False  #: the decision took longer than time_budget (same answer)
+    budget_overruns: int = 0  #: the corrector's decisions over time_budget so far
     bound_held: bool = True
     bound_violations: int = 0
     bound_ticks: int = 0
@@ -111,6 +112,8 @@ class PredictorResult:
     solve: SolveResult | None  #: the potential minimisation (None: failed or not known)
     time: float  #: predictor wall time [s]
     fallback: str = ""  #: why the predictor failed ("" when it did not)
+    budget_exceeded: bool = False  #: it took longer than time_budget (same answer)
+    overruns: int = 0  #: the predictor's ticks over time_budget so far, this one included
 
 
 def prediction_of(game: Game, ids: tuple[str, ...],

@@ -75,11 +75,14 @@ class SolverOptions:
     sqp_tol_du: float = 1e-9
     sqp_min_step_size: float = 1e-12
     #: IPOPT's tolerance and iteration cap (IPOPT is the fallback when SQP fails, and the
-    #: solver above ``sqp_max_vars``).
+    #: solver above ``sqp_max_vars``). The cap bounds a pathological solve by its work,
+    #: not by the clock (a cut by the clock would make the answer depend on the load).
+    #: Measured: at most 174 iterations (a 2-variable corrector problem, 10 Hz soak
+    #: traffic of 50 agents capped at 4 and 12 others, 1200 decisions), 17 in the
+    #: oncoming and intersection studies; ~0.8 ms per iteration at 2 variables and ~3 ms
+    #: at 40, so 500 bounds one solve to about 0.4-1.5 s of CPU.
     ipopt_tol: float = 1e-10
     ipopt_max_iter: int = 500
-    #: Wall-time cap [s] of one IPOPT solve (its ``max_wall_time``).
-    ipopt_max_wall_time: float = 2.0
 
     # -- corrector (Algorithm 3, core/corrector.py) -----------------------------------
     #: Skip polishing later grid starts that cannot plausibly beat the first polished one
@@ -168,10 +171,4 @@ class SolverOptions:
         """CasADi ``ipopt`` options."""
         return {"print_time": False, "error_on_fail": False,
                 "ipopt": {"print_level": 0, "sb": "yes", "tol": self.ipopt_tol,
-                          "max_iter": self.ipopt_max_iter,
-                          "max_wall_time": float(self.ipopt_max_wall_time)}}
-
-    def build_key(self) -> tuple[Any, ...]:
-        """The options a built problem depends on (the rest are read at solve time)."""
-        return (self.qp_max_iter, self.sqp_tol_pr, self.sqp_tol_du, self.sqp_min_step_size,
-                self.ipopt_tol, self.ipopt_max_iter, self.ipopt_max_wall_time)
+                          "max_iter": self.ipopt_max_iter}}

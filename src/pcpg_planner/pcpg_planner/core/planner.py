@@ -19,12 +19,16 @@ One call runs one tick of the paper's loop for one decision maker:
 
 Any exception inside a solve is caught: the ego then brakes along its lane (the stated
 safe command) and the decision says why. The same braking fallback is taken when the
-predictor's solve did not converge (no local solve succeeded) or returned after the tick's
-deadline (its answer is stale; only with ``overrun_fallback``, which the real-time nodes
-set, and not on a tick that had to build a solver problem, the one-off cost of a new game
-size), and when the corrector's best response fails or overruns.
-``inject`` is a test-only hook that makes these faults happen on purpose. The same object
-is used by the ROS nodes and the batch studies, so both give the same numbers.
+predictor's solve did not converge (no local solve succeeded) and when the corrector's
+best response fails. ``inject`` is a test-only hook that makes these faults happen on
+purpose. The same object is used by the ROS nodes and the batch studies, so both give the
+same numbers.
+
+Every decision does fixed work, bounded by counts (seeds, local solves, iterations,
+screen sizes), never by the clock: the same inputs give the same decision, bit for bit,
+on any machine, at any load and in any process split. ``time_budget`` is a watchdog: a
+decision that takes longer is reported (``Diagnostics.budget_exceeded``, counted in
+``budget_overruns``) and its command is used as it is.
 
 ``step`` is ``predict`` (3) then ``correct`` (2, 4, 5), and the two stages keep separate
 memories, so they can run in two processes (the predictor and corrector nodes): the
@@ -167,17 +171,6 @@ class PCPGPlanner:
     @inject.setter
     def inject(self, hook: FaultHook | None) -> None:
         self.predictor.inject = self.corrector.inject = hook
-
-    @property
-    def overrun_fallback(self) -> bool:
-        """Discard an answer that comes after the tick's deadline (brake instead). Set
-        by the real-time nodes; off for batch studies, whose results must not depend on
-        the machine's load."""
-        return self.predictor.overrun_fallback
-
-    @overrun_fallback.setter
-    def overrun_fallback(self, on: bool) -> None:
-        self.predictor.overrun_fallback = self.corrector.overrun_fallback = on
 
     # -- beliefs -----------------------------------------------------------------------
     def reset(self) -> None:

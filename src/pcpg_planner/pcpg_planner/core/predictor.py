@@ -8,7 +8,9 @@ last ``a+`` is the warm start. That is the stage's whole memory, so a predictor 
 process and a corrector in another decide as one :class:`~.planner.PCPGPlanner`.
 
 A solve that raises, or whose local solves all fail, gives no prediction (the corrector
-then takes the safe fallback) and clears the memory.
+then takes the safe fallback) and clears the memory. The work of a tick is fixed by counts
+(core/solver.py); a tick that takes longer than ``time_budget`` is reported
+(``budget_exceeded``, counted in :attr:`Predictor.overruns`) and its answer used as it is.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import numpy as np
 from . import paths
 from .beliefs import Beliefs
 from .config import PlannerConfig
-from .decision import Observation, PredictorResult, is_fresh, prediction_of
+from .decision import Observation, Prediction, PredictorResult, is_fresh, prediction_of
 from .game import ConstantsCache, CostParams, FloatArray, Game, Model
 from .method import Method, PredictorKind
 from .nlp import ProblemCache
@@ -83,9 +85,8 @@ class Predictor:
         self.memory = PredictorMemory()
         #: test-only fault injection (see :data:`FaultHook`); never set in production
         self.inject: FaultHook | None = None
-        #: Discard an answer that comes after the tick's deadline (no prediction instead).
-        #: Set by the real-time nodes; off for batch studies.
-        self.overrun_fallback = False
+        #: ticks that took longer than ``time_budget`` (reported; their answers are used)
+        self.overruns = 0
 
     @property
     def model(self) -> Model:
@@ -93,8 +94,9 @@ class Predictor:
         return self.beliefs.model
 
     def reset(self) -> None:
-        """Forget the last tick (the beliefs are the owner's to reset)."""
+        """Forget the last tick and the overrun count (the beliefs are the owner's)."""
         self.memory = PredictorMemory()
+        self.overruns = 0
 
     def forget(self) -> None:
         """Drop the last ``a+``: the next tick has the full box and a cold start."""
@@ -103,7 +105,8 @@ class Predictor:
     def predict(self, stamp: float, ego: Observation, others: Sequence[Observation],
                 *, deadline: float | None = None) -> PredictorResult:
         """Algorithm 2 for one tick: the minimiser ``a+(t)`` of the potential over the
-        (rate-limited) box."""
+        (rate-limited) box. ``deadline`` (a ``time.perf_counter()`` instant; default:
+        ``time_budget`` from now) is the watchdog's: it changes no answer."""
         t_start = time.perf_counter()
         cfg = self.config
         if deadline is None:
@@ -135,45 +138,41 @@ class Predictor:
 
         pm.stamp = stamp
         fault = self.inject("predict") if self.inject is not None else None
-        built = len(self.cache)
         try:
             if fault == "exception":
                 raise RuntimeError("injected solver exception (test-only fault injection)")
-            if fault == "overrun":  # a solve that spends the whole tick budget
+            if fault == "overrun":  # a tick that takes longer than its budget
                 time.sleep(max(0.0, deadline - time.perf_counter()) + 1e-3)
             if self.method.predictor is PredictorKind.BEST_RESPONSE:
                 result = self._best_response(game, warm)
             else:
-                result = self.solver.solve(game, warm_start=warm,
-                                           deadline=t_start + 0.8 * (deadline - t_start))
+                result = self.solver.solve(game, warm_start=warm, deadline=deadline)
             if fault == "nonconvergence":
                 result = dataclasses.replace(result, success=False)
         except Exception as exc:
             pm.predicted = {}
-            return PredictorResult(stamp=stamp, prediction=None, solve=None,
-                                   time=time.perf_counter() - t_start,
-                                   fallback=f"predictor failed: {type(exc).__name__}: {exc}")
-        t_pred = time.perf_counter()
-        why = ""
-        # a tick that had to build a problem (first use of a game size) is late once by
-        # that build, and may have had no time left to converge: its best answer is used
-        if len(self.cache) != built:
-            pass
-        elif t_pred > deadline and self.overrun_fallback:
-            why = (f"predictor overran the tick deadline: {t_pred - t_start:.3f} s > "
-                   f"{deadline - t_start:.3f} s")
-        elif not result.success:
-            why = "predictor did not converge: no local solve succeeded"
-        if why:  # a stale or unconverged a+ is not used: the corrector brakes
+            return self._result(stamp, None, None, t_start, deadline,
+                                f"predictor failed: {type(exc).__name__}: {exc}")
+        if not result.success:  # an unconverged a+ is not used: the corrector brakes
             pm.predicted = {}
-            return PredictorResult(stamp=stamp, prediction=None, solve=result,
-                                   time=t_pred - t_start, fallback=why)
+            return self._result(stamp, None, result, t_start, deadline,
+                                "predictor did not converge: no local solve succeeded")
         a_plus = {s.id: result.actions[i * dim:(i + 1) * dim].copy()
                   for i, s in enumerate(states)}
         pm.predicted = {k: v.copy() for k, v in a_plus.items()}
         prediction = prediction_of(game, tuple(s.id for s in states), a_plus)
-        return PredictorResult(stamp=stamp, prediction=prediction, solve=result,
-                               time=t_pred - t_start)
+        return self._result(stamp, prediction, result, t_start, deadline, "")
+
+    def _result(self, stamp: float, prediction: Prediction | None,
+                solve: SolveResult | None, t_start: float, deadline: float,
+                fallback: str) -> PredictorResult:
+        """The tick's result, timed against the watchdog's deadline (and counted)."""
+        now = time.perf_counter()
+        over = now > deadline or bool(solve is not None and solve.budget_exceeded)
+        self.overruns += over
+        return PredictorResult(stamp=stamp, prediction=prediction, solve=solve,
+                               time=now - t_start, fallback=fallback,
+                               budget_exceeded=over, overruns=self.overruns)
 
     def _best_response(self, game: Game, warm: FloatArray) -> SolveResult:
         """Algorithm 1 from the warm start, reported as a :class:`SolveResult` (its

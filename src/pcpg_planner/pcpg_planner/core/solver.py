@@ -13,9 +13,12 @@ solver alone is not enough for the minimiser over the whole box the theory relie
    method above (IPOPT when it does not converge);
 3. a unilateral (Nash) screen of the best point, evaluated incrementally, and a refine
    from any improving deviation;
-4. return the best, within the decision's time budget (flagged when it ran out).
+4. return the best.
 
-Seeds are deterministic, so the same game always gives the same answer.
+The work is fixed by counts (seeds, ``local_solves``, ``max_iter``, the Nash screen's
+points and two rounds of it), never by the clock, and the seeds are deterministic: the
+same game always gives the same answer, on any machine and at any load. The time budget
+is a watchdog only: a solve that takes longer is flagged (``budget_exceeded``).
 """
 
 from __future__ import annotations
@@ -54,7 +57,7 @@ class SolveResult:
     iterations: int  #: SQP iterations summed over local solves
     local_solves: int
     fallback_used: bool  #: IPOPT was needed for some local solve
-    budget_exceeded: bool  #: the time budget ran out before all planned solves
+    budget_exceeded: bool  #: it took longer than the time budget (the answer is the same)
     solve_time: float  #: wall time [s]
 
 
@@ -132,6 +135,10 @@ class PotentialSolver:
 
     def solve(self, game: Game, warm_start: FloatArray | None = None,
               deadline: float | None = None) -> SolveResult:
+        """The minimiser of the potential of ``game`` over its box, from ``warm_start``
+        and the candidates. ``deadline`` (a ``time.perf_counter()`` instant; default: the
+        time budget after the problem is built) is the watchdog's: a solve that ends later
+        says so (``budget_exceeded``) and returns the same answer."""
         t0 = time.perf_counter()
         cand = self.candidates(game, warm_start)
         values = game.potential(cand)
@@ -149,20 +156,19 @@ class PotentialSolver:
         best_x = cand[order[0]].copy()
         best_f = float(values[order[0]])
         prob = self.cache.get(("potential", game.models, game.horizon_steps))
-        if deadline is None:  # the default budget starts once the problem is built
+        if deadline is None:  # the watchdog's budget starts once the problem is built
             deadline = time.perf_counter() + self.config.time_budget
         p = np.concatenate([game.params.reshape(-1), _glob(game)])
         iters = solves = 0
         success = False
         fallback = False
-        exceeded = False
         queue = list(chosen)
         rounds = 0
         opts = self.options
         fast = opts.potential_fast_path
         first_gain = None
         optional = {id(c) for c in chosen[1:]}  # seeds that may be skipped; Nash-screen
-        while queue or (rounds < 2 and solves and not exceeded):  # improvements never are
+        while queue or (rounds < 2 and solves):  # improvements never are
             if not queue:
                 # Nash screen: in a potential game an agent that gains by deviating alone
                 # lowers F by the same amount, so a unilateral grid search per agent finds
@@ -173,9 +179,6 @@ class PotentialSolver:
                     break
                 queue.append(better)
             x0 = queue.pop(0)
-            if time.perf_counter() >= deadline:
-                exceeded = True
-                break
             if fast and first_gain is not None and success and id(x0) in optional:
                 # skip a start that cannot plausibly end below the best local minimum: its
                 # screened F would have to fall by more than skip_factor times what the
@@ -211,7 +214,8 @@ class PotentialSolver:
                 success = f <= best_f + 1e-9
         return SolveResult(actions=best_x, value=best_f, success=success, iterations=iters,
                            local_solves=solves, fallback_used=fallback,
-                           budget_exceeded=exceeded, solve_time=time.perf_counter() - t0)
+                           budget_exceeded=time.perf_counter() > deadline,
+                           solve_time=time.perf_counter() - t0)
 
 
     def _local(self, prob: LocalProblem, game: Game, x0: FloatArray, p: FloatArray

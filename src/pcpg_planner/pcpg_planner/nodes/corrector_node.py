@@ -103,7 +103,6 @@ class CorrectorNode(Node):
         self.markers = bool(opts["publish_markers"])
         self.prediction_timeout = float(opts["prediction_timeout"])
         self.max_age = float(opts["max_age"])
-        self.stage.overrun_fallback = True  # real time: a late answer is not used
         self.max_players = int(opts["max_players"])
         warm_up(self.stage, self.max_players)
         self.fallbacks = 0

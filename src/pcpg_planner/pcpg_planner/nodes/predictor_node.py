@@ -67,7 +67,6 @@ class PredictorNode(Node):
         self.stage = Predictor(self.config, model=Model(opts["model"]))
         if opts["fault_injection"]:
             self.stage.inject = FaultPlan(opts["fault_injection"])
-        self.stage.overrun_fallback = True  # real time: a late answer is not used
         self.max_players = int(opts["max_players"])
         warm_up(self.stage, self.max_players)
         self.fallbacks = 0

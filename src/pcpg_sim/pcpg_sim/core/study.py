@@ -35,12 +35,11 @@ __all__ = ["StudyRow", "dask_submit", "run_one", "run_study", "study_scenario", 
 #: CSV columns that are wall-clock measurements (they differ between repeats of a run)
 TIMING_COLUMNS = ("decision_time_avg_s", "decision_time_max_s", "ticks_over_time_budget")
 
-#: The tick budget studies give every planner [s] (the schema's maximum). A study is a
-#: simulation, not a real-time loop: with the configured budget (0.2 s) a tick that runs
-#: late -- on a loaded machine, or the first tick of a worker while CasADi compiles --
-#: would take the braking fallback, and a run's result would depend on machine load and
-#: on which worker ran it. The measured decision times are reported, and the ticks that
-#: took longer than the configured budget are counted (``ticks_over_time_budget``).
+#: The tick budget studies give every planner [s] (the schema's maximum). The budget is a
+#: watchdog only (a decision does its fixed work whatever the clock says, so a run's
+#: result depends neither on machine load nor on which worker ran it); the large value
+#: keeps the planners' own overrun flags quiet, while the ticks that took longer than the
+#: configured budget are counted here (``ticks_over_time_budget``).
 STUDY_TIME_BUDGET = 10.0
 
 _CACHE: dict[str, ProblemCache] = {}

@@ -38,9 +38,9 @@ def _repo_dir(name: str) -> Path:
 BAGS_DIR = _repo_dir("bags")
 """The checkout's ``bags/`` folder (golden runs)."""
 GOLDEN_BUDGET = 10.0
-"""[s] planner.time_budget of the golden runs: the schema's maximum, so no tick is cut
-short by machine load, and a replay gives the same outputs on a busy machine (with the
-default 0.2 s, a slow tick returns its best answer so far and depends on timing)."""
+"""[s] planner.time_budget of the golden runs: the schema's maximum. The budget is a
+watchdog only (no decision depends on it); the large value keeps the recorded overrun
+flags quiet on a busy machine."""
 
 
 @dataclasses.dataclass(frozen=True)
