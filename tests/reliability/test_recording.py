@@ -41,9 +41,9 @@ def record_and_stop(bag, sig, env, *, chunks: float = 2.5) -> tuple[subprocess.P
 
 def replay(bag, env, ticks: int) -> None:
     """``pcpg replay`` reads the bag (whole or in part) and replays every tick it holds
-    through fresh nodes: exit 0 (match) or 1 (divergence), not 2 (unusable bag). A match
-    is not required: the nodes brake when a solve overruns its real-time budget, so a
-    replay on a loaded machine can diverge from the recording (it matched in quiet runs)."""
+    through fresh nodes: exit 0 (match) or 1 (divergence), not 2 (unusable bag). What is
+    tested here is that a cut-off bag is read; whether a free-run recording (ticks paced by
+    the wall clock) matches its lockstep replay is not."""
     out = subprocess.run([executable("pcpg"), "replay", str(bag)], env=env, text=True,
                          capture_output=True, timeout=300, check=False)
     assert out.returncode in (0, 1), (out.stdout + out.stderr)[-3000:]
