@@ -19,6 +19,7 @@ which finds every BLAS loaded in the process; where there is none, nothing is ch
 from __future__ import annotations
 
 import threading
+from typing import Any
 
 from threadpoolctl import threadpool_info, threadpool_limits
 
@@ -27,7 +28,7 @@ __all__ = ["limit_threads", "loaded_blas"]
 _lock = threading.Lock()  # threadpoolctl's limiter is not documented as thread-safe
 
 
-def loaded_blas() -> list[dict]:
+def loaded_blas() -> list[dict[str, Any]]:
     """threadpoolctl's records of the BLAS libraries loaded in this process."""
     return [lib for lib in threadpool_info() if lib.get("user_api") == "blas"]
 

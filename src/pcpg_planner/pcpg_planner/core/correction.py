@@ -151,7 +151,7 @@ class Corrector:
         omega: dict[str, FloatArray] = {}
         for s in states[1:]:
             w = np.zeros(dim)
-            if fresh and s.id in mem.velocities:
+            if elapsed is not None and fresh and s.id in mem.velocities:
                 acc = observed_actions(mem.velocities[s.id], s.velocity, float(elapsed))
                 act = acc if dim == 2 else np.array([acc @ s.heading])
                 actual[s.id] = act

@@ -37,13 +37,16 @@ __all__ = ["SafeResponse", "corrected_actions", "observed_actions", "safe_best_r
 
 def observed_actions(v_prev: FloatArray, v_now: FloatArray, dt: float) -> FloatArray:
     """``a*(t-1) = (v(t) - v(t-1)) / dt``: the action an agent took, from its velocities."""
-    return (np.asarray(v_now, float) - np.asarray(v_prev, float)) / dt
+    out: FloatArray = (np.asarray(v_now, float) - np.asarray(v_prev, float)) / dt
+    return out
 
 
 def corrected_actions(predicted: FloatArray, omega: FloatArray, lower: FloatArray,
                       upper: FloatArray) -> FloatArray:
     """Eq. 18 for constant strategies: ``a+(t) + omega(t-1)``, clipped to the action box."""
-    return np.clip(np.asarray(predicted, float) + np.asarray(omega, float), lower, upper)
+    out: FloatArray = np.clip(np.asarray(predicted, float) + np.asarray(omega, float),
+                              lower, upper)
+    return out
 
 
 @dataclasses.dataclass(frozen=True)

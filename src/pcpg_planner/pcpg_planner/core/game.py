@@ -213,7 +213,8 @@ class Game:
         computed once per game)."""
         rows = []
         for a, c in zip(self.agents, self.costs):
-            rows.append([*a.position, *a.velocity, *a.heading, *a.lane_point,
+            lane_point = a.position if a.lane_point is None else a.lane_point
+            rows.append([*a.position, *a.velocity, *a.heading, *lane_point,
                          c.desired_speed, c.theta, c.q_lon, c.q_lat, c.r_lon, c.r_lat])
         out = np.asarray(rows, dtype=float)
         out.setflags(write=False)
@@ -306,7 +307,8 @@ class Game:
         n = self.n_agents
         s, lat = proj[:, :n], proj[:, n:]
         q = c.quad
-        return (q[0] * s + q[1]) * s + (q[2] * lat + q[3]) * lat + q[4]
+        out: FloatArray = (q[0] * s + q[1]) * s + (q[2] * lat + q[3]) * lat + q[4]
+        return out
 
     def _pair_terms(self, x: FloatArray) -> FloatArray:
         """``J_ij`` of each unordered pair ``i < j``, ``(B, P)``."""
@@ -317,7 +319,8 @@ class Game:
         rel_a = (acc @ c.pair_diff).reshape(x.shape[0], 1, -1, 2)  # (B, 1, P, 2)
         d = c.rel0[None] + self._roll.cpos[None, :, None, None] * rel_a  # (B, T, P, 2)
         d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
-        return (self.comfort_distance**2 / (d2 + self.delta)).sum(axis=1)
+        out: FloatArray = (self.comfort_distance**2 / (d2 + self.delta)).sum(axis=1)
+        return out
 
     def self_costs(self, actions: FloatArray) -> FloatArray:
         """``J_self`` of eq. 35 for every agent, ``(B, N)`` (without theta)."""
@@ -338,13 +341,15 @@ class Game:
         """Each agent's own cost ``J_i`` of eq. 34, ``(B, N)``."""
         x = np.atleast_2d(np.asarray(actions, dtype=float))
         theta = self.params[:, 9]
-        return theta * self._self_costs_from(x) + self.pair_costs(x).sum(axis=2)
+        out: FloatArray = theta * self._self_costs_from(x) + self.pair_costs(x).sum(axis=2)
+        return out
 
     def potential(self, actions: FloatArray) -> FloatArray:
         """The potential ``F`` of eq. 10 for a batch of joint actions, ``(B,)``."""
         x = np.atleast_2d(np.asarray(actions, dtype=float))
         theta = self.params[:, 9]
-        return self._self_costs_from(x) @ theta + self._pair_terms(x).sum(axis=1)
+        out: FloatArray = self._self_costs_from(x) @ theta + self._pair_terms(x).sum(axis=1)
+        return out
 
     def unilateral_potentials(self, x: FloatArray, agent: NDArray[np.intp],
                               own: FloatArray, *, base: float | None = None) -> FloatArray:
@@ -380,7 +385,9 @@ class Game:
         if base is None:
             base = float(self.potential(x)[0])
         if n == 1:
-            return base - float(theta[0] * self._self_costs_from(x[None])[0, 0]) + own_self
+            alone: FloatArray = (base - float(theta[0] * self._self_costs_from(x[None])[0, 0])
+                                 + own_self)
+            return alone
         acc_x = (x @ r.amap).reshape(n, 2)
         oth = _others(n)  # (N, N-1)
         # current: agent i's own term and its pairs
@@ -391,7 +398,8 @@ class Game:
         d = rel0[:, agent] + r.cpos[:, None, None, None] * da[None]  # (T, M, N-1, 2)
         d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
         pair = (self.comfort_distance**2 / (d2 + self.delta)).sum(axis=(0, 2))  # (M,)
-        return (base - cur_self[agent] - cur_pair[agent]) + own_self + pair
+        out: FloatArray = (base - cur_self[agent] - cur_pair[agent]) + own_self + pair
+        return out
 
     @functools.cached_property
     def _rel0_all(self) -> FloatArray:
@@ -408,7 +416,8 @@ class Game:
         """Predicted pairwise centre distances ``(B, T, N, N)``."""
         pos, _ = self.rollout(actions)
         diff = pos[:, :, :, None, :] - pos[:, :, None, :, :]
-        return np.sqrt((diff * diff).sum(axis=-1))
+        out: FloatArray = np.sqrt((diff * diff).sum(axis=-1))
+        return out
 
 
 class _Roll(NamedTuple):
@@ -550,12 +559,12 @@ def _pairs(n: int) -> tuple[NDArray[np.intp], NDArray[np.intp], FloatArray]:
     """Pairs ``i < j`` of ``n`` agents and the ``(2N, 2P)`` map from flat world
     accelerations to the pairs' relative accelerations (structural, cached per ``n``)."""
     pi, pj = np.triu_indices(n, 1)
-    diff = np.zeros((n, 2, pi.size, 2))
+    full = np.zeros((n, 2, pi.size, 2))
     q = np.arange(pi.size)
     for d in range(2):
-        diff[pi, d, q, d] = 1.0
-        diff[pj, d, q, d] = -1.0
-    diff = diff.reshape(2 * n, 2 * pi.size)
+        full[pi, d, q, d] = 1.0
+        full[pj, d, q, d] = -1.0
+    diff: FloatArray = full.reshape(2 * n, 2 * pi.size)
     for arr in (pi, pj, diff):
         arr.setflags(write=False)
     return pi, pj, diff

@@ -34,7 +34,8 @@ def segment_min_distance(a0: FloatArray, a1: FloatArray, b0: FloatArray,
     num = -np.einsum("...d,...d->...", r0, dr)
     s = np.where(den > 1e-15, np.clip(num / np.where(den > 1e-15, den, 1.0), 0.0, 1.0), 0.0)
     closest = r0 + s[..., None] * dr
-    return np.sqrt(np.einsum("...d,...d->...", closest, closest))
+    out: FloatArray = np.sqrt(np.einsum("...d,...d->...", closest, closest))
+    return out
 
 
 def pairwise_min_distance(track_a: FloatArray, track_b: FloatArray) -> FloatArray:
@@ -44,7 +45,9 @@ def pairwise_min_distance(track_a: FloatArray, track_b: FloatArray) -> FloatArra
 
 def speed_deviation(velocities: FloatArray, heading: FloatArray, desired: float) -> FloatArray:
     """|v.u - v_d| per sample (eq. 40, absolute as in DESIGN.md section 7) [m/s]."""
-    return np.abs(np.asarray(velocities, float) @ np.asarray(heading, float) - desired)
+    out: FloatArray = np.abs(np.asarray(velocities, float) @ np.asarray(heading, float)
+                             - desired)
+    return out
 
 
 def heading_deviation_deg(velocities: FloatArray, heading: FloatArray) -> FloatArray:
@@ -52,7 +55,8 @@ def heading_deviation_deg(velocities: FloatArray, heading: FloatArray) -> FloatA
     v = np.asarray(velocities, float)
     h = np.asarray(heading, float)
     ang = np.arctan2(h[0] * v[:, 1] - h[1] * v[:, 0], v @ h)
-    return np.degrees(np.abs(ang))
+    out: FloatArray = np.degrees(np.abs(ang))
+    return out
 
 
 def paper_average(samples: FloatArray) -> float:

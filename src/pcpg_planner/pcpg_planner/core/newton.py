@@ -48,7 +48,9 @@ def _hess_self(game: Game) -> FloatArray:
     n = game.n_agents
     theta = game.params[:, 9]
     ps, pl = c.proj[:, :n], c.proj[:, n:]
-    return (ps * (2.0 * theta * c.quad[0])) @ ps.T + (pl * (2.0 * theta * c.quad[2])) @ pl.T
+    out: FloatArray = ((ps * (2.0 * theta * c.quad[0])) @ ps.T
+                       + (pl * (2.0 * theta * c.quad[2])) @ pl.T)
+    return out
 
 
 def potential_derivatives(game: Game, x: FloatArray, *, hessian: bool = True
@@ -90,7 +92,8 @@ def potential_derivatives(game: Game, x: FloatArray, *, hessian: bool = True
             idx, sign = _pair_scatter(n)
             h_acc = np.bincount(idx, weights=np.tile(hr.reshape(-1), 4) * sign,
                                 minlength=4 * n * n).reshape(2 * n, 2 * n)
-            h = h + (h_acc if game._amap_identity else r.amap @ h_acc @ r.amap.T)
+            if h is not None:
+                h = h + (h_acc if game._amap_identity else r.amap @ h_acc @ r.amap.T)
     return f, g, h
 
 

@@ -20,7 +20,7 @@ import dataclasses
 import itertools
 import threading
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, cast
 
 import casadi as ca
 import numpy as np
@@ -101,8 +101,8 @@ class LocalProblem:
                 stats = self.packed.stats()
             x, f = out[:self.n_x], float(out[self.n_x])
         else:
-            sol = self.sqp(x0=x0, p=p, lbx=lbx, ubx=ubx,
-                           **({"lbg": lbg, "ubg": ubg} if self.n_g else {}))
+            bounds: dict[str, Any] = {"lbg": lbg, "ubg": ubg} if self.n_g else {}
+            sol = self.sqp(x0=x0, p=p, lbx=lbx, ubx=ubx, **bounds)
             stats = self.sqp.stats()
             x, f = np.asarray(sol["x"]).reshape(-1), float(sol["f"])
         self._stats["sqp"] = stats
@@ -130,8 +130,9 @@ class LocalProblem:
                 buf, ev = self.packed.buffer()  # type: ignore[union-attr]
                 zin = np.zeros(z.size)
                 out = np.zeros(self.n_x + 1)
-                buf.set_arg(0, memoryview(zin))
-                buf.set_res(0, memoryview(out))
+                # the binding takes (index, buffer); its stubs name a size argument too
+                buf.set_arg(0, memoryview(zin))  # type: ignore[call-arg, arg-type]
+                buf.set_res(0, memoryview(out))  # type: ignore[call-arg, arg-type]
                 self._buf = (buf, ev, zin, out)
             buf, ev, zin, out = self._buf
             zin[:] = z
@@ -177,7 +178,7 @@ def _self_cost(row: ca.SX, traj: list[tuple[ca.SX, ca.SX]]) -> ca.SX:
     n = ca.vertcat(-u[1], u[0])
     pd, vd = row[6:8], row[8]
     q_lon, q_lat, r_lon, r_lat = row[10], row[11], row[12], row[13]
-    total = 0
+    total: ca.SX | int = 0
     for pos, vel in traj:
         dp = pos - pd
         lon = ca.dot(dp, u)
@@ -185,16 +186,16 @@ def _self_cost(row: ca.SX, traj: list[tuple[ca.SX, ca.SX]]) -> ca.SX:
         vlon = ca.dot(vel, u) - vd
         vlat = ca.dot(vel, n)
         total = total + q_lon * lon**2 + q_lat * lat**2 + r_lon * vlon**2 + r_lat * vlat**2
-    return total
+    return cast(ca.SX, total)
 
 
 def _pair_cost(ta: list[tuple[ca.SX, ca.SX]], tb: list[tuple[ca.SX, ca.SX]],
                dd2: ca.SX, delta: ca.SX) -> ca.SX:
-    total = 0
+    total: ca.SX | int = 0
     for (pa, _), (pb, _) in zip(ta, tb):
         d = pa - pb
         total = total + dd2 / (ca.dot(d, d) + delta)
-    return total
+    return cast(ca.SX, total)
 
 
 def _joint(
@@ -234,7 +235,7 @@ def symbolic_costs(models: Sequence[Model], steps: int) -> tuple[ca.SX, ca.SX, c
             if j != i:
                 ji = ji + pairs[(min(i, j), max(i, j))]
         costs.append(ji)
-    return x, p, f, costs
+    return x, p, cast(ca.SX, f), costs
 
 
 def _build(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX | None, max_iter: int,
@@ -393,8 +394,9 @@ class ProblemCache:
                 elif kind == "best_response":
                     prob = best_response_problem(key[1], key[2], key[3], self.max_iter, opts)
                 elif kind == "safe":
+                    n_con = key[5] if len(key) > 5 else None
                     prob = safe_response_problem(key[1], key[2], key[3], self.max_iter,
-                                                 *key[4:6], options=opts)
+                                                 key[4], n_con, options=opts)
                 else:  # pragma: no cover
                     raise KeyError(key)
                 self._items[key] = prob

@@ -31,6 +31,7 @@ import dataclasses
 import math
 import time
 from collections.abc import Sequence
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -65,7 +66,8 @@ def lqr_gain(dt: float, q_pos: float, q_vel: float, r: float) -> FloatArray:
             p = p_new
             break
         p = p_new
-    return ((b.T @ p @ a) / (r + float((b.T @ p @ b)[0, 0]))).reshape(2)
+    gain: FloatArray = ((b.T @ p @ a) / (r + float((b.T @ p @ b)[0, 0]))).reshape(2)
+    return gain
 
 
 def cbf_terms(x_ego: FloatArray, v_ego: FloatArray, x_other: FloatArray,
@@ -95,7 +97,7 @@ def _qp(nv: int, nc: int, plugin: str, cache: QPCache) -> ca.Function:
     key = (nv, nc, plugin)
     fn = cache.get(key)
     if fn is None:
-        opts: dict[str, object] = {"error_on_fail": False}
+        opts: dict[str, Any] = {"error_on_fail": False}
         if plugin == "qrqp":
             opts.update(print_iter=False, print_header=False, print_info=False)
         else:
@@ -204,7 +206,8 @@ class PCCAController:
             return np.array([lon])
         lat = -(self.gain_lat[0] * float((ego.position - point) @ n)
                 + self.gain_lat[1] * float(v @ n))
-        return lon * u + lat * n
+        out: FloatArray = lon * u + lat * n
+        return out
 
     def step(self, stamp: float, ego: Observation, others: Sequence[Observation],
              *, deadline: float | None = None) -> Decision:
@@ -225,7 +228,8 @@ class PCCAController:
             v_j = self._velocity(o, u_j)
             mj = self._map(u_j)
             w = np.zeros(d)
-            if fresh and o.id in self._velocities and o.id in self._shares:
+            if elapsed is not None and fresh and o.id in self._velocities \
+                    and o.id in self._shares:
                 acc = observed_actions(self._velocities[o.id], v_j, float(elapsed))
                 act = acc if d == 2 else np.array([acc @ u_j])
                 w = act - self._shares[o.id]

@@ -37,7 +37,8 @@ def reach_radii(bound: float, dt: float, steps: int,
     weight matrix (tests/core/test_corrector_safety.py checks it against the sum)."""
     e_max_arr = np.asarray(e_max, dtype=float)
     e = np.minimum(bound * dt * np.arange(1, steps + 1), e_max_arr[..., None])  # e_m
-    return dt * dt * (e @ _reach_weights(steps).T)
+    out: FloatArray = dt * dt * (e @ _reach_weights(steps).T)
+    return out
 
 
 @functools.lru_cache(maxsize=32)
