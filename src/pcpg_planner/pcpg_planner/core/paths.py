@@ -14,19 +14,18 @@ module once, at construction, and calls what it gets.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 from .config import PlannerConfig
 from .corrector import SafeResponse, safe_best_response
 from .nlp import ProblemCache
 from .options import SolverOptions
-from .solver import PotentialSolver
+from .solver import PotentialMinimiser, PotentialSolver
 
 __all__ = ["potential_solver", "safe_response"]
 
 
 def potential_solver(config: PlannerConfig, cache: ProblemCache,
-                     options: SolverOptions) -> Any:
+                     options: SolverOptions) -> PotentialMinimiser:
     """The potential solver of ``options.path`` (``solve(game, warm_start)`` returns a
     :class:`~.solver.SolveResult` on either path)."""
     if options.path == "kernel":

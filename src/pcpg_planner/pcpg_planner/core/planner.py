@@ -62,7 +62,7 @@ from .nlp import ProblemCache
 from .options import SolverOptions
 from .predictor import FaultHook, Predictor
 from .safety import BoundMonitor
-from .solver import PotentialSolver
+from .solver import PotentialMinimiser
 
 __all__ = ["Decision", "Diagnostics", "Observation", "PCPGPlanner", "Prediction",
            "PredictorResult", "nearest_players"]
@@ -147,12 +147,12 @@ class PCPGPlanner:
         return self.beliefs.lanes
 
     @property
-    def solver(self) -> PotentialSolver:
+    def solver(self) -> PotentialMinimiser:
         """The predictor's potential solver."""
         return self.predictor.solver
 
     @solver.setter
-    def solver(self, solver: PotentialSolver) -> None:
+    def solver(self, solver: PotentialMinimiser) -> None:
         self.predictor.solver = solver
 
     @property

@@ -27,6 +27,7 @@ import dataclasses
 import functools
 import itertools
 import time
+from typing import Protocol
 
 import numpy as np
 
@@ -39,6 +40,7 @@ from .options import SolverOptions
 
 __all__ = [
     "BestResponseResult",
+    "PotentialMinimiser",
     "PotentialSolver",
     "SolveResult",
     "best_response",
@@ -59,6 +61,19 @@ class SolveResult:
     fallback_used: bool  #: IPOPT was needed for some local solve
     budget_exceeded: bool  #: it took longer than the time budget (the answer is the same)
     solve_time: float  #: wall time [s]
+
+
+class PotentialMinimiser(Protocol):
+    """What a predictor needs of a potential solver (:class:`PotentialSolver` or the
+    compiled kernel's, core/paths.py): its config, problem cache and options, and
+    ``solve``."""
+
+    config: PlannerConfig
+    cache: ProblemCache
+    options: SolverOptions
+
+    def solve(self, game: Game, warm_start: FloatArray | None = None,
+              deadline: float | None = None) -> SolveResult: ...
 
 
 def _glob(game: Game) -> list[float]:
@@ -308,7 +323,7 @@ def _grid(lower: FloatArray, upper: FloatArray, points: int) -> list[FloatArray]
     return [np.linspace(lo, hi, points) for lo, hi in zip(lower, upper)]
 
 
-def reference_minimum(game: Game, solver: PotentialSolver, *, points: int = 11,
+def reference_minimum(game: Game, solver: PotentialMinimiser, *, points: int = 11,
                       polish: int = 12, chunk: int = 200_000) -> tuple[FloatArray, float]:
     """Exhaustive-grid reference: evaluate ``F`` on a full grid of the box, polish the best
     ``polish`` grid points (distinct local minima of the grid first) with the local solver,
@@ -355,7 +370,7 @@ class BestResponseResult:
     solve_time: float
 
 
-def best_response(game: Game, solver: PotentialSolver, agent: int, actions: FloatArray,
+def best_response(game: Game, solver: PotentialMinimiser, agent: int, actions: FloatArray,
                   *, points: int = 13) -> tuple[FloatArray, float]:
     """Agent ``agent``'s best response to the others' ``actions`` over its whole box: a
     grid screen of its own (1-D or 2-D) box, then SQP from the best grid point. Returns
@@ -382,7 +397,7 @@ def best_response(game: Game, solver: PotentialSolver, agent: int, actions: Floa
     return np.asarray(best[1]), best[0]
 
 
-def best_response_dynamics(game: Game, solver: PotentialSolver,
+def best_response_dynamics(game: Game, solver: PotentialMinimiser,
                            start: FloatArray | None = None, *, max_sweeps: int = 50,
                            tol: float = 1e-7) -> BestResponseResult:
     """Algorithm 1: each agent in turn plays its best response until none can improve its
