@@ -20,7 +20,9 @@ from pcpg_msgs_py import (
     DIAGNOSTICS,
     MARKERS,
     PREDICTION,
+    PREDICTOR_STATUS,
     BagMessage,
+    PredictorStatus,
 )
 
 from .bag import (
@@ -115,8 +117,8 @@ def replay(bag: str | Path, *, nodes: Sequence[str] = NODES,
                                 loaded.ticks, tolerances=tolerances, compare_extra_after=last)
     compared = dict(collections.Counter(m.topic for m in reference))
     budget = [m for m in produced if m.topic == DIAGNOSTICS and any(
-        kv.key == "budget_exceeded" and kv.value == "true" for s in m.msg.status
-        for kv in s.values)]
+        PredictorStatus.from_values({kv.key: kv.value for kv in s.values}).budget_exceeded
+        for s in m.msg.status if s.name == PREDICTOR_STATUS)]
     if budget:
         notes.append(f"The replay hit the planner's time budget "
                      f"({params['planner'].get('time_budget')} s) in {len(budget)} tick(s), "
