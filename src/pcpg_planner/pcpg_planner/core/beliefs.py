@@ -20,9 +20,21 @@ from .config import PlannerConfig
 from .decision import Observation
 from .game import AgentState, CostParams, FloatArray, Model
 
-__all__ = ["Beliefs"]
+__all__ = ["Beliefs", "Lane", "first_lane"]
 
 Lane = tuple[FloatArray, FloatArray]  #: (point on the lane centre, unit direction)
+
+
+def first_lane(obs: Observation) -> Lane:
+    """The lane latched from an agent's first observation: through its position, along
+    its heading where known, else its velocity (above 0.1 m/s), else north."""
+    if obs.heading is not None and np.linalg.norm(obs.heading) > 1e-9:
+        h = np.asarray(obs.heading, float)
+    elif np.linalg.norm(obs.velocity) > 0.1:
+        h = np.asarray(obs.velocity, float)
+    else:
+        h = np.array([0.0, 1.0])
+    return np.asarray(obs.position, float).copy(), h / np.linalg.norm(h)
 
 
 class Beliefs:
@@ -70,13 +82,7 @@ class Beliefs:
         if lane is not None and next(reversed(self.lanes)) != obs.id:
             self._keep_lane(obs.id, lane)  # most recently used
         if lane is None:
-            if obs.heading is not None and np.linalg.norm(obs.heading) > 1e-9:
-                h = np.asarray(obs.heading, float)
-            elif np.linalg.norm(obs.velocity) > 0.1:
-                h = np.asarray(obs.velocity, float)
-            else:
-                h = np.array([0.0, 1.0])
-            lane = (np.asarray(obs.position, float).copy(), h / np.linalg.norm(h))
+            lane = first_lane(obs)
             self._keep_lane(obs.id, lane)
         vel = np.asarray(obs.velocity, float)
         if self.model is Model.PATH:  # a path agent's velocity is along its path

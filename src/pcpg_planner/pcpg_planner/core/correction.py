@@ -44,8 +44,8 @@ from .game import AgentState, ConstantsCache, CostParams, FloatArray, Game, Mode
 from .method import Method
 from .nlp import ProblemCache
 from .options import SolverOptions
-from .predictor import FaultHook
 from .safety import BoundMonitor, max_box_error, reach_radii
+from .stage import Stage
 
 __all__ = ["Corrector", "CorrectorMemory"]
 
@@ -61,7 +61,7 @@ class CorrectorMemory:
     omega_filtered: dict[str, FloatArray] = dataclasses.field(default_factory=dict)
 
 
-class Corrector:
+class Corrector(Stage):
     """Algorithm 3 for one decision maker, tick by tick.
 
     ``method`` gives the correction rule. ``beliefs`` (lanes and costs) may be shared with
@@ -82,28 +82,12 @@ class Corrector:
         beliefs: Beliefs | None = None,
         constants: ConstantsCache | None = None,
     ) -> None:
-        self.config = config
-        self.method = Method.parse(method)
-        self.options = options if options is not None else SolverOptions()
-        self.beliefs = beliefs if beliefs is not None else Beliefs(
-            config, model=model, self_cost=self_cost, lane_memory=self.options.lane_memory)
-        self.cache = cache if cache is not None else ProblemCache(config.max_iter,
-                                                                   self.options)
+        super().__init__(config, method, model=model, self_cost=self_cost, cache=cache,
+                         options=options, beliefs=beliefs, constants=constants)
         #: the safe best response of ``options.path`` (core/paths.py)
         self.safe_response = paths.safe_response(self.options)
-        #: the constants shared by the games of one instant
-        self.constants = constants if constants is not None else ConstantsCache()
         self.monitor = BoundMonitor(config.error_bound, config.dt, config.horizon_steps)
         self.memory = CorrectorMemory()
-        #: test-only fault injection (see :data:`~.predictor.FaultHook`)
-        self.inject: FaultHook | None = None
-        #: decisions that took longer than ``time_budget`` (reported; their commands used)
-        self.overruns = 0
-
-    @property
-    def model(self) -> Model:
-        """Every agent's model (the beliefs')."""
-        return self.beliefs.model
 
     def reset(self) -> None:
         """Forget the last tick, the monitor's history and the overrun count (the beliefs

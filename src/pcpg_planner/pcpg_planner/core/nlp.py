@@ -245,13 +245,13 @@ def _build(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX | None, max_iter: int,
         nlp["g"] = g
     opts = options.sqp_options(int(x.numel()), max_iter)
     if int(x.numel()) == 1:
-        # CasADi 3.8.2's qrqp corrupts the heap on 1-D QPs: first seen on a path agent's
-        # best response from its lower bound with a negative Hessian ("free(): invalid
-        # next size"), and again, with the convexified Hessian, on the ego's best response
-        # of the intersection's best-response dynamics (pcpg-br, seed 0, run 48: the
-        # process aborts). 1-D problems use DAQP, a dense active-set QP solver bundled
-        # with CasADi, on the convexified Hessian DAQP needs (tests/core/test_qp_1d.py
-        # solves the run-48 case in a child process and checks it against a fine grid).
+        # CasADi 3.8.2's qrqp corrupts the heap on some 1-D QPs, with the exact and with
+        # the convexified Hessian (a path agent's best response from its lower bound:
+        # "free(): invalid next size"; the intersection's pcpg-br, seed 0, run 48: the
+        # process aborts). 1-D problems therefore use DAQP, a dense active-set QP solver
+        # bundled with CasADi, on the convexified Hessian DAQP needs
+        # (tests/core/test_qp_1d.py solves the run-48 case in a child process and checks
+        # it against a fine grid).
         opts["convexify_strategy"] = "regularize"
         opts["qpsol"] = DENSE_1D_QPSOL
         opts["qpsol_options"] = {"error_on_fail": False}
@@ -326,8 +326,8 @@ def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int
     ``n_constrained`` (default all): only the first ``n_constrained`` others get
     constraints; every other's ``J_ij`` stays in the objective. The corrector orders the
     others so the ones whose reachable set the ego's box can reach come first; an answer
-    that violates a left-out constraint is re-solved with all of them (issue 7: the QP of
-    2 variables and 228 constraints at N = 20 cost ~60 ms per solve).
+    that violates a left-out constraint is re-solved with all of them (the QP of 2
+    variables and 228 constraints at N = 20 costs ~60 ms per solve).
     """
     n_con = n_others if n_constrained is None else max(0, min(n_others, int(n_constrained)))
     xe = ca.SX.sym("ae", model.dim)

@@ -36,6 +36,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from .beliefs import first_lane
 from .config import PlannerConfig
 from .corrector import observed_actions
 from .decision import Decision, Diagnostics, Observation, Prediction
@@ -179,14 +180,7 @@ class PCCAController:
     def _lane(self, obs: Observation) -> tuple[FloatArray, FloatArray]:
         lane = self.lanes.get(obs.id)
         if lane is None:
-            if obs.heading is not None and np.linalg.norm(obs.heading) > 1e-9:
-                h = np.asarray(obs.heading, float)
-            elif np.linalg.norm(obs.velocity) > 0.1:
-                h = np.asarray(obs.velocity, float)
-            else:
-                h = np.array([0.0, 1.0])
-            lane = (np.asarray(obs.position, float).copy(), h / np.linalg.norm(h))
-            self.lanes[obs.id] = lane
+            lane = self.lanes[obs.id] = first_lane(obs)
         return lane
 
     def _map(self, heading: FloatArray) -> FloatArray:

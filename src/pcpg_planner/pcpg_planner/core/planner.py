@@ -45,7 +45,6 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 
-from .beliefs import Beliefs
 from .config import PlannerConfig
 from .correction import Corrector
 from .decision import (
@@ -56,13 +55,14 @@ from .decision import (
     PredictorResult,
     nearest_players,
 )
-from .game import ConstantsCache, CostParams, FloatArray, Model
+from .game import CostParams, FloatArray, Model
 from .method import Method
 from .nlp import ProblemCache
 from .options import SolverOptions
-from .predictor import FaultHook, Predictor
+from .predictor import Predictor
 from .safety import BoundMonitor
 from .solver import PotentialMinimiser
+from .stage import FaultHook
 
 __all__ = ["Decision", "Diagnostics", "Observation", "PCPGPlanner", "Prediction",
            "PredictorResult", "nearest_players"]
@@ -90,26 +90,16 @@ class PCPGPlanner:
         cache: ProblemCache | None = None,
         options: SolverOptions | None = None,
     ) -> None:
-        self.config = config
-        #: the predictor kind and the correction rule (a name is parsed: Method.parse)
-        self.method = Method.parse(method)
-        # no options: those the given cache was built with (a study hands every planner
-        # of a run one cache, and so one solver path), else the defaults
-        self.options = options if options is not None else (
-            cache.options if cache is not None else SolverOptions())
-        self.cache = cache if cache is not None else ProblemCache(config.max_iter,
-                                                                   self.options)
+        self.predictor = Predictor(config, method, model=model, self_cost=self_cost,
+                                   self_rate_limit=self_rate_limit, cache=cache,
+                                   options=options)
+        p = self.predictor
+        self.corrector = Corrector(config, p.method, cache=p.cache, options=p.options,
+                                   beliefs=p.beliefs, constants=p.constants)
+        self.config, self.method, self.options = config, p.method, p.options
+        self.cache, self.constants = p.cache, p.constants
         #: lanes and costs, read by both stages
-        self.beliefs = Beliefs(config, model=model, self_cost=self_cost,
-                               lane_memory=self.options.lane_memory)
-        #: the constants shared by the games of one instant (predictor, corrector, solo)
-        self.constants = ConstantsCache()
-        self.predictor = Predictor(config, self.method, self_rate_limit=self_rate_limit,
-                                   cache=self.cache, options=self.options,
-                                   beliefs=self.beliefs, constants=self.constants)
-        self.corrector = Corrector(config, self.method, cache=self.cache,
-                                   options=self.options, beliefs=self.beliefs,
-                                   constants=self.constants)
+        self.beliefs = p.beliefs
 
     def with_options(self, options: SolverOptions) -> PCPGPlanner:
         """A planner of the same config, method, model, own cost and problem cache, with

@@ -18,7 +18,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -31,13 +31,9 @@ from .method import Method, PredictorKind
 from .nlp import ProblemCache
 from .options import SolverOptions
 from .solver import SolveResult, best_response_dynamics
+from .stage import Stage
 
 __all__ = ["Predictor", "PredictorMemory"]
-
-#: A test-only fault hook: called with the stage ("predict" or "correct") once per call;
-#: returns None or the fault to simulate ("exception", "nonconvergence", "overrun").
-FaultHook = Callable[[str], str | None]
-
 
 @dataclasses.dataclass
 class PredictorMemory:
@@ -47,7 +43,7 @@ class PredictorMemory:
     predicted: dict[str, FloatArray] = dataclasses.field(default_factory=dict)  #: a+(t-1)
 
 
-class Predictor:
+class Predictor(Stage):
     """Algorithm 2 for one decision maker, tick by tick.
 
     ``method`` gives the predictor kind (``-br`` methods run best-response dynamics,
@@ -70,28 +66,12 @@ class Predictor:
         beliefs: Beliefs | None = None,
         constants: ConstantsCache | None = None,
     ) -> None:
-        self.config = config
-        self.method = Method.parse(method)
-        self.options = options if options is not None else SolverOptions()
-        self.beliefs = beliefs if beliefs is not None else Beliefs(
-            config, model=model, self_cost=self_cost, lane_memory=self.options.lane_memory)
+        super().__init__(config, method, model=model, self_cost=self_cost, cache=cache,
+                         options=options, beliefs=beliefs, constants=constants)
         self.self_rate_limit = self_rate_limit
-        self.cache = cache if cache is not None else ProblemCache(config.max_iter,
-                                                                   self.options)
         #: the potential solver of ``options.path`` (core/paths.py)
         self.solver = paths.potential_solver(config, self.cache, self.options)
-        #: the constants shared by the games of one instant
-        self.constants = constants if constants is not None else ConstantsCache()
         self.memory = PredictorMemory()
-        #: test-only fault injection (see :data:`FaultHook`); never set in production
-        self.inject: FaultHook | None = None
-        #: ticks that took longer than ``time_budget`` (reported; their answers are used)
-        self.overruns = 0
-
-    @property
-    def model(self) -> Model:
-        """Every agent's model (the beliefs')."""
-        return self.beliefs.model
 
     def reset(self) -> None:
         """Forget the last tick and the overrun count (the beliefs are the owner's)."""
