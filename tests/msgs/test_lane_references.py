@@ -110,6 +110,8 @@ CASES = [
     (dataclasses.replace(sample(), stamp=math.nan), ("absurd_stamp", "")),
     (dataclasses.replace(sample(), frame_id="base_link"), ("unknown_frame", "")),
     (_one(EGO, agent_id=" "), ("empty_id", " ")),
+    (_one(EGO, agent_id="v" * 65), ("bad_id", "v" * 64)),  # named cut to the limit
+    (_one(EGO, agent_id="car 7"), ("bad_id", "car 7")),
     (LaneReferences(1.0, (EGO, EGO)), ("duplicate_id", "ego")),
     (_one(EGO, point=(math.nan, 0.0)), ("non_finite", "ego")),
     (_one(EGO, orientation=(0.0, 0.0, math.inf, 1.0)), ("non_finite", "ego")),

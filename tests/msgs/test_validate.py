@@ -6,10 +6,23 @@ import math
 
 import pytest
 
-from pcpg_msgs_py.validate import REASONS, DropCounter, check_observation
+from pcpg_msgs_py.validate import (
+    ID_CHARACTERS,
+    MAX_ID_LENGTH,
+    REASONS,
+    DropCounter,
+    check_id,
+    check_observation,
+    shown_id,
+)
 
 CASES = [
     ({"agent_id": "  "}, "empty_id"),
+    ({"agent_id": "v" * 65}, "bad_id"),
+    ({"agent_id": "ego "}, "bad_id"),
+    ({"agent_id": "v\x00"}, "bad_id"),
+    ({"agent_id": "é"}, "bad_id"),
+    ({"agent_id": "car:7"}, "bad_id"),
     ({"position": (math.nan, 0.0)}, "non_finite"),
     ({"velocity": (0.0, math.inf)}, "non_finite"),
     ({"yaw": math.nan}, "non_finite"),
@@ -37,6 +50,15 @@ def test_each_reason(make_obs, fields: dict[str, object], reason: str) -> None:
 
 def test_every_reason_is_tested() -> None:
     assert {reason for _, reason in CASES} == set(REASONS)
+
+
+def test_the_id_limit() -> None:
+    for good in ("ego", "v2", "284", "car_12", "tracker/obj-7.3", "A" * MAX_ID_LENGTH):
+        assert check_id(good) is None, good
+    assert MAX_ID_LENGTH == 64 and check_id("A" * (MAX_ID_LENGTH + 1)) == "bad_id"
+    assert set("_-./").issubset(ID_CHARACTERS) and " " not in ID_CHARACTERS
+    assert shown_id("v2") == "'v2'"
+    assert shown_id("x" * 10_000) == repr("x" * 64) + "... (10000 characters)"
 
 
 def test_valid_observation_passes(make_obs) -> None:

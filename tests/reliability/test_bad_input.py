@@ -68,6 +68,21 @@ def test_empty_id_is_dropped_and_the_tick_goes_on(graph_factory):
     still_up(g, 2)
 
 
+@pytest.mark.parametrize("agent_id", ["x" * 10_000, "v2 ", "car\n7"])
+def test_an_id_beyond_the_limit_is_dropped_and_the_tick_goes_on(graph_factory, agent_id):
+    """Rule: an id longer than 64 characters, or with a character outside letters,
+    digits and _ - . /, is dropped as bad_id; its tick is planned without it, in time
+    (no prediction_timeout fallback, as a 10 000-character id once caused)."""
+    g = graph_factory()
+    g.tick(0)
+    cmd, (level, text, values) = g.tick(1, extra=[odom(agent_id, g.stamp(1), (3.0, 30.0),
+                                                       (0.0, -5.0))])
+    assert valid(cmd) and values["players"] == "2" and values["fallback"] == ""
+    assert level == "WARN" and "bad_id x1" in text and values["dropped.bad_id"] == "1"
+    assert len(text) < 200  # the id is not echoed into the status
+    still_up(g, 2)
+
+
 def test_duplicate_id_keeps_the_last_message(graph_factory):
     """Rule: two agents with one id in one snapshot: the last one is kept, counted."""
     g = graph_factory()

@@ -16,18 +16,32 @@ from typing import Final
 from .types import LaneReferences, Observation
 
 __all__ = [
+    "ID_CHARACTERS",
     "LANE_REFERENCE_REASONS",
+    "MAX_ID_LENGTH",
     "REASONS",
     "DropCounter",
+    "check_id",
     "check_lane_references",
     "check_observation",
+    "shown_id",
 ]
 
 MAX_STAMP: Final = float(2**31 - 1)
 """Largest stamp [s] builtin_interfaces/Time can carry."""
 
+MAX_ID_LENGTH: Final = 64
+"""Longest agent id [characters] a message may carry (a tf frame id or a tracker's number
+is far shorter; an id is a key of every per-agent table, a joint name of every
+trajectory and a word of the logs, so its length is bounded)."""
+ID_CHARACTERS: Final = frozenset(
+    "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-./")
+"""The characters an agent id may hold: ASCII letters, digits and ``_ - . /`` (the
+characters of tf frame ids and ROS names, with the dot and the dash of tracker ids)."""
+
 REASONS: Final = (
     "empty_id",
+    "bad_id",
     "non_finite",
     "absurd_stamp",
     "absurd_position",
@@ -43,6 +57,24 @@ def _finite(*values: float) -> bool:
     return all(math.isfinite(v) for v in values)
 
 
+def check_id(agent_id: str) -> str | None:
+    """``empty_id`` for a blank id, ``bad_id`` for one longer than :data:`MAX_ID_LENGTH`
+    or with a character outside :data:`ID_CHARACTERS`, else None."""
+    if not agent_id.strip():
+        return "empty_id"
+    if len(agent_id) > MAX_ID_LENGTH or not ID_CHARACTERS.issuperset(agent_id):
+        return "bad_id"
+    return None
+
+
+def shown_id(agent_id: str) -> str:
+    """``agent_id`` as a log line shows it: quoted, cut to :data:`MAX_ID_LENGTH` characters
+    (with its full length named) so a hostile id cannot flood the log."""
+    if len(agent_id) <= MAX_ID_LENGTH:
+        return repr(agent_id)
+    return f"{agent_id[:MAX_ID_LENGTH]!r}... ({len(agent_id)} characters)"
+
+
 def check_observation(
     obs: Observation,
     *,
@@ -53,15 +85,18 @@ def check_observation(
 ) -> str | None:
     """Return why ``obs`` must be dropped, or None when it is acceptable.
 
-    Reasons, tested in this order: ``empty_id`` (blank agent id), ``non_finite`` (NaN or
+    Reasons, tested in this order: ``empty_id`` (blank agent id), ``bad_id`` (an id
+    longer than :data:`MAX_ID_LENGTH` or with characters outside :data:`ID_CHARACTERS`,
+    see :func:`check_id`), ``non_finite`` (NaN or
     inf in stamp, position, velocity, yaw, length or width), ``absurd_stamp`` (outside
     [0, 2**31) s), ``absurd_position`` (|x| or |y| > ``max_abs_position`` m),
     ``absurd_speed`` (speed > ``max_speed`` m/s), ``bad_size`` (length or width <= 0),
     ``unknown_frame`` (frame_id not in ``known_frames``), ``stale_stamp`` (older than
     ``last_stamp``, the newest stamp the caller already consumed; None: no such stamp).
     """
-    if not obs.agent_id.strip():
-        return "empty_id"
+    bad = check_id(obs.agent_id)
+    if bad is not None:
+        return bad
     yaw = 0.0 if obs.yaw is None else obs.yaw
     if not _finite(obs.stamp, *obs.position, *obs.velocity, yaw, obs.length, obs.width):
         return "non_finite"
@@ -84,6 +119,7 @@ LANE_REFERENCE_REASONS: Final = (
     "absurd_stamp",
     "unknown_frame",
     "empty_id",
+    "bad_id",
     "duplicate_id",
     "non_finite",
     "bad_rotation",
@@ -108,7 +144,8 @@ def check_lane_references(
     A message is all or nothing: applying part of a behaviour layer's decision would
     pose a game nobody asked for. Reasons, tested in this order: ``absurd_stamp`` (not
     finite or outside [0, 2**31) s), ``unknown_frame`` (frame_id not in
-    ``known_frames``), then per agent: ``empty_id``, ``duplicate_id`` (an id twice),
+    ``known_frames``), then per agent: ``empty_id``, ``bad_id`` (:func:`check_id`),
+    ``duplicate_id`` (an id twice),
     ``non_finite`` (NaN or inf in the point or the quaternion, or an infinite speed; a
     NaN speed means "keep the current one"), ``bad_rotation`` (the quaternion is not a
     unit rotation about z to :data:`ROTATION_TOLERANCE`: zero, not normalised, or tilted
@@ -121,8 +158,9 @@ def check_lane_references(
         return "unknown_frame", ""
     seen: set[str] = set()
     for ref in refs.references:
-        if not ref.agent_id.strip():
-            return "empty_id", ref.agent_id
+        bad = check_id(ref.agent_id)
+        if bad is not None:
+            return bad, ref.agent_id[:MAX_ID_LENGTH]
         if ref.agent_id in seen:
             return "duplicate_id", ref.agent_id
         seen.add(ref.agent_id)

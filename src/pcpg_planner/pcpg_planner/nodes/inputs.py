@@ -36,6 +36,7 @@ from pcpg_msgs_py import (
     seconds_to_ns,
 )
 from pcpg_msgs_py import Observation as MsgObservation
+from pcpg_msgs_py.validate import shown_id
 from pcpg_planner.core.beliefs import Beliefs
 
 from . import adapters
@@ -144,7 +145,7 @@ class OdometryInput:
         try:
             obs = odometry_from_cdr(msg) if isinstance(msg, (bytes, bytearray, memoryview)) \
                 else from_odometry(msg)
-            what = f"the odometry of {obs.agent_id!r} stamped {obs.stamp:.9f} s"
+            what = f"the odometry of {shown_id(obs.agent_id)} stamped {obs.stamp:.9f} s"
             reason = add(obs)
         except MsgsError as exc:
             self._own["unreadable"] = self._own.get("unreadable", 0) + 1
@@ -240,9 +241,11 @@ class LaneReferenceInput:
         bad = check_lane_references(refs)
         if bad is not None:
             reason, agent = bad
-            of = f" (agent {agent!r})" if agent else ""
+            of = f" (agent {shown_id(agent)})" if agent else ""
+            ids = ", ".join(shown_id(i) for i in refs.ids[:8])
+            more = f" and {len(refs.ids) - 8} more" if len(refs.ids) > 8 else ""
             self._drop(reason, f"the lane references stamped {refs.stamp:.9f} s for "
-                       f"{list(refs.ids)}: {reason}{of}")
+                       f"[{ids}]{more}: {reason}{of}")
             return
         ns = seconds_to_ns(refs.stamp)
         if ns < self._current_ns:
