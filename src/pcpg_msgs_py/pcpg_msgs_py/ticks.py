@@ -114,7 +114,7 @@ def dead_reckon(ego: Observation, command: tuple[float, float], stamp: float) ->
     velocity = v0 + a * gap
     if float(velocity @ v0) < 0.0:
         velocity = np.zeros(2)
-        gap_stop = float(np.linalg.norm(v0) / max(np.linalg.norm(a), 1e-9))
+        gap_stop = float(np.linalg.norm(v0)) / max(float(np.linalg.norm(a)), 1e-9)
         position = p0 + 0.5 * v0 * gap_stop
     else:
         position = p0 + 0.5 * (v0 + velocity) * gap

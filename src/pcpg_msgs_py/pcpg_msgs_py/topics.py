@@ -140,7 +140,7 @@ def qos_profile(topic: str) -> QoSProfile:
     )
 
     spec = QOS[_key(topic, dict(QOS))]
-    return QoSProfile(
+    return QoSProfile(  # type: ignore[no-untyped-call]  # rclpy's constructor is untyped
         history=HistoryPolicy.KEEP_LAST,
         depth=spec.depth,
         reliability=ReliabilityPolicy.RELIABLE if spec.reliable else ReliabilityPolicy.BEST_EFFORT,

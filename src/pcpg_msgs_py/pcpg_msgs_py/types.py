@@ -67,12 +67,11 @@ class Observation:
     frame_id: str = DEFAULT_FRAME
 
     def __post_init__(self) -> None:
-        if not isinstance(self.agent_id, str):
-            msg = f"agent_id must be a string, got {self.agent_id!r}."
-            raise MsgsError(msg)
-        if not isinstance(self.frame_id, str):
-            msg = f"frame_id must be a string, got {self.frame_id!r}."
-            raise MsgsError(msg)
+        for name in ("agent_id", "frame_id"):  # callers need not honour the annotations
+            text: object = getattr(self, name)
+            if not isinstance(text, str):
+                msg = f"{name} must be a string, got {text!r}."
+                raise MsgsError(msg)
         object.__setattr__(self, "position", _pair("position", self.position))
         object.__setattr__(self, "velocity", _pair("velocity", self.velocity))
         for name in ("stamp", "length", "width") + (() if self.yaw is None else ("yaw",)):
