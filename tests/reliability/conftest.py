@@ -71,11 +71,19 @@ class Graph:
     """Predictor + corrector nodes (or the corrector alone) and a driver, one executor."""
 
     def __init__(self, *, predictor: dict[str, Any] | None = None,
-                 corrector: dict[str, Any] | None = None, with_predictor: bool = True) -> None:
+                 corrector: dict[str, Any] | None = None, with_predictor: bool = True,
+                 remaps: dict[str, str] | None = None, input_qos: Any = None,
+                 wait_for_matching: bool = True) -> None:
+        """``remaps``: the nodes' topic remaps (the driver publishes the odometry on the
+        remapped names); ``input_qos``: the driver's odometry QoS (default the contract's
+        offered profile)."""
         self.ns = f"/rel_{os.getpid()}_{next(_graphs)}"
         self.context = Context()
         self.context.init(args=[])
+        remaps = remaps or {}
         args = ["--ros-args", "-r", f"__ns:={self.ns}"]
+        for old, new in remaps.items():
+            args += ["-r", f"{old}:={new}"]
         base = {"publish_markers": False}
         self.nodes: list[Node] = []
         if with_predictor:
@@ -88,9 +96,10 @@ class Graph:
         self.nodes.append(self.corrector)
         self.driver = Node("driver", namespace=self.ns, context=self.context)
         self.nodes.append(self.driver)
-        self.pub_ego = self.driver.create_publisher(Odometry, EGO_ODOM, qos_profile(EGO_ODOM))
-        self.pub_agents = self.driver.create_publisher(Odometry, AGENTS_ODOM,
-                                                       qos_profile(AGENTS_ODOM))
+        self.pub_ego = self.driver.create_publisher(
+            Odometry, remaps.get(EGO_ODOM, EGO_ODOM), input_qos or qos_profile(EGO_ODOM))
+        self.pub_agents = self.driver.create_publisher(
+            Odometry, remaps.get(AGENTS_ODOM, AGENTS_ODOM), input_qos or qos_profile(AGENTS_ODOM))
         self.commands: dict[int, tuple[float, float]] = {}
         self.status: dict[int, tuple[str, str, dict[str, str]]] = {}  # corrector's
         self.pstatus: dict[int, tuple[str, str, dict[str, str]]] = {}  # predictor's
@@ -114,7 +123,7 @@ class Graph:
                 node.input.assembler.add_agent = self._counting(node.input.assembler.add_agent,
                                                                 id(node))
         self.t0 = math.ceil(time.time())  # ticks run ahead of the clock: age <= 0
-        subs = 2 if with_predictor else 1
+        subs = (2 if with_predictor else 1) if wait_for_matching else 0
         self.spin_until(lambda: self.pub_ego.get_subscription_count() >= subs
                         and self.pub_agents.get_subscription_count() >= subs, 10.0, "matching")
 

@@ -45,7 +45,8 @@ def test_every_parameter_has_a_type_and_a_range(context, name):
     node = NODES[name](context=context)
     try:
         names = [n for n in node._parameters if n not in ("use_sim_time",
-                                                           "start_type_description_service")]
+                                                           "start_type_description_service")
+                 and not n.startswith("qos_overrides.")]  # rclpy's own (read-only)
         assert len(names) >= 20
         for key in names:
             desc = node.describe_parameter(key)

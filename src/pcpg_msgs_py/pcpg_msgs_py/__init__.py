@@ -56,6 +56,7 @@ if TYPE_CHECKING:
         QosSpec,
         message_type,
         qos_profile,
+        subscription_qos,
     )
     from .types import (
         EgoCommand,
@@ -121,6 +122,7 @@ _HOME = {  # public name -> defining module
     "read_diagnostics": "diagnostics",
     "read_parameters": "bag",
     "seconds_to_ns": "stamps",
+    "subscription_qos": "topics",
     "to_accel": "convert",
     "to_clock": "convert",
     "to_lane_references": "convert",
@@ -184,6 +186,7 @@ __all__ = [
     "read_diagnostics",
     "read_parameters",
     "seconds_to_ns",
+    "subscription_qos",
     "to_accel",
     "to_clock",
     "to_lane_references",

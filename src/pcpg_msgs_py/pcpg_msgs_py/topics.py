@@ -20,6 +20,16 @@ too: DDS does not match a volatile writer with a transient-local reader). Depth 
 rather than 1 because a reference applies from its stamp: a publisher may send the next
 tick's reference while the node still solves this tick, and with depth 1 a node that
 fell behind would lose a reference it still needs; ten ticks, as ``ego/odom``.
+
+What a node *requests* of its inputs (:func:`subscription_qos`) is, for the odometry,
+BEST_EFFORT: a best-effort subscription matches best-effort publishers (most perception and
+localization stacks publish with the sensor-data profile) and reliable ones (the sim's);
+a reliable one would match only the latter, and DDS delivers nothing, with only a warning,
+to a reliable reader offered best effort. ``pcpg/lane_references`` stays RELIABLE +
+TRANSIENT_LOCAL (its publisher must offer both, as contracted: it may publish once), and
+``pcpg/prediction`` stays RELIABLE: its only publisher is the stack's predictor, and a lost
+prediction is a braking tick. Outputs are offered RELIABLE (:data:`QOS`), which both kinds
+of subscriber accept.
 """
 
 from __future__ import annotations
@@ -51,6 +61,7 @@ __all__ = [
     "bag_qos",
     "message_type",
     "qos_profile",
+    "subscription_qos",
 ]
 
 CLOCK = "/clock"
@@ -116,6 +127,10 @@ QOS: dict[str, QosSpec] = {
 """QoS of each topic."""
 
 
+BEST_EFFORT_INPUTS = frozenset({EGO_ODOM, AGENTS_ODOM})
+"""Inputs a node subscribes BEST_EFFORT, so that publishers of either reliability match."""
+
+
 def _key(topic: str, table: dict[str, object]) -> str:
     """Find ``topic`` in ``table``, also as an absolute name (``/ego/odom``)."""
     for key in (topic, topic.lstrip("/")):
@@ -148,6 +163,17 @@ def qos_profile(topic: str) -> QoSProfile:
             DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local else DurabilityPolicy.VOLATILE
         ),
     )
+
+
+def subscription_qos(topic: str) -> QoSProfile:
+    """Return the rclpy QoSProfile a node requests for a contract topic it subscribes:
+    :func:`qos_profile`, BEST_EFFORT for :data:`BEST_EFFORT_INPUTS`."""
+    from rclpy.qos import ReliabilityPolicy
+
+    profile = qos_profile(topic)
+    if _key(topic, dict(QOS)) in BEST_EFFORT_INPUTS:
+        profile.reliability = ReliabilityPolicy.BEST_EFFORT
+    return profile
 
 
 def bag_qos(topic: str) -> Qos:

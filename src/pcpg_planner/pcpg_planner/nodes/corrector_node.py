@@ -31,7 +31,7 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
-from rclpy.event_handler import QoSSubscriptionMatchedInfo, SubscriptionEventCallbacks
+from rclpy.event_handler import QoSSubscriptionMatchedInfo
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -54,7 +54,6 @@ from pcpg_msgs_py import (
     from_trajectory,
     make_diagnostics,
     make_markers,
-    qos_profile,
     seconds_to_ns,
     to_accel,
     to_trajectory,
@@ -70,6 +69,7 @@ from pcpg_planner.core.decision import (
     nearest_players,
 )
 from pcpg_planner.core.game import Model
+from pcpg_planner.core.params import describe
 from pcpg_planner.testing.faults import FaultPlan
 
 from .adapters import (
@@ -80,8 +80,10 @@ from .adapters import (
     prediction_data,
     snapshot_to_core,
 )
+from .endpoints import advertise, subscribe
 from .entry import run_node
 from .inputs import LaneReferenceInput, OdometryInput, input_drops, steady_clock
+from .live_params import LIVE, LIVE_HELP, live_parameters
 from .params import CORRECTOR_PARAMS, declare_node_params, declare_section, help_text
 from .warmup import warm_up
 
@@ -95,12 +97,16 @@ class CorrectorNode(Node):
 
     def __init__(self, name: str = "pcpg_corrector", **kwargs: object) -> None:
         super().__init__(name, **kwargs)
-        self.config = declare_section(self, "planner", PlannerConfig)
+        self.config = declare_section(self, "planner", PlannerConfig, live=frozenset(LIVE))
         opts = declare_node_params(self, NODE_PARAMS)
         self.stage = Corrector(self.config, opts["method"], model=Model(opts["model"]))
         if opts["fault_injection"]:
             self.stage.inject = FaultPlan(opts["fault_injection"])
         self.markers = bool(opts["publish_markers"])
+        self.time_budget = self.config.time_budget  # live: the watchdog of each decision
+        live_parameters(self, [*(p.info.name for p in NODE_PARAMS),
+                               *(f"planner.{i.name}" for i in describe(PlannerConfig))],
+                        self.apply_live)
         self.prediction_timeout = float(opts["prediction_timeout"])
         self.max_age = float(opts["max_age"])
         self.max_players = int(opts["max_players"])
@@ -111,14 +117,11 @@ class CorrectorNode(Node):
         self.missing_ego = 0  # ticks answered without their ego/odom
         self._ego: tuple[MsgObservation, tuple[float, float]] | None = None  # last answered
         self.pub_cmd: Publisher | None = None  # advertised once a predictor is matched
-        self.pub_corrected = self.create_publisher(MultiDOFJointTrajectory, CORRECTED,
-                                                   qos_profile(CORRECTED))
-        self.pub_diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS,
-                                                     qos_profile(DIAGNOSTICS))
-        self.pub_markers = self.create_publisher(MarkerArray, MARKERS, qos_profile(MARKERS))
-        self.create_subscription(
-            MultiDOFJointTrajectory, PREDICTION, self.on_prediction, qos_profile(PREDICTION),
-            event_callbacks=SubscriptionEventCallbacks(matched=self.on_matched))
+        self.pub_corrected = advertise(self, MultiDOFJointTrajectory, CORRECTED)
+        self.pub_diagnostics = advertise(self, DiagnosticArray, DIAGNOSTICS)
+        self.pub_markers = advertise(self, MarkerArray, MARKERS)
+        subscribe(self, MultiDOFJointTrajectory, PREDICTION, self.on_prediction,
+                  matched=self.on_matched)
         # before the odometry: a reference ready with a tick's odometry is taken first
         self.references = LaneReferenceInput(self)
         self.input = OdometryInput(self, self.on_snapshot, grace=opts["snapshot_grace"],
@@ -138,8 +141,18 @@ class CorrectorNode(Node):
         """Advertise ``ego/cmd_accel`` once a prediction source is matched, so a lockstep
         sim that waits for a command publisher knows the whole pipeline is connected."""
         if self.pub_cmd is None and info.current_count > 0:
-            self.pub_cmd = self.create_publisher(AccelStamped, CMD, qos_profile(CMD))
+            self.pub_cmd = advertise(self, AccelStamped, CMD)
             self.get_logger().info("Prediction source matched: ego/cmd_accel advertised.")
+
+    def apply_live(self, name: str, value: object) -> None:
+        """Apply a live parameter (:data:`~pcpg_planner.nodes.live_params.LIVE`), used
+        from the next decision on."""
+        if name == "max_age":
+            self.max_age = self.input.max_age = float(value)
+        elif name == "publish_markers":
+            self.markers = bool(value)
+        elif name == "planner.time_budget":
+            self.time_budget = float(value)
 
     def on_snapshot(self, snapshot: Snapshot) -> None:
         if self.ticks.add_snapshot(seconds_to_ns(snapshot.stamp), snapshot, time.monotonic()):
@@ -218,12 +231,13 @@ class CorrectorNode(Node):
         ego, others = snapshot_to_core(snapshot)
         self.references.apply(self.stage.beliefs, snapshot.stamp, ego.id)
         others = nearest_players(ego, others, self.max_players)
-        decision = self.stage.correct(snapshot.stamp, ego, others, prediction)
+        decision = self.stage.correct(snapshot.stamp, ego, others, prediction,
+            deadline=time.perf_counter() + self.time_budget)
         command = EgoCommand(snapshot.stamp, tuple(decision.command))
         if snapshot.ego is not None:  # always (snapshot_to_core checked it)
             self._ego = (snapshot.ego, command.acceleration)
         if self.pub_cmd is None:  # a prediction came before its matched event
-            self.pub_cmd = self.create_publisher(AccelStamped, CMD, qos_profile(CMD))
+            self.pub_cmd = advertise(self, AccelStamped, CMD)
         self.pub_cmd.publish(to_accel(command))
         corrected = prediction_data(snapshot.stamp, self.config.dt, decision.corrected)
         self.pub_corrected.publish(to_trajectory(corrected))
@@ -269,7 +283,9 @@ reaches sqrt(2) * accel_max (4.24 m/s^2 at the default 3 m/s^2).
   pcpg-corrector --ros-args -r ego/cmd_accel:=/vehicle/accel_cmd
 
 parameters:
-{help_text([("planner", PlannerConfig)], NODE_PARAMS)}"""
+{help_text([("planner", PlannerConfig)], NODE_PARAMS)}
+
+{LIVE_HELP}"""
 
 
 def main(args: list[str] | None = None) -> int:

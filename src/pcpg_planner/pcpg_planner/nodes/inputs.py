@@ -32,7 +32,6 @@ from pcpg_msgs_py import (
     from_lane_references,
     from_odometry,
     odometry_from_cdr,
-    qos_profile,
     seconds_to_ns,
 )
 from pcpg_msgs_py import Observation as MsgObservation
@@ -40,6 +39,7 @@ from pcpg_msgs_py.validate import shown_id
 from pcpg_planner.core.beliefs import Beliefs
 
 from . import adapters
+from .endpoints import subscribe
 
 __all__ = [
     "LaneReferenceInput",
@@ -103,7 +103,7 @@ class OdometryInput:
         self._node = node
         self._on_snapshot = on_snapshot
         self._grace = grace
-        self._max_age = max_age
+        self.max_age = max_age  #: [s]; 0: no check (may change between snapshots)
         self._on_stale = on_stale
         self._ego_timeout = ego_timeout
         self._on_missing_ego = on_missing_ego
@@ -114,10 +114,8 @@ class OdometryInput:
         self._period = max(min(grace, ego_timeout) / 4.0, 0.005)
         self._last_check = time.monotonic()
         # raw: the CDR bytes are read by odometry_from_cdr, no rclpy message objects
-        self._sub_ego = node.create_subscription(Odometry, EGO_ODOM, self._ego,
-                                                 qos_profile(EGO_ODOM), raw=True)
-        self._sub_agents = node.create_subscription(Odometry, AGENTS_ODOM, self._agent,
-                                                    qos_profile(AGENTS_ODOM), raw=True)
+        self._sub_ego = subscribe(node, Odometry, EGO_ODOM, self._ego, raw=True)
+        self._sub_agents = subscribe(node, Odometry, AGENTS_ODOM, self._agent, raw=True)
         node.create_timer(self._period, self._check, clock=steady_clock())
 
     @property
@@ -162,11 +160,11 @@ class OdometryInput:
                 self._on_missing_ego(lost)
         for snapshot in self.assembler.pop_ready():
             age = self.age(snapshot)
-            if self._max_age > 0.0 and age > self._max_age:
+            if self.max_age > 0.0 and age > self.max_age:
                 self._own["too_old"] = self._own.get("too_old", 0) + 1
                 self._node.get_logger().warning(
                     f"Snapshot {snapshot.stamp:.3f} s is {age:.3f} s old (max_age "
-                    f"{self._max_age} s): not planned.", throttle_duration_sec=5.0)
+                    f"{self.max_age} s): not planned.", throttle_duration_sec=5.0)
                 if self._on_stale is not None:
                     self._on_stale(snapshot, age)
                 continue
@@ -223,8 +221,7 @@ class LaneReferenceInput:
         self.current: LaneReferences | None = None  #: the references in force, if any
         self._current_ns = -1
         self._drops: dict[str, int] = {}
-        self.sub = node.create_subscription(MultiDOFJointTrajectory, LANE_REFERENCES,
-                                            self.on_message, qos_profile(LANE_REFERENCES))
+        self.sub = subscribe(node, MultiDOFJointTrajectory, LANE_REFERENCES, self.on_message)
 
     @property
     def drops(self) -> dict[str, int]:

@@ -15,7 +15,8 @@ own ``use_sim_time`` etc., sections ``planner``, ``scenario``, ``qos_overrides``
 ``/**`` parameter file serves all three nodes, so a key of the sim's is not an error in
 the predictor, but ``methd`` or ``planer.dt`` is, in every node. A whole
 number given for a float parameter (``dt: 1``) is accepted, as the ROS-free loader does.
-Schema parameters are read-only: the solver problems are built for them at start.
+Schema parameters are read-only (the solver problems are built for them at start) but for
+the few a node applies live (:mod:`~pcpg_planner.nodes.live_params`).
 """
 
 from __future__ import annotations
@@ -193,26 +194,30 @@ def _widen_ints(node: Node, prefix: str, infos: Sequence[ParamInfo],
 
 
 def _declare(node: Node, prefix: str, cls: type[T], given: dict[str, Any], *,
-             read_only: bool) -> T:
+             read_only: bool, live: frozenset[str] = frozenset()) -> T:
     infos = describe(cls)
     where = prefix.rstrip(".")
     load_section(cls, given, where=where)  # refuse unknown keys, types, ranges first
     _widen_ints(node, prefix, infos, given)
     node.declare_parameters("", [
-        (prefix + i.name, i.default, _descriptor(prefix + i.name, i, read_only=read_only))
+        (prefix + i.name, i.default,
+         _descriptor(prefix + i.name, i, read_only=read_only and prefix + i.name not in live))
         for i in infos])
     values = {i.name: node.get_parameter(prefix + i.name).value for i in infos}
     return load_section(cls, values, where=where)
 
 
-def declare_section(node: Node, section: str, cls: type[T]) -> T:
+def declare_section(node: Node, section: str, cls: type[T], *,
+                    live: frozenset[str] = frozenset()) -> T:
     """Declare ``section.<field>`` for every field of schema ``cls``; return its value.
+    They are read-only but for the keys in ``live`` (``section.field``: see
+    :mod:`~pcpg_planner.nodes.live_params`).
 
     Raises :class:`ConfigError` naming the key for an unknown ``section.*`` key, a wrong
     type or a value out of range (checked before rclpy sees it).
     """
     prefix = f"{section}."
-    return _declare(node, prefix, cls, _overrides(node, prefix), read_only=True)
+    return _declare(node, prefix, cls, _overrides(node, prefix), read_only=True, live=live)
 
 
 def declare_node_params(node: Node, params: Sequence[NodeParam]) -> dict[str, Any]:

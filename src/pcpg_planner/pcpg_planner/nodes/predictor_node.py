@@ -16,6 +16,8 @@ lane is latched from its first odometry and the desired speed is
 
 from __future__ import annotations
 
+import time
+
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -30,7 +32,6 @@ from pcpg_msgs_py import (
     drop_note,
     make_diagnostics,
     make_markers,
-    qos_profile,
     to_time,
     to_trajectory,
     with_drops,
@@ -38,6 +39,7 @@ from pcpg_msgs_py import (
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.decision import nearest_players
 from pcpg_planner.core.game import Model
+from pcpg_planner.core.params import describe
 from pcpg_planner.core.predictor import Predictor
 from pcpg_planner.testing.faults import FaultPlan
 
@@ -47,8 +49,10 @@ from .adapters import (
     predictor_status,
     snapshot_to_core,
 )
+from .endpoints import advertise
 from .entry import run_node
 from .inputs import LaneReferenceInput, OdometryInput, input_drops
+from .live_params import LIVE, LIVE_HELP, live_parameters
 from .params import PREDICTOR_PARAMS, declare_node_params, declare_section, help_text
 from .warmup import warm_up
 
@@ -62,7 +66,7 @@ class PredictorNode(Node):
 
     def __init__(self, name: str = "pcpg_predictor", **kwargs: object) -> None:
         super().__init__(name, **kwargs)
-        self.config = declare_section(self, "planner", PlannerConfig)
+        self.config = declare_section(self, "planner", PlannerConfig, live=frozenset(LIVE))
         opts = declare_node_params(self, NODE_PARAMS)
         self.stage = Predictor(self.config, model=Model(opts["model"]))
         if opts["fault_injection"]:
@@ -72,11 +76,13 @@ class PredictorNode(Node):
         self.fallbacks = 0
         self._reported: dict[str, int] = {}
         self.markers = bool(opts["publish_markers"])
-        self.pub_prediction = self.create_publisher(MultiDOFJointTrajectory, PREDICTION,
-                                                    qos_profile(PREDICTION))
-        self.pub_diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS,
-                                                     qos_profile(DIAGNOSTICS))
-        self.pub_markers = self.create_publisher(MarkerArray, MARKERS, qos_profile(MARKERS))
+        self.time_budget = self.config.time_budget  # live: the watchdog of each decision
+        live_parameters(self, [*(p.info.name for p in NODE_PARAMS),
+                               *(f"planner.{i.name}" for i in describe(PlannerConfig))],
+                        self.apply_live)
+        self.pub_prediction = advertise(self, MultiDOFJointTrajectory, PREDICTION)
+        self.pub_diagnostics = advertise(self, DiagnosticArray, DIAGNOSTICS)
+        self.pub_markers = advertise(self, MarkerArray, MARKERS)
         # before the odometry: a reference ready with a tick's odometry is taken first
         self.references = LaneReferenceInput(self)
         self.input = OdometryInput(self, self.on_snapshot, grace=opts["snapshot_grace"],
@@ -84,11 +90,22 @@ class PredictorNode(Node):
         self.get_logger().info(f"Predictor ready: dt {self.config.dt} s, horizon "
                                f"{self.config.horizon_steps} steps.")
 
+    def apply_live(self, name: str, value: object) -> None:
+        """Apply a live parameter (:data:`~pcpg_planner.nodes.live_params.LIVE`), used
+        from the next decision on."""
+        if name == "max_age":
+            self.input.max_age = float(value)
+        elif name == "publish_markers":
+            self.markers = bool(value)
+        elif name == "planner.time_budget":
+            self.time_budget = float(value)
+
     def on_snapshot(self, snapshot: Snapshot) -> None:
         ego, others = snapshot_to_core(snapshot)
         self.references.apply(self.stage.beliefs, snapshot.stamp, ego.id)
         others = nearest_players(ego, others, self.max_players)
-        result = self.stage.predict(snapshot.stamp, ego, others)
+        result = self.stage.predict(snapshot.stamp, ego, others,
+            deadline=time.perf_counter() + self.time_budget)
         if result.prediction is None:
             msg = MultiDOFJointTrajectory(joint_names=list(snapshot.ids))
             msg.header.stamp = to_time(snapshot.stamp)
@@ -127,7 +144,9 @@ speed, applied from their stamp on), publishes pcpg/prediction
   pcpg-predictor --ros-args -r __ns:=/car1 -r ego/odom:=/car1/odometry
 
 parameters:
-{help_text([("planner", PlannerConfig)], NODE_PARAMS)}"""
+{help_text([("planner", PlannerConfig)], NODE_PARAMS)}
+
+{LIVE_HELP}"""
 
 
 def main(args: list[str] | None = None) -> int:
