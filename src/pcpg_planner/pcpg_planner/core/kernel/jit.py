@@ -22,7 +22,7 @@ import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 from ..errors import PCPGError
 
@@ -63,14 +63,14 @@ def _choose_cache_dir() -> Path:
 
 _CACHE_DIR = _choose_cache_dir()
 os.environ["NUMBA_CACHE_DIR"] = str(_CACHE_DIR)
+_numba: Any = None
+_IMPORT_ERROR: ImportError | None = None
 try:
-    import numba
+    import numba as _numba
 except ImportError as exc:  # pragma: no cover - numba is in requirements.txt
-    numba = None
-    _IMPORT_ERROR: ImportError | None = exc
+    _IMPORT_ERROR = exc
 else:
-    numba.config.CACHE_DIR = str(_CACHE_DIR)  # in case numba was imported before
-    _IMPORT_ERROR = None
+    _numba.config.CACHE_DIR = str(_CACHE_DIR)  # in case numba was imported before
 
 
 def cache_dir() -> Path:
@@ -81,9 +81,9 @@ def cache_dir() -> Path:
 def njit(func: _F) -> _F:
     """``numba.njit(cache=True)``; without numba the function is returned unchanged, and
     :func:`pcpg_planner.core.kernel.require` refuses the kernel path with the reason."""
-    if numba is None:
+    if _numba is None:
         return func
-    return numba.njit(cache=True, nogil=True)(func)  # type: ignore[no-any-return]
+    return cast(_F, _numba.njit(cache=True, nogil=True)(func))
 
 
 def require() -> None:

@@ -110,8 +110,8 @@ def _self_term(g: GameArrays, i: int, ax: float, ay: float) -> float:
     s = ax * g.u[i, 0] + ay * g.u[i, 1]
     lat = ax * g.nrm[i, 0] + ay * g.nrm[i, 1]
     q = g.quad
-    return g.theta[i] * ((q[0, i] * s + q[1, i]) * s + (q[2, i] * lat + q[3, i]) * lat
-                         + q[4, i])
+    return float(g.theta[i] * ((q[0, i] * s + q[1, i]) * s
+                               + (q[2, i] * lat + q[3, i]) * lat + q[4, i]))
 
 
 @njit

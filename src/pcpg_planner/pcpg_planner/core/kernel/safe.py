@@ -76,7 +76,7 @@ def _cost(e: EgoArrays, ax: float, ay: float) -> float:
             dx = e.rel0[j, k, 0] + e.cpos[k] * ax
             dy = e.rel0[j, k, 1] + e.cpos[k] * ay
             f += e.dd2 / (dx * dx + dy * dy + e.delta)
-    return f
+    return float(f)
 
 
 @njit
@@ -255,7 +255,7 @@ def _qp(bmat: FloatArray, gvec: FloatArray, rows: FloatArray, rhs: FloatArray,
     found = False
 
     def value(d: FloatArray) -> float:
-        return 0.5 * (d @ (bmat @ d)) + gvec @ d
+        return float(0.5 * (d @ (bmat @ d)) + gvec @ d)
 
     def feasible(d: FloatArray) -> bool:
         for i in range(n_rows):
@@ -318,7 +318,7 @@ def _pd(h: FloatArray) -> FloatArray:
     floor = max(1e-8 * big, 1e-10)
     for a in range(lam.size):
         lam[a] = max(abs(lam[a]), floor)
-    return (vec * lam) @ vec.T
+    return np.asarray((vec * lam) @ vec.T)
 
 
 @njit
@@ -428,7 +428,7 @@ def sqp_polish(x0: FloatArray, lo: FloatArray, hi: FloatArray, e: EgoArrays,
             return x, True, it
         penalty = max(penalty, 1.5 * big_mu + 1e-8)
         phi = f + penalty * viol
-        slope = gvec @ d - penalty * viol
+        slope = float(gvec @ d) - penalty * viol
         alpha = 1.0
         accepted = False
         xn = x
