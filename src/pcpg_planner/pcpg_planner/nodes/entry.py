@@ -71,15 +71,26 @@ def user_args(argv: Sequence[str]) -> list[str]:
     return list(remove_ros_args(args=["prog", *argv])[1:])
 
 
-def run_node(prog: str, usage: str, factory: Callable[[], Node], args: list[str] | None,
+def run_node(prog: str, usage: str, factory: Callable[..., Node], args: list[str] | None,
              *, after: Callable[[Any], int] | None = None) -> int:
     """``main`` of a node executable: ``--help`` before init, errors as one sentence,
     a quiet end with status 0 on SIGINT or SIGTERM (:class:`StopSignals`). Spins until
     the node's ``finished`` future (if any) is done, then returns ``after(node)`` (or 0)."""
+    from rclpy._rclpy_pybind11 import RCLInvalidROSArgsError
+
     from .live_view import LIVE_VIEW_HELP, parse_live_view_args
+    from .ros_args import check_params_files, ros_arg_error
 
     argv = sys.argv[1:] if args is None else list(args)
-    extra = user_args(argv)
+    try:
+        check_params_files(argv)
+        extra = user_args(argv)
+    except PCPGError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    except RCLInvalidROSArgsError as exc:
+        print(f"{prog}: error: {ros_arg_error(exc)}", file=sys.stderr)
+        return 2
     if "-h" in extra or "--help" in extra:
         print(usage + LIVE_VIEW_HELP + SIGNALS_HELP)
         return 0
@@ -96,7 +107,7 @@ def run_node(prog: str, usage: str, factory: Callable[[], Node], args: list[str]
         return _spin(prog, argv, factory, after, live, stop)
 
 
-def _spin(prog: str, argv: list[str], factory: Callable[[], Node],
+def _spin(prog: str, argv: list[str], factory: Callable[..., Node],
           after: Callable[[Any], int] | None, live: Any, stop: StopSignals) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -104,11 +115,13 @@ def _spin(prog: str, argv: list[str], factory: Callable[[], Node],
 
     from .inputs import steady_clock
     from .live_view import attach_live_view
+    from .ros_args import cli_overrides
 
     rclpy.init(args=[prog, *argv], signal_handler_options=SignalHandlerOptions.NO)
     node = view = None
     try:
-        node = factory()
+        overrides = cli_overrides(argv)  # -p on top of the params files, checked alike
+        node = factory(parameter_overrides=overrides) if overrides else factory()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         if live is not None:  # --foxglove PORT
