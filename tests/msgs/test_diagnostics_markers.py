@@ -9,7 +9,7 @@ from visualization_msgs.msg import Marker
 
 from pcpg_msgs_py.diagnostics import Level, make_diagnostics, read_diagnostics
 from pcpg_msgs_py.errors import MsgsError
-from pcpg_msgs_py.markers import GREEN, YELLOW, make_markers
+from pcpg_msgs_py.markers import GREEN, YELLOW, MarkerStream, make_markers
 from pcpg_msgs_py.types import PredictionData, Snapshot
 
 
@@ -56,9 +56,9 @@ def test_markers_like_fig_6(make_obs) -> None:
     corr = PredictionData(1.0, ("ego", "car"), 0.5, steps + 1, steps, steps)
     array = make_markers(snap, prediction=pred, corrected=corr)
     markers = array.markers
-    assert markers[0].action == Marker.DELETEALL
+    assert {m.action for m in markers} == {Marker.ADD}  # no DELETEALL
     by_ns: dict[str, list[Marker]] = {}
-    for m in markers[1:]:
+    for m in markers:
         by_ns.setdefault(m.ns, []).append(m)
         assert (m.header.stamp.sec, m.header.frame_id) == (1, "map")
     assert sorted(by_ns) == ["agents", "corrected", "labels", "predicted", "safety"]
@@ -76,3 +76,32 @@ def test_markers_like_fig_6(make_obs) -> None:
     assert green.points[1].x == 2.0
     assert [m.text for m in by_ns["labels"]] == ["ego", "car"]
     assert (by_ns["agents"][0].color.b, by_ns["agents"][1].color.r) == (1.0, 1.0)  # blue, red
+
+
+def test_a_nodes_markers_delete_only_its_own_stale_markers(make_obs) -> None:
+    """Tick 1: ego + two cars; tick 2: one car left. The second message re-adds what is
+    still there and DELETEs the left car's markers by ns/id, in the node's namespaces
+    only; another node's stream (its own namespaces) is never touched."""
+    def tick(stamp: float, ids: tuple[str, ...]) -> Snapshot:
+        others = tuple(make_obs(i, stamp, position=(5.0 * k, 1.0))
+                       for k, i in enumerate(ids, 1))
+        return Snapshot(stamp, make_obs("ego", stamp, position=(0.0, 0.0)), others)
+
+    corrector, predictor = MarkerStream(), MarkerStream()
+    first = corrector.next(make_markers(tick(1.0, ("a", "b")), node="corrector")).markers
+    assert [(m.ns, m.id, m.action) for m in first] == [
+        (f"corrector/{kind}", i, Marker.ADD) for i in range(3)
+        for kind in ("agents", "safety", "labels")]
+    other = predictor.next(make_markers(tick(1.0, ("a", "b")), node="predictor")).markers
+    assert {m.ns.split("/")[0] for m in other} == {"predictor"}
+    second = corrector.next(make_markers(tick(1.5, ("a",)), node="corrector")).markers
+    actions = [(m.ns, m.id, m.action) for m in second]
+    assert actions == [(f"corrector/{kind}", i, Marker.ADD) for i in range(2)
+                       for kind in ("agents", "safety", "labels")] + [
+        ("corrector/agents", 2, Marker.DELETE), ("corrector/labels", 2, Marker.DELETE),
+        ("corrector/safety", 2, Marker.DELETE)]
+    assert all((m.header.stamp.sec, m.header.stamp.nanosec) == (1, 500_000_000)
+               for m in second)
+    third = corrector.next(make_markers(tick(2.0, ("a",)), node="corrector")).markers
+    assert Marker.DELETE not in {m.action for m in third}  # deleted once
+    assert Marker.DELETEALL not in {m.action for m in first + other + second + third}

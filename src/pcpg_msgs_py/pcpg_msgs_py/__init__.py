@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     )
     from .diagnostics import Level, make_diagnostics, read_diagnostics
     from .errors import MsgsError
-    from .markers import make_markers
+    from .markers import MarkerStream, make_markers
     from .snapshot import SnapshotAssembler
     from .stamps import from_time, ns_to_seconds, seconds_to_ns, to_time
     from .status import (
@@ -113,6 +113,7 @@ _HOME = {  # public name -> defining module
     "from_trajectory": "convert",
     "make_diagnostics": "diagnostics",
     "make_markers": "markers",
+    "MarkerStream": "markers",
     "message_type": "topics",
     "ns_to_seconds": "stamps",
     "odometry_from_cdr": "convert",
@@ -157,6 +158,7 @@ __all__ = [
     "LaneReferenceStatus",
     "LaneReferences",
     "Level",
+    "MarkerStream",
     "MsgsError",
     "Observation",
     "PredictionData",

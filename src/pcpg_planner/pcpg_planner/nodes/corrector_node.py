@@ -45,6 +45,7 @@ from pcpg_msgs_py import (
     MARKERS,
     PREDICTION,
     EgoCommand,
+    MarkerStream,
     MsgsError,
     Snapshot,
     TickPairing,
@@ -120,6 +121,7 @@ class CorrectorNode(Node):
         self.pub_corrected = advertise(self, MultiDOFJointTrajectory, CORRECTED)
         self.pub_diagnostics = advertise(self, DiagnosticArray, DIAGNOSTICS)
         self.pub_markers = advertise(self, MarkerArray, MARKERS)
+        self.marker_stream = MarkerStream()  # ns corrector/*: the predictor's stay
         subscribe(self, MultiDOFJointTrajectory, PREDICTION, self.on_prediction,
                   matched=self.on_matched)
         # before the odometry: a reference ready with a tick's odometry is taken first
@@ -252,9 +254,9 @@ class CorrectorNode(Node):
                                       throttle_duration_sec=2.0)
         self._status(snapshot.stamp, level, text, decision.diagnostics, drops)
         if self.markers and self.pub_markers.get_subscription_count() > 0:  # lazy
-            self.pub_markers.publish(make_markers(
+            self.pub_markers.publish(self.marker_stream.next(make_markers(
                 snapshot, prediction=data, corrected=corrected,
-                safety_radius=0.5 * self.config.safe_distance))
+                safety_radius=0.5 * self.config.safe_distance, node="corrector")))
 
     def _status(self, stamp: float, level: str, text: str, diagnostics: Diagnostics,
                 drops: dict[str, int]) -> None:

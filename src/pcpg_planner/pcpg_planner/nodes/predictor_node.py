@@ -28,6 +28,7 @@ from pcpg_msgs_py import (
     MARKERS,
     PREDICTION,
     PREDICTOR_STATUS,
+    MarkerStream,
     Snapshot,
     drop_note,
     make_diagnostics,
@@ -83,6 +84,7 @@ class PredictorNode(Node):
         self.pub_prediction = advertise(self, MultiDOFJointTrajectory, PREDICTION)
         self.pub_diagnostics = advertise(self, DiagnosticArray, DIAGNOSTICS)
         self.pub_markers = advertise(self, MarkerArray, MARKERS)
+        self.marker_stream = MarkerStream()  # ns predictor/*: the corrector's stay
         # before the odometry: a reference ready with a tick's odometry is taken first
         self.references = LaneReferenceInput(self)
         self.input = OdometryInput(self, self.on_snapshot, grace=opts["snapshot_grace"],
@@ -128,8 +130,9 @@ class PredictorNode(Node):
             snapshot.stamp, [(PREDICTOR_STATUS, level, text, status.to_values())],
             hardware_id=self.get_fully_qualified_name()))
         if self.markers and self.pub_markers.get_subscription_count() > 0:  # lazy
-            self.pub_markers.publish(make_markers(
-                snapshot, prediction=data, safety_radius=0.5 * self.config.safe_distance))
+            self.pub_markers.publish(self.marker_stream.next(make_markers(
+                snapshot, prediction=data, safety_radius=0.5 * self.config.safe_distance,
+                node="predictor")))
 
 
 USAGE = f"""usage: pcpg-predictor [--help] [--ros-args ...]

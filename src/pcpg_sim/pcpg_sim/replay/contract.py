@@ -31,7 +31,7 @@ OUTPUTS: dict[str, str | None] = {
     CORRECTED: "corrector",
     CMD: "corrector",
     DIAGNOSTICS: None,  # both: told apart by the status names
-    MARKERS: None,  # both: told apart by the marker namespaces
+    MARKERS: None,  # both: told apart by the marker namespaces (<node>/...)
 }
 """The outputs in their causal order within a tick, each with the node that publishes it
 (None: either, see :func:`producer`)."""
@@ -44,7 +44,8 @@ def signature(msg: Any) -> str:
     if hasattr(msg, "status"):
         return ",".join(s.name for s in msg.status)
     if hasattr(msg, "markers"):
-        return "corrector" if any(m.ns == "corrected" for m in msg.markers) else "predictor"
+        return "corrector" if any(m.ns.startswith("corrector/") for m in msg.markers) \
+            else "predictor"
     return ""
 
 
