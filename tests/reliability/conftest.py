@@ -74,9 +74,9 @@ class Graph:
                  corrector: dict[str, Any] | None = None, with_predictor: bool = True,
                  remaps: dict[str, str] | None = None, input_qos: Any = None,
                  wait_for_matching: bool = True) -> None:
-        """``remaps``: the nodes' topic remaps (the driver publishes the odometry on the
-        remapped names); ``input_qos``: the driver's odometry QoS (default the contract's
-        offered profile)."""
+        """``remaps``: the nodes' topic remaps (the driver publishes the odometry and
+        listens to the command on the remapped names); ``input_qos``: the driver's
+        odometry QoS (default the contract's offered profile)."""
         self.ns = f"/rel_{os.getpid()}_{next(_graphs)}"
         self.context = Context()
         self.context.init(args=[])
@@ -103,7 +103,8 @@ class Graph:
         self.commands: dict[int, tuple[float, float]] = {}
         self.status: dict[int, tuple[str, str, dict[str, str]]] = {}  # corrector's
         self.pstatus: dict[int, tuple[str, str, dict[str, str]]] = {}  # predictor's
-        self.driver.create_subscription(AccelStamped, CMD, self._on_cmd, qos_profile(CMD))
+        self.driver.create_subscription(AccelStamped, remaps.get(CMD, CMD), self._on_cmd,
+                                        qos_profile(CMD))
         self.driver.create_subscription(DiagnosticArray, DIAGNOSTICS, self._on_diag,
                                         qos_profile(DIAGNOSTICS))
         self.predictions: dict[int, Any] = {}
