@@ -77,10 +77,10 @@ class SolverOptions:
     #: IPOPT's tolerance and iteration cap (IPOPT is the fallback when SQP fails, and the
     #: solver above ``sqp_max_vars``). The cap bounds a pathological solve by its work,
     #: not by the clock (a cut by the clock would make the answer depend on the load).
-    #: Measured: at most 174 iterations (a 2-variable corrector problem, 10 Hz soak
-    #: traffic of 50 agents capped at 4 and 12 others, 1200 decisions), 17 in the
-    #: oncoming and intersection studies; ~0.8 ms per iteration at 2 variables and ~3 ms
-    #: at 40, so 500 bounds one solve to about 0.4-1.5 s of CPU.
+    #: Measured (tools/ipopt_iterations.py, the soak's 10 Hz traffic of 50 agents capped
+    #: at 4 and 12 others, 1200 decisions, and 30 study runs): at most 174 iterations
+    #: (0.065 s, a 2-variable corrector problem), 13 at 10 variables, 12 at 26; 500
+    #: leaves room above that and still bounds a runaway solve by its work.
     ipopt_tol: float = 1e-10
     ipopt_max_iter: int = 500
 
