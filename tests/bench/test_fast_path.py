@@ -86,17 +86,38 @@ def test_large_problems_are_solved_by_ipopt_directly():
     assert f == pytest.approx(float(g.potential(x)[0]), rel=1e-9)
 
 
+#: Decision 84 of the bench's 5-path-agent scenes (seed 0) as main drew them at 2809c83:
+#: (id, position, velocity, heading, lane point); the scenes follow the planner's own
+#: commands, so a behaviour change of the planner draws other scenes: the game is kept here.
+_RESCUE_AGENTS = (
+    ("ego", (1.75, -8.594132511506574), (0.0, 8.556737960720273), (0.0, 1.0),
+     (1.75, -20.991739452586984)),
+    ("v1", (-1.75, -3.2367965053584715), (0.0, -9.423878247917733), (0.0, -1.0),
+     (-1.75, 14.920480446361545)),
+    ("v2", (-11.063331144554045, -1.75), (7.832671114259134, 0.0), (1.0, 0.0),
+     (-26.142188450189927, -1.75)),
+    ("v3", (7.947805898915556, 1.75), (-12.338659849400386, 0.0), (-1.0, 0.0),
+     (30.968257754189473, 1.75)),
+    ("v4", (1.75, -16.42917929000707), (0.0, 8.55506918322754), (0.0, 1.0),
+     (1.75, -35.233956235504834)),
+)
+_RESCUE_UPPER = (3.0, -0.9383958713749145, -0.6710555151526199, -1.53, -1.2500742111260916)
+
+
 def test_newton_rescues_a_start_the_sqp_ends_above():
-    """Decision 84 of the bench's 5-path-agent scenes (seed 0): every SQP local solve
-    either failed or stopped above its start, so the predictor reported no convergence
-    and the planner braked; the projected Newton rescue finds F = 271.772, below the
-    exhaustive-grid reference (272.013)."""
+    """Decision 84 of the bench's 5-path-agent scenes (seed 0, as drawn at 2809c83): every
+    SQP local solve either failed or stopped above its start, so the predictor reported no
+    convergence and the planner braked; the projected Newton rescue finds F = 271.772,
+    below the exhaustive-grid reference (272.013)."""
+    from pcpg_planner.core.game import AgentState, CostParams, Game
     from pcpg_sim import bench
 
     cfg = bench.bench_config()
-    samples = bench._decisions(5, Model.PATH, 85, warmup=0, seed=0, episode_ticks=20,
-                               config=cfg, keep_games=True)
-    game = samples[84].game
+    agents = [AgentState(id=i, position=p, velocity=v, heading=h, lane_point=lp,
+                         model=Model.PATH) for i, p, v, h, lp in _RESCUE_AGENTS]
+    costs = [CostParams.typical(cfg, theta=1.0, desired_speed=5.0)] * len(agents)
+    game = Game.build(agents, costs, cfg, lower=np.full(5, -3.0),
+                      upper=np.array(_RESCUE_UPPER))
     res = PotentialSolver(cfg).solve(game, deadline=time.perf_counter() + 60)
     assert res.success and res.value == pytest.approx(271.7720004367, rel=1e-8)
     old = PotentialSolver(cfg, options=SolverOptions(newton=False)).solve(

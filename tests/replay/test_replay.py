@@ -57,10 +57,12 @@ def test_a_changed_parameter_is_caught_at_its_first_divergent_tick(golden,
     assert result.exit_code == 1
     report = result.report()
     assert "planner.k1 2.94 -> 2.0" in report
-    # K1 widens the reachable sets: the margin the corrector reports changes at once...
+    # K1 changes the reachable sets from the first tick with an observed omega (tick 1;
+    # at tick 0 the other is bounded by the action box alone): the margin the corrector
+    # reports changes there...
     assert (result.first.tick, result.first.field) == (
-        0, "status[pcpg_corrector].values.margin_m")
-    assert "FIRST DIVERGENCE at tick 0 (t = 0.000 s), topic diagnostics" in report
+        1, "status[pcpg_corrector].values.margin_m")
+    assert "FIRST DIVERGENCE at tick 1 (t = 0.500 s), topic diagnostics" in report
     # ...and the ego's command at the tick the oracle says
     cmd = [d for d in result.divergences if d.topic == "ego/cmd_accel"]
     assert cmd[0].tick == first_changed_tick
@@ -211,7 +213,7 @@ def test_cli_exit_codes(golden, tmp_path, capsys):
     params = tmp_path / "k1.yaml"
     params.write_text(f"/**:\n  ros__parameters:\n    planner:\n      k1: {K1}\n")
     assert cli_main(["replay", str(golden), "--params", str(params)]) == 1
-    assert "FIRST DIVERGENCE at tick 0" in capsys.readouterr().out
+    assert "FIRST DIVERGENCE at tick 1" in capsys.readouterr().out  # K1 acts from tick 1
     assert cli_main(["replay", str(tmp_path / "nowhere")]) == 2
     assert "does not exist" in capsys.readouterr().err
     with BagWriter(tmp_path / "chatter") as writer:

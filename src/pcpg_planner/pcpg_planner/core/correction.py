@@ -8,7 +8,9 @@
    from the others' reachable sets under ``C = K1 + K2`` (Theorem 2) for ``pcpg``
    (eq. 17, Theorem 3), without them for ``pcpg-nominal``; for ``pg`` the predictor's
    own ego action;
-4. a runtime monitor of the Theorem 2 bound.
+4. a runtime monitor of the Theorem 2 bound, of the predictions the theorem speaks of
+   (an agent whose omega(t-1) is not known -- first seen, or no a+ last tick -- is
+   bounded by the action box alone, and not monitored).
 
 The stage remembers the velocities it last observed and the ``a+`` it was last given
 (the previous ``pcpg/prediction``), which is all eq. 16 needs. When there is no
@@ -30,7 +32,7 @@ import numpy as np
 from . import paths
 from .beliefs import Beliefs
 from .config import PlannerConfig
-from .corrector import SafeResponse, corrected_actions, observed_actions
+from .corrector import SafeResponse, corrected_actions, observed_actions, standstill_offsets
 from .decision import (
     Decision,
     Diagnostics,
@@ -133,6 +135,7 @@ class Corrector(Stage):
         fresh = is_fresh(mem.stamp, stamp, cfg.dt)
         actual: dict[str, FloatArray] = {}
         omega: dict[str, FloatArray] = {}
+        observed: set[str] = set()  # the others whose omega(t-1) is known (Theorem 2)
         for s in states[1:]:
             w = np.zeros(dim)
             if elapsed is not None and fresh and s.id in mem.velocities:
@@ -141,6 +144,7 @@ class Corrector(Stage):
                 actual[s.id] = act
                 if s.id in mem.predicted:
                     w = act - mem.predicted[s.id]
+                    observed.add(s.id)
             if self.method.correction.filters_omega:  # exponential smoothing of omega
                 gain = 1.0 - math.exp(-cfg.dt / cfg.omega_filter_tau)
                 prev = mem.omega_filtered.get(s.id) if fresh else None
@@ -173,7 +177,7 @@ class Corrector(Stage):
                     raise RuntimeError("injected solver exception (test-only fault injection)")
                 if fault == "overrun":  # a tick that takes longer than its budget
                     time.sleep(max(0.0, deadline - time.perf_counter()) + 1e-3)
-                response = self._respond(game, states, costs, a_hat)
+                response = self._respond(game, states, costs, a_hat, observed)
             except Exception as exc:
                 fallback = f"corrector failed: {type(exc).__name__}: {exc}"
         if fallback:
@@ -188,7 +192,7 @@ class Corrector(Stage):
         mem.predicted = a_plus
         mem.stamp = stamp
         mem.omega_filtered = {k: v.copy() for k, v in omega.items()}
-        self.monitor.record(mem.tick, {k: v for k, v in a_hat.items() if k != ids[0]})
+        self.monitor.record(mem.tick, {k: v for k, v in a_hat.items() if k in observed})
         mem.tick += 1
 
         prediction = (predicted.prediction if predicted.solve is not None
@@ -239,19 +243,28 @@ class Corrector(Stage):
         return {s.id: np.array([float(acc[j] @ s.heading)]) for j, s in enumerate(states)}
 
     def _respond(self, game: Game, states: list[AgentState], costs: list[CostParams],
-                 a_hat: dict[str, FloatArray]) -> SafeResponse:
+                 a_hat: dict[str, FloatArray], observed: set[str]) -> SafeResponse:
         cfg = self.config
         dim = self.model.dim
         joint = np.concatenate([a_hat[s.id] for s in states])
         pos, _ = game.rollout(joint)
         others_pos = np.transpose(pos[0, :, 1:, :], (1, 0, 2))  # (M, T, 2)
+        if self.model is Model.PATH:  # a car brakes to a standstill; it does not back up
+            for j, s in enumerate(states[1:]):
+                off = standstill_offsets(max(s.speed_along, 0.0), a_hat[s.id], cfg.dt,
+                                         cfg.horizon_steps)[0]
+                others_pos[j] += off[:, None] * s.heading
         use = self.method.correction.safe
         reach = np.zeros((len(states) - 1, cfg.horizon_steps))
         if use:
             box_lo = np.full(dim, -cfg.accel_max)
             box_hi = np.full(dim, cfg.accel_max)
             emax = np.array([max_box_error(a_hat[s.id], box_lo, box_hi) for s in states[1:]])
-            reach = reach_radii(cfg.error_bound, cfg.dt, cfg.horizon_steps, emax)
+            # Theorem 2 bounds the error of an agent whose omega(t-1) was observed; of
+            # any other (first seen, or no a+ last tick) only the action box is known
+            bound = np.array([cfg.error_bound if s.id in observed else math.inf
+                              for s in states[1:]])
+            reach = reach_radii(bound, cfg.dt, cfg.horizon_steps, emax)
         # a planar agent can reach a ball of radius r_k; a path agent only the segment of
         # half-length r_k along its path (Theorem 2 bounds its error along the path)
         path = self.model is Model.PATH

@@ -28,17 +28,36 @@ import time
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .game import AgentState, CostParams, FloatArray, Game, Model
 from .nlp import ProblemCache
 from .options import SolverOptions
 
-__all__ = ["SafeResponse", "corrected_actions", "observed_actions", "safe_best_response"]
+__all__ = ["SafeResponse", "corrected_actions", "observed_actions", "safe_best_response",
+           "standstill_offsets"]
 
 def observed_actions(v_prev: FloatArray, v_now: FloatArray, dt: float) -> FloatArray:
     """``a*(t-1) = (v(t) - v(t-1)) / dt``: the action an agent took, from its velocities."""
     out: FloatArray = (np.asarray(v_now, float) - np.asarray(v_prev, float)) / dt
     return out
+
+
+def standstill_offsets(speed: float | FloatArray, actions: FloatArray, dt: float,
+                       steps: int) -> FloatArray:
+    """How far ahead of eq. 33's constant-action rollout a path agent really is at steps
+    k = 1..T when braking stops it instead of backing it up [m], ``(B, T)``.
+
+    With speed ``v_m = v0 + m dt a`` the rollout moves ``dt v_m`` per step; a car whose
+    speed would turn negative stands still instead, so it is ``dt sum_{m<k} max(0, -v_m)``
+    ahead (0 while ``v0 + (k-1) dt a >= 0``). ``speed`` is one ``v0`` or one per action.
+    The standstill motion is ``c_k``-Lipschitz in ``a`` like the rollout (the floor at 0
+    is 1-Lipschitz), so Theorem 2's reachable segments hold around it unchanged."""
+    a = np.asarray(actions, float).reshape(-1)
+    v0 = np.broadcast_to(np.asarray(speed, float).reshape(-1), a.shape)
+    m = np.arange(steps, dtype=float)
+    v = v0[:, None] + (m * dt)[None, :] * a[:, None]  # v_m, m = 0..T-1
+    return dt * np.cumsum(np.maximum(-v, 0.0), axis=1)
 
 
 def corrected_actions(predicted: FloatArray, omega: FloatArray, lower: FloatArray,
@@ -72,6 +91,106 @@ def _ego_grid(model: Model, amax: float, points: int) -> FloatArray:
         grid = np.stack(np.meshgrid(axis, axis, indexing="ij"), axis=-1).reshape(-1, 2)
     grid.setflags(write=False)
     return grid
+
+
+@dataclasses.dataclass(frozen=True)
+class EgoScreen:
+    """The cost and each other's margin of a batch of ego actions in one corrector
+    decision (the grid screen and the judge of every answer of :func:`safe_best_response`).
+
+    The ego's positions are affine in its action, ``p_k(a) = p0_k + c_k (a @ amap)``,
+    except that a path ego brakes to a standstill and does not back up (the world's
+    dynamics): an action whose rollout would reverse is judged, and costed, on the
+    standstill motion (:func:`standstill_offsets`)."""
+
+    ego: AgentState
+    ego_cost: CostParams
+    solo: Game
+    rel0: FloatArray  #: (M, T, 2) ego zero-action position minus the others'
+    need_s: FloatArray  #: (M, S) d_safe + rho at the constraint points 1..S
+    half_s: FloatArray  #: (M, S) capsule half-lengths at the points
+    axes: FloatArray  #: (M, 2)
+    interp: FloatArray  #: (S + 1, T) constraint points as weights of the steps
+    n_sub: int
+
+    @classmethod
+    def build(cls, ego: AgentState, ego_cost: CostParams, solo: Game,
+              others_positions: FloatArray, radii: FloatArray, half_lengths: FloatArray,
+              axes: FloatArray, safe_distance: float, n_sub: int) -> EgoScreen:
+        steps = solo.horizon_steps
+        m = others_positions.shape[0]
+        rel0 = solo._roll.pos0[:, 0, :][None] - others_positions  # (M, T, 2)
+        need = safe_distance + np.asarray(radii, float).reshape(m, steps)
+        # constraint points: lam in (0, 1] between steps k-1 and k, k = 2..T (1-based),
+        # after point 0, the step-1 position (fixed: it does not depend on the action)
+        k_of = np.concatenate([[1], np.repeat(np.arange(1, steps), n_sub)])  # (S + 1,)
+        lam = np.concatenate([[0.0], np.tile(np.arange(1, n_sub + 1) / n_sub,
+                                             max(steps - 1, 0))])
+        interp = np.zeros((k_of.size, steps))
+        if steps > 1:  # (a 1-step horizon has no point that depends on the action)
+            interp[np.arange(k_of.size), k_of] = lam
+            interp[np.arange(k_of.size), k_of - 1] = 1.0 - lam
+        # the reachable set grows continuously: its size is interpolated as well
+        need_s, half_s = (need @ interp.T)[:, 1:], (half_lengths @ interp.T)[:, 1:]
+        return cls(ego, ego_cost, solo, rel0, need_s, half_s, axes, interp, n_sub)
+
+    @property
+    def cpos(self) -> FloatArray:
+        return self.solo._roll.cpos
+
+    def reverses(self, actions: FloatArray) -> NDArray[np.bool_]:
+        """Which actions' affine rollout would back a path ego up within the horizon."""
+        if self.ego.model is not Model.PATH:
+            return np.zeros(actions.shape[0], dtype=bool)
+        v0 = max(self.ego.speed_along, 0.0)
+        return v0 + self.solo.horizon_steps * self.solo.dt * actions[:, 0] < 0.0
+
+    def evaluate(self, actions: FloatArray, each: bool = False
+                 ) -> tuple[FloatArray, FloatArray]:
+        """Cost ``(B,)`` and margin ``(B,)`` (``each``: ``(B, M)``, per other)."""
+        solo, ego, c = self.solo, self.ego, self.ego_cost
+        steps, m = solo.horizon_steps, self.rel0.shape[0]
+        cpos = self.cpos
+        cost = c.theta * solo._self_costs_from(actions)[:, 0]
+        off = None
+        if self.reverses(actions).any():
+            v0 = max(ego.speed_along, 0.0)
+            a1 = actions[:, 0]
+            vk = v0 + np.arange(1, steps + 1)[None, :] * solo.dt * a1[:, None]  # (B, T)
+            off = standstill_offsets(v0, a1, solo.dt, steps)  # (B, T)
+            lane_point = solo.params[0, 6:8]  # the self cost's reference point p_d
+            lon = ((solo._roll.pos0[:, 0, :] - lane_point) @ ego.heading)[None] \
+                + cpos[None] * a1[:, None]
+            cost = cost + c.theta * (
+                c.r_lon * ((np.maximum(vk, 0.0) - c.desired_speed) ** 2
+                           - (vk - c.desired_speed) ** 2).sum(axis=1)
+                + c.q_lon * ((lon + off) ** 2 - lon ** 2).sum(axis=1))
+        if m == 0:
+            return cost, np.full(actions.shape[0], np.inf)
+        acc = actions @ solo._roll.amap  # (B, 2)
+        d = self.rel0[None] + cpos[None, None, :, None] * acc[:, None, None, :]  # (B, M, T, 2)
+        if off is not None:
+            d = d + off[:, None, :, None] * ego.heading
+        d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
+        cost = cost + (solo.comfort_distance**2 / (d2 + solo.delta)).sum(axis=(1, 2))
+        if steps > 1:
+            axes, half_s = self.axes, self.half_s
+            px = d[..., 0] @ self.interp.T  # (B, M, S + 1): relative positions at the points
+            py = d[..., 1] @ self.interp.T
+            # D^2 / 4: between two points a distance can dip to sqrt(dist^2 - D^2 / 4)
+            dip = (0.25 * (np.diff(px, axis=2) ** 2 + np.diff(py, axis=2) ** 2)
+                   if self.n_sub > 1 else 0.0)
+            dx, dy = px[..., 1:], py[..., 1:]
+            if np.any(half_s > 0.0):  # distance to the segment p_j + s u_j, |s| <= h
+                s = np.clip(dx * axes[None, :, None, 0] + dy * axes[None, :, None, 1],
+                            -half_s[None], half_s[None])
+                dx = dx - s * axes[None, :, None, 0]
+                dy = dy - s * axes[None, :, None, 1]
+            clear = np.sqrt(np.maximum(dx * dx + dy * dy - dip, 0.0))
+            margin = (clear - self.need_s[None]).min(axis=2)  # (B, M)
+        else:
+            margin = np.full((actions.shape[0], m), np.inf)
+        return cost, (margin if each else margin.min(axis=1))
 
 
 def safe_best_response(
@@ -112,6 +231,10 @@ def safe_best_response(
     steps = game_like.horizon_steps
     dim = ego.model.dim
     lo, hi = game_like.lower[:dim], game_like.upper[:dim]
+    path_ego = ego.model is Model.PATH
+    v_ego = max(ego.speed_along, 0.0)
+    if path_ego:  # a car on a path cannot brake below standstill within one step
+        lo = np.minimum(np.maximum(lo, -v_ego / game_like.dt), hi)
     if game_like.agents[0] is ego and game_like.costs[0] is ego_cost:  # its constants
         solo = game_like.solo(0, lower=lo, upper=hi)
     else:
@@ -122,60 +245,21 @@ def safe_best_response(
     amax = float(np.max(np.abs(np.concatenate([lo, hi]))))
     cand = np.clip(_ego_grid(ego.model, amax, grid_points), lo, hi)
 
-    # the ego's positions are affine in its action: p_k(a) = p0_k + c_k * (a @ amap)
-    consts = solo._roll
-    amap, cpos = consts.amap, consts.cpos  # (dim, 2), (T,)
-    pe0 = consts.pos0[:, 0, :]  # (T, 2)
-    theta = ego_cost.theta
-    dd2 = solo.comfort_distance**2
     if half_lengths is None:
         half_lengths = np.zeros((m, steps))
     if axes is None:
         axes = np.tile([1.0, 0.0], (m, 1))
     half_lengths = np.asarray(half_lengths, float).reshape(m, steps)
     axes = np.asarray(axes, float).reshape(m, 2)
-    capsules = bool(np.any(half_lengths > 0.0))
     n_sub = max(1, int(substeps))
-    if m:
-        rel0 = pe0[None] - others_positions  # (M, T, 2)
-        need = safe_distance + radii  # (M, T)
-    if m and steps > 1:  # (a 1-step horizon has no point that depends on the action)
-        # constraint points: lam in (0, 1] between steps k-1 and k, k = 2..T (1-based),
-        # after point 0, the step-1 position (fixed: it does not depend on the action)
-        k_of = np.concatenate([[1], np.repeat(np.arange(1, steps), n_sub)])  # (S + 1,)
-        lam = np.concatenate([[0.0], np.tile(np.arange(1, n_sub + 1) / n_sub,
-                                             max(steps - 1, 0))])
-        interp = np.zeros((k_of.size, steps))
-        interp[np.arange(k_of.size), k_of] = lam
-        interp[np.arange(k_of.size), k_of - 1] = 1.0 - lam
-        # the reachable set grows continuously: its size is interpolated as well
-        need_s, half_s = (need @ interp.T)[:, 1:], (half_lengths @ interp.T)[:, 1:]  # (M, S)
-
-    def evaluate(actions: FloatArray, each: bool = False) -> tuple[FloatArray, FloatArray]:
-        cost = theta * solo._self_costs_from(actions)[:, 0]
-        if m == 0:
-            return cost, np.full(actions.shape[0], np.inf)
-        acc = actions @ amap  # (B, 2)
-        d = rel0[None] + cpos[None, None, :, None] * acc[:, None, None, :]  # (B, M, T, 2)
-        d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
-        cost = cost + (dd2 / (d2 + solo.delta)).sum(axis=(1, 2))
-        if steps > 1:
-            px = d[..., 0] @ interp.T  # (B, M, S + 1): relative positions at the points
-            py = d[..., 1] @ interp.T
-            # D^2 / 4: between two points a distance can dip to sqrt(dist^2 - D^2 / 4)
-            dip = (0.25 * (np.diff(px, axis=2) ** 2 + np.diff(py, axis=2) ** 2)
-                   if n_sub > 1 else 0.0)
-            dx, dy = px[..., 1:], py[..., 1:]
-            if capsules:  # distance to the segment p_j + s u_j, |s| <= h
-                s = np.clip(dx * axes[None, :, None, 0] + dy * axes[None, :, None, 1],
-                            -half_s[None], half_s[None])
-                dx = dx - s * axes[None, :, None, 0]
-                dy = dy - s * axes[None, :, None, 1]
-            clear = np.sqrt(np.maximum(dx * dx + dy * dy - dip, 0.0))
-            margin = (clear - need_s[None]).min(axis=2)  # (B, M)
-        else:
-            margin = np.full((actions.shape[0], m), np.inf)
-        return cost, (margin if each else margin.min(axis=1))
+    scr = EgoScreen.build(ego, ego_cost, solo, others_positions, radii, half_lengths, axes,
+                          safe_distance, n_sub)
+    evaluate = scr.evaluate
+    cpos = scr.cpos
+    # the local polish works on the affine rollout, so it stays where that one is exact
+    # (speeds v_1..v_T >= 0: a >= -v0 / (T dt)); every answer is judged by `evaluate`
+    lo_polish = np.maximum(lo, -v_ego / (steps * solo.dt)) if path_ego else lo
+    lo_polish = np.minimum(lo_polish, hi)
 
     def evaluate_each(actions: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``evaluate`` with the margin of each other agent, ``(B, M)``."""
@@ -229,7 +313,8 @@ def safe_best_response(
             ``(x, ok, iterations, fallback, cost, margin)``, checked against all."""
             its, fbs = 0, False
             for pr, pv, lg, ug in ([sub] if sub is not None else []) + [(prob, p, lbg, ubg)]:
-                x, _, ok, it, fb = pr.solve(x0, pv, lo, hi, lbg=lg, ubg=ug, options=opts)
+                x, _, ok, it, fb = pr.solve(np.maximum(x0, lo_polish), pv, lo_polish, hi,
+                                            lbg=lg, ubg=ug, options=opts)
                 its, fbs = its + it, fbs or fb
                 x = np.clip(x, lo, hi)
                 f, mg = evaluate(x[None])

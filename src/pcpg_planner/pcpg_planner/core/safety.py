@@ -28,15 +28,19 @@ from .game import FloatArray
 __all__ = ["BoundMonitor", "max_box_error", "reach_radii"]
 
 
-def reach_radii(bound: float, dt: float, steps: int,
+def reach_radii(bound: float | FloatArray, dt: float, steps: int,
                 e_max: float | FloatArray = np.inf) -> FloatArray:
     """Radii ``r_k`` (k = 1..T) of the reachable-position balls around a prediction [m].
 
-    ``e_max`` may be an array of M bounds (one per agent): the result is then ``(M, T)``.
+    ``e_max`` and ``bound`` may be arrays of M values (one per agent): the result is then
+    ``(M, T)``. A ``bound`` of ``inf`` leaves the box's ``e_max`` alone (an agent whose
+    deviation was not observed: Theorem 2 says nothing of it).
     ``r_k = dt^2 sum_{m<k} (k - 1 - m) e_m`` is one product with a cached ``(T, T)``
     weight matrix (tests/core/test_corrector_safety.py checks it against the sum)."""
     e_max_arr = np.asarray(e_max, dtype=float)
-    e = np.minimum(bound * dt * np.arange(1, steps + 1), e_max_arr[..., None])  # e_m
+    bound_arr = np.asarray(bound, dtype=float)
+    e = np.minimum(bound_arr[..., None] * dt * np.arange(1, steps + 1),
+                   e_max_arr[..., None])  # e_m
     out: FloatArray = dt * dt * (e @ _reach_weights(steps).T)
     return out
 
@@ -60,6 +64,12 @@ def max_box_error(action: FloatArray, lower: FloatArray, upper: FloatArray) -> f
 @dataclasses.dataclass
 class BoundMonitor:
     """Counts ticks where an observed prediction error broke the Theorem 2 bound.
+
+    Only predictions the theorem speaks of are recorded: eq. 18's ``a+(t) + omega(t-1)``
+    of an agent whose ``omega(t-1)`` was observed (its ``a*(t-1)`` and ``a+(t-1)`` known).
+    An agent seen for the first time, or after a tick without a prediction, has no
+    ``omega(t-1)``; its prediction is not a corrected one, and the corrector bounds its
+    error by the action box instead (any action in the box is within ``e_max``).
 
     Each tick the corrector's corrected actions are recorded (:meth:`record`); when the
     agent's actual action of the previous step is observed (:meth:`check`), it is compared

@@ -75,12 +75,18 @@ class World:
         return cmds
 
     def step(self, ego_command: FloatArray, others: dict[str, FloatArray]) -> None:
-        """Apply one action per agent for one dt (eq. 33)."""
+        """Apply one action per agent for one dt (eq. 33).
+
+        A path agent is a car on its lane: only the along-path component acts, and braking
+        stops it rather than backing it up (its speed along the path never goes below 0:
+        the deceleration is cut at ``v / dt``)."""
         for agent in self.agents:
             acc = np.asarray(ego_command if agent is self.ego else others[agent.id], float)
-            if agent.model is Model.PATH:  # only the along-path component acts
-                acc = np.clip(float(acc @ agent.heading), -self.accel_max,
-                              self.accel_max) * agent.heading
+            if agent.model is Model.PATH:
+                along = float(np.clip(float(acc @ agent.heading), -self.accel_max,
+                                      self.accel_max))
+                speed = float(agent.velocity @ agent.heading)
+                acc = max(along, -speed / self.dt) * agent.heading
             else:
                 acc = np.clip(acc, -self.accel_max, self.accel_max)
             agent.position = agent.position + agent.velocity * self.dt

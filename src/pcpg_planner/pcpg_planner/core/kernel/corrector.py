@@ -21,8 +21,8 @@ import time
 
 import numpy as np
 
-from ..corrector import SafeResponse, _ego_grid
-from ..game import AgentState, CostParams, FloatArray, Game
+from ..corrector import EgoScreen, SafeResponse, _ego_grid
+from ..game import AgentState, CostParams, FloatArray, Game, Model
 from ..nlp import ProblemCache
 from ..options import SolverOptions
 from .potential import self_quad
@@ -106,6 +106,14 @@ def kernel_safe_best_response(
     dim = ego.model.dim
     lo = np.ascontiguousarray(game_like.lower[:dim], dtype=float)
     hi = np.ascontiguousarray(game_like.upper[:dim], dtype=float)
+    path_ego = ego.model is Model.PATH
+    v_ego = max(ego.speed_along, 0.0)
+    if path_ego:  # a car on a path cannot brake below standstill within one step
+        lo = np.minimum(np.maximum(lo, -v_ego / game_like.dt), hi)
+    # the compiled screen and polish are the affine rollout's: the polish stays where it
+    # is exact, and actions that would back a path ego up are judged by the reference
+    lo_polish = np.minimum(np.maximum(lo, -v_ego / (steps * game_like.dt)), hi) \
+        if path_ego else lo
     if game_like.agents[0] is ego and game_like.costs[0] is ego_cost:
         solo = game_like  # the ego is its agent 0: its constants are the ego's own
     else:
@@ -125,7 +133,21 @@ def kernel_safe_best_response(
     others_positions = np.asarray(others_positions, float).reshape(m, steps, 2)
     e = ego_arrays(solo, others_positions, radii, half_lengths, axes, safe_distance,
                    substeps)
-    cost, margin_each = screen(cand, e)
+    ref = EgoScreen.build(ego, ego_cost, solo if solo.n_agents == 1 else solo.solo(0),
+                          others_positions, radii, half_lengths, axes, safe_distance,
+                          max(1, int(substeps))) if path_ego else None
+
+    def judge(x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Cost ``(B,)`` and each other's margin ``(B, M)`` of a batch of actions."""
+        f, mg = screen(x, e)
+        if ref is not None:
+            back = ref.reverses(x)
+            if back.any():
+                f, mg = f.copy(), mg.copy()
+                f[back], mg[back] = ref.evaluate(x[back], each=True)
+        return f, mg
+
+    cost, margin_each = judge(cand)
     margin = margin_each.min(axis=1) if m else np.full(cand.shape[0], np.inf)
     feasible = margin >= 0.0 if use_constraints else np.ones_like(cost, dtype=bool)
     iters = 0
@@ -133,20 +155,20 @@ def kernel_safe_best_response(
     cpos = e.cpos
 
     def evaluate(x: FloatArray) -> tuple[float, float]:
-        f, mg = screen(x[None], e)
+        f, mg = judge(x[None])
         return float(f[0]), float(mg[0].min()) if m else math.inf
 
     def polish(x0: FloatArray) -> tuple[FloatArray, bool, int, bool, float, float]:
         """The kernel SQP from ``x0`` (the reference problem when it does not converge);
         ``(x, ok, iterations, fallback, cost, margin)``."""
-        x, ok, its = sqp_polish(np.asarray(x0, float), lo, hi, e, use_constraints,
-                                cache.max_iter)
+        x0 = np.maximum(np.asarray(x0, float), lo_polish)
+        x, ok, its = sqp_polish(x0, lo_polish, hi, e, use_constraints, cache.max_iter)
         fb = False
         if not ok:
             x, ok, it_r, fb = _reference_polish(x0, ego, solo, others_positions, radii,
                                                 half_lengths, axes, safe_distance,
-                                                use_constraints, substeps, cache, lo, hi,
-                                                opts)
+                                                use_constraints, substeps, cache,
+                                                lo_polish, hi, opts)
             its += it_r
         x = np.clip(x, lo, hi)
         f, mg = evaluate(x)
