@@ -24,10 +24,17 @@
       # clipped on its own, so the norm of a planar command reaches sqrt(2) *
       # accel_max (4.24 m/s^2). Unit: m/s^2; range [0.1, 10].
       accel_max: 3.0
-      # d_d of eq. 36. 15 m: 1.5 s at the 10 m/s closing speed of the oncoming
-      # scenario, so the interaction is felt early enough to swerve at 3 m/s^2. Unit:
-      # m; range [0.1, 100].
-      comfort_distance: 15.0
+      # Intersection: 50 m, not the oncoming 15 m. J_ij = (d_d / d)^2 per step weighs
+      # a car at distance d like a speed error of d_d / d m/s: at 15 m a pass at 4 m
+      # costs what 3.7 m/s of lost speed does, and with known costs the game chose
+      # passes at 1.6-3.5 m; at 50 m it costs 12.5 m/s. Chosen on calibration seeds
+      # 101-103 only (40 runs each; never reported): pg-known 0/120 collisions
+      # (closest 4.42 m; at 15 m 18/40 and at 35 m 4/40 on seed 101), pcpg 0/120,
+      # pcpg-nominal 1/120, while pg with the assumed costs still collides (15/120).
+      # Eq. 26 (the ego's cost minimiser safe whenever a safe strategy exists) then
+      # fails on 11 of 105 sampled conflicts, against 40 at 15 m
+      # (tests/core/test_eq26_safety_conscious.py). Unit: m; range [0.1, 100].
+      comfort_distance: 50.0
       # delta of eq. 36; keeps J_ij finite at contact, caps it at d_d^2/delta per
       # step. Unit: m^2; range [1e-06, 100].
       delta: 1.0

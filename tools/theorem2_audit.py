@@ -15,6 +15,10 @@ the box, which cannot move a_hat away from an a* inside it). So a broken bound
 * ``k2``: the ego's prediction moved faster than K2: ``|a+(t) - a+(t-1)| > K2 dt``;
 * ``other``: neither (would contradict the triangle inequality of the proof).
 
+It also counts agent-ticks with a negative speed along the path (reversing) and the
+broken ticks the planner's own monitor reported (``monitor_broken_ticks``), which leaves
+out ``no-omega`` predictions: the corrector bounds those by the action box.
+
     .venv/bin/python tools/theorem2_audit.py --scenario intersection --method pcpg \\
         --seed 0 --runs 40
 """
@@ -24,7 +28,6 @@ from __future__ import annotations
 import argparse
 import collections
 import json
-import math
 
 import numpy as np
 
@@ -95,7 +98,7 @@ def audit_run(sc, sample, method, cache):  # type: ignore[no-untyped-def]
                     cause = "other"
                 broken.append({"made": t, "tau": tau, "agent": i, "error": err,
                                "bound": bound * s * dt, "cause": cause})
-    return broken, reversed_ticks
+    return broken, reversed_ticks, dec.diagnostics.bound_violations
 
 
 def main() -> None:
@@ -117,11 +120,12 @@ def main() -> None:
     sc = study_scenario(args.scenario, overrides=over)
     cache = ProblemCache(sc.planner_config.max_iter)
     causes: collections.Counter[str] = collections.Counter()
-    runs_with, pairs, rev, ticks_broken = 0, 0, 0, 0
+    runs_with, pairs, rev, ticks_broken, monitor = 0, 0, 0, 0, 0
     for r in range(args.first_run, args.first_run + args.runs):
         sample = sc.sample(np.random.default_rng([args.seed, r]))
-        broken, reversed_ticks = audit_run(sc, sample, args.method, cache)
+        broken, reversed_ticks, violations = audit_run(sc, sample, args.method, cache)
         rev += reversed_ticks
+        monitor += violations
         runs_with += bool(broken)
         pairs += len(broken)
         ticks_broken += len({b["tau"] for b in broken})
@@ -134,10 +138,8 @@ def main() -> None:
                       "runs": args.runs, "first_run": args.first_run, "overrides": over,
                       "runs_with_broken_pairs": runs_with, "broken_pairs": pairs,
                       "broken_steps": ticks_broken, "causes": dict(causes.most_common()),
-                      "agent_ticks_reversing": rev,
+                      "agent_ticks_reversing": rev, "monitor_broken_ticks": monitor,
                       "C": sc.planner_config.k1 + sc.planner_config.k2}, indent=1))
-    if not math.isfinite(pairs):
-        raise SystemExit(1)
 
 
 if __name__ == "__main__":

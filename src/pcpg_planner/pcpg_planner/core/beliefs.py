@@ -4,7 +4,9 @@ Each agent's lane reference (a point on the line it keeps laterally, and its dir
 latched the first time it is seen (the paper's agents keep the lateral position they start
 with) or set from outside (:meth:`Beliefs.set_lane`, e.g. the ``pcpg/lane_references``
 topic); the decision maker's own cost is its true one, the others get the *assumed*
-typical cost (``assumed_theta`` and the assumed desired speed). The predictor and the
+typical cost (``assumed_theta`` and the assumed desired speed), unless the decision maker
+is told an agent's true cost (``known_costs``: the studies' ``pg-known``, J-hat = J, the
+premise under which the paper's PG does well). The predictor and the
 corrector read the same beliefs (:class:`~.planner.PCPGPlanner` gives both stages one
 object); a stage built alone keeps its own.
 """
@@ -12,7 +14,7 @@ object); a stage built alone keeps its own.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -41,14 +43,17 @@ class Beliefs:
     """Lane references (bounded: the ``lane_memory`` most recently used ids) and costs.
 
     ``self_cost`` is the decision maker's own (true) cost, by default the typical cost
-    with ``theta_ego`` and ``ego_desired_speed``; ``model`` is every agent's model."""
+    with ``theta_ego`` and ``ego_desired_speed``; ``model`` is every agent's model;
+    ``known_costs`` (agent id -> cost) are the others' costs it is told."""
 
     def __init__(self, config: PlannerConfig, *, model: Model = Model.PLANAR,
-                 self_cost: CostParams | None = None, lane_memory: int = 1024) -> None:
+                 self_cost: CostParams | None = None, lane_memory: int = 1024,
+                 known_costs: Mapping[str, CostParams] | None = None) -> None:
         self.config = config
         self.model = model
         self.self_cost = self_cost or CostParams.typical(
             config, theta=config.theta_ego, desired_speed=config.ego_desired_speed)
+        self.known_costs = dict(known_costs or {})
         self.lane_memory = lane_memory
         #: agent id -> lane, least recently used first
         self.lanes: dict[str, Lane] = {}
@@ -92,7 +97,10 @@ class Beliefs:
                           width=obs.width)
 
     def typical_cost(self, state: AgentState) -> CostParams:
-        """The cost assumed for another agent."""
+        """The cost assumed for another agent (its true one if told)."""
+        known = self.known_costs.get(state.id)
+        if known is not None:
+            return known
         cfg = self.config
         speed = (cfg.assumed_desired_speed if cfg.assumed_speed_mode == "fixed"
                  else max(0.0, state.speed_along))

@@ -43,7 +43,7 @@ process cannot know.
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 from .config import PlannerConfig
 from .correction import Corrector
@@ -77,6 +77,8 @@ class PCPGPlanner:
     maker's own action may change (used for simulated human drivers). ``options`` set the
     solvers' limits and paths; ``cache`` (default: a new one built with ``options``)
     holds the built solver problems and may be shared by several planners.
+    ``known_costs`` (agent id -> cost) are others' true costs the decision maker is told
+    instead of assuming the typical one (:class:`~.beliefs.Beliefs`).
     """
 
     def __init__(
@@ -89,6 +91,7 @@ class PCPGPlanner:
         self_rate_limit: float | None = None,
         cache: ProblemCache | None = None,
         options: SolverOptions | None = None,
+        known_costs: Mapping[str, CostParams] | None = None,
     ) -> None:
         self.predictor = Predictor(config, method, model=model, self_cost=self_cost,
                                    self_rate_limit=self_rate_limit, cache=cache,
@@ -100,6 +103,7 @@ class PCPGPlanner:
         self.cache, self.constants = p.cache, p.constants
         #: lanes and costs, read by both stages
         self.beliefs = p.beliefs
+        self.beliefs.known_costs = dict(known_costs or {})
 
     def with_options(self, options: SolverOptions) -> PCPGPlanner:
         """A planner of the same config, method, model, own cost and problem cache, with
@@ -107,7 +111,8 @@ class PCPGPlanner:
         solver paths); this planner is not changed."""
         out = PCPGPlanner(self.config, method=self.method, model=self.model,
                           self_cost=self.self_cost, self_rate_limit=self.self_rate_limit,
-                          cache=self.cache, options=options)
+                          cache=self.cache, options=options,
+                          known_costs=self.known_costs)
         out.constants = out.predictor.constants = out.corrector.constants = self.constants
         return out
 
@@ -125,6 +130,11 @@ class PCPGPlanner:
     @self_cost.setter
     def self_cost(self, cost: CostParams) -> None:
         self.beliefs.self_cost = cost
+
+    @property
+    def known_costs(self) -> dict[str, CostParams]:
+        """The others' costs the decision maker is told (the beliefs')."""
+        return self.beliefs.known_costs
 
     @property
     def self_rate_limit(self) -> float | None:

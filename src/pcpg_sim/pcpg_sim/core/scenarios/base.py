@@ -13,7 +13,7 @@ import numpy as np
 
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.errors import ConfigError
-from pcpg_planner.core.game import FloatArray, Model
+from pcpg_planner.core.game import CostParams, FloatArray, Model
 from pcpg_planner.core.method import METHODS as PLANNER_METHODS
 from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.params import param
@@ -95,15 +95,23 @@ class Scenario(Protocol):
     def ego_heading(self) -> FloatArray: ...
 
 
-#: every ego method a scenario can run: the planner's and the PCCA baseline's two cases
-METHODS = (*PLANNER_METHODS, "pcca", "pcca-clipped")
+#: every ego method a scenario can run: the planner's, ``pg-known`` (pg told the others'
+#: true costs, which only a simulated scenario knows) and the PCCA baseline's two cases
+METHODS = (*PLANNER_METHODS, "pg-known", "pcca", "pcca-clipped")
 
 
-def ego_policy(config: PlannerConfig, method: str, model: Model,
-               cache: ProblemCache) -> PCPGPlanner | PCCAController:
-    """The ego's decision maker for ``method`` (see :data:`METHODS`)."""
+def ego_policy(config: PlannerConfig, method: str, model: Model, cache: ProblemCache,
+               known: Mapping[str, CostParams] | None = None
+               ) -> PCPGPlanner | PCCAController:
+    """The ego's decision maker for ``method`` (see :data:`METHODS`); ``known`` are the
+    others' true costs, which ``pg-known`` is told."""
     if method in ("pcca", "pcca-clipped"):
         return PCCAController(config, clipped=method == "pcca-clipped", model=model)
+    if method == "pg-known":
+        if known is None:
+            raise ConfigError("Method 'pg-known' needs a scenario that knows the other "
+                              "agents' true costs (oncoming, intersection).")
+        return PCPGPlanner(config, method="pg", model=model, cache=cache, known_costs=known)
     if method not in PLANNER_METHODS:
         raise ConfigError(f"Unknown method {method!r}; use one of {', '.join(METHODS)}.")
     return PCPGPlanner(config, method=method, model=model, cache=cache)

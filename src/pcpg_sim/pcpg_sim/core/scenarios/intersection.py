@@ -135,14 +135,16 @@ class IntersectionScenario(EgoNorthbound):
 
     def build(self, sample: dict[str, float], method: str, cache: ProblemCache) -> World:
         c, pc = self.config, self.planner_config
+        true_costs = {aid: CostParams.typical(pc, theta=sample[f"theta_{aid}"],
+                                              desired_speed=sample[f"vd_{aid}"])
+                      for aid, _ in INTERSECTION_OTHERS}
         agents = []
         for aid, (start, u) in self.paths().items():
             if aid == "ego":
-                policy: Any = ego_policy(pc, method, Model.PATH, cache)
+                policy: Any = ego_policy(pc, method, Model.PATH, cache, known=true_costs)
             else:
-                true_cost = CostParams.typical(pc, theta=sample[f"theta_{aid}"],
-                                               desired_speed=sample[f"vd_{aid}"])
-                policy = PCPGPlanner(pc, method="pg", model=Model.PATH, self_cost=true_cost,
+                policy = PCPGPlanner(pc, method="pg", model=Model.PATH,
+                                     self_cost=true_costs[aid],
                                      self_rate_limit=c.jerk_limit, cache=cache)
             agents.append(SimAgent(id=aid, position=start.copy(),
                                    velocity=c.initial_speed * u, heading=u.copy(),
@@ -161,4 +163,15 @@ SPEC = ScenarioSpec(
         "so 3 s. With 2 s the ego can enter the strip between two crossing lanes before "
         "the second car is within the horizon and then find no safe strategy (measured: "
         "seed 1, run 23, four ticks without one and a collision at 3.42 m). The paper "
-        "does not state its intersection horizon."))})
+        "does not state its intersection horizon.")),
+        "comfort_distance": PlannerValue(50.0, (
+            "Intersection: 50 m, not the oncoming 15 m. J_ij = (d_d / d)^2 per step weighs "
+            "a car at distance d like a speed error of d_d / d m/s: at 15 m a pass at 4 m "
+            "costs what 3.7 m/s of lost speed does, and with known costs the game chose "
+            "passes at 1.6-3.5 m; at 50 m it costs 12.5 m/s. Chosen on calibration seeds "
+            "101-103 only (40 runs each; never reported): pg-known 0/120 collisions "
+            "(closest 4.42 m; at 15 m 18/40 and at 35 m 4/40 on seed 101), pcpg 0/120, "
+            "pcpg-nominal 1/120, while pg with the assumed costs still collides (15/120). "
+            "Eq. 26 (the ego's cost minimiser safe whenever a safe strategy exists) then "
+            "fails on 11 of 105 sampled conflicts, against 40 at 15 m "
+            "(tests/core/test_eq26_safety_conscious.py)."))})

@@ -73,10 +73,11 @@ class OncomingScenario(EgoNorthbound):
 
     def build(self, sample: dict[str, float], method: str, cache: ProblemCache) -> World:
         c, pc = self.config, self.planner_config
+        true_cost = CostParams.typical(pc, theta=sample["theta2"], desired_speed=c.speed)
         ego = SimAgent(id="ego", position=np.array([0.0, 0.0]),
                        velocity=np.array([0.0, c.speed]), heading=np.array([0.0, 1.0]),
-                       policy=ego_policy(pc, method, Model.PLANAR, cache))  # type: ignore[arg-type]
-        true_cost = CostParams.typical(pc, theta=sample["theta2"], desired_speed=c.speed)
+                       policy=ego_policy(pc, method, Model.PLANAR, cache,  # type: ignore[arg-type]
+                                         known={"v2": true_cost}))
         other = SimAgent(
             id="v2", position=np.array([sample["offset"], c.initial_gap]),
             velocity=np.array([0.0, -c.speed]), heading=np.array([0.0, -1.0]),
