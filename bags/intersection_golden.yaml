@@ -5,7 +5,7 @@
       dt: 0.5
       horizon_steps: 6
       accel_max: 3.0
-      comfort_distance: 15.0
+      comfort_distance: 50.0
       delta: 1.0
       q_lat: 0.1
       q_lon: 0.0

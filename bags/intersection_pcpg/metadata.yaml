@@ -3,20 +3,19 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data:
     pcpg.parameters: "planner:\n  accel_max: 3.0\n  assumed_desired_speed: 5.0\n \
-      \ assumed_speed_mode: fixed\n  assumed_theta: 1.0\n  comfort_distance: 15.0\n\
+      \ assumed_speed_mode: fixed\n  assumed_theta: 1.0\n  comfort_distance: 50.0\n\
       \  delta: 1.0\n  dt: 0.5\n  ego_desired_speed: 5.0\n  enforce_k2: true\n  horizon_steps:
       6\n  k1: 2.94\n  k2: 2.94\n  local_solves: 2\n  max_iter: 40\n  nash_screen_points:
       7\n  omega_filter_tau: 1.0\n  pcca_l0: 1.0\n  pcca_l1: 2.0\n  pcca_q_pos: 0.1\n\
       \  pcca_q_speed: 1.0\n  pcca_qp_solver: qrqp\n  pcca_r_accel: 1.0\n  q_lat:
-      0.1\n  q_lon: 0.0\n  r_lat: 0.05\n  r_lon: 1.0\n  safe_distance: 4.0\n  safety_margin:
-      true\n  safety_substeps: 4\n  seeds: 24\n  theta_ego: 1.0\n  time_budget: 10.0\n\
-      run:\n  config: bags/intersection_golden.yaml\n  lockstep: true\n  method: pcpg\n\
-      \  model: path\n  run: 1\n  scenario_name: intersection\n  seed: 0\n  speed:
-      1.0\n  timeout: 60.0\nscenario:\n  duration: 12.0\n  ego_distance: 30.0\n  initial_speed:
-      5.0\n  jerk_limit: 2.94\n  lane_offset: 2.5\n  obs_noise_pos: 0.0\n  obs_noise_vel:
-      0.0\n  speed_max: 15.0\n  speed_min: 5.0\n  theta_max: 100.0\n  theta_min: 1.0\n\
-      \  v2_distance: 25.0\n  v3_distance: 35.0\n  v4_distance: 30.0\n  v5_distance:
-      37.0\n"
+      0.1\n  q_lon: 0.0\n  r_lat: 0.05\n  r_lon: 1.0\n  safe_distance: 4.0\n  safety_substeps:
+      4\n  seeds: 24\n  theta_ego: 1.0\n  time_budget: 10.0\nrun:\n  config: bags/intersection_golden.yaml\n\
+      \  lockstep: true\n  method: pcpg\n  model: path\n  run: 1\n  scenario_name:
+      intersection\n  seed: 0\n  speed: 1.0\n  timeout: 60.0\nscenario:\n  duration:
+      12.0\n  ego_distance: 30.0\n  initial_speed: 5.0\n  jerk_limit: 2.94\n  lane_offset:
+      2.5\n  obs_noise_pos: 0.0\n  obs_noise_vel: 0.0\n  speed_max: 15.0\n  speed_min:
+      5.0\n  theta_max: 100.0\n  theta_min: 1.0\n  v2_distance: 25.0\n  v3_distance:
+      35.0\n  v4_distance: 30.0\n  v5_distance: 37.0\n"
   duration:
     nanoseconds: 11500000000
   files:

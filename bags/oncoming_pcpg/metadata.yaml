@@ -8,13 +8,13 @@ rosbag2_bagfile_information:
       4\n  k1: 2.94\n  k2: 2.94\n  local_solves: 2\n  max_iter: 40\n  nash_screen_points:
       7\n  omega_filter_tau: 1.0\n  pcca_l0: 1.0\n  pcca_l1: 2.0\n  pcca_q_pos: 0.1\n\
       \  pcca_q_speed: 1.0\n  pcca_qp_solver: qrqp\n  pcca_r_accel: 1.0\n  q_lat:
-      0.1\n  q_lon: 0.0\n  r_lat: 0.05\n  r_lon: 1.0\n  safe_distance: 4.0\n  safety_margin:
-      true\n  safety_substeps: 4\n  seeds: 24\n  theta_ego: 1.0\n  time_budget: 10.0\n\
-      run:\n  config: bags/oncoming_golden.yaml\n  lockstep: true\n  method: pcpg\n\
-      \  model: planar\n  run: 0\n  scenario_name: oncoming\n  seed: 0\n  speed: 1.0\n\
-      \  timeout: 60.0\nscenario:\n  duration: 15.0\n  initial_gap: 60.0\n  jerk_limit:
-      2.94\n  obs_noise_pos: 0.0\n  obs_noise_vel: 0.0\n  offset_max: 2.0\n  offset_min:
-      0.2\n  speed: 5.0\n  theta_max: 10.0\n  theta_min: 1.0\n"
+      0.1\n  q_lon: 0.0\n  r_lat: 0.05\n  r_lon: 1.0\n  safe_distance: 4.0\n  safety_substeps:
+      4\n  seeds: 24\n  theta_ego: 1.0\n  time_budget: 10.0\nrun:\n  config: bags/oncoming_golden.yaml\n\
+      \  lockstep: true\n  method: pcpg\n  model: planar\n  run: 0\n  scenario_name:
+      oncoming\n  seed: 0\n  speed: 1.0\n  timeout: 60.0\nscenario:\n  duration: 15.0\n\
+      \  initial_gap: 60.0\n  jerk_limit: 2.94\n  obs_noise_pos: 0.0\n  obs_noise_vel:
+      0.0\n  offset_max: 2.0\n  offset_min: 0.2\n  speed: 5.0\n  theta_max: 10.0\n\
+      \  theta_min: 1.0\n"
   duration:
     nanoseconds: 14500000000
   files:
