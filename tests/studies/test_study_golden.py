@@ -22,7 +22,7 @@ FIXTURE = Path(__file__).with_name("study_golden.json")
 SEED = 0
 #: a few runs of each scenario, spread over the 100-run study (includes pg collisions)
 RUNS = {"oncoming": (0, 3, 17, 42, 77), "intersection": (0, 5, 21, 28, 63)}
-METHODS = ("pg", "pcpg", "pcpg-nominal", "pcca-clipped")
+METHODS = ("pg", "pg-known", "pcpg", "pcpg-nominal", "pcca-clipped")
 
 
 def _record(scenario: str, method: str, run: int) -> dict[str, object]:
