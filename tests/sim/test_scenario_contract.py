@@ -74,4 +74,5 @@ def test_the_registry_holds_every_scenario_module():
     modules = {p.stem for p in (ROOT / "src/pcpg_sim/pcpg_sim/core/scenarios").glob("*.py")}
     assert set(SCENARIOS) == modules - {"__init__", "base"}
     assert {n: s.kind for n, s in SCENARIOS.items()} == {
-        "intersection": Kind.SAMPLED, "merge": Kind.RECORDED, "oncoming": Kind.SAMPLED}
+        "highway_merge": Kind.SAMPLED, "intersection": Kind.SAMPLED, "merge": Kind.RECORDED,
+        "oncoming": Kind.SAMPLED}

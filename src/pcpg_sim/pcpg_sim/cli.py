@@ -60,6 +60,22 @@ TABLE_ROWS = (
 )
 
 
+#: rows shown when every summary has their first key (a merging scenario's figures)
+OPTIONAL_ROWS = (
+    ("Merged before the lane end [95% Wilson interval]",
+     lambda s: f"{s['merged']}/{s['runs']} [{100 * s['merged_ci95'][0]:.1f}%, "
+     f"{100 * s['merged_ci95'][1]:.1f}%]"),
+    ("Ave/Max merge time (s)",
+     lambda s: f"{s['merge_time_avg_s']:.2f}/{s['merge_time_max_s']:.2f}"),
+    ("Rectangles overlapping (runs)", lambda s: str(s["box_collisions"])),
+)
+
+
+def _scenario_name(text: str) -> str:
+    """A scenario name as typed: ``highway-merge`` is the module ``highway_merge``."""
+    return text.replace("-", "_")
+
+
 def _methods(text: str) -> list[str]:
     methods = [m.strip() for m in text.split(",") if m.strip()]
     bad = [m for m in methods if m not in STUDY_METHODS]
@@ -72,7 +88,10 @@ def _methods(text: str) -> list[str]:
 def markdown_table(summary: dict[str, dict], methods: Sequence[str]) -> str:
     cols = [m for m in methods if m in summary]
     lines = ["| | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
-    for name, fmt in TABLE_ROWS:
+    rows = list(TABLE_ROWS)
+    if cols and all("merged" in summary[m] for m in cols):
+        rows += OPTIONAL_ROWS
+    for name, fmt in rows:
         lines.append(f"| {name} | " + " | ".join(fmt(summary[m]) for m in cols) + " |")
     return "\n".join(lines)
 
@@ -224,7 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("study", help="seeded Monte-Carlo study, laid out like Table I; "
                        "'merge': the NGSIM merges, laid out like Table II")
-    s.add_argument("scenario", choices=list(SCENARIOS))
+    s.add_argument("scenario", choices=list(SCENARIOS), type=_scenario_name)
     s.add_argument("--runs", type=int, default=100, help="runs per method (default 100)")
     s.add_argument("--methods", type=_methods, default=None,
                    help=f"comma-separated, from {', '.join(STUDY_METHODS)} (default pg,pcpg; "
@@ -256,7 +275,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="merge only: episode folder (default bags/ngsim)")
     s.set_defaults(func=cmd_study)
     r = sub.add_parser("sim", help="one ROS-free closed-loop run, with a summary and a plot")
-    r.add_argument("scenario", choices=sampled())
+    r.add_argument("scenario", choices=sampled(), type=_scenario_name)
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--run", type=int, default=0, help="run index within the seed")
     r.add_argument("--method", choices=STUDY_METHODS, default="pcpg")
@@ -266,7 +285,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_sim)
     rr = sub.add_parser("run", help="one closed-loop run through the ROS nodes, in one "
                         "process (sim, predictor, corrector)")
-    rr.add_argument("scenario", choices=sampled())
+    rr.add_argument("scenario", choices=sampled(), type=_scenario_name)
     rr.add_argument("--seed", type=int, default=0)
     rr.add_argument("--run", type=int, default=0, help="run index within the seed")
     rr.add_argument("--method", choices=METHODS, default="pcpg")
@@ -295,7 +314,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", default="out")
     d.set_defaults(func=cmd_demo)
     pr = sub.add_parser("params", help="print a scenario's parameter schema")
-    pr.add_argument("scenario", choices=list(SCENARIOS))
+    pr.add_argument("scenario", choices=list(SCENARIOS), type=_scenario_name)
     pr.set_defaults(func=cmd_params)
     from .commands import register_all
 

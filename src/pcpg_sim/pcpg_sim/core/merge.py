@@ -49,7 +49,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Protocol
 
 import numpy as np
@@ -89,6 +89,7 @@ __all__ = [
     "TickPlan",
     "episode_metrics",
     "finish_run",
+    "gap_rule",
     "integrate",
     "judge_distance",
     "real_window",
@@ -291,6 +292,31 @@ class GapCheck:
         return self.lead_gap >= self.lead_needed and self.lag_gap >= self.lag_needed
 
 
+def gap_rule(s_e: float, v_e: float, half_e: float,
+             lane: Iterable[tuple[float, float, float]], *, lead_headway: float,
+             lag_headway: float, tau: float, time_left: float) -> GapCheck:
+    """The critical-gap rule on a target lane: the ego at arc length ``s_e`` [m] with
+    speed ``v_e`` [m/s] and half-length ``half_e``; ``lane`` the target lane's vehicles
+    as (arc length, speed along the lane, half-length). The bumper-to-bumper gap to the
+    nearest one ahead must be at least ``lead_headway`` times the ego's speed and to
+    the nearest one behind ``lag_headway`` times that vehicle's speed, now and after
+    ``tau`` [s] if everyone keeps their speed."""
+    lead = lag = (math.inf, 0.0)
+    for s_j, v_j, half_j in lane:
+        if s_j >= s_e:
+            gap = s_j - s_e - half_e - half_j
+            if gap < lead[0]:
+                lead = (gap, v_j)
+        else:
+            gap = s_e - s_j - half_e - half_j
+            if gap < lag[0]:
+                lag = (gap, v_j)
+    lead_gap = min(lead[0], lead[0] + (lead[1] - v_e) * tau)
+    lag_gap = min(lag[0], lag[0] + (v_e - lag[1]) * tau)
+    return GapCheck(lead_gap=lead_gap, lag_gap=lag_gap, lead_needed=lead_headway * v_e,
+                    lag_needed=lag_headway * lag[1], time_left=time_left)
+
+
 @dataclasses.dataclass(frozen=True)
 class TickPlan:
     """What the merge set-up gives the planner at one tick (all in the scaled lane frame).
@@ -380,8 +406,7 @@ class MergeSetup:
         ep, mc = self.episode, self.mc
         s_e, _ = self._arc_of(p)
         v_e = max(0.0, float(v @ tangent))
-        half = 0.5 * ep.human_size[0]
-        lead = lag = (math.inf, 0.0)
+        lane = []
         for j in range(ep.positions.shape[1]):
             q = ep.positions[k, j]
             if not np.all(np.isfinite(q)) or np.hypot(*(q - p)) > mc.max_range:
@@ -389,23 +414,13 @@ class MergeSetup:
             s_j, d_j = self._arc_of(q)
             if abs(d_j) > mc.lateral_threshold:
                 continue
-            v_j = max(0.0, float(ep.velocities[k, j] @ tangent))
-            if s_j >= s_e:
-                gap = s_j - s_e - half - 0.5 * ep.sizes[j, 0]
-                if gap < lead[0]:
-                    lead = (gap, v_j)
-            else:
-                gap = s_e - s_j - half - 0.5 * ep.sizes[j, 0]
-                if gap < lag[0]:
-                    lag = (gap, v_j)
-        tau = mc.lane_change_time
-        lead_gap = min(lead[0], lead[0] + (lead[1] - v_e) * tau)
-        lag_gap = min(lag[0], lag[0] + (v_e - lag[1]) * tau)
+            lane.append((s_j, max(0.0, float(ep.velocities[k, j] @ tangent)),
+                         0.5 * ep.sizes[j, 0]))
         steps_left = (ep.steps - 1 - k) * ep.dt
         road_left = (self._arc[-1] - s_e) / max(v_e, 1.0)
-        return GapCheck(lead_gap=lead_gap, lag_gap=lag_gap,
-                        lead_needed=mc.accept_lead_headway * v_e,
-                        lag_needed=mc.accept_lag_headway * lag[1],
+        return gap_rule(s_e, v_e, 0.5 * ep.human_size[0], lane,
+                        lead_headway=mc.accept_lead_headway,
+                        lag_headway=mc.accept_lag_headway, tau=mc.lane_change_time,
                         time_left=min(steps_left, road_left))
 
     def _wait_offset(self, p: FloatArray, near: FloatArray, normal: FloatArray) -> float:

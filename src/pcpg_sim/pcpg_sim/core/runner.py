@@ -62,8 +62,10 @@ def simulate(scenario: Scenario, sample: dict[str, float], method: str,
     trace = RunTrace(ids=ids, dt=world.dt, positions=np.stack(pos), velocities=np.stack(vel),
                      commands=np.stack(cmds), decisions=decisions)
     pc = scenario.planner_config
-    metrics = run_metrics(trace, heading=scenario.ego_heading,
-                          desired_speed=pc.ego_desired_speed, safe_distance=pc.safe_distance)
+    own = getattr(scenario, "run_metrics", None)  # a scenario that judges in its own units
+    metrics = own(trace) if own is not None else run_metrics(
+        trace, heading=scenario.ego_heading, desired_speed=pc.ego_desired_speed,
+        safe_distance=pc.safe_distance)
     return trace, metrics
 
 
@@ -73,6 +75,7 @@ def prediction_errors(trace: RunTrace) -> dict[str, FloatArray]:
     ``predicted[k-1]`` is the mean over ticks t (with t + k inside the run) and over the
     other agents of ``|p_hat_j(t + k | t) - p_j(t + k)|`` for the predictor's ``a+(t)``
     (the paper's yellow paths); ``corrected`` the same for the corrected prediction (green).
+    The others are those in each prediction (matched by id), the players of that tick.
     """
     n_ticks = len(trace.decisions)
     if not n_ticks:
@@ -87,7 +90,11 @@ def prediction_errors(trace: RunTrace) -> dict[str, FloatArray]:
                 if t + k >= trace.positions.shape[0]:
                     break
                 pred = getattr(dec, "prediction" if name == "predicted" else "corrected")
-                diff = pred.positions[k - 1, 1:] - trace.positions[t + k, 1:]
+                if len(pred.ids) < 2:
+                    continue
+                # the prediction's others by id (an ego may play with a subset of them)
+                cols = [trace.ids.index(i) for i in pred.ids[1:]]
+                diff = pred.positions[k - 1, 1:] - trace.positions[t + k, cols]
                 vals.append(np.linalg.norm(diff, axis=-1))
             err[k - 1] = float(np.mean(np.concatenate(vals))) if vals else float("nan")
         out[name] = err

@@ -104,6 +104,9 @@ def run_one(scenario_name: str, config_path: str | None, method: str, seed: int,
     trace, metrics = simulate(scenario, sample, method, cache,
                               noise_rng=np.random.default_rng([seed, run, 1]))
     values = dataclasses.asdict(metrics)
+    extra = getattr(scenario, "extra_metrics", None)  # a scenario's own figures
+    if extra is not None:
+        values.update(extra(trace))
     values["ticks_over_time_budget"] = sum(1 for d in trace.decisions
                                       if d.diagnostics.total_time > budget)
     errors = prediction_errors(trace)
@@ -243,6 +246,14 @@ def summarize(rows: Sequence[StudyRow], methods: Sequence[str]) -> dict[str, dic
             "empirical_c_max": float(col("empirical_c").max()),
             "ticks_over_time_budget": int(col("ticks_over_time_budget").sum()),
         }
+        if "merged" in ms[0]:  # a merging scenario: merged before the lane end, and when
+            merged = int(col("merged").sum())
+            when = col("merge_time")[~np.isnan(col("merge_time"))]
+            out[m].update({
+                "merged": merged, "merged_ci95": list(wilson_interval(merged, len(ms))),
+                "merge_time_avg_s": float(when.mean()) if when.size else float("nan"),
+                "merge_time_max_s": float(when.max()) if when.size else float("nan"),
+                "box_collisions": int(col("box_collision").sum())})
         ticks = int(col("bound_ticks").sum())
         out[m]["bound_held_share"] = (1.0 - int(col("bound_violations").sum()) / ticks
                                       if ticks else float("nan"))

@@ -1,0 +1,244 @@
+# Highway merge: an on-ramp ego merges into a main lane of deciding drivers before its
+# lane ends (paper section VI's third scenario) -- a ROS 2 parameter file.
+# Read by pcpg study/sim/run and by the nodes (--ros-args --params-file
+# config/highway_merge.yaml) through one typed schema (pcpg_planner.core.config,
+# pcpg_sim.core.scenarios.highway_merge); a bad value is refused with its key and allowed
+# range. The reason for every value the paper leaves open is written beside it: the
+# planner values this scenario sets carry its own reason.
+# Regenerate with: .venv/bin/python tools/render_config.py highway_merge > config/highway_merge.yaml
+/**:
+  ros__parameters:
+    planner:
+      # Sampling time of eq. 33; the paper uses 0.5 s. Unit: s; range [0.01, 2].
+      dt: 0.5
+      # 1.5 s at dt 0.5 s: the Theorem 2 reachable-set radius grows as dt^3 C k^3 and
+      # reaches 3.4 m at the 4th step with C = 2.94, which next to a car in the next
+      # lane leaves no safe strategy at all; at 3 steps it is 1.5 m, and the 0.1 s
+      # replanning sees further anyway. Unit: -; range [1, 20].
+      horizon_steps: 3
+      # In the lane frame of merge.yaml's scenario.longitudinal_scale (kappa = 2.5):
+      # lateral acceleration within 1.4 m/s^2 (a brisk but ordinary lane change) and
+      # longitudinal within kappa * 1.4 = 3.5 m/s^2. Unit: m/s^2; range [0.1, 10].
+      accel_max: 1.4
+      # d_d of eq. 36 in the lane frame: 8 m across and 20 m along the lane (kappa =
+      # 2.5), i.e. 1.3 s at 15 m/s, where a driver starts to feel the car ahead or
+      # behind. Unit: m; range [0.1, 100].
+      comfort_distance: 8.0
+      # delta of eq. 36; keeps J_ij finite at contact, caps it at d_d^2/delta per
+      # step. Unit: m^2; range [1e-06, 100].
+      delta: 1.0
+      # Pull to the lateral reference, for the ego and every driver's typical cost:
+      # the road has no edge in the game, and with merge.yaml's 1 a merged ego pressed
+      # by a closing follower escaped sideways past the lane end in 5 of seed 100's
+      # first 20 runs (2 with 4): 2 m off costs 16 per step, above the pair cost of a
+      # car one d_d away (seed 100, runs 0-49, method pcpg). Unit: 1/m^2; range [0,
+      # 1000].
+      q_lat: 4.0
+      # Q on longitudinal position: 0, no agent wants a fixed spot. Unit: 1/m^2; range
+      # [0, 1000].
+      q_lon: 0.0
+      # R on the speed error in the lane frame: the frame divides speeds along the
+      # lane by kappa = 2.5, so 6.25 = kappa^2 is the oncoming value 1 s^2/m^2 in real
+      # units. Unit: s^2/m^2; range [1e-06, 1000].
+      r_lon: 6.25
+      # R on lateral speed (eq. 35): small, a 1 m/s lateral drift costs 0.05 per step.
+      # Unit: s^2/m^2; range [1e-06, 1000].
+      r_lat: 0.05
+      # theta_1 of eq. 34: the ego is typical. Unit: -; range [0.001, 1000].
+      theta_ego: 1.0
+      # The ego's desired speed in the planning frame: scenario.ego_speed 15 m/s /
+      # kappa 2.5 = 6 (the frame divides speeds along the lane by kappa); while it
+      # lines up with a gap the scenario sets it every tick. Unit: m/s; range [0, 60].
+      ego_desired_speed: 6.0
+      # theta the ego assumes for every other agent (paper: 1). Unit: -; range [0.001,
+      # 1000].
+      assumed_theta: 1.0
+      # Each main-lane vehicle is assumed to want the speed it is observed at (the ego
+      # cannot know the sampled desired speeds); its theta is assumed typical (1).
+      # Unit: -; range one of fixed, current.
+      assumed_speed_mode: "current"
+      # Desired speed the ego assumes for others in 'fixed' mode (paper: 5 m/s). Unit:
+      # m/s; range [0, 60].
+      assumed_desired_speed: 5.0
+      # d_safe in the lane frame: an ellipse 3 m across (lane centres are 3.7 m apart,
+      # a car is 1.8 m wide) and kappa * 3 = 7.5 m along the lane (a 4.4 m car plus 3
+      # m), before the reachable-set radii. Unit: m; range [0, 50].
+      safe_distance: 3.0
+      # K1 of Theorem 2: the paper's 99.9% highway jerk bound (1.47 m/s^3); its six-
+      # sigma 2.94 makes the reachable sets wider than the 3.7 m lane spacing within
+      # the horizon. Unit: m/s^3; range [0, 100].
+      k1: 1.47
+      # K2 = K1, as the paper suggests; enforced on the predictor. Unit: m/s^3; range
+      # [0, 100].
+      k2: 1.47
+      # Restrict each other agent's predicted action to within K2*dt of its last
+      # prediction, so eq. 20 holds by construction. Unit: -; range true/false.
+      enforce_k2: true
+      # Points per horizon step at which the corrector's safety constraints are
+      # checked (linear interpolation between the steps, as the collision metric
+      # judges the motion): between two samples the distance can dip below both (by
+      # about D^2 / (8 d_safe), D the relative motion; 1 m for a car crossing at 11
+      # m/s past d_safe = 4 m with 0.5 s steps); with 4 points D is a quarter and the
+      # dip under 0.1 m. 1 checks the steps only (the paper). Unit: -; range [1, 20].
+      safety_substeps: 4
+      # Random seeds screened per predictor solve besides the warm start. Unit: -;
+      # range [0, 10000].
+      seeds: 24
+      # Best screened seeds refined by the local SQP solver. Unit: -; range [1, 64].
+      local_solves: 2
+      # Grid points per action axis of the unilateral-deviation screen run after the
+      # local solves (0 = off): any agent that gains alone lowers F, so this catches
+      # basins the seeds missed. Unit: -; range [0, 51].
+      nash_screen_points: 7
+      # SQP iteration cap per local solve. Unit: -; range [1, 1000].
+      max_iter: 40
+      # Wall-time budget of one decision; when spent, the best answer so far is
+      # returned and flagged. Unit: s; range [0.0001, 10].
+      time_budget: 0.2
+      # Time constant of the exponential filter on omega in method 'pcpg-filtered'
+      # (gain 1 - exp(-dt/tau) per tick): 1 s (two ticks) averages white observation
+      # noise over about three samples while still following a driver's real change of
+      # action, which the K1 jerk bound lets grow by at most 2.94 m/s^2 per s. Unit:
+      # s; range [0.001, 100].
+      omega_filter_tau: 1.0
+      # l0 of PCCA's relative-degree-two CBF (eq. 38: h'' + l1 h' + l0 h >= 0, h =
+      # |X12|^2 - d_safe^2). The paper takes it from Santillo and Jankovic without a
+      # number; l0 = 1, l1 = 2 put a double pole at -1/s: critically damped, and a 1 s
+      # time constant is twice dt, so the sampled constraint still acts in time. Unit:
+      # 1/s^2; range [0, 100].
+      pcca_l0: 1.0
+      # l1 of PCCA's CBF (see pcca_l0): 2 l0^(1/2), critically damped. Unit: 1/s;
+      # range [0, 100].
+      pcca_l1: 2.0
+      # PCCA's LQR nominal controller a10: weight on the lateral offset from the lane
+      # reference, the same as the game's q_lat so both methods want the same lane.
+      # Unit: 1/m^2; range [0, 1000].
+      pcca_q_pos: 0.1
+      # LQR weight on the speed error, along the lane (to the desired speed) and
+      # across it (to 0): the game's r_lon, so the nominal tracks the desired speed.
+      # Unit: s^2/m^2; range [0, 1000].
+      pcca_q_speed: 1.0
+      # LQR weight on the acceleration: equal to pcca_q_speed gives a speed-error gain
+      # of about 0.8/s at dt = 0.5 s, a driver's gentle return to speed. Unit:
+      # s^4/m^2; range [1e-06, 1000].
+      pcca_r_accel: 1.0
+      # CasADi conic plugin solving PCCA's QP: 'qrqp' (active set, exact at the
+      # solution, bundled) or 'osqp' (operator splitting, approximate). Unit: -; range
+      # one of qrqp, osqp.
+      pcca_qp_solver: "qrqp"
+    scenario:
+      # Run length: 16 s carries the ego at 15 m/s 240 m, 40 m past the lane end, so a
+      # merge at the deadline is followed for about 4 s in the main lane. Unit: s;
+      # range [0.5, 600].
+      duration: 16.0
+      # Lane width, centre to centre: 3.7 m, as the NGSIM US-101 lanes (and US freeway
+      # lanes) the merge set-up was built for. Unit: m; range [2.5, 6].
+      lane_width: 3.7
+      # Where the merge lane ends, from the ego's start: 200 m, 13 s at 15 m/s -- a
+      # short acceleration lane of a freeway on-ramp, room for two or three gaps of
+      # dense traffic to pass. With 150 m, 1 of seed 100's 50 runs did not merge: the
+      # ego slowed to let a closing pair pass and ran out of lane (seed 100, runs
+      # 0-49, method pcpg). Unit: m; range [20, 2000].
+      lane_end: 200.0
+      # The ego's initial and desired speed: the middle of the main lane's speeds, an
+      # on-ramp driver already at traffic speed. Unit: m/s; range [0, 40].
+      ego_speed: 15.0
+      # Fewest main-lane vehicles (3-6). Unit: -; range [1, 10].
+      min_vehicles: 3
+      # Most main-lane vehicles. Unit: -; range [1, 10].
+      max_vehicles: 6
+      # The first main-lane vehicle's start relative to the ego, along the road, ~
+      # U[lead_min, lead_max]: from 10 m behind to 40 m ahead, so the platoon behind
+      # it comes past the merging ego. Unit: m; range [-200, 200].
+      lead_min: -10.0
+      # Upper end of the first vehicle's start. Unit: m; range [-200, 200].
+      lead_max: 40.0
+      # Bumper-to-bumper gap between consecutive main-lane vehicles ~ U[gap_min,
+      # gap_max]: 8-40 m is 0.5-2.7 s at 15 m/s, dense to free freeway traffic, so
+      # some gaps are too short to take and others take the ego with room. Unit: m;
+      # range [0, 200].
+      gap_min: 8.0
+      # Upper end of the gaps. Unit: m; range [0, 400].
+      gap_max: 40.0
+      # A main-lane vehicle's initial and desired speed ~ U[speed_min, speed_max]:
+      # 12-18 m/s, the 43-65 km/h of dense freeway traffic (the US-101 windows). Unit:
+      # m/s; range [0, 40].
+      speed_min: 12.0
+      # Upper end of the main-lane speeds. Unit: m/s; range [0, 40].
+      speed_max: 18.0
+      # Lower end of a main-lane driver's theta ~ U[1, 10]. Unit: -; range [0.001,
+      # 1000].
+      theta_min: 1.0
+      # Upper end of theta: 10, the oncoming scenario's range: up to ten times less
+      # weight on the pair cost than the typical driver the ego assumes (theta 1), a
+      # driver who does not make room. Unit: -; range [0.001, 1000].
+      theta_max: 10.0
+      # How fast a main-lane driver may change its action, in the planning frame: K1
+      # of highway_merge's planner (1.47), so Theorem 2's premise holds by
+      # construction. Unit: m/s^3; range [0, 1000].
+      jerk_limit: 1.47
+      # kappa of the planning frame (s / kappa, d), as merge.yaml's: d_safe = 3 m is
+      # then 7.5 m along the lane (a 4.4 m car plus 3 m) and 3 m across (lanes 3.7 m
+      # apart, cars 1.8 m wide), and the action box bounds lateral acceleration by
+      # accel_max and longitudinal by kappa accel_max. Unit: -; range [1, 10].
+      longitudinal_scale: 2.5
+      # A main-lane driver attends to the ego within this distance (and always to the
+      # vehicles directly ahead and behind in its lane): 60 m is 4 s at 15 m/s, beyond
+      # the 1.5 s horizon's reach at any closing speed here. Unit: m; range [1, 1000].
+      attend_range: 60.0
+      # dT of the ego's TTC player rule, as merge.yaml's (about twice a 1.5 s
+      # headway). Unit: s; range [0, 60].
+      delta_t: 3.0
+      # Cap on the ego's players, as merge.yaml's: the leader and follower of the gap
+      # beside it and one more each way. Unit: -; range [0, 10].
+      max_players: 4
+      # Gap acceptance ahead (gap_rule): at least this time at the ego's speed to the
+      # main-lane vehicle ahead, now and after lane_change_time. 0.5 s (7.5 m at 15
+      # m/s, over the 6.9 m the corrector needs, see line_up_gap): a gap lined up with
+      # passes at its middle. merge.yaml's 1 s asks for 34 m gaps, which the 8-40 m
+      # gaps here seldom offer, so every merge came at the deadline. Chosen here (seed
+      # 100, runs 0-49, method pcpg), not on NGSIM. Unit: s; range [0, 10].
+      accept_lead_headway: 0.5
+      # Gap acceptance behind: at least this time at the follower's speed, 0.5 s for
+      # the same reason; chosen here (seed 100, runs 0-49, method pcpg). Unit: s;
+      # range [0, 10].
+      accept_lag_headway: 0.5
+      # The lane change's duration: the rule must still hold after it, and the ego
+      # commits anyway once the lane end is less than this (plus end_margin) away at
+      # its speed. 3 s: ~2.7 s to move the 3.7 m at the 1.4 m/s^2 lateral bound, as
+      # merge.yaml's; kept here (seed 100, runs 0-49, method pcpg). Unit: s; range
+      # [0.1, 20].
+      lane_change_time: 3.0
+      # Lining up: until it is in the main lane the ego aims at the middle of the
+      # main-lane gap at least this long bumper to bumper (or the open road ahead of
+      # the first vehicle or behind the last) whose middle it reaches first, at that
+      # gap's speed. 24 m leaves 9.8 m each side of a 4.4 m ego: the 7.5 m centre
+      # spacing of d_safe along the lane plus the ~3.7 m of the reachable sets at the
+      # horizon's end (1.5 m in the planning frame, times kappa) is 6.9 m bumper to
+      # bumper. With 20 m, 1 of seed 100's first 20 runs did not merge (seed 100, runs
+      # 0-49, method pcpg). Unit: m; range [0, 500].
+      line_up_gap: 24.0
+      # Lining up: the target gap is kept (by its two vehicles) while it is at least
+      # this long bumper to bumper, so a follower closing in a little does not send
+      # the ego to another gap; below 18 m a gap no longer holds the ego with the 6.9
+      # m each side the corrector needs (see line_up_gap). With 12 m, 3 of seed 100's
+      # first 20 runs did not merge (seed 100, runs 0-49, method pcpg). Unit: m; range
+      # [0, 500].
+      line_up_keep: 18.0
+      # Lining up: the ego's desired speed is the target gap's speed plus its distance
+      # to the gap's middle over this time: 4 s closes a 20 m offset at 5 m/s, within
+      # the 10 s of the merge lane and gentle enough for the 1.5 s horizon to follow
+      # (seed 100, runs 0-49, method pcpg). Unit: s; range [0.1, 60].
+      line_up_time: 4.0
+      # Slowest desired speed while lining up: an on-ramp driver slows to let a
+      # platoon pass but does not stop on a freeway acceleration lane. Unit: m/s;
+      # range [0, 40].
+      line_up_speed_min: 5.0
+      # Fastest desired speed while lining up: 20 m/s, 2 m/s above the fastest main-
+      # lane vehicle, to get ahead of a slow one. Unit: m/s; range [0, 60].
+      line_up_speed_max: 20.0
+      # The deadline's distance before the lane end: the forced merge must be done,
+      # not begun, at the end. 20 m is 1.3 s at 15 m/s, the slack between the 2.7 s a
+      # lane change takes and lane_change_time (3 s) (seed 100, runs 0-49, method
+      # pcpg). Unit: m; range [0, 500].
+      end_margin: 20.0

@@ -1,0 +1,488 @@
+"""Section VI's third scenario: an on-ramp ego merges into a main lane whose vehicles
+decide for themselves; the merge lane ends.
+
+The road is straight along +x: the main lane's centre is ``y = 0``, the merge lane's
+``y = -lane_width``, and the merge lane ends ``lane_end`` after the ego's start. The
+world is the lane-aligned planning frame of the NGSIM merge (:mod:`pcpg_sim.core.merge`):
+``(s / kappa, d)``, ``kappa = longitudinal_scale``, in which every planner's circle of
+radius ``d_safe`` is an ellipse ``kappa`` times longer along the lane on the road. The
+double integrator is linear, so the scaled world is exact; the metrics are taken back
+to metres (:meth:`HighwayMergeScenario.run_metrics`).
+
+* The ego (``ego``) starts at the merge lane's centre and lines up with a main-lane gap
+  (its desired speed); it holds the merge lane until the gap beside it passes the
+  acceptance rule of the NGSIM merge (:func:`pcpg_sim.core.merge.gap_rule`) or the lane
+  end is near (the deadline); then its lateral reference is the main lane's centre, for
+  good (:class:`MergingEgo`). Its players are chosen by the TTC rule, as in the NGSIM
+  merge.
+* Each main-lane vehicle ``v1..vN`` (``N ~ U{min_vehicles..max_vehicles}``, the first
+  one ahead) drives along its lane (longitudinal acceleration only) and solves its own
+  potential game with its *true* cost (theta and desired speed sampled), assuming
+  typical costs for the rest; it attends to the ego and to the vehicles directly ahead
+  of and behind it (:class:`Attending`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+
+from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.core.errors import ConfigError
+from pcpg_planner.core.game import CostParams, FloatArray, Model
+from pcpg_planner.core.metrics import heading_deviation_deg, paper_average, speed_deviation
+from pcpg_planner.core.nlp import ProblemCache
+from pcpg_planner.core.params import param
+from pcpg_planner.core.planner import Decision, Observation, PCPGPlanner
+from pcpg_planner.core.players import Candidate, select_players
+
+from ..geometry import longitudinal_gap, rect_corners, rects_overlap
+from ..world import RunMetrics, RunTrace, SimAgent, World, run_metrics
+from .base import Kind, PlannerValue, ScenarioSpec, ego_policy, ordered, world_accel_limit
+from .merge import MERGE_PLANNER
+
+__all__ = ["CALIBRATION", "SPEC", "Attending", "HighwayMergeConfig", "HighwayMergeScenario",
+           "MergingEgo"]
+
+#: the runs the merge-policy values were chosen on (never reported)
+CALIBRATION = "seed 100, runs 0-49, method pcpg"
+
+
+@dataclasses.dataclass(frozen=True)
+class HighwayMergeConfig:
+    """The highway merge (section ``scenario`` of highway_merge.yaml); lengths in metres
+    on the road, speeds in m/s (the scenario scales them into the planning frame)."""
+
+    duration: float = param(
+        16.0, unit="s", lo=0.5, hi=600.0,
+        doc="Run length: 16 s carries the ego at 15 m/s 240 m, 40 m past the lane end, "
+            "so a merge at the deadline is followed for about 4 s in the main lane.")
+    lane_width: float = param(
+        3.7, unit="m", lo=2.5, hi=6.0,
+        doc="Lane width, centre to centre: 3.7 m, as the NGSIM US-101 lanes (and US "
+            "freeway lanes) the merge set-up was built for.")
+    lane_end: float = param(
+        200.0, unit="m", lo=20.0, hi=2000.0,
+        doc="Where the merge lane ends, from the ego's start: 200 m, 13 s at 15 m/s -- a "
+            "short acceleration lane of a freeway on-ramp, room for two or three gaps of "
+            "dense traffic to pass. With 150 m, 1 of seed 100's 50 runs did not merge: "
+            "the ego slowed to let a closing pair pass and ran out of lane "
+            f"({CALIBRATION}).")
+    ego_speed: float = param(
+        15.0, unit="m/s", lo=0.0, hi=40.0,
+        doc="The ego's initial and desired speed: the middle of the main lane's speeds, "
+            "an on-ramp driver already at traffic speed.")
+    min_vehicles: int = param(3, lo=1, hi=10, doc="Fewest main-lane vehicles (3-6).")
+    max_vehicles: int = param(6, lo=1, hi=10, doc="Most main-lane vehicles.")
+    lead_min: float = param(
+        -10.0, unit="m", lo=-200.0, hi=200.0,
+        doc="The first main-lane vehicle's start relative to the ego, along the road, "
+            "~ U[lead_min, lead_max]: from 10 m behind to 40 m ahead, so the platoon "
+            "behind it comes past the merging ego.")
+    lead_max: float = param(40.0, unit="m", lo=-200.0, hi=200.0,
+                            doc="Upper end of the first vehicle's start.")
+    gap_min: float = param(
+        8.0, unit="m", lo=0.0, hi=200.0,
+        doc="Bumper-to-bumper gap between consecutive main-lane vehicles ~ U[gap_min, "
+            "gap_max]: 8-40 m is 0.5-2.7 s at 15 m/s, dense to free freeway traffic, so "
+            "some gaps are too short to take and others take the ego with room.")
+    gap_max: float = param(40.0, unit="m", lo=0.0, hi=400.0, doc="Upper end of the gaps.")
+    speed_min: float = param(
+        12.0, unit="m/s", lo=0.0, hi=40.0,
+        doc="A main-lane vehicle's initial and desired speed ~ U[speed_min, speed_max]: "
+            "12-18 m/s, the 43-65 km/h of dense freeway traffic (the US-101 windows).")
+    speed_max: float = param(18.0, unit="m/s", lo=0.0, hi=40.0,
+                             doc="Upper end of the main-lane speeds.")
+    theta_min: float = param(1.0, lo=1e-3, hi=1e3,
+                             doc="Lower end of a main-lane driver's theta ~ U[1, 10].")
+    theta_max: float = param(
+        10.0, lo=1e-3, hi=1e3,
+        doc="Upper end of theta: 10, the oncoming scenario's range: up to ten times less "
+            "weight on the pair cost than the typical driver the ego assumes (theta 1), "
+            "a driver who does not make room.")
+    jerk_limit: float = param(
+        1.47, unit="m/s^3", lo=0.0, hi=1e3,
+        doc="How fast a main-lane driver may change its action, in the planning frame: "
+            "K1 of highway_merge's planner (1.47), so Theorem 2's premise holds by "
+            "construction.")
+    longitudinal_scale: float = param(
+        2.5, lo=1.0, hi=10.0,
+        doc="kappa of the planning frame (s / kappa, d), as merge.yaml's: d_safe = 3 m "
+            "is then 7.5 m along the lane (a 4.4 m car plus 3 m) and 3 m across (lanes "
+            "3.7 m apart, cars 1.8 m wide), and the action box bounds lateral "
+            "acceleration by accel_max and longitudinal by kappa accel_max.")
+    attend_range: float = param(
+        60.0, unit="m", lo=1.0, hi=1000.0,
+        doc="A main-lane driver attends to the ego within this distance (and always to "
+            "the vehicles directly ahead and behind in its lane): 60 m is 4 s at 15 m/s, "
+            "beyond the 1.5 s horizon's reach at any closing speed here.")
+    delta_t: float = param(
+        3.0, unit="s", lo=0.0, hi=60.0,
+        doc="dT of the ego's TTC player rule, as merge.yaml's (about twice a 1.5 s "
+            "headway).")
+    max_players: int = param(
+        4, lo=0, hi=10,
+        doc="Cap on the ego's players, as merge.yaml's: the leader and follower of the "
+            "gap beside it and one more each way.")
+    accept_lead_headway: float = param(
+        0.5, unit="s", lo=0.0, hi=10.0,
+        doc="Gap acceptance ahead (gap_rule): at least this time at the ego's speed to "
+            "the main-lane vehicle ahead, now and after lane_change_time. 0.5 s (7.5 m at "
+            "15 m/s, over the 6.9 m the corrector needs, see line_up_gap): a gap lined "
+            "up with passes at its middle. merge.yaml's 1 s asks for 34 m gaps, which "
+            "the 8-40 m gaps here seldom offer, so every merge came at the deadline. "
+            f"Chosen here ({CALIBRATION}), not on NGSIM.")
+    accept_lag_headway: float = param(
+        0.5, unit="s", lo=0.0, hi=10.0,
+        doc="Gap acceptance behind: at least this time at the follower's speed, 0.5 s "
+            f"for the same reason; chosen here ({CALIBRATION}).")
+    lane_change_time: float = param(
+        3.0, unit="s", lo=0.1, hi=20.0,
+        doc="The lane change's duration: the rule must still hold after it, and the ego "
+            "commits anyway once the lane end is less than this (plus end_margin) away at "
+            "its speed. 3 s: ~2.7 s to move the 3.7 m at the 1.4 m/s^2 lateral bound, as "
+            f"merge.yaml's; kept here ({CALIBRATION}).")
+    line_up_gap: float = param(
+        24.0, unit="m", lo=0.0, hi=500.0,
+        doc="Lining up: until it is in the main lane the ego aims at the middle of the "
+            "main-lane gap at least this long bumper to bumper (or the open road ahead of "
+            "the first vehicle or behind the last) whose middle it reaches first, at "
+            "that gap's speed. 24 m leaves 9.8 m each side of a 4.4 m ego: the 7.5 m "
+            "centre spacing of d_safe along the lane plus the ~3.7 m of the reachable "
+            "sets at the horizon's end (1.5 m in the planning frame, times kappa) is "
+            "6.9 m bumper to bumper. With 20 m, 1 of seed 100's first 20 runs did not "
+            f"merge ({CALIBRATION}).")
+    line_up_keep: float = param(
+        18.0, unit="m", lo=0.0, hi=500.0,
+        doc="Lining up: the target gap is kept (by its two vehicles) while it is at least "
+            "this long bumper to bumper, so a follower closing in a little does not send "
+            "the ego to another gap; below 18 m a gap no longer holds the ego with the "
+            "6.9 m each side the corrector needs (see line_up_gap). With 12 m, 3 of "
+            f"seed 100's first 20 runs did not merge ({CALIBRATION}).")
+    line_up_time: float = param(
+        4.0, unit="s", lo=0.1, hi=60.0,
+        doc="Lining up: the ego's desired speed is the target gap's speed plus its "
+            "distance to the gap's middle over this time: 4 s closes a 20 m offset at "
+            "5 m/s, within the 10 s of the merge lane and gentle enough for the 1.5 s "
+            f"horizon to follow ({CALIBRATION}).")
+    line_up_speed_min: float = param(
+        5.0, unit="m/s", lo=0.0, hi=40.0,
+        doc="Slowest desired speed while lining up: an on-ramp driver slows to let a "
+            "platoon pass but does not stop on a freeway acceleration lane.")
+    line_up_speed_max: float = param(
+        20.0, unit="m/s", lo=0.0, hi=60.0,
+        doc="Fastest desired speed while lining up: 20 m/s, 2 m/s above the fastest "
+            "main-lane vehicle, to get ahead of a slow one.")
+    end_margin: float = param(
+        20.0, unit="m", lo=0.0, hi=500.0,
+        doc="The deadline's distance before the lane end: the forced merge must be done, "
+            "not begun, at the end. 20 m is 1.3 s at 15 m/s, the slack between the 2.7 s "
+            f"a lane change takes and lane_change_time (3 s) ({CALIBRATION}).")
+
+    def check(self) -> None:
+        ordered(self, "lead")
+        ordered(self, "gap")
+        ordered(self, "speed")
+        ordered(self, "theta")
+        ordered(self, "line_up_speed")
+        if self.min_vehicles > self.max_vehicles:
+            raise ConfigError(f"scenario.min_vehicles {self.min_vehicles} exceeds "
+                              f"max_vehicles {self.max_vehicles}.")
+
+
+def _real(x: FloatArray, kappa: float) -> FloatArray:
+    """Planning-frame vectors ``(..., 2)`` in metres (or m/s) on the road."""
+    out = np.array(x, float)
+    out[..., 0] *= kappa
+    return out
+
+
+class MergingEgo:
+    """The ego's merge decision around its decision maker (a planner or PCCA).
+
+    Each tick: the players by the TTC rule (on the road, in metres); the gap rule or the
+    deadline moves the lateral reference from the merge lane to the main lane, latched;
+    the desired speed lines the ego up with a gap until it is in the main lane; then the
+    decision maker plans with that lane reference and speed."""
+
+    def __init__(self, inner: Any, config: HighwayMergeConfig) -> None:
+        from ..merge import gap_rule
+
+        self.inner, self.config, self._gap_rule = inner, config, gap_rule
+        self.committed = False
+        self.commit_time = math.nan
+        self.commit_reason = ""
+        self.target: tuple[str, str] | None = None  #: the gap lined up with (ids)
+
+    @property
+    def method(self) -> Any:
+        return self.inner.method
+
+    def _set_lane(self, agent_id: str, d: float, s: float) -> None:
+        point, axis = np.array([s, d]), np.array([1.0, 0.0])
+        if hasattr(self.inner, "set_lane"):
+            self.inner.set_lane(agent_id, point, axis)
+        else:  # PCCA keeps its lanes in a dict
+            self.inner.lanes[agent_id] = (point, axis)
+
+    def _set_speed(self, speed: float) -> None:
+        if hasattr(self.inner, "set_desired_speed"):
+            self.inner.set_desired_speed(speed)
+        else:  # PCCA's nominal controller reads its config's desired speed
+            self.inner.config = dataclasses.replace(self.inner.config,
+                                                    ego_desired_speed=speed)
+
+    def _targets(self, cars: Sequence[tuple[str, float, float]], need: float
+                 ) -> dict[tuple[str, str], tuple[float, float]]:
+        """The gaps (leader id, follower id; "" for open road) at least ``need`` long
+        bumper to bumper: their middle [m] and speed [m/s]."""
+        half = 0.5 * (self.config.line_up_gap + 4.4)  # open road: its middle to the car
+        out = {("", cars[0][0]): (cars[0][1] + half, cars[0][2]),
+               (cars[-1][0], ""): (cars[-1][1] - half, cars[-1][2])}
+        for (i_l, s_l, v_l), (i_f, s_f, v_f) in itertools.pairwise(cars):
+            if s_l - s_f - 4.4 >= need:
+                out[(i_l, i_f)] = (0.5 * (s_l + s_f), 0.5 * (v_l + v_f))
+        return out
+
+    def line_up(self, s_e: float, lane: Sequence[tuple[str, float, float]]) -> float:
+        """The desired speed [m/s] that lines the ego up with a main-lane gap.
+
+        ``lane``: the main-lane vehicles as (id, s, speed). The target is a gap at least
+        ``line_up_gap`` long bumper to bumper (or the open road ahead of the first
+        vehicle or behind the last, its middle ``line_up_gap / 2`` beyond the car), the
+        one whose middle the ego reaches first within the line-up speeds; it is kept
+        (by its two vehicles) while it stays longer than ``line_up_keep``. Once the ego
+        has committed to the main lane a new target is chosen among the gaps behind it
+        only (the open road behind the last vehicle always is): slowing to let a car
+        pass is sure, racing a car to get ahead of it is not. The speed is the gap's
+        speed plus the offset to its middle over ``line_up_time``."""
+        c = self.config
+        if not lane:
+            return c.ego_speed
+        cars = sorted(lane, key=lambda t: -t[1])  # front first
+        kept = self._targets(cars, c.line_up_keep).get(self.target) if self.target else None
+        if kept is None:
+            fresh = self._targets(cars, c.line_up_gap)
+            if self.committed:  # late: drop back to a gap, never race ahead for one
+                fresh = {k: t for k, t in fresh.items() if t[0] <= s_e} or fresh
+
+            def reach(item: tuple[tuple[str, str], tuple[float, float]]) -> float:
+                s_t, v_t = item[1]
+                rate = c.line_up_speed_max - v_t if s_t > s_e else v_t - c.line_up_speed_min
+                return abs(s_t - s_e) / max(rate, 0.1)
+
+            self.target, kept = min(fresh.items(), key=reach)
+        s_t, v_t = kept
+        return float(np.clip(v_t + (s_t - s_e) / c.line_up_time, c.line_up_speed_min,
+                             c.line_up_speed_max))
+
+    def step(self, stamp: float, ego: Observation, others: Sequence[Observation],
+             **kw: Any) -> Decision:
+        c = self.config
+        kappa = c.longitudinal_scale
+        p, v = _real(ego.position, kappa), _real(ego.velocity, kappa)
+        road = [(o, _real(o.position, kappa), _real(o.velocity, kappa)) for o in others]
+        lane = [(o.id, float(q[0]), float(w[0])) for o, q, w in road
+                if abs(q[1]) <= 0.5 * c.lane_width]
+        merged = abs(p[1]) <= 0.5 * c.lane_width
+        if not self.committed:
+            v_e = max(0.0, float(v[0]))
+            left = (c.lane_end - c.end_margin - float(p[0])) / max(v_e, 1.0)
+            halves = {o.id: 0.5 * o.length for o in others}
+            gap = self._gap_rule(float(p[0]), v_e, 0.5 * ego.length,
+                                 [(s, max(0.0, w), halves[i]) for i, s, w in lane],
+                                 lead_headway=c.accept_lead_headway,
+                                 lag_headway=c.accept_lag_headway,
+                                 tau=c.lane_change_time, time_left=left)
+            if merged:
+                self.committed, self.commit_reason = True, "already in the main lane"
+            elif gap.acceptable:
+                self.committed, self.commit_reason = True, "gap accepted"
+            elif gap.time_left <= c.lane_change_time:
+                self.committed, self.commit_reason = True, "deadline"
+            if self.committed:
+                self.commit_time = stamp
+        d_ref = 0.0 if self.committed else -c.lane_width
+        self._set_lane(ego.id, d_ref, float(ego.position[0]))
+        speed = c.ego_speed if merged else self.line_up(float(p[0]), lane)
+        self._set_speed(speed / kappa)
+        near = np.array([p[0], 0.0])
+        picks = select_players([(p, v), (near, np.array([v[0], 0.0]))],
+                               [Candidate(o.id, q, w) for o, q, w in road],
+                               delta_t=c.delta_t, max_players=c.max_players,
+                               lateral_threshold=2.5)
+        chosen = {pk.id for pk in picks}
+        return self.inner.step(stamp, ego, [o for o in others if o.id in chosen], **kw)
+
+
+class Attending:
+    """A main-lane driver's planner given the vehicles it attends to: the ego (within
+    ``attend_range``) and the nearest ones directly ahead of and behind it in its lane."""
+
+    def __init__(self, inner: PCPGPlanner, config: HighwayMergeConfig,
+                 ego_id: str = "ego") -> None:
+        self.inner, self.config, self.ego_id = inner, config, ego_id
+
+    @property
+    def method(self) -> Any:
+        return self.inner.method
+
+    def step(self, stamp: float, me: Observation, others: Sequence[Observation],
+             **kw: Any) -> Decision:
+        c = self.config
+        kappa = c.longitudinal_scale
+        x = float(me.position[0]) * kappa
+        ahead: tuple[float, Observation] | None = None
+        behind: tuple[float, Observation] | None = None
+        chosen = []
+        for o in others:
+            q = _real(o.position, kappa)
+            if o.id == self.ego_id:
+                if math.hypot(q[0] - x, q[1] - me.position[1]) <= c.attend_range:
+                    chosen.append(o)
+                continue
+            if abs(q[1] - me.position[1]) > 0.5 * c.lane_width:
+                continue
+            if q[0] >= x and (ahead is None or q[0] < ahead[0]):
+                ahead = (float(q[0]), o)
+            elif q[0] < x and (behind is None or q[0] > behind[0]):
+                behind = (float(q[0]), o)
+        chosen += [pair[1] for pair in (ahead, behind) if pair is not None]
+        chosen.sort(key=lambda o: o.id)
+        return self.inner.step(stamp, me, chosen, **kw)
+
+
+@dataclasses.dataclass
+class HighwayMergeScenario:
+    """The on-ramp ego and N main-lane decision makers, in the planning frame."""
+
+    config: HighwayMergeConfig
+    planner_config: PlannerConfig
+    name: ClassVar[str] = "highway_merge"
+    model: ClassVar[Model] = Model.PLANAR
+
+    @property
+    def steps(self) -> int:
+        return int(round(self.config.duration / self.planner_config.dt))
+
+    @property
+    def ego_heading(self) -> FloatArray:
+        return np.array([1.0, 0.0])
+
+    def sample(self, rng: np.random.Generator) -> dict[str, float]:
+        c = self.config
+        n = int(rng.integers(c.min_vehicles, c.max_vehicles + 1))
+        out: dict[str, float] = {"vehicles": float(n)}
+        s = float(rng.uniform(c.lead_min, c.lead_max))
+        for j in range(1, c.max_vehicles + 1):
+            if j > 1:
+                s -= 4.4 + float(rng.uniform(c.gap_min, c.gap_max))
+            speed = float(rng.uniform(c.speed_min, c.speed_max))
+            theta = float(rng.uniform(c.theta_min, c.theta_max))
+            if j <= n:  # absent vehicles draw too: the same stream for any n
+                out.update({f"s_v{j}": s, f"speed_v{j}": speed, f"theta_v{j}": theta})
+        return out
+
+    def build(self, sample: dict[str, float], method: str, cache: ProblemCache) -> World:
+        c, pc = self.config, self.planner_config
+        k = c.longitudinal_scale
+        axis = np.array([1.0, 0.0])
+        ego = SimAgent(id="ego", position=np.array([0.0, -c.lane_width]),
+                       velocity=np.array([c.ego_speed / k, 0.0]), heading=axis.copy(),
+                       policy=MergingEgo(ego_policy(pc, method, Model.PLANAR, cache),  # type: ignore[arg-type]
+                                         c))
+        agents = [ego]
+        for j in range(1, int(sample["vehicles"]) + 1):
+            speed = sample[f"speed_v{j}"] / k
+            true_cost = CostParams.typical(pc, theta=sample[f"theta_v{j}"],
+                                           desired_speed=speed)
+            planner = PCPGPlanner(pc, method="pg", model=Model.PATH, self_cost=true_cost,
+                                  self_rate_limit=c.jerk_limit, cache=cache)
+            agents.append(SimAgent(id=f"v{j}", position=np.array([sample[f"s_v{j}"] / k, 0.0]),
+                                   velocity=np.array([speed, 0.0]), heading=axis.copy(),
+                                   model=Model.PATH,
+                                   policy=Attending(planner, c)))  # type: ignore[arg-type]
+        return World(agents, pc.dt, world_accel_limit(pc, method))
+
+    # -- metrics, in metres on the road --------------------------------------------------
+    def run_metrics(self, trace: RunTrace) -> RunMetrics:
+        """Table I's figures: ``collision`` when the planners' footprint cover (the d_safe
+        circle of the planning frame, an ellipse kappa d_safe by d_safe on the road, which
+        contains every overlap of two 4.4 m x 1.8 m rectangles) overlaps along a step's
+        motion; ``min_distance`` Table II's minimum bumper-to-bumper gap along the lane
+        to a vehicle sharing lateral space [m]; the speed and heading deviations of the
+        ego's velocity on the road (eqs. 39-41) [m/s, deg]."""
+        pc = self.planner_config
+        base = run_metrics(trace, heading=self.ego_heading,
+                           desired_speed=pc.ego_desired_speed,
+                           safe_distance=pc.safe_distance)
+        vel = _real(trace.velocities[:, 0], self.config.longitudinal_scale)
+        sv = speed_deviation(vel, self.ego_heading, self.config.ego_speed)
+        hd = heading_deviation_deg(vel, self.ego_heading)
+        return dataclasses.replace(
+            base, min_distance=self.extra_metrics(trace)["min_gap_m"],
+            speed_dev_avg=paper_average(sv), speed_dev_max=float(sv.max()),
+            heading_dev_avg_deg=paper_average(hd), heading_dev_max_deg=float(hd.max()))
+
+    def extra_metrics(self, trace: RunTrace) -> dict[str, float]:
+        """``merged`` (the ego's centre inside the main lane, |d| <= lane_width / 2, at a
+        step before the lane end), ``merge_time`` [s] (nan: not merged), ``min_gap_m``
+        (see :meth:`run_metrics`), ``box_collision`` (two rectangles overlap at a
+        sample, 5 per step, positions linear in between) and ``off_road_steps`` (steps
+        with the ego's centre past the lane end and right of the main lane: no road)."""
+        c = self.config
+        pos = _real(trace.positions, c.longitudinal_scale)
+        vel = _real(trace.velocities, c.longitudinal_scale)
+        ego = pos[:, 0]
+        inside = np.flatnonzero((np.abs(ego[:, 1]) <= 0.5 * c.lane_width)
+                                & (ego[:, 0] <= c.lane_end))
+        merge_time = float(inside[0] * trace.dt) if inside.size else math.nan
+        off_road = int(np.sum((ego[:, 0] > c.lane_end) & (ego[:, 1] < -0.5 * c.lane_width)))
+        gap, box = math.inf, False
+        axis = np.array([1.0, 0.0])
+        for k in range(len(pos) - 1):
+            for f in np.linspace(0.0, 1.0, 5, endpoint=False):
+                at = pos[k] + f * (pos[k + 1] - pos[k])
+                w = vel[k] + f * (vel[k + 1] - vel[k])
+                yaws = np.arctan2(w[:, 1], np.maximum(w[:, 0], 0.1))
+                mine = rect_corners(at[0], float(yaws[0]), 4.4, 1.8)
+                for j in range(1, len(at)):
+                    theirs = rect_corners(at[j], float(yaws[j]), 4.4, 1.8)
+                    if rects_overlap(mine, theirs):
+                        box, gap = True, 0.0
+                        continue
+                    g = longitudinal_gap(mine, theirs, axis)
+                    if g is not None:
+                        gap = min(gap, g)
+        return {"merged": bool(inside.size), "merge_time": merge_time, "min_gap_m": gap,
+                "box_collision": box, "off_road_steps": off_road}
+
+
+#: planner values: the NGSIM merge's (the same planning frame) but these
+HIGHWAY_MERGE_PLANNER = {
+    **MERGE_PLANNER,
+    "q_lat": PlannerValue(4.0, (
+        "Pull to the lateral reference, for the ego and every driver's typical cost: "
+        "the road has no edge in the game, and with merge.yaml's 1 a merged ego pressed "
+        "by a closing follower escaped sideways past the lane end in 5 of seed 100's "
+        "first 20 runs (2 with 4): 2 m off costs 16 per step, above the pair cost of a "
+        f"car one d_d away ({CALIBRATION}).")),
+    "ego_desired_speed": PlannerValue(6.0, (
+        "The ego's desired speed in the planning frame: scenario.ego_speed 15 m/s / kappa "
+        "2.5 = 6 (the frame divides speeds along the lane by kappa); while it lines up "
+        "with a gap the scenario sets it every tick.")),
+    "assumed_speed_mode": PlannerValue("current", (
+        "Each main-lane vehicle is assumed to want the speed it is observed at (the ego "
+        "cannot know the sampled desired speeds); its theta is assumed typical (1).")),
+}
+
+SPEC = ScenarioSpec(
+    name="highway_merge", title="Highway merge: an on-ramp ego merges into a main lane of "
+    "deciding drivers before its lane ends (paper section VI's third scenario)",
+    kind=Kind.SAMPLED, config=HighwayMergeConfig, scenario=HighwayMergeScenario,
+    planner=HIGHWAY_MERGE_PLANNER)
