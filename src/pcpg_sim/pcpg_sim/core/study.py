@@ -277,11 +277,14 @@ def write_csv(rows: Sequence[StudyRow], path: Path) -> None:
 
     if not rows:
         return
-    sample_keys = sorted(rows[0].sample)
-    metric_keys = list(rows[0].metrics)
+    # every row's keys (a scenario's samples may differ in size: the highway merge's
+    # vehicle count); a key a row lacks is left empty
+    sample_keys = sorted({k for r in rows for k in r.sample})
+    metric_keys = list(dict.fromkeys(k for r in rows for k in r.metrics))
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["method", "run", "seed", *sample_keys, *metric_keys])
         for r in rows:
-            w.writerow([r.method, r.run, r.seed, *(repr(r.sample[k]) for k in sample_keys),
-                        *(repr(r.metrics[k]) for k in metric_keys)])
+            w.writerow([r.method, r.run, r.seed,
+                        *(repr(r.sample[k]) if k in r.sample else "" for k in sample_keys),
+                        *(repr(r.metrics[k]) if k in r.metrics else "" for k in metric_keys)])

@@ -78,7 +78,11 @@ class ScenarioSpec:
 
 
 class Scenario(Protocol):
-    """What a sampled scenario provides to the runner."""
+    """What a sampled scenario provides to the runner.
+
+    Optional: ``run_metrics(trace) -> RunMetrics`` replaces the runner's judging (a
+    scenario whose world is not in metres), and ``extra_metrics(trace) -> dict`` adds
+    its own figures to every study row (the highway merge's ``merged``, ...)."""
 
     name: str
     model: Model
