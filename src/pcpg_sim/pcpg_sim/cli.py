@@ -68,6 +68,7 @@ OPTIONAL_ROWS = (
     ("Ave/Max merge time (s)",
      lambda s: f"{s['merge_time_avg_s']:.2f}/{s['merge_time_max_s']:.2f}"),
     ("Rectangles overlapping (runs)", lambda s: str(s["box_collisions"])),
+    ("Past the lane end off the road (runs)", lambda s: str(s["off_road_runs"])),
 )
 
 

@@ -253,7 +253,8 @@ def summarize(rows: Sequence[StudyRow], methods: Sequence[str]) -> dict[str, dic
                 "merged": merged, "merged_ci95": list(wilson_interval(merged, len(ms))),
                 "merge_time_avg_s": float(when.mean()) if when.size else float("nan"),
                 "merge_time_max_s": float(when.max()) if when.size else float("nan"),
-                "box_collisions": int(col("box_collision").sum())})
+                "box_collisions": int(col("box_collision").sum()),
+                "off_road_runs": int((col("off_road_steps") > 0).sum())})
         ticks = int(col("bound_ticks").sum())
         out[m]["bound_held_share"] = (1.0 - int(col("bound_violations").sum()) / ticks
                                       if ticks else float("nan"))
