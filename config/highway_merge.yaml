@@ -92,8 +92,11 @@
       nash_screen_points: 7
       # SQP iteration cap per local solve. Unit: -; range [1, 1000].
       max_iter: 40
-      # Wall-time budget of one decision; when spent, the best answer so far is
-      # returned and flagged. Unit: s; range [0.0001, 10].
+      # Wall-time watchdog of one decision. Every decision does its full fixed work,
+      # bounded by counts (seeds, local_solves, max_iter, the screens), never by the
+      # clock, so the same inputs give the same command on any machine and load; a
+      # decision that takes longer than this is reported (diagnostics budget_exceeded,
+      # a counter) and its command is used as it is. Unit: s; range [0.0001, 10].
       time_budget: 0.2
       # Time constant of the exponential filter on omega in method 'pcpg-filtered'
       # (gain 1 - exp(-dt/tau) per tick): 1 s (two ticks) averages white observation

@@ -207,18 +207,25 @@ def test_prediction_errors_on_a_hand_made_trace():
     # two agents, three ticks, horizon 2; the other's prediction is off by 1 m then 2 m
     positions = np.zeros((4, 2, 2))
     positions[:, 1, 1] = [0.0, 1.0, 2.0, 3.0]
+    ids = ("ego", "v2")
     decs = []
     for t in range(3):
         pred = np.zeros((2, 2, 2))
         pred[:, 1, 1] = [t + 1 + 1.0, t + 2 + 2.0]  # errors 1 and 2
         corr = pred.copy()
         corr[:, 1, 1] = [t + 1, t + 2]  # exact
-        decs.append(SimpleNamespace(prediction=SimpleNamespace(positions=pred),
-                                    corrected=SimpleNamespace(positions=corr)))
-    trace = SimpleNamespace(decisions=decs, positions=positions)
+        decs.append(SimpleNamespace(prediction=SimpleNamespace(positions=pred, ids=ids),
+                                    corrected=SimpleNamespace(positions=corr, ids=ids)))
+    trace = SimpleNamespace(decisions=decs, positions=positions, ids=ids)
     err = prediction_errors(trace)
     np.testing.assert_allclose(err["predicted"], [1.0, 2.0])
     np.testing.assert_allclose(err["corrected"], [0.0, 0.0])
+    # a third agent the ego did not play with: the predictions are matched by id
+    third = np.concatenate([positions, np.full((4, 1, 2), 50.0)], axis=1)
+    trace = SimpleNamespace(decisions=decs, positions=third[:, [0, 2, 1]],
+                            ids=("ego", "far", "v2"))
+    err = prediction_errors(trace)
+    np.testing.assert_allclose(err["predicted"], [1.0, 2.0])
 
 
 def test_observation_noise_is_seeded_and_changes_what_the_ego_sees(tmp_path):
@@ -324,7 +331,10 @@ def test_every_scenario_runs_every_method(name):
         assert trace.positions.shape[0] == 3 and len(trace.decisions) == 2, method
         assert all(np.all(np.isfinite(d.command)) for d in trace.decisions), method
         assert not trace.decisions[-1].diagnostics.fallback, method
-        assert np.isfinite(m.min_distance), method
+        if name == "highway_merge":  # Table II's along-lane gap: inf, nobody in the way
+            assert m.min_distance > 0.0, method
+        else:
+            assert np.isfinite(m.min_distance), method
 
 
 def test_pcpg_plot_draws_a_run_and_a_recorded_bag(tmp_path, capsys):
