@@ -392,15 +392,18 @@ class HighwayMergeScenario:
         c, pc = self.config, self.planner_config
         k = c.longitudinal_scale
         axis = np.array([1.0, 0.0])
+        n = int(sample["vehicles"])
+        true_costs = {f"v{j}": CostParams.typical(pc, theta=sample[f"theta_v{j}"],
+                                                  desired_speed=sample[f"speed_v{j}"] / k)
+                      for j in range(1, n + 1)}
         ego = SimAgent(id="ego", position=np.array([0.0, -c.lane_width]),
                        velocity=np.array([c.ego_speed / k, 0.0]), heading=axis.copy(),
-                       policy=MergingEgo(ego_policy(pc, method, Model.PLANAR, cache),  # type: ignore[arg-type]
-                                         c))
+                       policy=MergingEgo(ego_policy(pc, method, Model.PLANAR, cache,  # type: ignore[arg-type]
+                                                    known=true_costs), c))
         agents = [ego]
-        for j in range(1, int(sample["vehicles"]) + 1):
+        for j in range(1, n + 1):
             speed = sample[f"speed_v{j}"] / k
-            true_cost = CostParams.typical(pc, theta=sample[f"theta_v{j}"],
-                                           desired_speed=speed)
+            true_cost = true_costs[f"v{j}"]
             planner = PCPGPlanner(pc, method="pg", model=Model.PATH, self_cost=true_cost,
                                   self_rate_limit=c.jerk_limit, cache=cache)
             agents.append(SimAgent(id=f"v{j}", position=np.array([sample[f"s_v{j}"] / k, 0.0]),
