@@ -11,6 +11,7 @@ import signal
 import subprocess
 import tempfile
 import time
+from collections.abc import Callable
 
 import pytest
 from geometry_msgs.msg import AccelStamped
@@ -76,6 +77,23 @@ class Driver:
             "ego", t, (0.0, 2.5 * self.k), (0.0, 5.0), yaw=math.pi / 2)))
         return seconds_to_ns(t)
 
+    def answered(self, count: int) -> Callable[[], bool]:
+        """A condition: ``count`` commands came. It sends a tick now and a new one after
+        each second without that: the nodes read odometry best effort, and a sample sent
+        before a reader has matched the driver's writer (discovery is not symmetric in
+        time) is lost, not retransmitted."""
+        sent = [-math.inf]
+
+        def condition() -> bool:
+            if len(self.commands) >= count:
+                return True
+            if time.monotonic() - sent[0] > 1.0:
+                self.tick()
+                sent[0] = time.monotonic()
+            return False
+
+        return condition
+
     def close(self) -> None:
         self.executor.shutdown()
         self.node.destroy_node()
@@ -102,9 +120,7 @@ def test_sigterm_and_sigint_stop_the_nodes_quietly_at_any_moment(ros_env, proces
             # the moment: after 0-2 answered ticks, idle (one round in four) or busy: the
             # first ticks of a stream answered, later ones queued or being solved
             for _ in range(i % 3):
-                stamp = driver.tick()
-                driver.spin_until(lambda s=stamp, d=driver: s in d.commands, 30,
-                                  "a command")
+                driver.spin_until(driver.answered(len(driver.commands) + 1), 30, "a command")
             if i % 4:  # a stream of ticks, faster than they are planned
                 answered = len(driver.commands)
                 driver.spin_until(lambda d=driver, n=answered: (
