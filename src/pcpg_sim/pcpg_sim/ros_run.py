@@ -43,6 +43,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from pcpg_msgs_py import (
+    AGENTS_ODOM,
+    EGO_ODOM,
     MESSAGE_TYPES,
     PARAMETERS,
     BagWriter,
@@ -149,6 +151,14 @@ class _Interrupt:
             signal.signal(signal.SIGINT, self._previous)
 
 
+#: Lockstep asks for every tick's command, so the planners read this simulator's odometry
+#: reliably (the standard QoS override parameters): a best-effort reader (the nodes'
+#: default, for foreign feeds) loses a sample sent before it matched the sim's writer, and
+#: the lockstep tick would then wait out its timeout unanswered.
+LOCKSTEP_INPUT_QOS = {f"qos_overrides./{topic}.subscription.reliability": "reliable"
+                      for topic in (EGO_ODOM, AGENTS_ODOM)}
+
+
 def _overrides(values: Mapping[str, Any]) -> list[Parameter]:
     return [Parameter(k, value=v) for k, v in values.items()]
 
@@ -174,7 +184,8 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
               for k, v in sections.get(section, {}).items()}
     planning = {**{f"planner.{k}": v for k, v in sections.get("planner", {}).items()},
                 "use_sim_time": True, "publish_markers": markers,
-                "model": checked.model.value}
+                "model": checked.model.value,
+                **(LOCKSTEP_INPUT_QOS if not free_run else {})}
     sim_params = {**schema, "scenario_name": scenario, "seed": seed, "run": run,
                   "lockstep": not free_run, "speed": speed, "timeout": timeout,
                   "subscribers": 3 if record else 2}
