@@ -6,6 +6,7 @@ from __future__ import annotations
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 
 def test_every_sim_core_module_imports_without_ros_messages_or_nodes():
@@ -30,4 +31,10 @@ def test_every_sim_core_module_imports_without_ros_messages_or_nodes():
                          check=False)
     assert out.returncode == 0, out.stderr
     count, scenarios = out.stdout.split()
-    assert int(count) >= 12 and scenarios == "intersection,merge,oncoming"
+    # the registry holds every scenario module of core/scenarios/ (not base.py)
+    import pcpg_sim.core.scenarios as registry
+    folder = Path(registry.__file__).parent
+    on_disk = sorted(f.stem for f in folder.glob("*.py") if f.stem not in ("__init__", "base"))
+    assert int(count) >= 12
+    assert scenarios.split(",") == on_disk
+    assert {"oncoming", "intersection", "merge"} <= set(on_disk)
