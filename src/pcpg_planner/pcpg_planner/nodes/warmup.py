@@ -71,11 +71,13 @@ def _copy(stage: Stage, options: SolverOptions) -> Stage:
     return Corrector(stage.config, stage.method, **common)
 
 
-#: Where the warm-up's "near" others drive: alongside the ego, 7 m to its side, at its
-#: speed, so the ego's reach touches their reachable sets (radii up to ~6 m at the first
-#: tick) and their constraints are kept, while safe answers exist (at 5 m there are none
-#: with two of them, and the constrained problem would never be solved)
-_NEAR = ((7.0, 0.0), (-7.0, 0.0), (7.0, 10.0), (-7.0, 10.0), (7.0, -10.0), (-7.0, -10.0))
+#: Where the warm-up's "near" others drive: alongside the ego, 9 m to its side, at its
+#: speed, so the ego's reach touches their reachable sets and their constraints are kept,
+#: while safe answers exist. A warm tick is a first tick: the others have no observed
+#: deviation yet and are bounded by the action box alone, so their sets are wider than in
+#: operation; at 7 m no safe answer exists with two of them on the grid and the
+#: constrained problems would never be solved (tests/reliability/test_warm_up_memory.py)
+_NEAR = ((9.0, 0.0), (-9.0, 0.0), (9.0, 10.0), (-9.0, 10.0), (9.0, -10.0), (-9.0, -10.0))
 
 
 def warm_tick(stage: Stage, ego: Observation, n: int, near: int, *,
