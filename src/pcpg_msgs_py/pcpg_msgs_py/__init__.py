@@ -1,8 +1,9 @@
-"""PCPG message layer: topics, QoS, conversions, validation, snapshots, tick pairing, the
+"""PCPG message layer: topics, QoS, conversions, validation, snapshots, tracks, tick pairing, the
 diagnostics schema and bags.
 
 Names are loaded on first use, so the ROS-free parts (``types``, ``stamps``, ``validate``,
-``snapshot``, ``status``, ``ticks``, ``topics``) import without rclpy or message packages.
+``snapshot``, ``status``, ``ticks``, ``tracks``, ``topics``) import without rclpy or message
+packages.
 """
 
 from __future__ import annotations
@@ -58,6 +59,7 @@ if TYPE_CHECKING:
         qos_profile,
         subscription_qos,
     )
+    from .tracks import TrackBuffer, TrackedSnapshot
     from .types import (
         EgoCommand,
         LaneReference,
@@ -101,6 +103,8 @@ _HOME = {  # public name -> defining module
     "Snapshot": "types",
     "SnapshotAssembler": "snapshot",
     "TickPairing": "ticks",
+    "TrackBuffer": "tracks",
+    "TrackedSnapshot": "tracks",
     "check_lane_references": "validate",
     "check_observation": "validate",
     "dead_reckon": "ticks",
@@ -167,6 +171,8 @@ __all__ = [
     "Snapshot",
     "SnapshotAssembler",
     "TickPairing",
+    "TrackBuffer",
+    "TrackedSnapshot",
     "check_lane_references",
     "check_observation",
     "dead_reckon",

@@ -13,10 +13,12 @@
    bounded by the action box alone, and not monitored).
 
 The stage remembers the velocities it last observed and the ``a+`` it was last given
-(the previous ``pcpg/prediction``), which is all eq. 16 needs. When there is no
-prediction, or it names other agents, or the best response fails, the ego brakes along
-its lane (the stated safe command) and the decision says why. The work of a tick is fixed
-by counts; a decision that takes longer than ``time_budget`` is reported
+(the previous ``pcpg/prediction``), which is all eq. 16 needs. A caller whose inputs are
+asynchronous (each track with its own stamps) passes the observed actions instead
+(``observed``): each agent's velocity change over its own samples' elapsed time. When
+there is no prediction, or it names other agents, or the best response fails, the ego
+brakes along its lane (the stated safe command) and the decision says why. The work of a
+tick is fixed by counts; a decision that takes longer than ``time_budget`` is reported
 (``budget_exceeded``, counted in ``budget_overruns``) and its command used as it is.
 """
 
@@ -25,7 +27,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -101,7 +103,8 @@ class Corrector(Stage):
 
     def correct(self, stamp: float, ego: Observation, others: Sequence[Observation],
                 predicted: PredictorResult | Prediction | None,
-                *, deadline: float | None = None) -> Decision:
+                *, deadline: float | None = None,
+                observed: Mapping[str, Sequence[float]] | None = None) -> Decision:
         """Algorithm 3 for one tick, given the predictor's ``a+(t)`` (``predicted``).
 
         ``predicted`` is what :meth:`~.predictor.Predictor.predict` returned, or a bare
@@ -110,7 +113,10 @@ class Corrector(Stage):
         world accelerations), or None when the predictor has no answer for this tick (the
         ego then takes the safe fallback). The deviations ``omega = a*(t-1) - a+(t-1)``
         use the observed velocities of this and the last corrected tick and the ``a+``
-        this corrector was given last tick. ``deadline`` (a ``time.perf_counter()``
+        this corrector was given last tick; ``observed`` (id -> world acceleration
+        [m/s^2], an id absent: not observed) replaces the velocity difference with the
+        caller's observed actions (the ``a+`` of the last tick is still required, within
+        ``is_fresh``). ``deadline`` (a ``time.perf_counter()``
         instant; default: ``time_budget`` from now) is the watchdog's: it changes no
         answer.
         """
@@ -135,16 +141,21 @@ class Corrector(Stage):
         fresh = is_fresh(mem.stamp, stamp, cfg.dt)
         actual: dict[str, FloatArray] = {}
         omega: dict[str, FloatArray] = {}
-        observed: set[str] = set()  # the others whose omega(t-1) is known (Theorem 2)
+        known: set[str] = set()  # the others whose omega(t-1) is known (Theorem 2)
         for s in states[1:]:
             w = np.zeros(dim)
-            if elapsed is not None and fresh and s.id in mem.velocities:
+            acc = None
+            if observed is not None:
+                if fresh and s.id in observed:
+                    acc = np.asarray(observed[s.id], float)
+            elif elapsed is not None and fresh and s.id in mem.velocities:
                 acc = observed_actions(mem.velocities[s.id], s.velocity, float(elapsed))
+            if acc is not None:
                 act = acc if dim == 2 else np.array([acc @ s.heading])
                 actual[s.id] = act
                 if s.id in mem.predicted:
                     w = act - mem.predicted[s.id]
-                    observed.add(s.id)
+                    known.add(s.id)
             if self.method.correction.filters_omega:  # exponential smoothing of omega
                 gain = 1.0 - math.exp(-cfg.dt / cfg.omega_filter_tau)
                 prev = mem.omega_filtered.get(s.id) if fresh else None
@@ -177,7 +188,7 @@ class Corrector(Stage):
                     raise RuntimeError("injected solver exception (test-only fault injection)")
                 if fault == "overrun":  # a tick that takes longer than its budget
                     time.sleep(max(0.0, deadline - time.perf_counter()) + 1e-3)
-                response = self._respond(game, states, costs, a_hat, observed)
+                response = self._respond(game, states, costs, a_hat, known)
             except Exception as exc:
                 fallback = f"corrector failed: {type(exc).__name__}: {exc}"
         if fallback:
@@ -192,7 +203,7 @@ class Corrector(Stage):
         mem.predicted = a_plus
         mem.stamp = stamp
         mem.omega_filtered = {k: v.copy() for k, v in omega.items()}
-        self.monitor.record(mem.tick, {k: v for k, v in a_hat.items() if k in observed})
+        self.monitor.record(mem.tick, {k: v for k, v in a_hat.items() if k in known})
         mem.tick += 1
 
         prediction = (predicted.prediction if predicted.solve is not None
