@@ -85,8 +85,15 @@ from .endpoints import advertise, subscribe
 from .entry import run_node
 from .inputs import LaneReferenceInput, OdometryInput, input_drops, steady_clock
 from .live_params import LIVE, LIVE_HELP, live_parameters
-from .params import CORRECTOR_PARAMS, declare_node_params, declare_section, help_text
-from .warmup import warm_up
+from .params import (
+    CORRECTOR_PARAMS,
+    SOLVER_SECTION,
+    declare_node_params,
+    declare_section,
+    declare_solver,
+    help_text,
+)
+from .warmup import kernel_note, warm_kernel, warm_up
 
 __all__ = ["NODE_PARAMS", "CorrectorNode", "main"]
 
@@ -100,7 +107,10 @@ class CorrectorNode(Node):
         super().__init__(name, **kwargs)
         self.config = declare_section(self, "planner", PlannerConfig, live=frozenset(LIVE))
         opts = declare_node_params(self, NODE_PARAMS)
-        self.stage = Corrector(self.config, opts["method"], model=Model(opts["model"]))
+        solver = declare_solver(self)
+        self.stage = Corrector(self.config, opts["method"], model=Model(opts["model"]),
+                               options=solver)
+        compiled = warm_kernel(solver)  # the kernel path: compiled or loaded now
         if opts["fault_injection"]:
             self.stage.inject = FaultPlan(opts["fault_injection"])
         self.markers = bool(opts["publish_markers"])
@@ -132,7 +142,8 @@ class CorrectorNode(Node):
                                    on_missing_ego=self.on_missing_ego)
         self.create_timer(min(0.05, self.prediction_timeout / 4), self.on_watchdog,
                           clock=steady_clock())
-        self.get_logger().info(f"Corrector ready: method {opts['method']}.")
+        self.get_logger().info(f"Corrector ready: method {opts['method']}, solver path "
+                               f"{solver.path}{kernel_note(compiled)}.")
 
     @property
     def skipped(self) -> int:
@@ -285,7 +296,7 @@ reaches sqrt(2) * accel_max (4.24 m/s^2 at the default 3 m/s^2).
   pcpg-corrector --ros-args -r ego/cmd_accel:=/vehicle/accel_cmd
 
 parameters:
-{help_text([("planner", PlannerConfig)], NODE_PARAMS)}
+{help_text([("planner", PlannerConfig), SOLVER_SECTION], NODE_PARAMS)}
 
 {LIVE_HELP}"""
 

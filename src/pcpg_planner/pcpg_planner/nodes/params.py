@@ -34,6 +34,7 @@ from rclpy.parameter import Parameter
 from pcpg_planner.core.errors import ConfigError
 from pcpg_planner.core.game import Model
 from pcpg_planner.core.method import POTENTIAL_METHODS
+from pcpg_planner.core.options import PATHS, SolverOptions
 from pcpg_planner.core.params import ParamInfo, describe, load_section, param, to_mapping
 
 __all__ = [
@@ -44,10 +45,13 @@ __all__ = [
     "MODEL",
     "PREDICTION_TIMEOUT",
     "PREDICTOR_PARAMS",
+    "SOLVER_SECTION",
     "STACK_KEYS",
     "NodeParam",
+    "SolverParams",
     "declare_node_params",
     "declare_section",
+    "declare_solver",
     "help_text",
 ]
 
@@ -69,7 +73,7 @@ STACK_KEYS = frozenset({
 """Top-level parameters of the stack's nodes (a test checks it against their lists)."""
 _ROS_KEYS = frozenset({"use_sim_time", "start_type_description_service",
                        "start_parameter_event_publisher"})
-_SECTIONS = ("planner.", "scenario.", "qos_overrides.")
+_SECTIONS = ("planner.", "scenario.", "solver.", "qos_overrides.")
 
 
 class NodeParam:
@@ -141,6 +145,33 @@ PREDICTOR_PARAMS = (MODEL, *INPUT_PARAMS)
 """The predictor node's own parameters."""
 CORRECTOR_PARAMS = (METHOD, MODEL, *INPUT_PARAMS, PREDICTION_TIMEOUT)
 """The corrector node's own parameters."""
+
+
+@dataclasses.dataclass(frozen=True)
+class SolverParams:
+    """The ``solver.*`` section of the predictor and the corrector: which implementation
+    of the decision runs (:class:`~pcpg_planner.core.options.SolverOptions`)."""
+
+    path: str = param(
+        "reference", choices=PATHS,
+        doc="Implementation of the decision: 'reference' (NumPy/CasADi, the oracle the "
+            "studies and golden bags are recorded with) or 'kernel' (the compiled numba "
+            "kernel: the same algorithms, 2-7x less CPU per decision; compiled at the "
+            "node's first start, about 17 s of CPU, then loaded from the on-disk cache "
+            "in about 1 s; docs/performance.md). The predictor and the corrector may "
+            "differ; a kernel answer can differ from the reference's where the two local "
+            "solvers stop in different local minima.")
+
+
+SOLVER_SECTION: tuple[str, type] = ("solver", SolverParams)
+"""The ``solver`` section (for :func:`help_text`)."""
+
+
+def declare_solver(node: Node) -> SolverOptions:
+    """Declare the ``solver.*`` parameters (read-only) and return the solver options they
+    give (every other option at its default)."""
+    section = declare_section(node, "solver", SolverParams)
+    return SolverOptions(path=section.path)
 
 
 def _range_text(info: ParamInfo) -> str:

@@ -54,8 +54,15 @@ from .endpoints import advertise
 from .entry import run_node
 from .inputs import LaneReferenceInput, OdometryInput, input_drops
 from .live_params import LIVE, LIVE_HELP, live_parameters
-from .params import PREDICTOR_PARAMS, declare_node_params, declare_section, help_text
-from .warmup import warm_up
+from .params import (
+    PREDICTOR_PARAMS,
+    SOLVER_SECTION,
+    declare_node_params,
+    declare_section,
+    declare_solver,
+    help_text,
+)
+from .warmup import kernel_note, warm_kernel, warm_up
 
 __all__ = ["NODE_PARAMS", "PredictorNode", "main"]
 
@@ -69,7 +76,9 @@ class PredictorNode(Node):
         super().__init__(name, **kwargs)
         self.config = declare_section(self, "planner", PlannerConfig, live=frozenset(LIVE))
         opts = declare_node_params(self, NODE_PARAMS)
-        self.stage = Predictor(self.config, model=Model(opts["model"]))
+        solver = declare_solver(self)
+        self.stage = Predictor(self.config, model=Model(opts["model"]), options=solver)
+        compiled = warm_kernel(solver)  # the kernel path: compiled or loaded now
         if opts["fault_injection"]:
             self.stage.inject = FaultPlan(opts["fault_injection"])
         self.max_players = int(opts["max_players"])
@@ -90,7 +99,8 @@ class PredictorNode(Node):
         self.input = OdometryInput(self, self.on_snapshot, grace=opts["snapshot_grace"],
                                    max_age=opts["max_age"], ego_timeout=opts["ego_timeout"])
         self.get_logger().info(f"Predictor ready: dt {self.config.dt} s, horizon "
-                               f"{self.config.horizon_steps} steps.")
+                               f"{self.config.horizon_steps} steps, solver path "
+                               f"{solver.path}{kernel_note(compiled)}.")
 
     def apply_live(self, name: str, value: object) -> None:
         """Apply a live parameter (:data:`~pcpg_planner.nodes.live_params.LIVE`), used
@@ -147,7 +157,7 @@ speed, applied from their stamp on), publishes pcpg/prediction
   pcpg-predictor --ros-args -r __ns:=/car1 -r ego/odom:=/car1/odometry
 
 parameters:
-{help_text([("planner", PlannerConfig)], NODE_PARAMS)}
+{help_text([("planner", PlannerConfig), SOLVER_SECTION], NODE_PARAMS)}
 
 {LIVE_HELP}"""
 

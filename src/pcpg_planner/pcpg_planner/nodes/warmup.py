@@ -19,7 +19,7 @@ from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.predictor import Predictor
 
-__all__ = ["warm_tick", "warm_up"]
+__all__ = ["kernel_note", "warm_kernel", "warm_tick", "warm_up"]
 
 Stage = Predictor | Corrector
 
@@ -58,6 +58,25 @@ def warm_up(stage: Stage, max_others: int) -> None:
             # predictor's problem depends on n alone
             for near in range(n + 1) if correct else (0,):
                 warm_tick(forced, ego, n, near, source=source)
+
+
+def warm_kernel(options: SolverOptions) -> float | None:
+    """Compile the decision kernel (or load it from its on-disk cache) when ``options``
+    choose it, so the first tick does not; the seconds it took, None on the reference
+    path. Raises :class:`~pcpg_planner.core.kernel.KernelUnavailableError` when numba is
+    missing (the node refuses to start, naming the reference path)."""
+    if options.path != "kernel":
+        return None
+    from pcpg_planner.core.kernel import warm_up as compile_kernel
+
+    return compile_kernel()
+
+
+def kernel_note(seconds: float | None) -> str:
+    """The start-up log's words on the kernel's warm-up (empty on the reference path)."""
+    if seconds is None:
+        return ""
+    return f" (kernel compiled or loaded from its cache in {seconds:.1f} s)"
 
 
 def _copy(stage: Stage, options: SolverOptions) -> Stage:
