@@ -408,26 +408,29 @@ def run_size(n: int, model: Model, *, decisions: int = 200, warmup: int = 20, se
 
 
 def profile(n: int, model: Model, *, decisions: int = 200, seed: int = 0, top: int = 25,
-            config: PlannerConfig | None = None) -> list[dict[str, Any]]:
-    """cProfile of ``decisions`` closed-loop decisions (after a 20-decision warm-up):
-    the ``top`` functions by cumulative time, CPU-timed (``time.process_time``) so other
-    load on the machine distorts it less. Profiling itself slows small calls down."""
+            config: PlannerConfig | None = None, path: str = "reference"
+            ) -> list[dict[str, Any]]:
+    """cProfile of ``decisions`` closed-loop decisions on the solver ``path`` (after a
+    20-decision warm-up): the ``top`` functions by cumulative time, CPU-timed
+    (``time.process_time``) so other load on the machine distorts it less. Profiling
+    itself slows small calls down."""
     import cProfile
     import pstats
 
     cfg = config or bench_config()
-    cache = ProblemCache(cfg.max_iter)  # built during the warm-up, not profiled
+    opts = SolverOptions(path=path)
+    cache = ProblemCache(cfg.max_iter, opts)  # built during the warm-up, not profiled
     _decisions(n, model, 1, warmup=20, seed=seed, episode_ticks=20, config=cfg,
-               keep_games=False, cache=cache)
+               keep_games=False, cache=cache, options=opts)
     prof = cProfile.Profile(time.process_time)
     prof.enable()
     _decisions(n, model, decisions, warmup=0, seed=seed + 1, episode_ticks=20, config=cfg,
-               keep_games=False, cache=cache)
+               keep_games=False, cache=cache, options=opts)
     prof.disable()
     stats = pstats.Stats(prof)
     rows = []
-    for (path, line, name), (_cc, calls, own, cum, _callers) in stats.stats.items():  # type: ignore[attr-defined]
-        where = f"{os.path.basename(path)}:{line}" if line else path
+    for (where_file, line, name), (_cc, calls, own, cum, _callers) in stats.stats.items():  # type: ignore[attr-defined]
+        where = f"{os.path.basename(where_file)}:{line}" if line else where_file
         rows.append({"function": f"{where}({name})", "calls": calls,
                      "cumulative_s": cum, "own_s": own,
                      "cumulative_per_decision_ms": 1e3 * cum / decisions})

@@ -100,12 +100,14 @@ def _profile(args: argparse.Namespace) -> int:
     from pcpg_sim.bench import profile
 
     n = args.agents[0]
-    rows = profile(n, Model(args.profile), decisions=args.decisions, seed=args.seed)
+    rows = profile(n, Model(args.profile), decisions=args.decisions, seed=args.seed,
+                   path=args.path)
     if args.json:
         print(json.dumps({"agents": n, "model": args.profile, "decisions": args.decisions,
                           "profile": rows}))
         return 0
-    print(f"cProfile (CPU time) of {args.decisions} decisions, {n} {args.profile} agents")
+    print(f"cProfile (CPU time) of {args.decisions} decisions, {n} {args.profile} agents, "
+          f"solver path {args.path}")
     print(f"{'ms/decision':>12} {'own s':>8} {'calls':>8}  function")
     for r in rows:
         print(f"{r['cumulative_per_decision_ms']:12.3f} {r['own_s']:8.3f} {r['calls']:8d}  "
