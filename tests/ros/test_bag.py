@@ -104,3 +104,72 @@ def test_recording_into_an_existing_folder_is_refused(recorded):
 
     with pytest.raises(ConfigError, match="exists already"):
         run_ros("oncoming", record=recorded.bag)
+
+
+def _log_times(bag) -> list[tuple[str, int, object]]:
+    from pcpg_msgs_py import read_bag
+
+    return [(m.topic, m.stamp_ns, m.msg) for m in read_bag(bag)]
+
+
+def test_a_run_is_logged_at_its_receive_times_on_the_sim_clock(recorded):
+    """Every message keeps its header stamp and is logged when the recorder got it, on
+    the sim clock: within a tick of its stamp (lockstep: the recorder may take a tick's
+    messages before or after its own clock has moved), and the bag spans the run."""
+    dt_ns = round(recorded.trace.dt * 1e9)
+    logged = _log_times(recorded.bag)
+    stamped = [(t, log, m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)
+               for t, log, m in logged if hasattr(m, "header")]
+    assert len(stamped) > 100
+    assert all(abs(log - stamp) <= dt_ns for _, log, stamp in stamped)
+    last = max(stamp for *_, stamp in stamped)
+    assert all(0 <= log <= last + dt_ns for _, log, _ in logged)
+    assert [log for t, log, _ in logged if t == "/pcpg/parameters"] == [0]  # before /clock
+
+
+def test_the_recorder_logs_a_live_feed_at_wall_receive_times_not_its_stamps(tmp_path):
+    """A feed stamped far from now (an old log played back, wall stamps of another
+    machine) and a message without a header are logged on one time line, the recorder's
+    wall clock at receipt, so the bag does not span decades; the stamps are kept."""
+    import time
+
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    from pcpg_msgs_py import BagWriter, Observation, qos_profile, to_clock, to_odometry
+    from pcpg_sim.ros_run import Recorder
+
+    stamp = 1_000_000_000.25  # September 2001
+    context = Context()
+    context.init(args=[])
+    before = time.time_ns()
+    try:
+        ns = {"namespace": f"/rec_{id(tmp_path) % 10**6}", "context": context}
+        with BagWriter(tmp_path / "live") as writer:
+            recorder = Recorder(writer, {"run": {"method": "pcpg"}}, **ns)
+            source = Node("feed", **ns)
+            odom = source.create_publisher(type(to_odometry(Observation(
+                "ego", 0.0, (0.0, 0.0), (0.0, 0.0)))), "ego/odom", qos_profile("ego/odom"))
+            clock = source.create_publisher(type(to_clock(0.0)), "/clock", 10)
+            spinner = SingleThreadedExecutor(context=context)
+            spinner.add_node(recorder)
+            spinner.add_node(source)
+            deadline = time.monotonic() + 10.0
+            while recorder.count < 4 and time.monotonic() < deadline:
+                odom.publish(to_odometry(Observation("ego", stamp, (1.0, 2.0), (0.0, 5.0))))
+                clock.publish(to_clock(7.5))
+                spinner.spin_once(timeout_sec=0.05)
+            spinner.shutdown()
+            for node in (recorder, source):
+                node.destroy_node()
+        assert recorder.count >= 4, "the recorder heard nothing within 10 s"
+    finally:
+        context.try_shutdown()
+    after = time.time_ns()
+    logged = _log_times(tmp_path / "live")
+    assert {t for t, *_ in logged} >= {"/pcpg/parameters", f"{ns['namespace']}/ego/odom"}
+    assert all(before <= log <= after for _, log, _ in logged), "logged at receive times"
+    odoms = [m for t, _, m in logged if t.endswith("/ego/odom")]
+    assert odoms and all(m.header.stamp.sec == 1_000_000_000
+                         and m.header.stamp.nanosec == 250_000_000 for m in odoms)

@@ -48,10 +48,8 @@ from pcpg_msgs_py import (
     MESSAGE_TYPES,
     PARAMETERS,
     BagWriter,
-    from_time,
     message_type,
     qos_profile,
-    seconds_to_ns,
 )
 from pcpg_planner.core.errors import ConfigError, PCPGError
 from pcpg_planner.core.params import load_yaml_sections, to_mapping
@@ -87,14 +85,25 @@ def _import_type(name: str) -> type:
 
 
 class Recorder(Node):
-    """Writes every contract topic into a rosbag2 MCAP bag, stamped with sim time."""
+    """Writes every contract topic into a rosbag2 MCAP bag.
 
-    def __init__(self, writer: BagWriter, parameters: Mapping[str, Any], **kwargs: Any) -> None:
-        super().__init__("pcpg_recorder", **kwargs)
+    Each message keeps its header stamp and is logged at its *receive* time: the
+    recorder's clock when the message reached it (sim time with ``use_sim_time``, as
+    ``pcpg run`` records; the wall clock otherwise, as on a live graph), which is what
+    ``ros2 bag record`` does. So messages with and without a header (``/clock``, the
+    parameters) share one time line, and a bag of wall-clock stamps spans its run in a
+    viewer, not the decades back to a zero stamp. The replay reads the header stamps
+    (:func:`pcpg_sim.replay.bag.stamp_ns`), so it does not depend on the log times.
+    """
+
+    def __init__(self, writer: BagWriter, parameters: Mapping[str, Any], *,
+                 use_sim_time: bool = False, **kwargs: Any) -> None:
+        overrides = [*kwargs.pop("parameter_overrides", []),
+                     Parameter("use_sim_time", value=use_sim_time)]
+        super().__init__("pcpg_recorder", parameter_overrides=overrides, **kwargs)
         self.writer = writer
         self.count = 0
-        self._clock_ns = 0
-        writer.write_parameters(parameters)
+        writer.write_parameters(parameters, stamp_ns=self._now_ns())
         for topic in MESSAGE_TYPES:
             if topic == PARAMETERS:
                 continue  # written above, once
@@ -104,14 +113,11 @@ class Recorder(Node):
             self.get_logger().debug(f"recording {sub.topic_name}")
         self._names = {t: self.resolve_topic_name(t) for t in MESSAGE_TYPES}
 
+    def _now_ns(self) -> int:
+        return max(int(self.get_clock().now().nanoseconds), 0)
+
     def _write(self, topic: str, msg: Any) -> None:
-        if hasattr(msg, "clock"):
-            self._clock_ns = seconds_to_ns(from_time(msg.clock))
-        header = getattr(msg, "header", None)
-        if header is None and getattr(msg, "markers", None):
-            header = msg.markers[0].header
-        stamp = self._clock_ns if header is None else seconds_to_ns(from_time(header.stamp))
-        self.writer.write(self._names[topic], msg, stamp)
+        self.writer.write(self._names[topic], msg, self._now_ns())
         self.count += 1
 
 
@@ -210,7 +216,7 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
             {**planning, "method": method})))
         recorder = None
         if writer is not None:
-            recorder = Recorder(writer, parameters, context=context)
+            recorder = Recorder(writer, parameters, use_sim_time=True, context=context)
             nodes.append(recorder)
         if live_view is not None:
             nodes.append(attach_live_view(nodes[0], live_view))
