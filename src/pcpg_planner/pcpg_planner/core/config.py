@@ -10,10 +10,11 @@ from __future__ import annotations
 import dataclasses
 import types
 from collections.abc import Mapping
-from typing import ClassVar
+from pathlib import Path
+from typing import Any, ClassVar
 
 from .errors import ConfigError
-from .params import param
+from .params import load_section, load_yaml_sections, param, to_mapping
 
 __all__ = ["PlannerConfig"]
 
@@ -138,6 +139,43 @@ class PlannerConfig:
         "qrqp", choices=("qrqp", "osqp"),
         doc="CasADi conic plugin solving PCCA's QP: 'qrqp' (active set, exact at the "
             "solution, bundled) or 'osqp' (operator splitting, approximate).")
+
+    @classmethod
+    def from_yaml(cls, path: str | Path,
+                  overrides: Mapping[str, Any] | None = None) -> PlannerConfig:
+        """The ``planner:`` section of the ROS 2 parameter file ``path`` (the nodes' and
+        the studies' ``config/*.yaml``: ``node_name: ros__parameters: planner: ...``),
+        with ``overrides``, checked as the nodes check their parameter files.
+
+        ``overrides`` maps dotted keys (``"planner.k1"``, or ``"k1"`` for short) to
+        values; they replace the file's. Keys the file and the overrides leave out take
+        their documented defaults. A key the schema does not know, a retired key, a value
+        of the wrong type or out of its range, or an override of another section raises
+        :class:`~.errors.ConfigError` naming the key (``planner.KEY``) and what is
+        allowed. Other sections of the file (``scenario:``) are not read.
+
+        The planner values of ``config/merge.yaml`` and ``config/highway_merge.yaml`` are
+        in the simulator's scaled lane frame ``(s / kappa, d)`` (their
+        ``scenario.longitudinal_scale``): used on a real road they mean other distances,
+        speeds and accelerations along the lane (README, "Library API").
+        """
+        sections = load_yaml_sections(path)
+        values = dict(sections.get("planner") or {})
+        for key, value in (overrides or {}).items():
+            section, dot, name = str(key).rpartition(".")
+            if (dot and section != "planner") or not name:
+                raise ConfigError(
+                    f"Override {key!r} is not a planner parameter; use 'planner.KEY' or "
+                    f"'KEY' (PlannerConfig.from_yaml reads the 'planner' section only).")
+            values[name] = value
+        out: PlannerConfig = load_section(cls, values, where="planner")
+        return out
+
+    def replace(self, **changes: Any) -> PlannerConfig:
+        """A copy with ``changes`` (field name -> value), checked like a file's values."""
+        out: PlannerConfig = load_section(type(self), {**to_mapping(self), **changes},
+                                          where="planner")
+        return out
 
     def check(self) -> None:
         """Cross-field checks."""

@@ -133,7 +133,6 @@ class Corrector(Stage):
                                         time=0.0)
         states, costs = self.beliefs.game_inputs(ego, others)
         ids = tuple(s.id for s in states)
-        dim = self.model.dim
         mem = self.memory
 
         # observed actions of step t-1 and deviations (eq. 16)
@@ -143,6 +142,7 @@ class Corrector(Stage):
         omega: dict[str, FloatArray] = {}
         known: set[str] = set()  # the others whose omega(t-1) is known (Theorem 2)
         for s in states[1:]:
+            dim = s.model.dim
             w = np.zeros(dim)
             acc = None
             if observed is not None:
@@ -153,13 +153,13 @@ class Corrector(Stage):
             if acc is not None:
                 act = acc if dim == 2 else np.array([acc @ s.heading])
                 actual[s.id] = act
-                if s.id in mem.predicted:
+                if s.id in mem.predicted and mem.predicted[s.id].shape == (dim,):
                     w = act - mem.predicted[s.id]
                     known.add(s.id)
             if self.method.correction.filters_omega:  # exponential smoothing of omega
                 gain = 1.0 - math.exp(-cfg.dt / cfg.omega_filter_tau)
                 prev = mem.omega_filtered.get(s.id) if fresh else None
-                w = w if prev is None else prev + gain * (w - prev)
+                w = w if prev is None or prev.shape != (dim,) else prev + gain * (w - prev)
             omega[s.id] = w
         bound_held = self.monitor.check(mem.tick, actual) if actual else True
 
@@ -176,8 +176,9 @@ class Corrector(Stage):
         result = predicted.solve
         t_pred = time.perf_counter()
         fallback = ""
-        box_lo, box_hi = np.full(dim, -cfg.accel_max), np.full(dim, cfg.accel_max)
-        a_hat = {s.id: corrected_actions(a_plus[s.id], omega[s.id], box_lo, box_hi)
+        a_hat = {s.id: corrected_actions(a_plus[s.id], omega[s.id],
+                                         np.full(s.model.dim, -cfg.accel_max),
+                                         np.full(s.model.dim, cfg.accel_max))
                  if i > 0 else a_plus[s.id] for i, s in enumerate(states)}
         if not self.method.correction.responds:
             a_hat = {k: (v if k == ids[0] else a_plus[k]) for k, v in a_hat.items()}
@@ -242,35 +243,33 @@ class Corrector(Stage):
         ids = tuple(s.id for s in states)
         if tuple(prediction.ids) != ids:
             return None
-        dim = self.model.dim
         given = prediction.actions
-        if all(k in given and np.shape(given[k]) == (dim,) for k in ids):
+        if all(s.id in given and np.shape(given[s.id]) == (s.model.dim,) for s in states):
             return {k: np.asarray(given[k], float).copy() for k in ids}
         acc = np.asarray(prediction.accelerations, float)
         if acc.shape != (len(ids), 2):
             return None
-        if dim == 2:
-            return {k: acc[j].copy() for j, k in enumerate(ids)}
-        return {s.id: np.array([float(acc[j] @ s.heading)]) for j, s in enumerate(states)}
+        return {s.id: acc[j].copy() if s.model.dim == 2
+                else np.array([float(acc[j] @ s.heading)]) for j, s in enumerate(states)}
 
     def _respond(self, game: Game, states: list[AgentState], costs: list[CostParams],
                  a_hat: dict[str, FloatArray], observed: set[str]) -> SafeResponse:
         cfg = self.config
-        dim = self.model.dim
         joint = np.concatenate([a_hat[s.id] for s in states])
         pos, _ = game.rollout(joint)
         others_pos = np.transpose(pos[0, :, 1:, :], (1, 0, 2))  # (M, T, 2)
-        if self.model is Model.PATH:  # a car brakes to a standstill; it does not back up
-            for j, s in enumerate(states[1:]):
+        # a car on a path brakes to a standstill; it does not back up
+        for j, s in enumerate(states[1:]):
+            if s.model is Model.PATH:
                 off = standstill_offsets(max(s.speed_along, 0.0), a_hat[s.id], cfg.dt,
                                          cfg.horizon_steps)[0]
                 others_pos[j] += off[:, None] * s.heading
         use = self.method.correction.safe
         reach = np.zeros((len(states) - 1, cfg.horizon_steps))
         if use:
-            box_lo = np.full(dim, -cfg.accel_max)
-            box_hi = np.full(dim, cfg.accel_max)
-            emax = np.array([max_box_error(a_hat[s.id], box_lo, box_hi) for s in states[1:]])
+            emax = np.array([max_box_error(a_hat[s.id], np.full(s.model.dim, -cfg.accel_max),
+                                           np.full(s.model.dim, cfg.accel_max))
+                             for s in states[1:]])
             # Theorem 2 bounds the error of an agent whose omega(t-1) was observed; of
             # any other (first seen, or no a+ last tick) only the action box is known
             bound = np.array([cfg.error_bound if s.id in observed else math.inf
@@ -278,9 +277,9 @@ class Corrector(Stage):
             reach = reach_radii(bound, cfg.dt, cfg.horizon_steps, emax)
         # a planar agent can reach a ball of radius r_k; a path agent only the segment of
         # half-length r_k along its path (Theorem 2 bounds its error along the path)
-        path = self.model is Model.PATH
-        radii = np.zeros_like(reach) if path else reach
-        halves = reach if path else np.zeros_like(reach)
+        path = np.array([s.model is Model.PATH for s in states[1:]], bool)[:, None]
+        radii = np.where(path, 0.0, reach)
+        halves = np.where(path, reach, 0.0)
         axes = np.array([s.heading for s in states[1:]]).reshape(-1, 2)
         # `game` has the ego's full box (no rate limit) and this instant's constants
         return self.safe_response(states[0], costs[0], others_pos, radii, game_like=game,
@@ -292,11 +291,10 @@ class Corrector(Stage):
                   t_start: float, bound_held: bool, deadline: float) -> Decision:
         """Braking along the lane, bounded by the action box: the stated safe command."""
         cfg = self.config
-        dim = self.model.dim
         ids = tuple(s.id for s in states)
         ego = states[0]
-        brake = np.zeros(dim)
-        if dim == 2:
+        brake = np.zeros(ego.model.dim)
+        if ego.model.dim == 2:
             v = ego.velocity
             speed = float(np.linalg.norm(v))
             if speed > 1e-6:
@@ -304,7 +302,7 @@ class Corrector(Stage):
                 brake = np.clip(a, -cfg.accel_max, cfg.accel_max)
         else:
             brake = np.array([-min(cfg.accel_max, max(0.0, ego.speed_along) / cfg.dt)])
-        actions = {s.id: np.zeros(dim) for s in states}
+        actions = {s.id: np.zeros(s.model.dim) for s in states}
         actions[ids[0]] = brake
         mem = self.memory
         mem.stamp = stamp

@@ -5,9 +5,13 @@ A :class:`PCPGPlanner` composes the two stages, :class:`~.predictor.Predictor` a
 
 One call runs one tick of the paper's loop for one decision maker:
 
+0. players: with ``max_others`` > 0, only the ``max_others`` others nearest the ego
+   (:func:`~.decision.nearest_players`) enter the game;
 1. beliefs: each agent's lane reference (direction and lateral reference point) is latched
    the first time it is seen (the paper's agents keep the lateral position they start
-   with); the others get the *assumed* typical cost (``assumed_theta``, assumed speed);
+   with) unless given (:meth:`PCPGPlanner.set_lane`); the others get the *assumed*
+   typical cost (``assumed_theta``, assumed speed) unless told otherwise
+   (:meth:`PCPGPlanner.set_agent`);
 2. observed actions ``a*(t-1) = (v(t) - v(t-1)) / dt`` and deviations
    ``omega = a*(t-1) - a+(t-1)`` (eq. 16); an agent seen for the first time has omega 0;
 3. predictor (Algorithm 2): minimiser over the whole box ``a+(t)`` of the potential; with
@@ -45,6 +49,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping, Sequence
 
+from .beliefs import as_model
 from .config import PlannerConfig
 from .correction import Corrector
 from .decision import (
@@ -55,6 +60,7 @@ from .decision import (
     PredictorResult,
     nearest_players,
 )
+from .errors import PCPGError
 from .game import CostParams, FloatArray, Model
 from .method import Method
 from .nlp import ProblemCache
@@ -64,21 +70,36 @@ from .safety import BoundMonitor
 from .solver import PotentialMinimiser
 from .stage import FaultHook
 
-__all__ = ["Decision", "Diagnostics", "Observation", "PCPGPlanner", "Prediction",
-           "PredictorResult", "nearest_players"]
+__all__ = ["Decision", "Diagnostics", "Model", "Observation", "PCPGPlanner", "Prediction",
+           "PredictorResult", "ProblemCache", "nearest_players"]
 
 
 class PCPGPlanner:
     """Predictor-corrector potential game for one decision maker (by default the ego).
 
-    ``self_cost`` is the decision maker's own (true) cost; the others get typical costs.
-    ``model`` is the agent model of every agent (planar for oncoming and merge, path for
-    the intersection). ``self_rate_limit`` [m/s^3], if given, limits how fast the decision
-    maker's own action may change (used for simulated human drivers). ``options`` set the
-    solvers' limits and paths; ``cache`` (default: a new one built with ``options``)
-    holds the built solver problems and may be shared by several planners.
-    ``known_costs`` (agent id -> cost) are others' true costs the decision maker is told
-    instead of assuming the typical one (:class:`~.beliefs.Beliefs`).
+    ``config`` holds every game, cost, safety and solver constant
+    (:meth:`PlannerConfig.from_yaml` reads one from a parameter file).
+    ``method`` is ``"pcpg"`` (the default) or another :class:`~.method.Method` name.
+    ``model`` is the decision maker's agent model (:class:`~.game.Model`: ``"planar"``, a
+    2-D acceleration, as in the oncoming and merge studies; ``"path"``, an acceleration
+    along its lane, as at the intersection) and ``others_model`` (default: ``model``) the
+    others'; :meth:`set_agent` sets any one agent's.
+    ``self_cost`` is the decision maker's own (true) cost (default: the typical cost with
+    ``theta_ego`` and ``ego_desired_speed``); the others get typical costs.
+    ``self_rate_limit`` [m/s^3], if given, limits how fast the decision maker's own action
+    may change (used for simulated human drivers). ``options`` set the solvers' limits and
+    paths. ``cache`` is the problem/solver cache (:class:`~.nlp.ProblemCache`): the
+    CasADi problems, built on first use for each game structure (models and number of
+    players; the first tick of a new structure builds its problems, ~0.1-1 s, later ticks
+    reuse them) and kept for the cache's life; default a new one, built with ``options``
+    and ``config.max_iter``. Several planners (for example one per simulated vehicle)
+    should share one, ``ProblemCache(config.max_iter, options)``, of the same
+    ``max_iter`` and options. ``max_others`` caps the players: each tick only the
+    ``max_others`` others nearest the ego enter the game (0, the default: all of them);
+    the game's cost grows with the square of its players, so a crowded scene needs it
+    (:func:`~.decision.nearest_players`). ``known_costs`` (agent id -> cost) are others'
+    true costs the decision maker is told instead of assuming the typical one
+    (:class:`~.beliefs.Beliefs`).
     """
 
     def __init__(
@@ -86,17 +107,26 @@ class PCPGPlanner:
         config: PlannerConfig,
         *,
         method: str | Method = "pcpg",
-        model: Model = Model.PLANAR,
+        model: Model | str = Model.PLANAR,
         self_cost: CostParams | None = None,
         self_rate_limit: float | None = None,
         cache: ProblemCache | None = None,
         options: SolverOptions | None = None,
         known_costs: Mapping[str, CostParams] | None = None,
+        others_model: Model | str | None = None,
+        max_others: int = 0,
     ) -> None:
-        self.predictor = Predictor(config, method, model=model, self_cost=self_cost,
+        if isinstance(max_others, bool) or not isinstance(max_others, int) or max_others < 0:
+            raise PCPGError(f"max_others must be an integer >= 0 (0: no cap), "
+                            f"got {max_others!r}.")
+        self.max_others = max_others
+        self.predictor = Predictor(config, method, model=as_model(model),
+                                   self_cost=self_cost,
                                    self_rate_limit=self_rate_limit, cache=cache,
                                    options=options)
         p = self.predictor
+        if others_model is not None:
+            p.beliefs.others_model = as_model(others_model, "others_model")
         self.corrector = Corrector(config, p.method, cache=p.cache, options=p.options,
                                    beliefs=p.beliefs, constants=p.constants)
         self.config, self.method, self.options = config, p.method, p.options
@@ -112,15 +142,22 @@ class PCPGPlanner:
         out = PCPGPlanner(self.config, method=self.method, model=self.model,
                           self_cost=self.self_cost, self_rate_limit=self.self_rate_limit,
                           cache=self.cache, options=options,
-                          known_costs=self.known_costs)
+                          known_costs=self.known_costs, others_model=self.others_model,
+                          max_others=self.max_others)
+        out.beliefs.settings = dict(self.beliefs.settings)
         out.constants = out.predictor.constants = out.corrector.constants = self.constants
         return out
 
     # -- the stages' parts, as one planner's ----------------------------------------
     @property
     def model(self) -> Model:
-        """Every agent's model (the beliefs')."""
+        """The decision maker's default model (the beliefs')."""
         return self.beliefs.model
+
+    @property
+    def others_model(self) -> Model:
+        """The others' default model (the beliefs')."""
+        return self.beliefs.others_model
 
     @property
     def self_cost(self) -> CostParams:
@@ -180,12 +217,44 @@ class PCPGPlanner:
         self.corrector.reset()
 
     def set_lane(self, agent_id: str, point: Sequence[float], heading: Sequence[float]) -> None:
-        """Fix an agent's lane reference (a point on its lane centre and its direction)."""
+        """Fix an agent's lane reference (the decision maker's included): ``point`` a
+        point on its lane centre [m, world frame] and ``heading`` the lane's direction
+        (any non-zero length). Without it, an agent's lane is latched at its first
+        observation (through its position, along ``Observation.heading``, else its
+        velocity) and kept; call this again whenever the lane changes (a lane change, a
+        new route segment). The lane is the line the agent's cost pulls it back to
+        laterally (``q_lat``), along which its speed is measured (``desired_speed``)
+        and, for a path agent, the line it moves on."""
         self.beliefs.set_lane(agent_id, point, heading)
 
     def set_desired_speed(self, speed: float) -> None:
-        """Set the ego's own desired speed [m/s] (its other cost weights unchanged)."""
+        """Set the decision maker's own desired speed [m/s] (its other cost weights
+        unchanged); for any agent's, :meth:`set_agent`."""
         self.beliefs.set_desired_speed(speed)
+
+    def set_agent(self, agent_id: str, *, desired_speed: float | None = None,
+                  theta: float | None = None, length: float | None = None,
+                  width: float | None = None, model: Model | str | None = None) -> None:
+        """Tell the planner what one agent is (the decision maker or another):
+
+        * ``desired_speed`` [m/s] along its lane, in place of the assumed one
+          (``assumed_desired_speed`` or, in ``assumed_speed_mode: current``, its speed);
+          for the decision maker, in place of its own cost's;
+        * ``theta``, its aggressiveness (eq. 34), in place of ``assumed_theta`` (for the
+          decision maker, of ``theta_ego``);
+        * ``length`` and ``width`` [m], its footprint, in place of the observation's;
+        * ``model`` (``"planar"`` or ``"path"``), in place of the default model.
+
+        Fields left None keep what was set before. Settings are kept per id until
+        :meth:`clear_agent` (``reset`` keeps them); they override ``known_costs``'
+        desired speed and theta. Bad values raise :class:`~.errors.PCPGError` naming the
+        agent and the field."""
+        self.beliefs.set_agent(agent_id, desired_speed=desired_speed, theta=theta,
+                               length=length, width=width, model=model)
+
+    def clear_agent(self, agent_id: str) -> None:
+        """Forget what :meth:`set_agent` told of ``agent_id``."""
+        self.beliefs.clear_agent(agent_id)
 
     # -- one tick ----------------------------------------------------------------------
     def step(self, stamp: float, ego: Observation, others: Sequence[Observation],
@@ -197,6 +266,7 @@ class PCPGPlanner:
         """
         if deadline is None:
             deadline = time.perf_counter() + self.config.time_budget
+        others = self.players(ego, others)
         predicted = self.predict(stamp, ego, others, deadline=deadline)
         decision = self.correct(stamp, ego, others, predicted, deadline=deadline)
         if decision.diagnostics.fallback:  # a failed tick leaves no a+ for the next box
@@ -205,11 +275,20 @@ class PCPGPlanner:
 
     def predict(self, stamp: float, ego: Observation, others: Sequence[Observation],
                 *, deadline: float | None = None) -> PredictorResult:
-        """The predictor stage for one tick (:meth:`.Predictor.predict`)."""
-        return self.predictor.predict(stamp, ego, others, deadline=deadline)
+        """The predictor stage for one tick (:meth:`.Predictor.predict`), of the
+        :meth:`players` of ``others``."""
+        return self.predictor.predict(stamp, ego, self.players(ego, others),
+                                      deadline=deadline)
 
     def correct(self, stamp: float, ego: Observation, others: Sequence[Observation],
                 predicted: PredictorResult | Prediction | None,
                 *, deadline: float | None = None) -> Decision:
-        """The corrector stage for one tick (:meth:`.Corrector.correct`)."""
-        return self.corrector.correct(stamp, ego, others, predicted, deadline=deadline)
+        """The corrector stage for one tick (:meth:`.Corrector.correct`), of the
+        :meth:`players` of ``others``."""
+        return self.corrector.correct(stamp, ego, self.players(ego, others), predicted,
+                                      deadline=deadline)
+
+    def players(self, ego: Observation, others: Sequence[Observation]) -> list[Observation]:
+        """The others that enter the game: the ``max_others`` nearest the ego (all when
+        ``max_others`` is 0), in their given order."""
+        return nearest_players(ego, others, self.max_others)

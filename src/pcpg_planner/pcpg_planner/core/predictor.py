@@ -92,29 +92,33 @@ class Predictor(Stage):
         if deadline is None:
             deadline = t_start + cfg.time_budget
         states, costs = self.beliefs.game_inputs(ego, others)
-        dim = self.model.dim
         pm = self.memory
         fresh = is_fresh(pm.stamp, stamp, cfg.dt)
+        # each agent's components in the joint action (its model's: 2 planar, 1 path)
+        slices = _slices([s.model.dim for s in states])
+        # the last a+ of an agent whose model is the same as then
+        last = {s.id: pm.predicted[s.id] for s, sl in zip(states, slices)
+                if s.id in pm.predicted and pm.predicted[s.id].shape == (sl.stop - sl.start,)}
 
         # action box, with the K2 rate limit on others and the own rate limit
-        lo = np.full(len(states) * dim, -cfg.accel_max)
-        hi = np.full(len(states) * dim, cfg.accel_max)
-        width = cfg.k2 * cfg.dt / math.sqrt(dim)
-        for i, s in enumerate(states):
-            prev = pm.predicted.get(s.id) if fresh else None
+        lo = np.full(slices[-1].stop, -cfg.accel_max)
+        hi = np.full(slices[-1].stop, cfg.accel_max)
+        for i, (s, sl) in enumerate(zip(states, slices)):
+            prev = last.get(s.id) if fresh else None
             if prev is None:
                 continue
+            root = math.sqrt(sl.stop - sl.start)
             if i > 0 and cfg.enforce_k2:
-                limit = width
+                limit = cfg.k2 * cfg.dt / root
             elif i == 0 and self.self_rate_limit is not None:
-                limit = self.self_rate_limit * cfg.dt / math.sqrt(dim)
+                limit = self.self_rate_limit * cfg.dt / root
             else:
                 continue
-            sl = slice(i * dim, (i + 1) * dim)
             lo[sl] = np.maximum(lo[sl], np.minimum(prev - limit, cfg.accel_max))
             hi[sl] = np.minimum(hi[sl], np.maximum(prev + limit, -cfg.accel_max))
         game = Game.build(states, costs, cfg, lower=lo, upper=hi, constants=self.constants)
-        warm = np.concatenate([pm.predicted.get(s.id, np.zeros(dim)) for s in states])
+        warm = np.concatenate([last.get(s.id, np.zeros(sl.stop - sl.start))
+                               for s, sl in zip(states, slices)])
 
         pm.stamp = stamp
         fault = self.inject("predict") if self.inject is not None else None
@@ -137,8 +141,7 @@ class Predictor(Stage):
             pm.predicted = {}
             return self._result(stamp, None, result, t_start, deadline,
                                 "predictor did not converge: no local solve succeeded")
-        a_plus = {s.id: result.actions[i * dim:(i + 1) * dim].copy()
-                  for i, s in enumerate(states)}
+        a_plus = {s.id: result.actions[sl].copy() for s, sl in zip(states, slices)}
         pm.predicted = {k: v.copy() for k, v in a_plus.items()}
         prediction = prediction_of(game, tuple(s.id for s in states), a_plus)
         return self._result(stamp, prediction, result, t_start, deadline, "")
@@ -162,3 +165,9 @@ class Predictor(Stage):
                            success=br.converged, iterations=br.optimizations,
                            local_solves=br.optimizations, fallback_used=False,
                            budget_exceeded=False, solve_time=br.solve_time)
+
+
+def _slices(dims: Sequence[int]) -> list[slice]:
+    """Each agent's slice of a joint action of agents with ``dims`` components."""
+    ends = np.cumsum(dims)
+    return [slice(int(e) - d, int(e)) for e, d in zip(ends, dims)]

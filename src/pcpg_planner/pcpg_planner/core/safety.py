@@ -99,8 +99,8 @@ class BoundMonitor:
             if s < 1 or s > self.steps:
                 continue
             for aid, act in actual.items():
-                if aid not in preds:
-                    continue
+                if aid not in preds or preds[aid].shape != np.shape(act):
+                    continue  # not predicted then, or its model has changed since
                 seen = True
                 diff = np.asarray(act, dtype=float) - preds[aid]
                 err = math.sqrt(float(diff.dot(diff)))  # np.linalg.norm's own formula
