@@ -5,6 +5,17 @@
 # typed schema (pcpg_planner.core.config, pcpg_sim.core.scenarios.merge); a bad value is
 # refused with its key and allowed range. The reason for every value the paper leaves open
 # is written beside it: the planner values this scenario sets carry its own reason.
+# The planner values below are in a scaled lane frame: the simulator plans in a straight
+# frame along the lane, (s / kappa, d) with kappa = scenario.longitudinal_scale = 2.5 (s
+# the distance along the lane, d across it): positions and speeds along the lane are
+# divided by kappa before the planner sees them, and its commands along the lane
+# multiplied by kappa. Along the lane every planner length, speed and acceleration is
+# kappa times larger on the road: the circles of safe_distance 3 m are ellipses 7.5 m long
+# and 3 m wide, comfort_distance 8 m is 20 m along the lane, accel_max 1.4 m/s^2 is 3.5
+# m/s^2 along it, and r_lon 6.25 (per scaled (m/s)^2) is 1 per real (m/s)^2. Across the
+# lane the values are as written. PlannerConfig.from_yaml(this file) in a world-frame
+# planner (the library API) takes them as written in every direction: it gets circles, not
+# ellipses; rescale them or start from config/oncoming.yaml (README, "Use as a library").
 # Regenerate with: .venv/bin/python tools/render_config.py merge > config/merge.yaml
 /**:
   ros__parameters:

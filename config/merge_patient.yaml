@@ -3,6 +3,9 @@
 # accel_max 1.2, d_d 6, K1 = K2 = 2.94, desired speed from the traffic alone, lane 5 as
 # the lateral reference from the first tick. Everything else and every reason as in
 # merge.yaml (the comments below are merge.yaml's and describe its values, not these).
+# Its planner values are in merge.yaml's scaled lane frame (s / kappa, d), kappa = 2.5:
+# along the lane each length, speed and acceleration is kappa times larger on the road
+# (merge.yaml's heading; README, "Use as a library").
 #   .venv/bin/pcpg study merge --config config/merge_patient.yaml
 /**:
   ros__parameters:

@@ -31,6 +31,25 @@ HEADER = (
 )
 """The file's heading, one paragraph per item."""
 
+SCALED = (
+    "The planner values below are in a scaled lane frame: the simulator plans in a "
+    "straight frame along the lane, (s / kappa, d) with kappa = "
+    "scenario.longitudinal_scale = {kappa:g} (s the distance along the lane, d across it): "
+    "positions and speeds along the lane are divided by kappa before the planner sees "
+    "them, and its commands along the lane multiplied by kappa. Along the lane every "
+    "planner length, speed "
+    "and acceleration is kappa times larger on the road: the circles of safe_distance "
+    "{d_safe:g} m are ellipses {d_lon:g} m long and {d_safe:g} m wide, comfort_distance "
+    "{d_d:g} m is {d_d_lon:g} m along the lane, accel_max {amax:g} m/s^2 is {amax_lon:g} "
+    "m/s^2 along it, and r_lon {r_lon:g} (per scaled (m/s)^2) is {r_lon_real:g} per real "
+    "(m/s)^2. Across the lane the values are as written. PlannerConfig.from_yaml(this "
+    "file) in a world-frame planner (the library API) takes them as written in every "
+    "direction: it gets circles, not ellipses; rescale them or start from "
+    "config/oncoming.yaml (README, \"Use as a library\")."
+)
+"""The heading's extra paragraph of a scenario planning in the scaled lane frame (one with
+a ``longitudinal_scale`` other than 1)."""
+
 
 def _range(info) -> str:
     if info.type is bool:
@@ -66,9 +85,17 @@ def render(entry: ScenarioSpec) -> str:
     """The text of ``config/<entry.name>.yaml``."""
     *paragraphs, command = (p.format(title=entry.title, used_by=entry.used_by,
                                      name=entry.name) for p in HEADER)
+    planner = {k: (v.value, v.reason) for k, v in entry.planner.items()}
+    kappa = float(getattr(entry.config(), "longitudinal_scale", 1.0))
+    if kappa != 1.0:
+        cfg = PlannerConfig(**{k: v for k, (v, _) in planner.items()})
+        paragraphs.append(SCALED.format(
+            kappa=kappa, d_safe=cfg.safe_distance, d_lon=kappa * cfg.safe_distance,
+            d_d=cfg.comfort_distance, d_d_lon=kappa * cfg.comfort_distance,
+            amax=cfg.accel_max, amax_lon=kappa * cfg.accel_max, r_lon=cfg.r_lon,
+            r_lon_real=cfg.r_lon / kappa**2))
     lines = [f"# {line}" for para in paragraphs
              for line in textwrap.wrap(para, 88, break_on_hyphens=False)] + [f"# {command}"]
-    planner = {k: (v.value, v.reason) for k, v in entry.planner.items()}
     return "\n".join([*lines, "/**:", "  ros__parameters:",
                       section("planner", PlannerConfig, planner),
                       section("scenario", entry.config)]) + "\n"
