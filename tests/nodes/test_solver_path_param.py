@@ -44,7 +44,11 @@ def test_the_node_runs_the_path_it_is_given(context, name, path):
         else:
             module = node.stage.safe_response.__module__
             assert module.endswith("kernel.corrector" if want == "kernel" else "core.corrector")
-        assert node.describe_parameter("solver.path").read_only
+        # not read-only: a managed node takes it while unconfigured or inactive (used
+        # from its next configure); while active it is refused
+        assert not node.describe_parameter("solver.path").read_only
+        result = node.set_parameters([Parameter("solver.path", value="reference")])[0]
+        assert not result.successful and "lifecycle state active" in result.reason
     finally:
         node.destroy_node()
 

@@ -118,15 +118,25 @@ class Graph:
         self.executor = SingleThreadedExecutor(context=self.context)
         for node in self.nodes:
             self.executor.add_node(node)
-        self.taken = {id(n): 0 for n in self.nodes if hasattr(n, "input")}
-        for node in self.nodes:
-            if hasattr(node, "input"):
-                node.input.assembler.add_agent = self._counting(node.input.assembler.add_agent,
-                                                                id(node))
+        self.taken: dict[int, int] = {}
+        self._counted: list[Any] = []
+        self.count_inputs()
         self.t0 = math.ceil(time.time())  # ticks run ahead of the clock: age <= 0
         subs = (2 if with_predictor else 1) if wait_for_matching else 0
         self.spin_until(lambda: self.pub_ego.get_subscription_count() >= subs
                         and self.pub_agents.get_subscription_count() >= subs, 10.0, "matching")
+
+    def count_inputs(self) -> None:
+        """Count the agents each planner node's odometry input takes in (:meth:`send`
+        waits for them); again after an activation, which creates a fresh input."""
+        for node in self.nodes:
+            if getattr(node, "input", None) is not None and node.input not in self._counted:
+                self._counted.append(node.input)  # held: no id of a freed one is reused
+                self.taken[id(node)] = 0
+                node.input.assembler.add_agent = self._counting(node.input.assembler.add_agent,
+                                                                id(node))
+            elif getattr(node, "input", 1) is None:  # an inactive node takes nothing in
+                self.taken.pop(id(node), None)
 
     def _on_cmd(self, msg: AccelStamped) -> None:
         cmd = from_accel(msg)

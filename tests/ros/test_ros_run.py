@@ -132,7 +132,9 @@ def test_parameters_are_declared_with_descriptors(context):
     assert node.config.dt == 1.0
     desc = node.describe_parameter("planner.dt")
     assert desc.type == Parameter.Type.DOUBLE.value
-    assert desc.read_only
+    # not read-only: a managed node takes it while unconfigured or inactive (used at the
+    # next configure); while active its on-set callback refuses it
+    assert not desc.read_only
     assert (desc.floating_point_range[0].from_value, desc.floating_point_range[0].to_value) == (
         0.01, 2.0)
     assert "Unit: s" in desc.description
@@ -141,7 +143,8 @@ def test_parameters_are_declared_with_descriptors(context):
     mode = node.describe_parameter("planner.assumed_speed_mode")
     assert "fixed" in mode.additional_constraints
     result = node.set_parameters([Parameter("planner.dt", value=0.25)])[0]
-    assert not result.successful  # read-only: the solver problems are built for it
+    assert not result.successful  # active: the solver problems are built for it
+    assert "lifecycle state active" in result.reason
     node.destroy_node()
 
 

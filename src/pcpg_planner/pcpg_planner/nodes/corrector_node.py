@@ -28,11 +28,11 @@ the same game), and its diagnostics carry the references in force.
 from __future__ import annotations
 
 import time
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
 from rclpy.event_handler import QoSSubscriptionMatchedInfo
-from rclpy.node import Node
 from rclpy.publisher import Publisher
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
@@ -70,7 +70,7 @@ from pcpg_planner.core.decision import (
     nearest_players,
 )
 from pcpg_planner.core.game import Model
-from pcpg_planner.core.params import describe
+from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.testing.faults import FaultPlan
 
 from .adapters import (
@@ -84,15 +84,9 @@ from .adapters import (
 from .endpoints import advertise, subscribe
 from .entry import run_node
 from .inputs import LaneReferenceInput, OdometryInput, input_drops, steady_clock
-from .live_params import LIVE, LIVE_HELP, live_parameters
-from .params import (
-    CORRECTOR_PARAMS,
-    SOLVER_SECTION,
-    declare_node_params,
-    declare_section,
-    declare_solver,
-    help_text,
-)
+from .lifecycle import LIFECYCLE_HELP, PlannerNode
+from .live_params import LIVE_HELP
+from .params import CORRECTOR_PARAMS, SOLVER_SECTION, help_text
 from .warmup import kernel_note, warm_kernel, warm_up
 
 __all__ = ["NODE_PARAMS", "CorrectorNode", "main"]
@@ -100,34 +94,37 @@ __all__ = ["NODE_PARAMS", "CorrectorNode", "main"]
 NODE_PARAMS = CORRECTOR_PARAMS
 
 
-class CorrectorNode(Node):
-    """The corrector of the PCPG loop as an rclpy node (translation only)."""
+class CorrectorNode(PlannerNode):
+    """The corrector of the PCPG loop as a managed rclpy node (translation only;
+    states and transitions: :mod:`~pcpg_planner.nodes.lifecycle`)."""
 
     def __init__(self, name: str = "pcpg_corrector", **kwargs: object) -> None:
-        super().__init__(name, **kwargs)
-        self.config = declare_section(self, "planner", PlannerConfig, live=frozenset(LIVE))
-        opts = declare_node_params(self, NODE_PARAMS)
-        solver = declare_solver(self)
+        self.input: OdometryInput | None = None
+        self.pub_cmd: Publisher | None = None  # advertised once a predictor is matched
+        self.ticks: TickPairing[Snapshot, MultiDOFJointTrajectory] = TickPairing()
+        super().__init__(name, NODE_PARAMS, **kwargs)
+
+    def configure_stage(self, config: PlannerConfig, opts: dict[str, Any],
+                        solver: SolverOptions) -> None:
+        self.config = config
+        self.opts = opts
         self.stage = Corrector(self.config, opts["method"], model=Model(opts["model"]),
                                options=solver)
         compiled = warm_kernel(solver)  # the kernel path: compiled or loaded now
+        self._path_note = f"solver path {solver.path}{kernel_note(compiled)}"
         if opts["fault_injection"]:
             self.stage.inject = FaultPlan(opts["fault_injection"])
         self.markers = bool(opts["publish_markers"])
         self.time_budget = self.config.time_budget  # live: the watchdog of each decision
-        live_parameters(self, [*(p.info.name for p in NODE_PARAMS),
-                               *(f"planner.{i.name}" for i in describe(PlannerConfig))],
-                        self.apply_live)
         self.prediction_timeout = float(opts["prediction_timeout"])
         self.max_age = float(opts["max_age"])
         self.max_players = int(opts["max_players"])
         warm_up(self.stage, self.max_players)
         self.fallbacks = 0
         self._reported: dict[str, int] = {}
-        self.ticks: TickPairing[Snapshot, MultiDOFJointTrajectory] = TickPairing()
+        self.ticks = TickPairing()
         self.missing_ego = 0  # ticks answered without their ego/odom
         self._ego: tuple[MsgObservation, tuple[float, float]] | None = None  # last answered
-        self.pub_cmd: Publisher | None = None  # advertised once a predictor is matched
         self.pub_corrected = advertise(self, MultiDOFJointTrajectory, CORRECTED)
         self.pub_diagnostics = advertise(self, DiagnosticArray, DIAGNOSTICS)
         self.pub_markers = advertise(self, MarkerArray, MARKERS)
@@ -136,24 +133,44 @@ class CorrectorNode(Node):
                   matched=self.on_matched)
         # before the odometry: a reference ready with a tick's odometry is taken first
         self.references = LaneReferenceInput(self)
-        self.input = OdometryInput(self, self.on_snapshot, grace=opts["snapshot_grace"],
-                                   max_age=self.max_age, on_stale=self.on_stale,
-                                   ego_timeout=opts["ego_timeout"],
-                                   on_missing_ego=self.on_missing_ego)
         self.create_timer(min(0.05, self.prediction_timeout / 4), self.on_watchdog,
                           clock=steady_clock())
-        self.get_logger().info(f"Corrector ready: method {opts['method']}, solver path "
-                               f"{solver.path}{kernel_note(compiled)}.")
+        self._method = opts["method"]
+
+    def start_inputs(self) -> None:
+        self.stage.reset()  # a fresh start: no last tick from before the activation
+        self.ticks = TickPairing()
+        self._ego = None
+        self.input = OdometryInput(self, self.on_snapshot, grace=self.opts["snapshot_grace"],
+                                   max_age=self.max_age, on_stale=self.on_stale,
+                                   ego_timeout=self.opts["ego_timeout"],
+                                   on_missing_ego=self.on_missing_ego)
+        self.get_logger().info(f"Corrector ready: method {self._method}, {self._path_note}.")
+
+    def stop_inputs(self) -> None:
+        self.input = None
+
+    def drop_stage(self) -> None:
+        if self.pub_cmd is not None:
+            self.destroy_publisher(self.pub_cmd)
+            self.pub_cmd = None
+        for name in ("stage", "references", "pub_corrected", "pub_diagnostics",
+                     "pub_markers"):
+            self.__dict__.pop(name, None)
 
     @property
     def skipped(self) -> int:
         """Ticks skipped so far (their snapshot or prediction never came)."""
         return self.ticks.skipped
 
+    def _drops(self) -> dict[str, int]:
+        return input_drops({} if self.input is None else self.input.drops,
+                           self.references.drops)
+
     def on_matched(self, info: QoSSubscriptionMatchedInfo) -> None:
         """Advertise ``ego/cmd_accel`` once a prediction source is matched, so a lockstep
         sim that waits for a command publisher knows the whole pipeline is connected."""
-        if self.pub_cmd is None and info.current_count > 0:
+        if self.pub_cmd is None and info.current_count > 0 and self.configured:
             self.pub_cmd = advertise(self, AccelStamped, CMD)
             self.get_logger().info("Prediction source matched: ego/cmd_accel advertised.")
 
@@ -161,17 +178,23 @@ class CorrectorNode(Node):
         """Apply a live parameter (:data:`~pcpg_planner.nodes.live_params.LIVE`), used
         from the next decision on."""
         if name == "max_age":
-            self.max_age = self.input.max_age = float(value)
+            self.max_age = float(value)
+            if self.input is not None:
+                self.input.max_age = self.max_age
         elif name == "publish_markers":
             self.markers = bool(value)
         elif name == "planner.time_budget":
             self.time_budget = float(value)
 
     def on_snapshot(self, snapshot: Snapshot) -> None:
+        if not self.active:
+            return
         if self.ticks.add_snapshot(seconds_to_ns(snapshot.stamp), snapshot, time.monotonic()):
             self._answer_complete()
 
     def on_prediction(self, msg: MultiDOFJointTrajectory) -> None:
+        if not self.active:  # inactive: a prediction pairs with no tick
+            return
         if self.ticks.add_prediction(seconds_to_ns(from_time(msg.header.stamp)), msg):
             self._answer_complete()
 
@@ -184,7 +207,7 @@ class CorrectorNode(Node):
     def on_stale(self, snapshot: Snapshot, age: float) -> None:
         """A snapshot older than max_age: its tick gets the braking fallback at once."""
         ns = seconds_to_ns(snapshot.stamp)
-        if not self.ticks.done(ns):
+        if self.active and not self.ticks.done(ns):
             self._warn_skipped(self.ticks.close(ns))
             self._decide(snapshot, None, why=f"snapshot too old: {age:.3f} s > max_age "
                          f"{self.max_age} s")
@@ -193,7 +216,7 @@ class CorrectorNode(Node):
         """A tick whose agents came but whose ego/odom did not: brake from the ego state
         dead-reckoned from the last tick answered (ERROR, counted)."""
         ns = seconds_to_ns(lost.stamp)
-        if self.ticks.done(ns):
+        if not self.active or self.ticks.done(ns):
             return
         self.missing_ego += 1
         self._warn_skipped(self.ticks.close(ns))
@@ -201,7 +224,7 @@ class CorrectorNode(Node):
             self._status(lost.stamp, "ERROR", f"missing ego/odom at t={lost.stamp:.3f} s and "
                          "no earlier ego state: no command",
                          Diagnostics(fallback="missing ego/odom"),
-                         input_drops(self.input.drops, self.references.drops))
+                         self._drops())
             return
         last, command = self._ego
         ego = dead_reckon(last, command, lost.stamp)
@@ -212,6 +235,8 @@ class CorrectorNode(Node):
 
     def on_watchdog(self) -> None:
         """Answer the oldest snapshot whose prediction is overdue with the brake."""
+        if not self.active:
+            return
         ns = self.ticks.overdue(time.monotonic(), self.prediction_timeout)
         if ns is not None:
             snapshot = self.ticks.snapshots[ns]
@@ -254,7 +279,7 @@ class CorrectorNode(Node):
         self.pub_cmd.publish(to_accel(command))
         corrected = prediction_data(snapshot.stamp, self.config.dt, decision.corrected)
         self.pub_corrected.publish(to_trajectory(corrected))
-        drops = input_drops(self.input.drops, self.references.drops)
+        drops = self._drops()
         if decision.diagnostics.fallback:
             self.fallbacks += 1
         level, text = corrector_headline(decision.diagnostics)
@@ -298,7 +323,10 @@ reaches sqrt(2) * accel_max (4.24 m/s^2 at the default 3 m/s^2).
 parameters:
 {help_text([("planner", PlannerConfig), SOLVER_SECTION], NODE_PARAMS)}
 
-{LIVE_HELP}"""
+{LIVE_HELP}
+
+{LIFECYCLE_HELP}
+"""
 
 
 def main(args: list[str] | None = None) -> int:

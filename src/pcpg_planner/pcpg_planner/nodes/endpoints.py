@@ -62,8 +62,8 @@ class QosErrors:
                      f"delivered between them; see README 'Into an existing AV graph'")
         self._node.get_logger().error(self.last)
         pub = getattr(self._node, "pub_diagnostics", None)  # the node's own
-        if not isinstance(pub, Publisher):
-            return
+        if not isinstance(pub, Publisher) or not getattr(self._node, "active", True):
+            return  # an inactive managed node publishes nothing
         stamp = self._node.get_clock().now().nanoseconds * 1e-9
         pub.publish(make_diagnostics(
             stamp, [(f"{self._node.get_name()}: qos", "ERROR", self.last,

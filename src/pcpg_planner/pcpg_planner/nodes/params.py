@@ -15,8 +15,10 @@ own ``use_sim_time`` etc., sections ``planner``, ``scenario``, ``qos_overrides``
 ``/**`` parameter file serves all three nodes, so a key of the sim's is not an error in
 the predictor, but ``methd`` or ``planer.dt`` is, in every node. A whole
 number given for a float parameter (``dt: 1``) is accepted, as the ROS-free loader does.
-Schema parameters are read-only (the solver problems are built for them at start) but for
-the few a node applies live (:mod:`~pcpg_planner.nodes.live_params`).
+The sim's schema parameters are read-only (its world is built for them at start); the
+planner nodes' are not, because a managed node takes new values while unconfigured or
+inactive and uses them from its next configure (:func:`read_section`); which of them it
+applies while active is :mod:`~pcpg_planner.nodes.live_params`'s.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ from pcpg_planner.core.options import PATHS, SolverOptions
 from pcpg_planner.core.params import ParamInfo, describe, load_section, param, to_mapping
 
 __all__ = [
+    "AUTOSTART",
     "CORRECTOR_PARAMS",
     "INPUT_PARAMS",
     "METHOD",
@@ -53,6 +56,9 @@ __all__ = [
     "declare_section",
     "declare_solver",
     "help_text",
+    "read_node_params",
+    "read_section",
+    "read_solver",
 ]
 
 T = TypeVar("T")
@@ -66,7 +72,7 @@ _INT64 = 2**63 - 1
 STACK_KEYS = frozenset({
     # predictor and corrector
     "method", "model", "snapshot_grace", "publish_markers", "max_age", "fault_injection",
-    "prediction_timeout", "max_players", "ego_timeout",
+    "prediction_timeout", "max_players", "ego_timeout", "autostart",
     # sim
     "scenario_name", "seed", "run", "lockstep", "timeout", "speed", "subscribers",
     "collect_decisions", "drain_timeout"})
@@ -141,9 +147,15 @@ PREDICTION_TIMEOUT = NodeParam(
     "brake reaches the sim before it holds the last command.", unit="s", lo=0.01, hi=60.0)
 """The corrector's wait for the predictor."""
 
-PREDICTOR_PARAMS = (MODEL, *INPUT_PARAMS)
+AUTOSTART = NodeParam(
+    "autostart", True, "Configure and activate the node as it starts (hand composition, "
+    "pcpg run, the sim's graph). false: it starts unconfigured and waits for a lifecycle "
+    "manager's transitions on <node>/change_state (pcpg lifecycle NODE TRANSITION).")
+"""The planner nodes' self-activation (they are managed lifecycle nodes)."""
+
+PREDICTOR_PARAMS = (MODEL, *INPUT_PARAMS, AUTOSTART)
 """The predictor node's own parameters."""
-CORRECTOR_PARAMS = (METHOD, MODEL, *INPUT_PARAMS, PREDICTION_TIMEOUT)
+CORRECTOR_PARAMS = (METHOD, MODEL, *INPUT_PARAMS, PREDICTION_TIMEOUT, AUTOSTART)
 """The corrector node's own parameters."""
 
 
@@ -167,11 +179,16 @@ SOLVER_SECTION: tuple[str, type] = ("solver", SolverParams)
 """The ``solver`` section (for :func:`help_text`)."""
 
 
-def declare_solver(node: Node) -> SolverOptions:
-    """Declare the ``solver.*`` parameters (read-only) and return the solver options they
-    give (every other option at its default)."""
-    section = declare_section(node, "solver", SolverParams)
+def declare_solver(node: Node, *, read_only: bool = True) -> SolverOptions:
+    """Declare the ``solver.*`` parameters and return the solver options they give
+    (every other option at its default)."""
+    section = declare_section(node, "solver", SolverParams, read_only=read_only)
     return SolverOptions(path=section.path)
+
+
+def read_solver(node: Node) -> SolverOptions:
+    """The solver options of the declared ``solver.*`` parameters' current values."""
+    return SolverOptions(path=read_section(node, "solver", SolverParams).path)
 
 
 def _range_text(info: ParamInfo) -> str:
@@ -239,24 +256,30 @@ def _declare(node: Node, prefix: str, cls: type[T], given: dict[str, Any], *,
 
 
 def declare_section(node: Node, section: str, cls: type[T], *,
-                    live: frozenset[str] = frozenset()) -> T:
+                    live: frozenset[str] = frozenset(), read_only: bool = True) -> T:
     """Declare ``section.<field>`` for every field of schema ``cls``; return its value.
-    They are read-only but for the keys in ``live`` (``section.field``: see
-    :mod:`~pcpg_planner.nodes.live_params`).
+    With ``read_only`` they are read-only but for the keys in ``live`` (``section.field``:
+    see :mod:`~pcpg_planner.nodes.live_params`).
 
     Raises :class:`ConfigError` naming the key for an unknown ``section.*`` key, a wrong
     type or a value out of range (checked before rclpy sees it).
     """
     prefix = f"{section}."
-    return _declare(node, prefix, cls, _overrides(node, prefix), read_only=True, live=live)
+    return _declare(node, prefix, cls, _overrides(node, prefix), read_only=read_only,
+                    live=live)
+
+
+def _node_schema(params: Sequence[NodeParam]) -> type:
+    """A schema dataclass of a node's own parameters (checked like schema fields)."""
+    return dataclasses.make_dataclass("NodeParameters", [
+        (p.info.name, p.info.type, param(p.info.default, unit=p.info.unit, lo=p.info.lo,
+                                         hi=p.info.hi, choices=p.info.choices, doc=p.info.doc))
+        for p in params], frozen=True)
 
 
 def declare_node_params(node: Node, params: Sequence[NodeParam]) -> dict[str, Any]:
     """Declare a node's own top-level parameters (checked like schema fields)."""
-    cls = dataclasses.make_dataclass("NodeParameters", [
-        (p.info.name, p.info.type, param(p.info.default, unit=p.info.unit, lo=p.info.lo,
-                                         hi=p.info.hi, choices=p.info.choices, doc=p.info.doc))
-        for p in params], frozen=True)
+    cls = _node_schema(params)
     names = {p.info.name for p in params}
     overrides = _overrides(node, "")
     for key in sorted(overrides):
@@ -269,6 +292,21 @@ def declare_node_params(node: Node, params: Sequence[NodeParam]) -> dict[str, An
                               f"{', '.join(s.rstrip('.') for s in _SECTIONS)}.")
     given = {k: v for k, v in overrides.items() if k in names}
     return to_mapping(_declare(node, "", cls, given, read_only=False))
+
+
+def read_section(node: Node, section: str, cls: type[T]) -> T:
+    """The declared ``section.<field>`` parameters' current values as schema ``cls``,
+    checked like a params file's (choices, cross-field checks): a value set on the node
+    after it was declared is refused here, naming the key (:class:`ConfigError`)."""
+    values = {i.name: node.get_parameter(f"{section}.{i.name}").value for i in describe(cls)}
+    return load_section(cls, values, where=section)
+
+
+def read_node_params(node: Node, params: Sequence[NodeParam]) -> dict[str, Any]:
+    """The declared own parameters' current values, checked like :func:`read_section`."""
+    return to_mapping(load_section(_node_schema(params),
+                                   {p.info.name: node.get_parameter(p.info.name).value
+                                    for p in params}))
 
 
 def help_text(sections: Sequence[tuple[str, type]], params: Sequence[NodeParam]) -> str:

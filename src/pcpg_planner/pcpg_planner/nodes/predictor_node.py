@@ -17,9 +17,9 @@ lane is latched from its first odometry and the desired speed is
 from __future__ import annotations
 
 import time
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.node import Node
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
@@ -40,7 +40,7 @@ from pcpg_msgs_py import (
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.decision import nearest_players
 from pcpg_planner.core.game import Model
-from pcpg_planner.core.params import describe
+from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.predictor import Predictor
 from pcpg_planner.testing.faults import FaultPlan
 
@@ -53,15 +53,9 @@ from .adapters import (
 from .endpoints import advertise
 from .entry import run_node
 from .inputs import LaneReferenceInput, OdometryInput, input_drops
-from .live_params import LIVE, LIVE_HELP, live_parameters
-from .params import (
-    PREDICTOR_PARAMS,
-    SOLVER_SECTION,
-    declare_node_params,
-    declare_section,
-    declare_solver,
-    help_text,
-)
+from .lifecycle import LIFECYCLE_HELP, PlannerNode
+from .live_params import LIVE_HELP
+from .params import PREDICTOR_PARAMS, SOLVER_SECTION, help_text
 from .warmup import kernel_note, warm_kernel, warm_up
 
 __all__ = ["NODE_PARAMS", "PredictorNode", "main"]
@@ -69,16 +63,21 @@ __all__ = ["NODE_PARAMS", "PredictorNode", "main"]
 NODE_PARAMS = PREDICTOR_PARAMS
 
 
-class PredictorNode(Node):
-    """The predictor of the PCPG loop as an rclpy node (translation only)."""
+class PredictorNode(PlannerNode):
+    """The predictor of the PCPG loop as a managed rclpy node (translation only;
+    states and transitions: :mod:`~pcpg_planner.nodes.lifecycle`)."""
 
     def __init__(self, name: str = "pcpg_predictor", **kwargs: object) -> None:
-        super().__init__(name, **kwargs)
-        self.config = declare_section(self, "planner", PlannerConfig, live=frozenset(LIVE))
-        opts = declare_node_params(self, NODE_PARAMS)
-        solver = declare_solver(self)
+        self.input: OdometryInput | None = None
+        super().__init__(name, NODE_PARAMS, **kwargs)
+
+    def configure_stage(self, config: PlannerConfig, opts: dict[str, Any],
+                        solver: SolverOptions) -> None:
+        self.config = config
+        self.opts = opts
         self.stage = Predictor(self.config, model=Model(opts["model"]), options=solver)
         compiled = warm_kernel(solver)  # the kernel path: compiled or loaded now
+        self._path_note = f"solver path {solver.path}{kernel_note(compiled)}"
         if opts["fault_injection"]:
             self.stage.inject = FaultPlan(opts["fault_injection"])
         self.max_players = int(opts["max_players"])
@@ -86,33 +85,45 @@ class PredictorNode(Node):
         self.fallbacks = 0
         self._reported: dict[str, int] = {}
         self.markers = bool(opts["publish_markers"])
+        self.max_age = float(opts["max_age"])
         self.time_budget = self.config.time_budget  # live: the watchdog of each decision
-        live_parameters(self, [*(p.info.name for p in NODE_PARAMS),
-                               *(f"planner.{i.name}" for i in describe(PlannerConfig))],
-                        self.apply_live)
         self.pub_prediction = advertise(self, MultiDOFJointTrajectory, PREDICTION)
         self.pub_diagnostics = advertise(self, DiagnosticArray, DIAGNOSTICS)
         self.pub_markers = advertise(self, MarkerArray, MARKERS)
         self.marker_stream = MarkerStream()  # ns predictor/*: the corrector's stay
         # before the odometry: a reference ready with a tick's odometry is taken first
         self.references = LaneReferenceInput(self)
-        self.input = OdometryInput(self, self.on_snapshot, grace=opts["snapshot_grace"],
-                                   max_age=opts["max_age"], ego_timeout=opts["ego_timeout"])
+
+    def start_inputs(self) -> None:
+        self.stage.reset()  # a fresh start: no last tick from before the activation
+        self.input = OdometryInput(self, self.on_snapshot, grace=self.opts["snapshot_grace"],
+                                   max_age=self.max_age, ego_timeout=self.opts["ego_timeout"])
         self.get_logger().info(f"Predictor ready: dt {self.config.dt} s, horizon "
-                               f"{self.config.horizon_steps} steps, solver path "
-                               f"{solver.path}{kernel_note(compiled)}.")
+                               f"{self.config.horizon_steps} steps, {self._path_note}.")
+
+    def stop_inputs(self) -> None:
+        self.input = None
+
+    def drop_stage(self) -> None:
+        for name in ("stage", "references", "pub_prediction", "pub_diagnostics",
+                     "pub_markers"):
+            self.__dict__.pop(name, None)
 
     def apply_live(self, name: str, value: object) -> None:
         """Apply a live parameter (:data:`~pcpg_planner.nodes.live_params.LIVE`), used
         from the next decision on."""
         if name == "max_age":
-            self.input.max_age = float(value)
+            self.max_age = float(value)
+            if self.input is not None:
+                self.input.max_age = self.max_age
         elif name == "publish_markers":
             self.markers = bool(value)
         elif name == "planner.time_budget":
             self.time_budget = float(value)
 
     def on_snapshot(self, snapshot: Snapshot) -> None:
+        if not self.active or self.input is None:
+            return
         ego, others = snapshot_to_core(snapshot)
         self.references.apply(self.stage.beliefs, snapshot.stamp, ego.id)
         others = nearest_players(ego, others, self.max_players)
@@ -159,7 +170,10 @@ speed, applied from their stamp on), publishes pcpg/prediction
 parameters:
 {help_text([("planner", PlannerConfig), SOLVER_SECTION], NODE_PARAMS)}
 
-{LIVE_HELP}"""
+{LIVE_HELP}
+
+{LIFECYCLE_HELP}
+"""
 
 
 def main(args: list[str] | None = None) -> int:
