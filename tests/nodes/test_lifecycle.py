@@ -1,0 +1,189 @@
+"""The predictor and corrector as managed nodes, driven through their lifecycle services
+(``<node>/change_state``, ``<node>/get_state``) from a client node (the graph's driver):
+unconfigured -> configure -> inactive (nothing out, inputs flowing) -> activate (commands
+and predictions) -> deactivate (nothing out) -> cleanup -> shutdown; a configure with a
+bad parameter fails cleanly and a good value set while unconfigured then configures."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import pytest
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState, GetState
+from nav_msgs.msg import Odometry
+from rcl_interfaces.srv import SetParameters
+from rclpy.context import Context
+from rclpy.lifecycle import TransitionCallbackReturn
+from rclpy.parameter import Parameter
+
+from pcpg_msgs_py import EGO_ODOM, PREDICTION, qos_profile, seconds_to_ns
+from pcpg_planner.core.errors import ConfigError
+from pcpg_planner.nodes.corrector_node import CorrectorNode
+
+from ..reliability.conftest import Graph
+
+pytestmark = pytest.mark.ros
+
+# no solve cut short under load; no age check: the quiet windows take wall time, the
+# ticks are stamped dt apart from the start
+MANUAL = {"autostart": False, "planner.time_budget": 10.0, "max_age": 0.0}
+NODES = ("pcpg_predictor", "pcpg_corrector")
+
+
+def call(g: Graph, srv: Any, name: str, request: Any) -> Any:
+    """``request`` on ``<ns>/<name>`` from the driver; the response."""
+    client = g.driver.create_client(srv, f"{g.ns}/{name}")
+    try:
+        g.spin_until(client.service_is_ready, 15.0, f"the service {name}")
+        future = client.call_async(request)
+        g.spin_until(future.done, 30.0, f"the answer of {name}")
+        return future.result()
+    finally:
+        g.driver.destroy_client(client)
+
+
+def state(g: Graph, node: str) -> str:
+    return str(call(g, GetState, f"{node}/get_state", GetState.Request()).current_state.label)
+
+
+def change(g: Graph, node: str, transition: str) -> bool:
+    request = ChangeState.Request(transition=Transition(label=transition))
+    return bool(call(g, ChangeState, f"{node}/change_state", request).success)
+
+
+def set_remote(g: Graph, node: str, **values: Any) -> list[Any]:
+    request = SetParameters.Request(parameters=[
+        Parameter(k.replace("__", "."), value=v).to_parameter_msg() for k, v in values.items()])
+    return list(call(g, SetParameters, f"{node}/set_parameters", request).results)
+
+
+def quiet_window(g: Graph, seconds: float) -> None:
+    """Spin the graph for ``seconds`` (the bound within which an active node answers a
+    tick here: the prediction timeout is 1 s) so that an output would have come."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        g.executor.spin_once(timeout_sec=0.01)
+
+
+def outputs(g: Graph) -> int:
+    return len(g.commands) + len(g.predictions) + len(g.corrected) + len(g.status) \
+        + len(g.pstatus)
+
+
+def test_transitions_through_the_lifecycle_services(graph_factory):
+    g = graph_factory(predictor=MANUAL, corrector=MANUAL, wait_for_matching=False)
+    heard: list[int] = []  # the driver's own listener: odometry does flow on the topic
+    g.driver.create_subscription(Odometry, EGO_ODOM, lambda m: heard.append(
+        seconds_to_ns(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)),
+        qos_profile(EGO_ODOM))
+    assert [state(g, n) for n in NODES] == ["unconfigured", "unconfigured"]
+    assert not hasattr(g.predictor, "stage") and not hasattr(g.corrector, "stage")
+    assert not change(g, "pcpg_predictor", "activate")  # not from unconfigured
+    assert state(g, "pcpg_predictor") == "unconfigured"
+
+    for node in NODES:
+        assert change(g, node, "configure")
+    assert [state(g, n) for n in NODES] == ["inactive", "inactive"]
+    assert g.predictor.stage is not None and g.corrector.stage is not None
+    # inactive: no odometry subscription; the ticks reach the topic and nothing comes out
+    assert g.pub_ego.get_subscription_count() == 1  # the driver's listener alone
+    for k in (0, 1):
+        g.tick(k, wait=False)
+        g.spin_until(lambda k=k: seconds_to_ns(g.stamp(k)) in heard, 10.0, "the odometry")
+    quiet_window(g, 1.5)
+    assert outputs(g) == 0
+
+    # the predictor alone active: predictions flow into the inactive corrector, which
+    # neither pairs nor answers them
+    assert change(g, "pcpg_predictor", "activate")
+    g.spin_until(lambda: g.pub_ego.get_subscription_count() == 2
+                 and g.pub_agents.get_subscription_count() == 1, 10.0, "the predictor's inputs")
+    g.count_inputs()
+    g.tick(2, wait=False)
+    g.spin_until(lambda: seconds_to_ns(g.stamp(2)) in g.predictions, 15.0, "a prediction")
+    quiet_window(g, 1.5)
+    assert not g.commands and not g.corrected and not g.status
+
+    assert change(g, "pcpg_corrector", "activate")
+    assert [state(g, n) for n in NODES] == ["active", "active"]
+    g.spin_until(lambda: g.pub_ego.get_subscription_count() == 3
+                 and g.pub_agents.get_subscription_count() == 2, 10.0, "both nodes' inputs")
+    g.count_inputs()
+    for k in (3, 4):
+        command, status = g.tick(k, timeout=30.0)
+        assert command is not None and status[0] != "ERROR", status
+        assert status[2]["players"] == "2"
+    assert sorted(g.commands) == [seconds_to_ns(g.stamp(k)) for k in (3, 4)]
+
+    for node in NODES:
+        assert change(g, node, "deactivate")
+    assert [state(g, n) for n in NODES] == ["inactive", "inactive"]
+    g.spin_until(lambda: g.pub_ego.get_subscription_count() == 1, 10.0, "inputs dropped")
+    g.count_inputs()
+    before = outputs(g)
+    g.tick(5, wait=False)
+    g.spin_until(lambda: seconds_to_ns(g.stamp(5)) in heard, 10.0, "the odometry")
+    quiet_window(g, 1.5)
+    assert outputs(g) == before  # no command, no prediction, no diagnostics
+
+    for node in NODES:
+        assert change(g, node, "cleanup")
+    assert [state(g, n) for n in NODES] == ["unconfigured", "unconfigured"]
+    assert not hasattr(g.predictor, "stage") and not hasattr(g.corrector, "stage")
+    assert not [p for p in g.predictor.publishers if p.topic_name.endswith(PREDICTION)]
+    assert g.corrector.pub_cmd is None
+    for node in NODES:
+        assert change(g, node, "shutdown")
+    assert [state(g, n) for n in NODES] == ["finalized", "finalized"]
+
+
+def test_a_bad_parameter_fails_configure_and_a_good_one_then_configures(graph_factory):
+    g = graph_factory(predictor=MANUAL, corrector=MANUAL, wait_for_matching=False)
+    # the descriptor takes any string: the choice is checked at configure
+    assert [r.successful for r in set_remote(g, "pcpg_corrector", method="magic")] == [True]
+    assert not change(g, "pcpg_corrector", "configure")
+    assert state(g, "pcpg_corrector") == "unconfigured"
+    assert isinstance(g.corrector.failure, ConfigError)
+    assert "'method' = 'magic' is not allowed" in str(g.corrector.failure)
+    assert not hasattr(g.corrector, "stage") and g.corrector.pub_cmd is None
+    assert not [s for s in g.corrector.subscriptions if s.topic_name.endswith(PREDICTION)]
+    # non-live values set while unconfigured are used from the next configure
+    assert all(r.successful for r in set_remote(g, "pcpg_corrector", method="pg",
+                                                planner__horizon_steps=3))
+    assert change(g, "pcpg_corrector", "configure")
+    assert state(g, "pcpg_corrector") == "inactive"
+    assert g.corrector.stage.method.correction.value == "pg"
+    assert g.corrector.config.horizon_steps == g.corrector.stage.config.horizon_steps == 3
+    # inactive: taken, used after a cleanup and the next configure
+    (steps,) = set_remote(g, "pcpg_corrector", planner__horizon_steps=5)
+    assert steps.successful and g.corrector.config.horizon_steps == 3
+    assert change(g, "pcpg_corrector", "activate")
+    (refused,) = set_remote(g, "pcpg_corrector", planner__horizon_steps=4)
+    assert not refused.successful and "lifecycle state active" in refused.reason
+    (live,) = set_remote(g, "pcpg_corrector", max_age=0.3)  # live: applied at once
+    assert live.successful and g.corrector.input.max_age == 0.3
+    for transition in ("deactivate", "cleanup", "configure"):
+        assert change(g, "pcpg_corrector", transition)
+    assert g.corrector.config.horizon_steps == 5 and g.corrector.max_age == 0.3
+
+
+def test_a_bad_override_without_autostart_fails_configure_not_the_process():
+    context = Context()
+    context.init(args=[])
+    try:
+        node = CorrectorNode(context=context, parameter_overrides=[
+            Parameter("autostart", value=False), Parameter("planner.k1", value=-1.0)])
+        try:
+            assert node.lifecycle_state() == "unconfigured"
+            assert node.trigger_configure() == TransitionCallbackReturn.FAILURE
+            assert node.lifecycle_state() == "unconfigured"
+            assert "'planner.k1' = -1.0 is out of range" in str(node.failure)
+        finally:
+            node.destroy_node()
+        with pytest.raises(ConfigError, match=r"'planner.k1' = -1.0 is out of range"):
+            CorrectorNode(context=context, parameter_overrides=[  # autostart: as before
+                Parameter("planner.k1", value=-1.0)])
+    finally:
+        context.try_shutdown()
