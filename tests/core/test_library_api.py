@@ -248,3 +248,19 @@ def test_every_public_name_resolves_and_the_package_import_is_light() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
     assert out == "False"  # importing the package loads no solver
+
+
+def test_lane_lines_give_every_agent_its_desired_speed() -> None:
+    from pcpg_planner import LaneLine, apply_lanes
+
+    planner = PCPGPlanner(PlannerConfig())
+    apply_lanes(planner, [LaneLine("ego", (0.0, 0.0), (0.0, 1.0), 8.0),
+                          LaneLine("v2", (3.5, 0.0), (0.0, -1.0), 11.0),
+                          LaneLine("v3", (0.0, 0.0), (0.0, 1.0))], "ego")  # v3: NaN speed
+    assert planner.self_cost.desired_speed == 8.0 and "ego" not in planner.beliefs.settings
+    assert planner.beliefs.settings["v2"].desired_speed == 11.0
+    assert "v3" not in planner.beliefs.settings
+    ego, v2, v3 = _obs("ego", (0, 0), (0, 5)), _obs("v2", (3.5, 40), (0, -5)), \
+        _obs("v3", (0, 20), (0, 5))
+    costs = planner.beliefs.game_inputs(ego, [v2, v3])[1]
+    assert [c.desired_speed for c in costs] == [8.0, 11.0, PlannerConfig().assumed_desired_speed]

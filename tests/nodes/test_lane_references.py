@@ -88,7 +88,7 @@ def test_a_reference_sets_both_planners_lanes_and_desired_speed(graph) -> None:
 
     refs = LaneReferences(g.stamp(2), (
         LaneReference.along("ego", (1.5, 0.0), (0.0, 1.0), 8.0),
-        LaneReference.along("v2", (0.5, 100.0), (0.0, -1.0), 2.0)))  # v2's speed: ignored
+        LaneReference.along("v2", (0.5, 100.0), (0.0, -1.0), 2.0)))  # v2's desired speed
     publish(g, refs)
     cmd, (level, _, values) = g.tick(2)
     for p in planners(g):
@@ -96,6 +96,8 @@ def test_a_reference_sets_both_planners_lanes_and_desired_speed(graph) -> None:
         assert lane(p, "v2") == ([0.5, 100.0], [0.0, -1.0])
         assert p.self_cost.desired_speed == 8.0
         assert p.self_cost.theta == PlannerConfig().theta_ego  # other weights unchanged
+        assert p.settings["v2"].desired_speed == 2.0  # in place of the assumed 5 m/s
+        assert "ego" not in p.settings  # the ego's speed is its own cost's
     assert level == "OK"
     assert values["desired_speed"] == "8.0" and values["lane_reference_agents"] == "2"
     assert values["lane_reference_stamp"] == repr(g.stamp(2))
@@ -122,6 +124,8 @@ def core_command(g: Graph, last: int, refs: LaneReferences | None) -> tuple[floa
             for p in (predictor, corrector):
                 for r in refs.references:
                     p.set_lane(r.agent_id, r.point, (math.cos(r.yaw), math.sin(r.yaw)))
+                    if r.agent_id != "ego" and not math.isnan(r.speed):
+                        p.set_agent(r.agent_id, desired_speed=r.speed)
                 p.self_cost = dataclasses.replace(p.self_cost,
                                                   desired_speed=refs.get("ego").speed)
         result = predictor.predict(t, ego, others)

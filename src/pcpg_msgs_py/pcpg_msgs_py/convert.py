@@ -23,9 +23,9 @@
     (``time_from_start`` 0) whose ``transforms[i]`` is agent i's reference line
     (``translation`` x, y = a point on it, z = 0; ``rotation`` = the yaw quaternion of its
     direction) and ``velocities[i].linear.x`` the desired speed along it (NaN, or no
-    ``velocities`` at all: keep the current one). Only the ego's speed is used (it sets
-    the ego's own cost); the others' are carried but ignored, because the planner assumes
-    the others' desired speeds itself (``planner.assumed_speed_mode``).
+    ``velocities`` at all: keep the current one). The ego's speed sets its own cost's;
+    another agent's replaces the desired speed the planner would assume for it
+    (``planner.assumed_speed_mode``; ``PCPGPlanner.set_agent``).
 ``geometry_msgs/AccelStamped`` <-> :class:`EgoCommand`
     ``accel.linear`` x, y in the world frame; ``header.stamp`` = the tick it answers.
 ``rosgraph_msgs/Clock`` <-> float seconds.

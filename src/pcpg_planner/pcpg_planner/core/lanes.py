@@ -9,11 +9,21 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
-from .planner import PCPGPlanner
+__all__ = ["LaneLine", "LaneTaker", "apply_lanes"]
 
-__all__ = ["LaneLine", "apply_lanes"]
+
+class LaneTaker(Protocol):
+    """What lane references are given to: a :class:`~.planner.PCPGPlanner` or a stage's
+    :class:`~.beliefs.Beliefs` (the same setters)."""
+
+    def set_lane(self, agent_id: str, point: Sequence[float],
+                 heading: Sequence[float]) -> None: ...
+
+    def set_desired_speed(self, speed: float) -> None: ...
+
+    def set_agent(self, agent_id: str, *, desired_speed: float | None = None) -> None: ...
 
 
 class LaneLine(NamedTuple):
@@ -26,12 +36,17 @@ class LaneLine(NamedTuple):
     speed: float = math.nan
 
 
-def apply_lanes(planner: PCPGPlanner, lines: Iterable[LaneLine], ego_id: str) -> None:
-    """:meth:`PCPGPlanner.set_lane` for every line; the ego's finite speed, if given, as
-    the planner's own desired speed (:meth:`PCPGPlanner.set_desired_speed`). The others'
-    speeds are not used: the planner assumes their desired speeds itself. Agents without
-    a line keep their lanes."""
+def apply_lanes(planner: LaneTaker, lines: Iterable[LaneLine], ego_id: str) -> None:
+    """:meth:`PCPGPlanner.set_lane` for every line; a finite speed, if given, as the
+    agent's desired speed: the ego's as the planner's own
+    (:meth:`PCPGPlanner.set_desired_speed`), another's as what the planner is told of it
+    in place of the assumed one (:meth:`PCPGPlanner.set_agent`). A NaN speed keeps the
+    speed in force; agents without a line keep their lanes and speeds."""
     for line in lines:
         planner.set_lane(line.agent_id, line.point, line.direction)
-        if line.agent_id == ego_id and not math.isnan(line.speed):
+        if math.isnan(line.speed):
+            continue
+        if line.agent_id == ego_id:
             planner.set_desired_speed(line.speed)
+        else:
+            planner.set_agent(line.agent_id, desired_speed=line.speed)
