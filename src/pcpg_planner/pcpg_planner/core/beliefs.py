@@ -30,9 +30,11 @@ from .decision import Observation
 from .errors import PCPGError
 from .game import AgentState, CostParams, FloatArray, Model
 
-__all__ = ["AgentSettings", "Beliefs", "Lane", "agent_settings", "as_model", "first_lane"]
+__all__ = ["AgentSettings", "Beliefs", "GameInputs", "Lane", "agent_settings", "as_model",
+           "first_lane"]
 
 Lane = tuple[FloatArray, FloatArray]  #: (point on the lane centre, unit direction)
+GameInputs = tuple[list[AgentState], list[CostParams]]  #: one tick's states and costs
 
 
 def first_lane(obs: Observation) -> Lane:
@@ -226,8 +228,7 @@ class Beliefs:
         """The decision maker's own cost, with what :meth:`set_agent` gave its id."""
         return self.settings.get(agent_id, _NOTHING).cost(self.self_cost)
 
-    def game_inputs(self, ego: Observation, others: Sequence[Observation]
-                    ) -> tuple[list[AgentState], list[CostParams]]:
+    def game_inputs(self, ego: Observation, others: Sequence[Observation]) -> GameInputs:
         """The states and costs of one tick, the decision maker first."""
         states = [self.state(ego, is_self=True)] + [self.state(o) for o in others]
         return states, [self.own_cost(ego.id)] + [self.typical_cost(s) for s in states[1:]]

@@ -32,7 +32,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from . import paths
-from .beliefs import Beliefs
+from .beliefs import Beliefs, GameInputs
 from .config import PlannerConfig
 from .corrector import SafeResponse, corrected_actions, observed_actions, standstill_offsets
 from .decision import (
@@ -104,7 +104,8 @@ class Corrector(Stage):
     def correct(self, stamp: float, ego: Observation, others: Sequence[Observation],
                 predicted: PredictorResult | Prediction | None,
                 *, deadline: float | None = None,
-                observed: Mapping[str, Sequence[float]] | None = None) -> Decision:
+                observed: Mapping[str, Sequence[float]] | None = None,
+                inputs: GameInputs | None = None) -> Decision:
         """Algorithm 3 for one tick, given the predictor's ``a+(t)`` (``predicted``).
 
         ``predicted`` is what :meth:`~.predictor.Predictor.predict` returned, or a bare
@@ -118,7 +119,9 @@ class Corrector(Stage):
         caller's observed actions (the ``a+`` of the last tick is still required, within
         ``is_fresh``). ``deadline`` (a ``time.perf_counter()``
         instant; default: ``time_budget`` from now) is the watchdog's: it changes no
-        answer.
+        answer. ``inputs`` are ``self.beliefs.game_inputs(ego, others)`` when the caller
+        has them already (:meth:`~.planner.PCPGPlanner.step` computes them once for both
+        stages).
         """
         t_start = time.perf_counter()
         cfg = self.config
@@ -131,7 +134,7 @@ class Corrector(Stage):
         elif isinstance(predicted, Prediction):
             predicted = PredictorResult(stamp=stamp, prediction=predicted, solve=None,
                                         time=0.0)
-        states, costs = self.beliefs.game_inputs(ego, others)
+        states, costs = inputs if inputs is not None else self.beliefs.game_inputs(ego, others)
         ids = tuple(s.id for s in states)
         mem = self.memory
 

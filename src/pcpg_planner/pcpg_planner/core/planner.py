@@ -267,8 +267,13 @@ class PCPGPlanner:
         if deadline is None:
             deadline = time.perf_counter() + self.config.time_budget
         others = self.players(ego, others)
-        predicted = self.predict(stamp, ego, others, deadline=deadline)
-        decision = self.correct(stamp, ego, others, predicted, deadline=deadline)
+        # both stages read one set of beliefs and the predictor changes none of it, so the
+        # tick's states and costs are built (and validated) once, for both
+        inputs = self.beliefs.game_inputs(ego, others)
+        predicted = self.predictor.predict(stamp, ego, others, deadline=deadline,
+                                           inputs=inputs)
+        decision = self.corrector.correct(stamp, ego, others, predicted, deadline=deadline,
+                                          inputs=inputs)
         if decision.diagnostics.fallback:  # a failed tick leaves no a+ for the next box
             self.predictor.forget()
         return decision

@@ -23,7 +23,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import paths
-from .beliefs import Beliefs
+from .beliefs import Beliefs, GameInputs
 from .config import PlannerConfig
 from .decision import Observation, Prediction, PredictorResult, is_fresh, prediction_of
 from .game import ConstantsCache, CostParams, FloatArray, Game, Model
@@ -83,15 +83,18 @@ class Predictor(Stage):
         self.memory.predicted = {}
 
     def predict(self, stamp: float, ego: Observation, others: Sequence[Observation],
-                *, deadline: float | None = None) -> PredictorResult:
+                *, deadline: float | None = None,
+                inputs: GameInputs | None = None) -> PredictorResult:
         """Algorithm 2 for one tick: the minimiser ``a+(t)`` of the potential over the
         (rate-limited) box. ``deadline`` (a ``time.perf_counter()`` instant; default:
-        ``time_budget`` from now) is the watchdog's: it changes no answer."""
+        ``time_budget`` from now) is the watchdog's: it changes no answer. ``inputs`` are
+        ``self.beliefs.game_inputs(ego, others)`` when the caller has them already
+        (:meth:`~.planner.PCPGPlanner.step` computes them once for both stages)."""
         t_start = time.perf_counter()
         cfg = self.config
         if deadline is None:
             deadline = t_start + cfg.time_budget
-        states, costs = self.beliefs.game_inputs(ego, others)
+        states, costs = inputs if inputs is not None else self.beliefs.game_inputs(ego, others)
         pm = self.memory
         fresh = is_fresh(pm.stamp, stamp, cfg.dt)
         # each agent's components in the joint action (its model's: 2 planar, 1 path)

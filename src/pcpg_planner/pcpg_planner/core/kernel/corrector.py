@@ -178,12 +178,11 @@ def kernel_safe_best_response(
         idx = np.flatnonzero(feasible)
         order = idx[np.argsort(cost[idx], kind="stable")]
         best_x, best_f = cand[order[0]].copy(), float(cost[order[0]])
-        starts = [cand[order[0]]]
-        for k in order[1:]:
-            if len(starts) >= local_solves:
-                break
-            if np.max(np.abs(cand[k] - starts[0])) > 2 * amax / (grid_points - 1) * 2:
-                starts.append(cand[k])
+        # the best, then the next best farther than two grid cells from it (in one
+        # vectorised pass: the reference's loop over the grid in cost order)
+        far = np.max(np.abs(cand[order[1:]] - cand[order[0]]), axis=1) \
+            > 2 * amax / (grid_points - 1) * 2
+        starts = [cand[order[0]]] + [cand[k] for k in order[1:][far][:local_solves - 1]]
         if m > 0:
             gain = None
             for x0 in starts:

@@ -80,14 +80,14 @@ def _cost(e: EgoArrays, ax: float, ay: float) -> float:
 
 
 @njit
-def _margins(e: EgoArrays, ax: float, ay: float, out: FloatArray) -> None:
+def _margins(e: EgoArrays, ax: float, ay: float, out: FloatArray, dxs: FloatArray,
+             dys: FloatArray) -> None:
     """Each other's least clearance minus ``d_safe + rho`` over the points 1..S (inf for
     a horizon without such points), as the reference's ``evaluate``: point ``t`` is
-    ``(1 - w_t) d[k_t] + w_t d[k_t + 1]`` of the relative positions ``d`` of the steps."""
+    ``(1 - w_t) d[k_t] + w_t d[k_t + 1]`` of the relative positions ``d`` of the steps.
+    ``dxs`` and ``dys`` are ``(T + 1,)`` scratch arrays (allocated once per screen)."""
     m, steps = e.rel0.shape[0], e.cpos.size
     n_pts = e.pk.size
-    dxs = np.empty(steps + 1)
-    dys = np.empty(steps + 1)
     dxs[steps] = dys[steps] = 0.0  # (weight 0: point 0 reads one step past k = 0 only)
     for j in range(m):
         out[j] = np.inf
@@ -123,10 +123,12 @@ def screen(actions: FloatArray, e: EgoArrays) -> tuple[FloatArray, FloatArray]:
     b_n = actions.shape[0]
     cost = np.empty(b_n)
     margin = np.empty((b_n, e.rel0.shape[0]))
+    dxs = np.empty(e.cpos.size + 1)
+    dys = np.empty(e.cpos.size + 1)
     for b in range(b_n):
         ax, ay = _acc(actions[b], e)
         cost[b] = _cost(e, ax, ay)
-        _margins(e, ax, ay, margin[b])
+        _margins(e, ax, ay, margin[b], dxs, dys)
     return cost, margin
 
 
