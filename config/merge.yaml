@@ -137,6 +137,26 @@
       # solution, bundled) or 'osqp' (operator splitting, approximate). Unit: -; range
       # one of qrqp, osqp.
       pcca_qp_solver: "qrqp"
+      # Circles per car in the footprint cover (core/footprint.py): 1 is the paper's
+      # point model (J_ij of the centres, the corrector keeps the centre distance
+      # safe_distance); n > 1 covers each car's length x width rectangle with n equal
+      # circles along its body axis, J_ij is the mean over the circle pairs and the
+      # corrector keeps every circle pair r_i + r_j + footprint_margin apart. 3 covers
+      # a 5 m x 2 m car with circles of radius 1.30 m. Unit: -; range [1, 9].
+      footprint_circles: 1
+      # Clearance the corrector keeps between two cars' cover circles when
+      # footprint_circles > 1 (the cover's d_safe): 0.5 m, on top of circles that
+      # already reach 0.4-0.5 m past a 5 m car's bumpers with n = 3. Unit: m; range
+      # [0, 20].
+      footprint_margin: 0.5
+      # The hardest braking the ego assumes of any other car at any instant, beyond
+      # the action box and the jerk bound of Theorem 2 (0: off, the paper's reachable
+      # sets). With b > 0 each other's reachable set also holds where braking at b
+      # from now puts it, and the ego keeps room to stop (at accel_max after the
+      # horizon) behind where each car ahead of it in its way would stop braking at b
+      # (core/safety.py). 6 m/s^2 is a hard emergency stop on dry asphalt. Unit:
+      # m/s^2; range [0, 15].
+      hard_brake: 0.0
     scenario:
       # dT of the TTC rule |T_j1 - T_1j| <= dT: 3 s is about twice the 1.5 s time
       # headway of dense freeway traffic, so the leader and follower of the gap the

@@ -177,7 +177,7 @@ def test_kernel_safe_response_equals_the_reference_on_planner_inputs(model, monk
         calls.append((args, kwargs))
         return safe_best_response(*args, **kwargs)
 
-    monkeypatch.setattr(paths, "safe_response", lambda options: record)
+    monkeypatch.setattr(paths, "safe_response", lambda options, config=None: record)
     for n in (2, 5):
         bench._decisions(n, model, 40, warmup=0, seed=3, episode_ticks=20,
                          config=bench.bench_config(), keep_games=False)

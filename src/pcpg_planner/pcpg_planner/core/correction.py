@@ -34,7 +34,14 @@ import numpy as np
 from . import paths
 from .beliefs import Beliefs, GameInputs
 from .config import PlannerConfig
-from .corrector import SafeResponse, corrected_actions, observed_actions, standstill_offsets
+from .corrector import (
+    SafeResponse,
+    StopRule,
+    corrected_actions,
+    cover_others,
+    observed_actions,
+    standstill_offsets,
+)
 from .decision import (
     Decision,
     Diagnostics,
@@ -48,7 +55,8 @@ from .game import AgentState, ConstantsCache, CostParams, FloatArray, Game, Mode
 from .method import Method
 from .nlp import ProblemCache
 from .options import SolverOptions
-from .safety import BoundMonitor, max_box_error, reach_radii
+from .footprint import body_axis
+from .safety import BoundMonitor, braking_capsules, max_box_error, reach_radii
 from .stage import Stage
 
 __all__ = ["Corrector", "CorrectorMemory"]
@@ -89,7 +97,7 @@ class Corrector(Stage):
         super().__init__(config, method, model=model, self_cost=self_cost, cache=cache,
                          options=options, beliefs=beliefs, constants=constants)
         #: the safe best response of ``options.path`` (core/paths.py)
-        self.safe_response = paths.safe_response(self.options)
+        self.safe_response = paths.safe_response(self.options, config)
         self.monitor = BoundMonitor(config.error_bound, config.dt, config.horizon_steps)
         self.memory = CorrectorMemory()
 
@@ -284,11 +292,62 @@ class Corrector(Stage):
         radii = np.where(path, 0.0, reach)
         halves = np.where(path, reach, 0.0)
         axes = np.array([s.heading for s in states[1:]]).reshape(-1, 2)
+        stop = None
+        if use and cfg.hard_brake > 0.0:  # the others may brake hard (core/safety.py)
+            others_pos, radii, halves, axes, stop = self._hard_braking(
+                game, states, others_pos, radii, halves, axes)
+        safe: float | FloatArray = cfg.safe_distance
+        weights = None
+        if game.covered:  # every circle pair of the cover is one constrained "other"
+            others_pos, radii, halves, axes, safe, weights = cover_others(
+                game, others_pos, radii, halves, axes, cfg.footprint_margin)
+            if stop is not None:  # a car's stop rule counts on its first circle pair
+                stop = stop._replace(rows=stop.rows * game.footprint_circles**2)
+        extra: dict[str, object] = {}
+        if weights is not None:
+            extra["pair_weights"] = weights
+        if stop is not None:
+            extra["stop"] = stop
         # `game` has the ego's full box (no rate limit) and this instant's constants
         return self.safe_response(states[0], costs[0], others_pos, radii, game_like=game,
-                                  cache=self.cache, safe_distance=cfg.safe_distance,
+                                  cache=self.cache, safe_distance=safe,
                                   use_constraints=use, half_lengths=halves, axes=axes,
-                                  substeps=cfg.safety_substeps, options=self.options)
+                                  substeps=cfg.safety_substeps, options=self.options,
+                                  **extra)
+
+    def _hard_braking(self, game: Game, states: list[AgentState], others_pos: FloatArray,
+                      radii: FloatArray, halves: FloatArray, axes: FloatArray
+                      ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, StopRule]:
+        """The others' reachable capsules widened to hold where braking at ``hard_brake``
+        from now puts them (along each one's direction of travel), and the room-to-stop
+        rule of the cars ahead of the ego in its way and driving its way: centre ahead
+        along the ego's lane, laterally within ``safe_distance`` (the point model) or half
+        the two widths plus ``footprint_margin`` (a cover), not oncoming."""
+        cfg = self.config
+        b = cfg.hard_brake
+        ego = states[0]
+        u_e = ego.heading
+        n_e = np.array([-u_e[1], u_e[0]])
+        pos, rad, half, ax = (np.array(a, float) for a in (others_pos, radii, halves, axes))
+        rows, stops, need = [], [], []
+        for j, s in enumerate(states[1:]):
+            u = body_axis(s.velocity, s.heading)
+            pos[j], rad[j], half[j] = braking_capsules(
+                s.position, s.velocity, u, pos[j], rad[j], half[j], b, cfg.dt,
+                floor=s.model is Model.PATH)
+            ax[j] = u
+            rel = s.position - ego.position
+            lateral = (0.5 * (ego.width + s.width) + cfg.footprint_margin if game.covered
+                       else cfg.safe_distance)
+            if rel @ u_e > 0.0 and abs(rel @ n_e) < lateral and s.velocity @ u_e >= 0.0:
+                speed = max(float(s.velocity @ u), 0.0)
+                rows.append(j)
+                stops.append(float((s.position + u * speed * speed / (2.0 * b)) @ u_e))
+                need.append(0.5 * (ego.length + s.length) + cfg.footprint_margin
+                            if game.covered else cfg.safe_distance)
+        rule = StopRule(u_e.copy(), cfg.accel_max, np.array(stops, float),
+                        np.array(need, float), np.array(rows, dtype=np.intp))
+        return pos, rad, half, ax, rule
 
     def _fallback(self, stamp: float, states: list[AgentState], game: Game, why: str,
                   t_start: float, bound_held: bool, deadline: float) -> Decision:

@@ -17,6 +17,14 @@ agent can only move along its path, so its set is the segment of half-length ``r
 along its path (``h = r_k, rho = 0``). A ball around a path agent would make an oncoming
 car in the next lane look able to enter the ego's lane and a crossing car look 2 r_k
 wider than it can be, which empties the safe set (measured in the intersection study).
+
+With a footprint cover (``footprint_circles`` > 1, :mod:`.footprint`) the constraints are
+between circles: every circle ``a`` of the ego (at ``p_e,k + o_e,a``) keeps
+``r_e + r_j + footprint_margin`` from every circle ``b`` of other ``j`` moved over its
+reachable set (``p_j,k + o_j,b`` plus the capsule: a rigid car's circles move with its
+centre). :func:`cover_others` writes each circle pair as one "other" of the point model,
+at ``p_j,k + o_j,b - o_e,a``, with its own safe distance and the weight ``1 / n^2`` of its
+``J_ij`` term, so the screen and the NLP are the point model's with per-other constants.
 """
 
 from __future__ import annotations
@@ -25,7 +33,7 @@ import dataclasses
 import functools
 import math
 import time
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,9 +41,45 @@ from numpy.typing import NDArray
 from .game import AgentState, CostParams, FloatArray, Game, Model
 from .nlp import ProblemCache
 from .options import SolverOptions
+from .safety import stopping_distance
 
-__all__ = ["SafeResponse", "corrected_actions", "observed_actions", "safe_best_response",
-           "standstill_offsets"]
+__all__ = ["SafeResponse", "StopRule", "corrected_actions", "cover_others",
+           "observed_actions", "safe_best_response", "standstill_offsets"]
+
+
+class StopRule(NamedTuple):
+    """Room to stop behind the cars ahead (``hard_brake``, core/safety.py): braking at
+    ``brake`` after the horizon, the ego's stopping point along ``axis`` must stay
+    ``need`` behind each car's worst-case stopping point ``stops``; its margin counts as
+    the margin of the other at row ``rows`` of the constraint arrays."""
+
+    axis: FloatArray  #: (2,) the ego's lane direction
+    brake: float  #: the ego's braking after the horizon [m/s^2]
+    stops: FloatArray  #: (J,) the cars' stopping points along ``axis`` [m]
+    need: FloatArray  #: (J,) spacing between stopping points [m]
+    rows: NDArray[np.intp]  #: (J,) the row of each car in the constraint arrays
+
+
+def cover_others(game: Game, others_positions: FloatArray, radii: FloatArray,
+                 half_lengths: FloatArray, axes: FloatArray, margin: float
+                 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+                            FloatArray]:
+    """The circle pairs of ``game``'s cover (agent 0 the ego) as point-model others:
+    positions ``(M C, T, 2)``, radii and half-lengths ``(M C, T)``, axes ``(M C, 2)``,
+    safe distances ``r_e + r_j + margin`` and pair-cost weights ``(M C,)``; other ``j``'s
+    ``C = n^2`` pairs are rows ``j C .. j C + C - 1`` (ego circle ``a``, its circle ``b``
+    at row ``j C + a n + b``)."""
+    offs, rad = game.cover
+    n = game.footprint_circles
+    m = others_positions.shape[0]
+    shift = offs[1:, None, :, :] - offs[0][None, :, None, :]  # (M, n_e, n_j, 2): o_jb - o_ea
+    pos = (others_positions[:, None, :, :] + shift.reshape(m, n * n, 1, 2)).reshape(
+        m * n * n, -1, 2)
+    need = np.repeat(rad[0] + rad[1:] + margin, n * n)
+    weight = np.full(m * n * n, 1.0 / (n * n))
+    rep = np.repeat
+    return (pos, rep(radii, n * n, axis=0), rep(half_lengths, n * n, axis=0),
+            rep(axes, n * n, axis=0), need, weight)
 
 def observed_actions(v_prev: FloatArray, v_now: FloatArray, dt: float) -> FloatArray:
     """``a*(t-1) = (v(t) - v(t-1)) / dt``: the action an agent took, from its velocities."""
@@ -112,15 +156,21 @@ class EgoScreen:
     axes: FloatArray  #: (M, 2)
     interp: FloatArray  #: (S + 1, T) constraint points as weights of the steps
     n_sub: int
+    weights: FloatArray | None = None  #: (M,) weights of the J_ij terms (None: all 1)
+    stop: StopRule | None = None  #: room to stop behind the cars ahead (None: none)
 
     @classmethod
     def build(cls, ego: AgentState, ego_cost: CostParams, solo: Game,
               others_positions: FloatArray, radii: FloatArray, half_lengths: FloatArray,
-              axes: FloatArray, safe_distance: float, n_sub: int) -> EgoScreen:
+              axes: FloatArray, safe_distance: float | FloatArray, n_sub: int,
+              weights: FloatArray | None = None, stop: StopRule | None = None
+              ) -> EgoScreen:
         steps = solo.horizon_steps
         m = others_positions.shape[0]
         rel0 = solo._roll.pos0[:, 0, :][None] - others_positions  # (M, T, 2)
-        need = safe_distance + np.asarray(radii, float).reshape(m, steps)
+        dsafe = (safe_distance if np.ndim(safe_distance) == 0
+                 else np.asarray(safe_distance, float).reshape(m, 1))
+        need = dsafe + np.asarray(radii, float).reshape(m, steps)
         # constraint points: lam in (0, 1] between steps k-1 and k, k = 2..T (1-based),
         # after point 0, the step-1 position (fixed: it does not depend on the action)
         k_of = np.concatenate([[1], np.repeat(np.arange(1, steps), n_sub)])  # (S + 1,)
@@ -132,7 +182,8 @@ class EgoScreen:
             interp[np.arange(k_of.size), k_of - 1] = 1.0 - lam
         # the reachable set grows continuously: its size is interpolated as well
         need_s, half_s = (need @ interp.T)[:, 1:], (half_lengths @ interp.T)[:, 1:]
-        return cls(ego, ego_cost, solo, rel0, need_s, half_s, axes, interp, n_sub)
+        return cls(ego, ego_cost, solo, rel0, need_s, half_s, axes, interp, n_sub, weights,
+                   stop)
 
     @property
     def cpos(self) -> FloatArray:
@@ -172,7 +223,10 @@ class EgoScreen:
         if off is not None:
             d = d + off[:, None, :, None] * ego.heading
         d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
-        cost = cost + (solo.comfort_distance**2 / (d2 + solo.delta)).sum(axis=(1, 2))
+        pair = solo.comfort_distance**2 / (d2 + solo.delta)  # (B, M, T)
+        if self.weights is not None:  # circle pairs of a cover: J_ij is their mean
+            pair = pair * self.weights[None, :, None]
+        cost = cost + pair.sum(axis=(1, 2))
         if steps > 1:
             axes, half_s = self.axes, self.half_s
             px = d[..., 0] @ self.interp.T  # (B, M, S + 1): relative positions at the points
@@ -190,7 +244,29 @@ class EgoScreen:
             margin = (clear - self.need_s[None]).min(axis=2)  # (B, M)
         else:
             margin = np.full((actions.shape[0], m), np.inf)
+        if self.stop is not None and self.stop.rows.size:
+            margin = self._stop_margins(actions, acc, off, margin)
         return cost, (margin if each else margin.min(axis=1))
+
+    def _stop_margins(self, actions: FloatArray, acc: FloatArray, off: FloatArray | None,
+                      margin: FloatArray) -> FloatArray:
+        """``margin`` ``(B, M)`` with each stop rule's margin folded into its car's row:
+        the ego's stopping point is its step-T position plus an upper bound of its
+        braking distance at ``stop.brake`` (:func:`~.safety.stopping_distance`)."""
+        rule, solo = self.stop, self.solo
+        assert rule is not None
+        r = solo._roll
+        pos_t = r.pos0[-1, 0][None] + r.cpos[-1] * acc  # (B, 2)
+        vel_t = r.vel0[-1, 0][None] + r.cvel[-1] * acc
+        if off is not None:  # a path ego braking to a standstill stays there
+            pos_t = pos_t + off[:, -1:] * self.ego.heading[None]
+            vel_t = np.where((vel_t @ self.ego.heading < 0.0)[:, None], 0.0, vel_t)
+        along = vel_t @ rule.axis
+        x_stop = pos_t @ rule.axis + stopping_distance(along, rule.brake, solo.dt)  # (B,)
+        room = rule.stops[None, :] - x_stop[:, None] - rule.need[None, :]  # (B, J)
+        out = margin.copy()
+        out[:, rule.rows] = np.minimum(out[:, rule.rows], room)
+        return out
 
 
 def safe_best_response(
@@ -201,7 +277,7 @@ def safe_best_response(
     *,
     game_like: Game,
     cache: ProblemCache,
-    safe_distance: float,
+    safe_distance: float | FloatArray,
     use_constraints: bool,
     grid_points: int = 25,
     local_solves: int = 2,
@@ -209,6 +285,8 @@ def safe_best_response(
     axes: FloatArray | None = None,
     substeps: int = 1,
     options: SolverOptions | None = None,
+    pair_weights: FloatArray | None = None,
+    stop: StopRule | None = None,
 ) -> SafeResponse:
     """Ego best response to others' predicted positions ``(M, T, 2)``.
 
@@ -224,7 +302,11 @@ def safe_best_response(
     steps alone are checked, as in the paper.
     ``game_like`` supplies dt, horizon, d_d, delta and the ego's action bounds (its first
     ``ego.model.dim`` entries). ``options`` (default :class:`SolverOptions`) set the fast
-    path, the constraint subset and the local solves' path.
+    path, the constraint subset and the local solves' path. ``safe_distance`` may be one
+    per other ``(M,)`` and ``pair_weights`` ``(M,)`` weigh the others' ``J_ij`` terms:
+    the circle pairs of a footprint cover (:func:`cover_others`). ``stop`` adds the
+    room-to-stop rule of ``hard_brake`` (:class:`StopRule`; the local polish does not
+    know it, and an answer that breaks it is not taken).
     """
     t0 = time.perf_counter()
     opts = options if options is not None else SolverOptions()
@@ -252,8 +334,13 @@ def safe_best_response(
     half_lengths = np.asarray(half_lengths, float).reshape(m, steps)
     axes = np.asarray(axes, float).reshape(m, 2)
     n_sub = max(1, int(substeps))
+    covered = pair_weights is not None
+    weights_each = need_each = np.zeros(0)
+    if covered:
+        weights_each = np.asarray(pair_weights, float).reshape(m)
+        need_each = np.broadcast_to(np.asarray(safe_distance, float), (m,))
     scr = EgoScreen.build(ego, ego_cost, solo, others_positions, radii, half_lengths, axes,
-                          safe_distance, n_sub)
+                          safe_distance, n_sub, weights_each if covered else None, stop)
     evaluate = scr.evaluate
     cpos = scr.cpos
     # the local polish works on the affine rollout, so it stays where that one is exact
@@ -275,17 +362,18 @@ def safe_best_response(
                                                             FloatArray]:
             """The safe problem with the others in ``order``, the first ``n_con``
             constrained (their J_ij terms are all in the objective)."""
-            key = ("safe", ego.model, m, steps, n_sub) + ((n_con,) if n_con < m else ())
+            key = (kind, ego.model, m, steps, n_sub) + ((n_con,) if n_con < m else ())
             prob = cache.get(key)
             p = np.concatenate([
                 solo.params.reshape(-1), others_positions[order].reshape(-1),
                 radii[order].reshape(-1), half_lengths[order].reshape(-1),
                 axes[order].reshape(-1),
-                [solo.dt, solo.comfort_distance**2, solo.delta, safe_distance,
-                 1.0 if use_constraints else 0.0],
-            ])
+                [solo.dt, solo.comfort_distance**2, solo.delta,
+                 0.0 if covered else float(safe_distance), 1.0 if use_constraints else 0.0],
+            ] + ([need_each[order], weights_each[order]] if covered else []))
             return prob, p, np.zeros(prob.n_g), np.full(prob.n_g, np.inf)
 
+        kind = "safe_cover" if covered else "safe"
         everyone = np.arange(m)
         prob, p, lbg, ubg = problem(everyone, m)
         sub = None  # (problem, p, lbg, ubg) of the constrained subset, if smaller
@@ -302,7 +390,7 @@ def safe_best_response(
             size = next((s for s in opts.subset_sizes if near <= s < m), m)
             for s in opts.subset_sizes:  # build every size at first use, not in a later tick
                 if s < m:
-                    cache.get(("safe", ego.model, m, steps, n_sub, s))
+                    cache.get((kind, ego.model, m, steps, n_sub, s))
             if size < m:
                 sub = problem(np.argsort(closest, kind="stable"), size)
 

@@ -18,6 +18,11 @@ Conventions used throughout the core:
 * ``J_ij = sum_k d_d^2 / (|p_i,k - p_j,k|^2 + delta)`` (eq. 36) is symmetric, so
   ``F = sum_i theta_i J_self_i + sum_{i<j} J_ij`` is an exact potential (Theorem 1, eq. 10):
   ``J_i - F`` does not depend on agent ``i``'s action.
+* With a footprint cover of ``n > 1`` circles per car (:mod:`.footprint`,
+  ``footprint_circles``), ``J_ij`` is the mean of eq. 36 over the ``n^2`` circle pairs,
+  ``(1 / n^2) sum_{a,b} sum_k d_d^2 / (|p_i,k + o_i,a - p_j,k - o_j,b|^2 + delta)``, with
+  constant offsets ``o`` along each car's body axis: still symmetric in ``i, j`` (the
+  same sum read from either side), so F stays an exact potential.
 
 Everything here is NumPy and vectorised over a leading batch of joint actions; the CasADi
 problems in :mod:`.nlp` build the same expressions symbolically.
@@ -39,6 +44,7 @@ from numpy.typing import NDArray
 
 from .config import PlannerConfig
 from .errors import PCPGError
+from .footprint import agents_cover, cover_pairs
 
 __all__ = [
     "AgentState",
@@ -153,6 +159,8 @@ class Game:
     #: where games of one instant share their constants (None: this game keeps its own)
     constants: ConstantsCache | None = dataclasses.field(default=None, compare=False,
                                                          repr=False)
+    #: circles per car of the footprint cover (1: the point model; core/footprint.py)
+    footprint_circles: int = 1
 
     @classmethod
     def build(
@@ -180,7 +188,8 @@ class Game:
         return cls(agents=agents, costs=costs, dt=config.dt,
                    horizon_steps=config.horizon_steps,
                    comfort_distance=config.comfort_distance, delta=config.delta,
-                   lower=lo, upper=hi, constants=constants)
+                   lower=lo, upper=hi, constants=constants,
+                   footprint_circles=config.footprint_circles)
 
     # -- structure ---------------------------------------------------------------------
     @property
@@ -228,8 +237,27 @@ class Game:
         computed once per :attr:`constants` cache (the box is not part of them)."""
         if self.constants is None:
             return {}
-        return self.constants.get((self.params.tobytes(), self.models, self.horizon_steps,
-                                   self.dt))
+        key: tuple[object, ...] = (self.params.tobytes(), self.models, self.horizon_steps,
+                                   self.dt)
+        if self.footprint_circles > 1:  # the cover's offsets depend on the cars' sizes
+            key += (self.footprint_circles,
+                    tuple((a.length, a.width) for a in self.agents))
+        return self.constants.get(key)
+
+    @property
+    def covered(self) -> bool:
+        """Whether the cars are covered by more than one circle each."""
+        return self.footprint_circles > 1
+
+    @functools.cached_property
+    def cover(self) -> tuple[FloatArray, FloatArray]:
+        """The agents' cover circles: offsets ``(N, n, 2)`` and radii ``(N,)``."""
+        return agents_cover(self.agents, self.footprint_circles)
+
+    def cover_params(self) -> FloatArray:
+        """The offsets as the CasADi problems take them (after the globals; none for
+        the point model)."""
+        return self.cover[0].reshape(-1) if self.covered else np.zeros(0)
 
     @functools.cached_property
     def _roll(self) -> _Roll:
@@ -268,7 +296,8 @@ class Game:
         hi = self.upper[sl] if upper is None else np.asarray(upper, float)
         out = Game(agents=(self.agents[agent],), costs=(self.costs[agent],), dt=self.dt,
                    horizon_steps=self.horizon_steps, comfort_distance=self.comfort_distance,
-                   delta=self.delta, lower=lo, upper=hi, constants=self.constants)
+                   delta=self.delta, lower=lo, upper=hi, constants=self.constants,
+                   footprint_circles=self.footprint_circles)
         n = self.n_agents
         r, q = self._roll, self._selfq
         cols = [2 * agent, 2 * agent + 1]
@@ -320,6 +349,8 @@ class Game:
         d = c.rel0[None] + self._roll.cpos[None, :, None, None] * rel_a  # (B, T, P, 2)
         d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
         out: FloatArray = (self.comfort_distance**2 / (d2 + self.delta)).sum(axis=1)
+        if c.combos > 1:  # the mean over each pair's circle pairs
+            out = out.reshape(x.shape[0], -1, c.combos).sum(axis=2) * c.weight
         return out
 
     def self_costs(self, actions: FloatArray) -> FloatArray:
@@ -395,9 +426,12 @@ class Game:
         cur_pair = self.pair_costs(x[None])[0].sum(axis=1)  # (N,)
         rel0 = self._rel0_all  # (T, N, N-1, 2): p_i - p_j at zero action
         da = acc_c[:, None, :] - acc_x[oth[agent]]  # (M, N-1, 2)
-        d = rel0[:, agent] + r.cpos[:, None, None, None] * da[None]  # (T, M, N-1, 2)
+        # (T, M, N-1, 2), with a cover (T, M, N-1, C, 2): its circle pairs
+        da = da[None, :, :, None] if self.covered else da[None]
+        d = rel0[:, agent] + r.cpos.reshape(-1, *([1] * (da.ndim - 1))) * da
         d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
-        pair = (self.comfort_distance**2 / (d2 + self.delta)).sum(axis=(0, 2))  # (M,)
+        pair = (self.comfort_distance**2 / (d2 + self.delta)).reshape(
+            d2.shape[0], agent.size, -1).sum(axis=(0, 2)) * self._pairc.weight  # (M,)
         out: FloatArray = (base - cur_self[agent] - cur_pair[agent]) + own_self + pair
         return out
 
@@ -407,13 +441,17 @@ class Game:
         c = self._shared
         if "rel0_all" not in c:
             pos0 = self._roll.pos0
-            out = pos0[:, :, None, :] - pos0[:, _others(self.n_agents)]
+            oth = _others(self.n_agents)
+            out = pos0[:, :, None, :] - pos0[:, oth]
+            if self.covered:  # and (T, N, N-1, C, 2) with the circles' offsets
+                out = cover_pairs(out, self.cover[0][:, None], self.cover[0][oth])
             out.setflags(write=False)
             c["rel0_all"] = out
         return c["rel0_all"]  # type: ignore[return-value]
 
     def distances(self, actions: FloatArray) -> FloatArray:
-        """Predicted pairwise centre distances ``(B, T, N, N)``."""
+        """Predicted pairwise centre distances ``(B, T, N, N)`` (of the centres, whatever
+        the footprint cover)."""
         pos, _ = self.rollout(actions)
         diff = pos[:, :, :, None, :] - pos[:, :, None, :, :]
         out: FloatArray = np.sqrt((diff * diff).sum(axis=-1))
@@ -439,10 +477,14 @@ class _SelfQuad(NamedTuple):
 
 
 class _PairConsts(NamedTuple):
+    """With a cover, each pair's ``combos = n^2`` circle pairs follow one another."""
+
     pi: NDArray[np.intp]  #: (P,) first agent of each pair i < j
     pj: NDArray[np.intp]  #: (P,) second agent
-    pair_diff: FloatArray  #: (2N, 2P) flat accelerations -> a_i - a_j of every pair
-    rel0: FloatArray  #: (T, P, 2) zero-action p_i - p_j
+    pair_diff: FloatArray  #: (2N, 2P C) flat accelerations -> a_i - a_j of every pair
+    rel0: FloatArray  #: (T, P C, 2) zero-action p_i - p_j (+ o_i,a - o_j,b)
+    combos: int = 1  #: circle pairs per pair of agents
+    weight: float = 1.0  #: 1 / combos
 
 
 def _roll_of(game: Game) -> _Roll:
@@ -499,7 +541,15 @@ def _self_quad_of(game: Game) -> _SelfQuad:
 def _pair_consts_of(game: Game) -> _PairConsts:
     pi, pj, pair_diff = _pairs(game.n_agents)
     pos0 = game._roll.pos0
-    return _PairConsts(pi, pj, pair_diff, pos0[:, pi] - pos0[:, pj])
+    if not game.covered:
+        return _PairConsts(pi, pj, pair_diff, pos0[:, pi] - pos0[:, pj])
+    combos = game.footprint_circles**2
+    offs = game.cover[0]  # (N, n, 2)
+    rel0 = cover_pairs(pos0[:, pi] - pos0[:, pj], offs[pi], offs[pj])  # (T, P, C, 2)
+    diff = np.repeat(pair_diff.reshape(-1, pi.size, 2), combos, axis=1).reshape(
+        pair_diff.shape[0], -1)
+    return _PairConsts(pi, pj, diff, rel0.reshape(pos0.shape[0], -1, 2), combos,
+                       1.0 / combos)
 
 
 @functools.lru_cache(maxsize=64)

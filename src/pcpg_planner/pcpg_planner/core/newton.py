@@ -77,6 +77,8 @@ def potential_derivatives(game: Game, x: FloatArray, *, hessian: bool = True
         d = pc.rel0 + cpos[:, None, None] * rel[None]  # (T, P, 2)
         ss = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + game.delta  # (T, P)
         inv = 1.0 / ss
+        if pc.combos > 1:  # a footprint cover: J_ij is the mean over circle pairs
+            dd2 = dd2 * pc.weight
         f += float(dd2 * inv.sum())
         w1 = -2.0 * dd2 * inv * inv  # (T, P): dg/dd = w1 d
         grad_rel = np.einsum("t,tp,tpk->pk", cpos, w1, d)
@@ -87,6 +89,9 @@ def potential_derivatives(game: Game, x: FloatArray, *, hessian: bool = True
             c2 = cpos * cpos
             hr = np.einsum("t,tp,tpk,tpl->pkl", c2, w2, d, d)
             diag = c2 @ w1  # (P,)
+            if pc.combos > 1:  # the circle pairs of one pair of agents add up
+                hr = hr.reshape(-1, pc.combos, 2, 2).sum(axis=1)
+                diag = diag.reshape(-1, pc.combos).sum(axis=1)
             hr[:, 0, 0] += diag
             hr[:, 1, 1] += diag
             idx, sign = _pair_scatter(n)

@@ -198,14 +198,31 @@ def _pair_cost(ta: list[tuple[ca.SX, ca.SX]], tb: list[tuple[ca.SX, ca.SX]],
     return cast(ca.SX, total)
 
 
+def _cover_pair_cost(ta: list[tuple[ca.SX, ca.SX]], tb: list[tuple[ca.SX, ca.SX]],
+                     oa: list[ca.SX], ob: list[ca.SX], dd2: ca.SX, delta: ca.SX) -> ca.SX:
+    """``J_ij`` of a footprint cover: the mean of eq. 36 over the circle pairs, circle
+    ``a`` of agent i at ``p_i,k + oa[a]`` (Game._pair_terms)."""
+    total: ca.SX | int = 0
+    for (pa, _), (pb, _) in zip(ta, tb):
+        for o1 in oa:
+            for o2 in ob:
+                d = pa + o1 - pb - o2
+                total = total + dd2 / (ca.dot(d, d) + delta)
+    return cast(ca.SX, total / (len(oa) * len(ob)))
+
+
 def _joint(
-    models: Sequence[Model], steps: int
-) -> tuple[ca.SX, ca.SX, list[ca.SX], list[Any], ca.SX, ca.SX]:
+    models: Sequence[Model], steps: int, circles: int = 1
+) -> tuple[ca.SX, ca.SX, list[ca.SX], list[Any], ca.SX, ca.SX, list[list[ca.SX]]]:
     n = len(models)
     n_x = sum(m.dim for m in models)
     x = ca.SX.sym("a", n_x)
     par = ca.SX.sym("P", n * N_PARAM)
     glob = ca.SX.sym("g", 3)  # dt, d_d^2, delta
+    # a footprint cover: the circles' offsets, agent after agent, after the globals
+    offs = ca.SX.sym("o", n * circles * 2) if circles > 1 else ca.SX.sym("o", 0)
+    cover = [[offs[(i * circles + a) * 2:(i * circles + a) * 2 + 2] for a in range(circles)]
+             for i in range(n)] if circles > 1 else []
     dt, dd2, delta = glob[0], glob[1], glob[2]
     rows = [par[i * N_PARAM:(i + 1) * N_PARAM] for i in range(n)]
     trajs = []
@@ -215,18 +232,23 @@ def _joint(
         start += m.dim
         acc = _world_accel(m, xs, row[4:6])
         trajs.append(_rollout(row[0:2], row[2:4], acc, dt, steps))
-    return x, ca.vertcat(par, glob), rows, trajs, dd2, delta
+    return x, ca.vertcat(par, glob, offs), rows, trajs, dd2, delta, cover
 
 
-def symbolic_costs(models: Sequence[Model], steps: int) -> tuple[ca.SX, ca.SX, ca.SX, list[ca.SX]]:
-    """``(x, p, F, [J_i])``: the potential and every agent's cost as SX expressions."""
-    x, p, rows, trajs, dd2, delta = _joint(models, steps)
+def symbolic_costs(models: Sequence[Model], steps: int, circles: int = 1
+                   ) -> tuple[ca.SX, ca.SX, ca.SX, list[ca.SX]]:
+    """``(x, p, F, [J_i])``: the potential and every agent's cost as SX expressions
+    (``circles`` > 1: with the footprint cover, its offsets the last ``N n 2``
+    parameters, Game.cover_params)."""
+    x, p, rows, trajs, dd2, delta, cover = _joint(models, steps, circles)
     n = len(models)
     selfs = [row[9] * _self_cost(row, tr) for row, tr in zip(rows, trajs)]
     pairs = {}
     for i in range(n):
         for j in range(i + 1, n):
-            pairs[(i, j)] = _pair_cost(trajs[i], trajs[j], dd2, delta)
+            pairs[(i, j)] = (_cover_pair_cost(trajs[i], trajs[j], cover[i], cover[j], dd2,
+                                              delta) if cover
+                             else _pair_cost(trajs[i], trajs[j], dd2, delta))
     f = sum(selfs) + sum(pairs.values()) if pairs else sum(selfs)
     costs = []
     for i in range(n):
@@ -273,20 +295,22 @@ def _build(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX | None, max_iter: int,
 
 
 def potential_problem(models: Sequence[Model], steps: int, max_iter: int,
-                      options: SolverOptions | None = None) -> LocalProblem:
-    """Algorithm 2's NLP: ``min_a F(a)`` in a box; p = agent rows then (dt, d_d^2, delta)."""
-    x, p, f, _ = symbolic_costs(models, steps)
+                      options: SolverOptions | None = None, circles: int = 1) -> LocalProblem:
+    """Algorithm 2's NLP: ``min_a F(a)`` in a box; p = agent rows then (dt, d_d^2, delta)
+    (then the cover's offsets if ``circles`` > 1)."""
+    x, p, f, _ = symbolic_costs(models, steps, circles)
     return _build(x, p, f, None, max_iter, options or SolverOptions())
 
 
 def best_response_problem(models: Sequence[Model], steps: int, agent: int,
-                          max_iter: int, options: SolverOptions | None = None) -> LocalProblem:
+                          max_iter: int, options: SolverOptions | None = None,
+                          circles: int = 1) -> LocalProblem:
     """Agent ``agent``'s best response: ``min_{a_i} J_i``; p = (joint params, full joint action).
 
     The decision variable is agent ``agent``'s action; the others' actions are parameters
     (the agent's own entries of that parameter vector are ignored).
     """
-    x, p, _, costs = symbolic_costs(models, steps)
+    x, p, _, costs = symbolic_costs(models, steps, circles)
     dims = [m.dim for m in models]
     start = sum(dims[:agent])
     xi = ca.SX.sym("ai", dims[agent])
@@ -304,7 +328,8 @@ def best_response_problem(models: Sequence[Model], steps: int, agent: int,
 
 def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int,
                           substeps: int = 1, n_constrained: int | None = None,
-                          options: SolverOptions | None = None) -> LocalProblem:
+                          options: SolverOptions | None = None,
+                          cover: bool = False) -> LocalProblem:
     """The corrector's ego best response to a fixed prediction (eq. 17) with safety (eq. 25).
 
     Each other agent's reachable set at step k is a *capsule*: the segment
@@ -328,6 +353,11 @@ def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int
     others so the ones whose reachable set the ego's box can reach come first; an answer
     that violates a left-out constraint is re-solved with all of them (the QP of 2
     variables and 228 constraints at N = 20 costs ~60 ms per solve).
+
+    ``cover``: the "others" are circle pairs of a footprint cover (corrector.cover_others):
+    two more parameter vectors follow the globals, each other's own safe distance
+    ``need`` ``(M,)`` (replacing ``d_safe``) and the weight ``w`` ``(M,)`` of its
+    ``J_ij`` term (the mean over circle pairs).
     """
     n_con = n_others if n_constrained is None else max(0, min(n_others, int(n_constrained)))
     xe = ca.SX.sym("ae", model.dim)
@@ -338,18 +368,22 @@ def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int
     axes = ca.SX.sym("u", n_others * 2)
     glob = ca.SX.sym("g", 5)
     dt, dd2, delta, dsafe, use = glob[0], glob[1], glob[2], glob[3], glob[4]
+    needs = ca.SX.sym("n", n_others if cover else 0)
+    weights = ca.SX.sym("w", n_others if cover else 0)
     acc = _world_accel(model, xe, row[4:6])
     traj = _rollout(row[0:2], row[2:4], acc, dt, steps)
     f = row[9] * _self_cost(row, traj)
     g = []
     for j in range(n_others):
         u = axes[2 * j:2 * j + 2]
+        dsafe_j = needs[j] if cover else dsafe
         rel = []
         for k, (pos, _) in enumerate(traj):
             base = (j * steps + k) * 2
             d = pos - others[base:base + 2]
             rel.append(d)
-            f = f + dd2 / (ca.dot(d, d) + delta)
+            term = dd2 / (ca.dot(d, d) + delta)
+            f = f + (weights[j] * term if cover else term)
         last = rel[0]  # the step-1 point: fixed, not constrained
         for k in range(1, steps if j < n_con else 1):
             at, prev = j * steps + k, j * steps + k - 1
@@ -357,7 +391,7 @@ def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int
                 lam = i / substeps
                 d = (1.0 - lam) * rel[k - 1] + lam * rel[k]
                 half = (1.0 - lam) * halves[prev] + lam * halves[at]
-                rad = dsafe + (1.0 - lam) * radii[prev] + lam * radii[at]
+                rad = dsafe_j + (1.0 - lam) * radii[prev] + lam * radii[at]
                 s = ca.fmin(ca.fmax(ca.dot(d, u), -half), half)
                 q = d - s * u
                 gk = ca.dot(q, q) - rad * rad
@@ -366,7 +400,7 @@ def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int
                     gk = gk - 0.25 * ca.dot(chord, chord)
                 g.append(use * gk)
                 last = d
-    p = ca.vertcat(row, others, radii, halves, axes, glob)
+    p = ca.vertcat(row, others, radii, halves, axes, glob, needs, weights)
     return _build(xe, p, f, ca.vertcat(*g) if g else None, max_iter,
                   options or SolverOptions())
 
@@ -391,12 +425,18 @@ class ProblemCache:
                 opts = self.options
                 if kind == "potential":
                     prob = potential_problem(key[1], key[2], self.max_iter, opts)
+                elif kind == "potential_cover":  # (kind, models, steps, circles)
+                    prob = potential_problem(key[1], key[2], self.max_iter, opts, key[3])
                 elif kind == "best_response":
                     prob = best_response_problem(key[1], key[2], key[3], self.max_iter, opts)
-                elif kind == "safe":
+                elif kind == "best_response_cover":  # (kind, models, steps, agent, circles)
+                    prob = best_response_problem(key[1], key[2], key[3], self.max_iter, opts,
+                                                 key[4])
+                elif kind in ("safe", "safe_cover"):
                     n_con = key[5] if len(key) > 5 else None
                     prob = safe_response_problem(key[1], key[2], key[3], self.max_iter,
-                                                 key[4], n_con, options=opts)
+                                                 key[4], n_con, options=opts,
+                                                 cover=kind == "safe_cover")
                 else:  # pragma: no cover
                     raise KeyError(key)
                 self._items[key] = prob

@@ -5,7 +5,10 @@
 * ``"reference"`` -- the NumPy/CasADi implementation (:class:`~.solver.PotentialSolver`,
   :func:`~.corrector.safe_best_response`): the oracle every other path is tested against;
 * ``"kernel"`` -- the compiled decision kernel (:mod:`.kernel`, numba): the same
-  algorithms over flat per-game arrays, compiled once and cached on disk.
+  algorithms over flat per-game arrays, compiled once and cached on disk. The kernel has
+  the point model's costs and the paper's reachable sets only: a configuration with a
+  footprint cover (``footprint_circles`` > 1) runs the reference path whatever ``path``
+  says, and one with ``hard_brake`` > 0 the reference corrector.
 
 Both take the same arguments and return the same result types, so a planner asks this
 module once, at construction, and calls what it gets.
@@ -28,16 +31,26 @@ def potential_solver(config: PlannerConfig, cache: ProblemCache,
                      options: SolverOptions) -> PotentialMinimiser:
     """The potential solver of ``options.path`` (``solve(game, warm_start)`` returns a
     :class:`~.solver.SolveResult` on either path)."""
-    if options.path == "kernel":
+    if options.path == "kernel" and not _covered(config):
         from .kernel.predictor import KernelPotentialSolver
         return KernelPotentialSolver(config, cache, options)
     return PotentialSolver(config, cache, options)
 
 
-def safe_response(options: SolverOptions) -> Callable[..., SafeResponse]:
+def _covered(config: PlannerConfig | None) -> bool:
+    return config is not None and config.footprint_circles > 1
+
+
+def _reference_corrector(config: PlannerConfig | None) -> bool:
+    return _covered(config) or (config is not None and config.hard_brake > 0.0)
+
+
+def safe_response(options: SolverOptions, config: PlannerConfig | None = None
+                  ) -> Callable[..., SafeResponse]:
     """The corrector's safe best response of ``options.path`` (the arguments of
-    :func:`~.corrector.safe_best_response`)."""
-    if options.path == "kernel":
+    :func:`~.corrector.safe_best_response`); the reference one for a ``config`` with a
+    footprint cover or hard braking."""
+    if options.path == "kernel" and not _reference_corrector(config):
         from .kernel.corrector import kernel_safe_best_response
         return kernel_safe_best_response
     return safe_best_response

@@ -13,6 +13,21 @@ positions the agent can reach is a ball around the corrected prediction of radiu
 largest error the action box still allows (the paper's "limit the maximum acceleration to
 further narrow the error bounds"). ``r_1 = 0``: the next position does not depend on the
 action.
+
+**Hard braking** (``PlannerConfig.hard_brake`` = b > 0). A car ahead may brake harder and
+faster than the jerk bound allows (6 m/s^2 within 0.5 s). The ego then assumes of every
+other car that, at any instant, it either stays in its Theorem 2 set or brakes at up to b
+along its direction of travel (until it stands still), and:
+
+* each other's reachable set at step k is widened to a capsule that also holds the point
+  where braking at b from now puts it (:func:`braking_capsules`; the capsule is convex,
+  so it holds every point between, where a later start of braking puts it);
+* for every car ahead of the ego in its way and driving its way, the ego's plan must
+  leave room to stop behind it: braking at ``accel_max`` after the horizon, the ego stops
+  at least the spacing behind where that car stops braking at b from now
+  (:func:`stopping_distance`; RSS's longitudinal rule). A plan that keeps this leaves the
+  next tick a plan that keeps it (brake at ``accel_max`` from then on: the car ahead
+  can only be farther than it was assumed), so a safe strategy keeps existing.
 """
 
 from __future__ import annotations
@@ -25,7 +40,8 @@ import numpy as np
 
 from .game import FloatArray
 
-__all__ = ["BoundMonitor", "max_box_error", "reach_radii"]
+__all__ = ["BoundMonitor", "braking_capsules", "max_box_error", "reach_radii",
+           "stopping_distance"]
 
 
 def reach_radii(bound: float | FloatArray, dt: float, steps: int,
@@ -53,6 +69,52 @@ def _reach_weights(steps: int) -> FloatArray:
     w = np.where(m < k, (k - 1 - m).astype(float), 0.0)
     w.setflags(write=False)
     return w
+
+
+def stopping_distance(speed: FloatArray, brake: float, dt: float) -> FloatArray:
+    """An upper bound of the distance a car at ``speed`` covers braking at ``brake`` in
+    eq. 33's steps until it stands still [m]: ``dt sum_m max(v - m dt b, 0)``, which is
+    ``v^2 / (2 b) + v dt / 2 + b dt^2 f (1 - f) / 2`` (``f`` the fractional part of
+    ``v / (b dt)``), so at most ``v^2 / (2 b) + v dt / 2 + b dt^2 / 8`` (smooth in ``v``).
+    A speed of 0 or less gives 0."""
+    v = np.maximum(np.asarray(speed, float), 0.0)
+    out: FloatArray = np.where(v > 0.0, v * v / (2.0 * brake) + 0.5 * v * dt
+                               + brake * dt * dt / 8.0, 0.0)
+    return out
+
+
+def braking_capsules(start: FloatArray, velocity: FloatArray, direction: FloatArray,
+                     centres: FloatArray, radii: FloatArray, half_lengths: FloatArray,
+                     brake: float, dt: float, *, floor: bool = False
+                     ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """One other car's reachable capsules ``(T,)`` widened to hold where braking at
+    ``brake`` from now puts it: returns new ``(centres (T, 2), radii, half_lengths)``
+    with the axis ``direction`` (its unit direction of travel).
+
+    The braking point of step k is ``start + d_k direction``, ``d_k`` eq. 33's distance
+    at ``-brake`` down to a standstill, ``dt sum_{m<k} max(v - m dt b, 0)``. In
+    the frame ``(direction, normal)`` at ``start``, the old capsule (segment at lateral
+    ``l`` along ``[s - h, s + h]``, radius ``rho``; ``h = 0`` for a ball) and the braking
+    point ``(d_k, 0)`` are both inside the capsule along ``[min(s - h, d_k), max(s + h,
+    d_k)]`` at lateral ``l / 2`` with radius ``rho + |l| / 2``. The old capsules' axis
+    must be ``direction`` where ``h > 0`` (a path car's path).
+
+    ``floor`` (a path car: it moves along its path only, and never backs up): no car
+    brakes harder than ``brake``, so the car is nowhere behind its braking point, and
+    the capsule starts there, ``[d_k, max(s + h, d_k)]`` (a stopped car's set does not
+    reach back behind it, as the symmetric Theorem 2 segment would)."""
+    u = np.asarray(direction, float).reshape(2)
+    n = np.array([-u[1], u[0]])
+    steps = centres.shape[0]
+    speed = max(float(np.asarray(velocity, float) @ u), 0.0)
+    d = dt * np.cumsum(np.maximum(speed - np.arange(steps) * dt * brake, 0.0))
+    rel = np.asarray(centres, float) - np.asarray(start, float)
+    s_c, l_c = rel @ u, rel @ n
+    lo = d if floor else np.minimum(s_c - half_lengths, d)
+    hi = np.maximum(s_c + half_lengths, d)
+    mid = 0.5 * (lo + hi)
+    out_c = np.asarray(start, float) + mid[:, None] * u + (0.5 * l_c)[:, None] * n
+    return out_c, np.asarray(radii, float) + 0.5 * np.abs(l_c), 0.5 * (hi - lo)
 
 
 def max_box_error(action: FloatArray, lower: FloatArray, upper: FloatArray) -> float:

@@ -77,7 +77,26 @@ class PotentialMinimiser(Protocol):
 
 
 def _glob(game: Game) -> list[float]:
-    return [game.dt, game.comfort_distance**2, game.delta]
+    """The parameters after the agents' rows: the globals, then a cover's offsets."""
+    out = [game.dt, game.comfort_distance**2, game.delta]
+    if game.covered:
+        out += list(game.cover_params())
+    return out
+
+
+def potential_key(game: Game) -> tuple[object, ...]:
+    """The :class:`ProblemCache` key of ``game``'s potential problem."""
+    if game.covered:
+        return ("potential_cover", game.models, game.horizon_steps, game.footprint_circles)
+    return ("potential", game.models, game.horizon_steps)
+
+
+def best_response_key(game: Game, agent: int) -> tuple[object, ...]:
+    """The :class:`ProblemCache` key of agent ``agent``'s best-response problem."""
+    if game.covered:
+        return ("best_response_cover", game.models, game.horizon_steps, agent,
+                game.footprint_circles)
+    return ("best_response", game.models, game.horizon_steps, agent)
 
 
 @functools.lru_cache(maxsize=64)
@@ -170,7 +189,7 @@ class PotentialSolver:
                 break
         best_x = cand[order[0]].copy()
         best_f = float(values[order[0]])
-        prob = self.cache.get(("potential", game.models, game.horizon_steps))
+        prob = self.cache.get(potential_key(game))
         if deadline is None:  # the watchdog's budget starts once the problem is built
             deadline = time.perf_counter() + self.config.time_budget
         p = np.concatenate([game.params.reshape(-1), _glob(game)])
@@ -348,7 +367,7 @@ def reference_minimum(game: Game, solver: PotentialMinimiser, *, points: int = 1
         if len(chosen) >= polish:
             break
     bx, bf = best_vals[0][1], best_vals[0][0]
-    prob = solver.cache.get(("potential", game.models, game.horizon_steps))
+    prob = solver.cache.get(potential_key(game))
     p = np.concatenate([game.params.reshape(-1), _glob(game)])
     for x0 in chosen:
         x, _, _ok, _, _ = prob.solve(x0, p, game.lower, game.upper, options=solver.options)
@@ -384,7 +403,7 @@ def best_response(game: Game, solver: PotentialMinimiser, agent: int, actions: F
     # also consider the current action so a best response never makes things worse
     cur = game.agent_costs(actions)[0, agent]
     start = mesh[int(np.argmin(costs))]
-    prob = solver.cache.get(("best_response", game.models, game.horizon_steps, agent))
+    prob = solver.cache.get(best_response_key(game, agent))
     p = np.concatenate([game.params.reshape(-1), _glob(game), actions])
     x, _, _ok, _, _ = prob.solve(start, p, game.lower[sl], game.upper[sl],
                                  options=solver.options)

@@ -12,8 +12,9 @@ import numpy as np
 
 from pcpg_planner.core.game import FloatArray
 
-__all__ = ["Lane", "local_frame", "longitudinal_gap", "point_in_polygon", "project",
-           "rect_corners", "rect_distance", "rects_overlap"]
+__all__ = ["Lane", "car_corners", "convex_gap", "local_frame", "longitudinal_gap",
+           "point_in_polygon", "project", "rect_corners", "rect_distance", "rects_overlap",
+           "swept_gap"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -127,3 +128,71 @@ def longitudinal_gap(a: FloatArray, b: FloatArray, tangent: FloatArray) -> float
         return None
     sa, sb = a @ tangent, b @ tangent
     return float(max(0.0, sb.min() - sa.max(), sa.min() - sb.max()))
+
+
+def car_corners(centre: FloatArray, axis: FloatArray, length: float,
+                width: float) -> FloatArray:
+    """The 4 corners ``(4, 2)`` of a car centred on ``centre`` with its long axis along
+    the unit vector ``axis`` (corners in counter-clockwise order)."""
+    u = np.asarray(axis, float).reshape(2)
+    n = np.array([-u[1], u[0]])
+    hl, hw = 0.5 * float(length), 0.5 * float(width)
+    return np.asarray(centre, float) + np.array([hl * u - hw * n, hl * u + hw * n,
+                                                 -hl * u + hw * n, -hl * u - hw * n])
+
+
+def _hull(points: FloatArray) -> FloatArray:
+    """Convex hull ``(h, 2)`` of a few points, counter-clockwise (monotone chain)."""
+    pts = sorted({(float(x), float(y)) for x, y in points})
+    if len(pts) < 3:
+        return np.asarray(pts, float)
+
+    def half(seq: list[tuple[float, float]]) -> list[tuple[float, float]]:
+        out: list[tuple[float, float]] = []
+        for p in seq:
+            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
+                                     - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0:
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(pts), half(pts[::-1])
+    return np.asarray(lower[:-1] + upper[:-1], float)
+
+
+def _separated(a: FloatArray, b: FloatArray) -> bool:
+    """Whether an edge normal of convex ``a`` or ``b`` separates them (touching is not)."""
+    for poly in (a, b):
+        edges = np.roll(poly, -1, axis=0) - poly
+        axes = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
+        pa, pb = a @ axes.T, b @ axes.T  # (n_a, E), (n_b, E)
+        if np.any((pa.max(axis=0) < pb.min(axis=0)) | (pb.max(axis=0) < pa.min(axis=0))):
+            return True
+    return False
+
+
+def _points_to_edges(p: FloatArray, poly: FloatArray) -> float:
+    """Least distance from the points ``p`` to the edges of the polygon ``poly``."""
+    a = poly
+    ab = np.roll(poly, -1, axis=0) - a  # (E, 2)
+    rel = p[:, None, :] - a[None]  # (n, E, 2)
+    den = np.maximum((ab * ab).sum(axis=1), 1e-300)
+    t = np.clip((rel * ab[None]).sum(axis=2) / den[None], 0.0, 1.0)
+    d = rel - t[..., None] * ab[None]
+    return float(np.sqrt((d * d).sum(axis=2)).min())
+
+
+def convex_gap(a: FloatArray, b: FloatArray) -> float:
+    """Euclidean distance between two convex polygons ``(n, 2)`` (0 when they overlap
+    or touch) [m]: separated convex sets are closest at a vertex of one against an edge
+    of the other."""
+    if not _separated(a, b):
+        return 0.0
+    return min(_points_to_edges(a, b), _points_to_edges(b, a))
+
+
+def swept_gap(a: FloatArray, shift: FloatArray, b: FloatArray) -> float:
+    """The least distance between the convex polygon ``b`` and ``a`` translated by
+    ``s * shift`` over ``s in [0, 1]`` [m]: exactly the distance from ``b`` to the convex
+    hull of ``a`` and ``a + shift`` (the union of the translates, which is convex)."""
+    return convex_gap(_hull(np.concatenate([a, a + np.asarray(shift, float)])), b)

@@ -60,12 +60,14 @@ def simulate(scenario: Scenario, sample: dict[str, float], method: str,
         pos.append(np.stack([a.position for a in world.agents]))
         vel.append(np.stack([a.velocity for a in world.agents]))
     trace = RunTrace(ids=ids, dt=world.dt, positions=np.stack(pos), velocities=np.stack(vel),
-                     commands=np.stack(cmds), decisions=decisions)
+                     commands=np.stack(cmds), decisions=decisions,
+                     sizes=np.array([[a.length, a.width] for a in world.agents]),
+                     headings=np.stack([a.heading for a in world.agents]))
     pc = scenario.planner_config
     own = getattr(scenario, "run_metrics", None)  # a scenario that judges in its own units
     metrics = own(trace) if own is not None else run_metrics(
         trace, heading=scenario.ego_heading, desired_speed=pc.ego_desired_speed,
-        safe_distance=pc.safe_distance)
+        safe_distance=pc.safe_distance, footprint=pc.footprint_circles > 1)
     return trace, metrics
 
 

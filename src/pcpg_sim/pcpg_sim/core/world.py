@@ -10,6 +10,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from pcpg_planner.core.footprint import body_axis
 from pcpg_planner.core.game import FloatArray, Model
 from pcpg_planner.core.metrics import (
     heading_deviation_deg,
@@ -19,7 +20,9 @@ from pcpg_planner.core.metrics import (
 )
 from pcpg_planner.core.planner import Decision, Observation, PCPGPlanner
 
-__all__ = ["RunMetrics", "RunTrace", "SimAgent", "World", "run_metrics"]
+from .geometry import car_corners, swept_gap
+
+__all__ = ["RunMetrics", "RunTrace", "SimAgent", "World", "footprint_gaps", "run_metrics"]
 
 
 @dataclasses.dataclass
@@ -104,6 +107,8 @@ class RunTrace:
     velocities: FloatArray  #: (n+1, N, 2)
     commands: FloatArray  #: (n, 2) ego commands
     decisions: list[Decision]
+    sizes: FloatArray | None = None  #: (N, 2) each car's length and width [m]
+    headings: FloatArray | None = None  #: (N, 2) each car's lane direction
 
 
 @dataclasses.dataclass(frozen=True)
@@ -123,11 +128,77 @@ class RunMetrics:
     bound_violations: int  #: ticks where the Theorem 2 bound broke
     bound_ticks: int
     empirical_c: float  #: largest |e| / ((tau - t + 1) dt) seen [m/s^3]
+    #: exact least gap between the ego's rectangle and any other's over the run's motion
+    #: (0: they touched or overlapped) [m]; nan without the cars' sizes
+    min_gap: float = math.nan
+    #: the rectangles touched or overlapped at some point of the motion
+    footprint_collision: bool = False
+
+
+def footprint_gaps(trace: RunTrace, j: int, steps: FloatArray | None = None,
+                   ) -> FloatArray:
+    """Least gap ``(n,)`` between the ego's rectangle and agent ``j``'s over each step's
+    motion [m] (``steps``: only those steps, the others nan).
+
+    Over a step every car moves on a straight line (eq. 33, ``X(t+1) = X(t) + v(t) dt``)
+    with its body axis at the step's start (core/footprint.py's rule: its velocity's
+    direction above 0.5 m/s, else its lane's), so the ego's rectangle sweeps a convex
+    polygon relative to ``j``'s and the gap is that polygon's distance to ``j``'s
+    rectangle (:func:`~.geometry.swept_gap`), exact."""
+    sizes = trace.sizes if trace.sizes is not None else np.tile([4.4, 1.8],
+                                                               (trace.positions.shape[1], 1))
+    lanes = trace.headings if trace.headings is not None else np.tile(
+        [0.0, 1.0], (trace.positions.shape[1], 1))
+    n = trace.positions.shape[0] - 1
+    out = np.full(n, np.nan)
+    todo = range(n) if steps is None else (int(k) for k in steps)
+    for k in todo:
+        p0, v0 = trace.positions[k], trace.velocities[k]
+        rel = (trace.positions[k + 1, 0] - p0[0]) - (trace.positions[k + 1, j] - p0[j])
+        a = car_corners(p0[0], body_axis(v0[0], lanes[0]), *sizes[0])
+        b = car_corners(p0[j], body_axis(v0[j], lanes[j]), *sizes[j])
+        out[k] = swept_gap(a, rel, b)
+    return out
+
+
+def _footprint_metrics(trace: RunTrace) -> tuple[float, float]:
+    """``(min_gap, first overlap time)`` of the ego against every other (nan: none).
+
+    The centre distance bounds the gap from below (the gap is at least the centre
+    distance minus both half-diagonals), so only the steps whose bound is under the best
+    gap found so far are measured exactly."""
+    sizes = trace.sizes if trace.sizes is not None else np.tile([4.4, 1.8],
+                                                               (trace.positions.shape[1], 1))
+    half_diag = 0.5 * np.hypot(sizes[:, 0], sizes[:, 1])
+    ego = trace.positions[:, 0]
+    best, first = math.inf, math.nan
+    for j in range(1, trace.positions.shape[1]):
+        lb = pairwise_min_distance(ego, trace.positions[:, j]) - half_diag[0] - half_diag[j]
+        if not lb.size:
+            continue
+        touching = np.flatnonzero(lb <= 0.0)  # only these steps can overlap
+        if touching.size:
+            gaps = footprint_gaps(trace, j, touching)[touching]
+            hit = touching[gaps <= 0.0]
+            if hit.size and (math.isnan(first) or hit[0] * trace.dt < first):
+                first = float(hit[0] * trace.dt)
+            best = min(best, float(gaps.min()))
+        for k in np.argsort(lb, kind="stable"):
+            if lb[k] >= best:
+                break
+            best = min(best, float(footprint_gaps(trace, j, np.array([k]))[k]))
+    return best, first
 
 
 def run_metrics(trace: RunTrace, *, heading: FloatArray, desired_speed: float,
-                safe_distance: float, skip: Callable[[int], bool] | None = None) -> RunMetrics:
-    """Metrics of the ego (agent 0) over a trace."""
+                safe_distance: float, skip: Callable[[int], bool] | None = None,
+                footprint: bool = False) -> RunMetrics:
+    """Metrics of the ego (agent 0) over a trace.
+
+    ``collision`` is the point model's, the centre distance below ``safe_distance``
+    along the motion (Table I), unless ``footprint``: then it is the overlap of the cars'
+    rectangles (``footprint_collision``), and ``collision_time`` the first overlap's.
+    ``min_distance`` is always the centre distance, ``min_gap`` the rectangles' gap."""
     ego = trace.positions[:, 0]
     dmin = math.inf
     first = math.nan
@@ -138,6 +209,10 @@ def run_metrics(trace: RunTrace, *, heading: FloatArray, desired_speed: float,
             hit = np.flatnonzero(d < safe_distance)
             if hit.size and (math.isnan(first) or hit[0] * trace.dt < first):
                 first = float(hit[0] * trace.dt)
+    gap, overlap = (_footprint_metrics(trace) if trace.sizes is not None
+                    else (math.nan, math.nan))
+    if footprint:
+        first = overlap
     sv = speed_deviation(trace.velocities[:, 0], heading, desired_speed)
     hd = heading_deviation_deg(trace.velocities[:, 0], heading)
     times = [d.diagnostics.total_time for d in trace.decisions] or [0.0]
@@ -150,4 +225,5 @@ def run_metrics(trace: RunTrace, *, heading: FloatArray, desired_speed: float,
         unsafe_ticks=sum(1 for d in trace.decisions if not d.diagnostics.safe),
         bound_violations=last.bound_violations if last else 0,
         bound_ticks=last.bound_ticks if last else 0,
-        empirical_c=last.empirical_c if last else 0.0)
+        empirical_c=last.empirical_c if last else 0.0,
+        min_gap=gap, footprint_collision=not math.isnan(overlap))
