@@ -152,8 +152,8 @@ def _respond(gap, cfg):
     axes = np.array([[1.0, 0.0]])
     kw = {"safe_distance": cfg.safe_distance}
     if game.covered:
-        others, zeros, half, axes, need, w = cover_others(game, others, zeros, zeros, axes,
-                                                          cfg.footprint_margin)
+        others, zeros, _, axes, need, w = cover_others(game, others, zeros, zeros, axes,
+                                                       cfg.footprint_margin)
         kw = {"safe_distance": need, "pair_weights": w}
     return safe_best_response(ego, cost, others, np.zeros_like(zeros), game_like=game,
                               cache=ProblemCache(cfg.max_iter), use_constraints=True,
@@ -210,7 +210,8 @@ def test_the_cover_constraint_is_the_circle_pair_distance():
                              pair_weights=w)
     ego_pos = game.solo(0).rollout(res.action[None])[0][0, :, 0, :]  # (T, 2)
     # the closest circle pair: the ego's front circle, the leader's rear one
-    gaps = np.linalg.norm(ego_pos[1:] + [5 / 3, 0] - (others[0, 1:] - [5 / 3, 0]), axis=1)
+    front = np.array([5 / 3, 0.0])
+    gaps = np.linalg.norm(ego_pos[1:] + front - (others[0, 1:] - front), axis=1)
     assert res.safe
     np.testing.assert_allclose(res.margin, gaps.min() - need[0], atol=1e-9)
 

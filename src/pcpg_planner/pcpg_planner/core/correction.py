@@ -51,11 +51,11 @@ from .decision import (
     is_fresh,
     prediction_of,
 )
+from .footprint import body_axis
 from .game import AgentState, ConstantsCache, CostParams, FloatArray, Game, Model
 from .method import Method
 from .nlp import ProblemCache
 from .options import SolverOptions
-from .footprint import body_axis
 from .safety import BoundMonitor, braking_capsules, max_box_error, reach_radii
 from .stage import Stage
 
