@@ -93,9 +93,11 @@ class Corrector(Stage):
         options: SolverOptions | None = None,
         beliefs: Beliefs | None = None,
         constants: ConstantsCache | None = None,
+        others_model: Model | None = None,
     ) -> None:
         super().__init__(config, method, model=model, self_cost=self_cost, cache=cache,
-                         options=options, beliefs=beliefs, constants=constants)
+                         options=options, beliefs=beliefs, constants=constants,
+                         others_model=others_model)
         #: the safe best response of ``options.path`` (core/paths.py)
         self.safe_response = paths.safe_response(self.options, config)
         self.monitor = BoundMonitor(config.error_bound, config.dt, config.horizon_steps)

@@ -120,13 +120,12 @@ class PCPGPlanner:
             raise PCPGError(f"max_others must be an integer >= 0 (0: no cap), "
                             f"got {max_others!r}.")
         self.max_others = max_others
-        self.predictor = Predictor(config, method, model=as_model(model),
-                                   self_cost=self_cost,
-                                   self_rate_limit=self_rate_limit, cache=cache,
-                                   options=options)
+        self.predictor = Predictor(
+            config, method, model=as_model(model), self_cost=self_cost,
+            self_rate_limit=self_rate_limit, cache=cache, options=options,
+            others_model=None if others_model is None else as_model(others_model,
+                                                                    "others_model"))
         p = self.predictor
-        if others_model is not None:
-            p.beliefs.others_model = as_model(others_model, "others_model")
         self.corrector = Corrector(config, p.method, cache=p.cache, options=p.options,
                                    beliefs=p.beliefs, constants=p.constants)
         self.config, self.method, self.options = config, p.method, p.options

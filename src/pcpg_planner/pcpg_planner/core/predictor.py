@@ -65,9 +65,11 @@ class Predictor(Stage):
         options: SolverOptions | None = None,
         beliefs: Beliefs | None = None,
         constants: ConstantsCache | None = None,
+        others_model: Model | None = None,
     ) -> None:
         super().__init__(config, method, model=model, self_cost=self_cost, cache=cache,
-                         options=options, beliefs=beliefs, constants=constants)
+                         options=options, beliefs=beliefs, constants=constants,
+                         others_model=others_model)
         self.self_rate_limit = self_rate_limit
         #: the potential solver of ``options.path`` (core/paths.py)
         self.solver = paths.potential_solver(config, self.cache, self.options)

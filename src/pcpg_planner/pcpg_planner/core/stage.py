@@ -30,13 +30,15 @@ class Stage:
     """The parts of a stage. ``options`` default to those ``cache`` was built with (a
     study hands every planner of a run one cache, and so one solver path), else to
     :class:`SolverOptions`; ``cache`` to a new one built with them; ``beliefs`` to the
-    stage's own, built from ``model`` and ``self_cost``."""
+    stage's own, built from ``model`` (the decision maker's), ``others_model`` (the
+    others', default ``model``) and ``self_cost``."""
 
     def __init__(self, config: PlannerConfig, method: str | Method = "pcpg", *,
                  model: Model = Model.PLANAR, self_cost: CostParams | None = None,
                  cache: ProblemCache | None = None, options: SolverOptions | None = None,
                  beliefs: Beliefs | None = None,
-                 constants: ConstantsCache | None = None) -> None:
+                 constants: ConstantsCache | None = None,
+                 others_model: Model | None = None) -> None:
         self.config = config
         #: the predictor kind and the correction rule (a name is parsed: Method.parse)
         self.method = Method.parse(method)
@@ -46,7 +48,8 @@ class Stage:
                                                                    self.options)
         #: lanes and costs (possibly shared with the other stage)
         self.beliefs = beliefs if beliefs is not None else Beliefs(
-            config, model=model, self_cost=self_cost, lane_memory=self.options.lane_memory)
+            config, model=model, self_cost=self_cost, lane_memory=self.options.lane_memory,
+            others_model=others_model)
         #: the constants shared by the games of one instant
         self.constants = constants if constants is not None else ConstantsCache()
         #: test-only fault injection (see :data:`FaultHook`)
@@ -56,5 +59,5 @@ class Stage:
 
     @property
     def model(self) -> Model:
-        """Every agent's model (the beliefs')."""
+        """The decision maker's default model (the beliefs')."""
         return self.beliefs.model

@@ -86,7 +86,7 @@ from .entry import run_node
 from .inputs import LaneReferenceInput, OdometryInput, input_drops, steady_clock
 from .lifecycle import LIFECYCLE_HELP, PlannerNode
 from .live_params import LIVE_HELP
-from .params import CORRECTOR_PARAMS, SOLVER_SECTION, help_text
+from .params import CORRECTOR_PARAMS, SOLVER_SECTION, help_text, others_model
 from .warmup import kernel_note, warm_kernel, warm_up
 
 __all__ = ["NODE_PARAMS", "CorrectorNode", "main"]
@@ -109,7 +109,7 @@ class CorrectorNode(PlannerNode):
         self.config = config
         self.opts = opts
         self.stage = Corrector(self.config, opts["method"], model=Model(opts["model"]),
-                               options=solver)
+                               options=solver, others_model=others_model(opts))
         compiled = warm_kernel(solver)  # the kernel path: compiled or loaded now
         self._path_note = f"solver path {solver.path}{kernel_note(compiled)}"
         if opts["fault_injection"]:

@@ -46,6 +46,7 @@ __all__ = [
     "METHOD",
     "METHODS",
     "MODEL",
+    "OTHERS_MODEL",
     "PREDICTION_TIMEOUT",
     "PREDICTOR_PARAMS",
     "SOLVER_SECTION",
@@ -71,8 +72,8 @@ _INT64 = 2**63 - 1
 
 STACK_KEYS = frozenset({
     # predictor and corrector
-    "method", "model", "snapshot_grace", "publish_markers", "max_age", "fault_injection",
-    "prediction_timeout", "max_players", "ego_timeout", "autostart",
+    "method", "model", "others_model", "snapshot_grace", "publish_markers", "max_age",
+    "fault_injection", "prediction_timeout", "max_players", "ego_timeout", "autostart",
     # sim
     "scenario_name", "seed", "run", "lockstep", "timeout", "speed", "subscribers",
     "collect_decisions", "drain_timeout"})
@@ -103,12 +104,21 @@ METHOD = NodeParam(
 
 MODEL = NodeParam(
     "model", "planar",
-    "How every agent may act, as the planner models it: 'planar' (2-D acceleration in the "
-    "world frame: the oncoming and merge scenarios) or 'path' (1-D acceleration along "
-    "each agent's straight path, latched from its first odometry: the intersection). "
-    "The predictor and the corrector must agree.",
+    "How the ego (and, unless others_model says otherwise, every other agent) may act, as "
+    "the planner models it: 'planar' (2-D acceleration in the world frame: the oncoming "
+    "and merge scenarios) or 'path' (1-D acceleration along each agent's straight path, "
+    "latched from its first odometry: the intersection). The predictor and the corrector "
+    "must agree.",
     choices=tuple(m.value for m in Model))
 """The ``model`` parameter of the predictor and the corrector."""
+
+OTHERS_MODEL = NodeParam(
+    "others_model", "",
+    "How the other agents may act, if not as the ego ('planar' or 'path'; empty: as "
+    "model): a path-following ego among planar cars is model path, others_model planar. "
+    "The predictor and the corrector must agree.",
+    choices=("", *(m.value for m in Model)))
+"""The ``others_model`` parameter of the predictor and the corrector."""
 
 INPUT_PARAMS = (
     NodeParam("snapshot_grace", 0.1, "Wall time a snapshot that has its ego waits for more "
@@ -153,9 +163,10 @@ AUTOSTART = NodeParam(
     "manager's transitions on <node>/change_state (pcpg lifecycle NODE TRANSITION).")
 """The planner nodes' self-activation (they are managed lifecycle nodes)."""
 
-PREDICTOR_PARAMS = (MODEL, *INPUT_PARAMS, AUTOSTART)
+PREDICTOR_PARAMS = (MODEL, OTHERS_MODEL, *INPUT_PARAMS, AUTOSTART)
 """The predictor node's own parameters."""
-CORRECTOR_PARAMS = (METHOD, MODEL, *INPUT_PARAMS, PREDICTION_TIMEOUT, AUTOSTART)
+CORRECTOR_PARAMS = (METHOD, MODEL, OTHERS_MODEL, *INPUT_PARAMS, PREDICTION_TIMEOUT,
+                    AUTOSTART)
 """The corrector node's own parameters."""
 
 
@@ -322,3 +333,8 @@ def help_text(sections: Sequence[tuple[str, type]], params: Sequence[NodeParam])
                                    subsequent_indent=" " * 6))
     return "\n".join(lines)
 
+
+def others_model(opts: dict[str, Any]) -> Model | None:
+    """The ``others_model`` of a node's checked parameters (None: as ``model``)."""
+    value = opts.get("others_model") or ""
+    return Model(value) if value else None

@@ -55,7 +55,7 @@ from .entry import run_node
 from .inputs import LaneReferenceInput, OdometryInput, input_drops
 from .lifecycle import LIFECYCLE_HELP, PlannerNode
 from .live_params import LIVE_HELP
-from .params import PREDICTOR_PARAMS, SOLVER_SECTION, help_text
+from .params import PREDICTOR_PARAMS, SOLVER_SECTION, help_text, others_model
 from .warmup import kernel_note, warm_kernel, warm_up
 
 __all__ = ["NODE_PARAMS", "PredictorNode", "main"]
@@ -75,7 +75,8 @@ class PredictorNode(PlannerNode):
                         solver: SolverOptions) -> None:
         self.config = config
         self.opts = opts
-        self.stage = Predictor(self.config, model=Model(opts["model"]), options=solver)
+        self.stage = Predictor(self.config, model=Model(opts["model"]), options=solver,
+                               others_model=others_model(opts))
         compiled = warm_kernel(solver)  # the kernel path: compiled or loaded now
         self._path_note = f"solver path {solver.path}{kernel_note(compiled)}"
         if opts["fault_injection"]:

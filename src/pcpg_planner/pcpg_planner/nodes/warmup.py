@@ -50,7 +50,8 @@ def warm_up(stage: Stage, max_others: int) -> None:
         options = stage.options.for_solver_path(path)
         forced = _copy(stage, options)
         source = None if scratch is None else Predictor(
-            stage.config, model=stage.model, cache=scratch, options=options)
+            stage.config, model=stage.model, cache=scratch, options=options,
+            others_model=stage.beliefs.others_model)
         for n in range(max_others + 1):
             # the corrector solves the safe problem with the constraints of the `near`
             # others only when the rest cannot reach the ego (one problem per subset
@@ -83,7 +84,8 @@ def _copy(stage: Stage, options: SolverOptions) -> Stage:
     """A stage like ``stage`` (config, method, model, own cost, problem cache, constants)
     with ``options``, fresh beliefs and memory, and no fault hook."""
     common = {"model": stage.model, "self_cost": stage.beliefs.self_cost,
-              "cache": stage.cache, "options": options, "constants": stage.constants}
+              "cache": stage.cache, "options": options, "constants": stage.constants,
+              "others_model": stage.beliefs.others_model}
     if isinstance(stage, Predictor):
         return Predictor(stage.config, stage.method, self_rate_limit=stage.self_rate_limit,
                          **common)
