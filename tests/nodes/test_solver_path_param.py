@@ -39,8 +39,8 @@ def test_the_node_runs_the_path_it_is_given(context, name, path):
         assert node.get_parameter("solver.path").value == want
         assert node.stage.options.path == want
         if name == "predictor":
-            kind = KernelPotentialSolver if want == "kernel" else PotentialSolver
-            assert type(node.stage.solver) is kind
+            assert isinstance(node.stage.solver, KernelPotentialSolver) == (want == "kernel")
+            assert isinstance(node.stage.solver, PotentialSolver) == (want != "kernel")
         else:
             module = node.stage.safe_response.__module__
             assert module.endswith("kernel.corrector" if want == "kernel" else "core.corrector")
