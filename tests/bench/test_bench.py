@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import json
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +17,8 @@ from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.solver import PotentialSolver, reference_minimum
 from pcpg_sim import bench
 from pcpg_sim.cli import main as pcpg_main
+
+TOOLS = Path(__file__).resolve().parents[2] / "tools"
 
 STATS = {"median_s", "p90_s", "p99_s", "max_s"}
 
@@ -101,17 +106,26 @@ def test_memory_run_reports_growth_between_checkpoints():
     assert mem["traced_growth_bytes"] == mem["traced_bytes"][-1] - mem["traced_bytes"][0]
 
 
-def test_pcpg_bench_json_shape(capsys):
+CPU_PARTS = ("step_cpu", "predictor_cpu", "corrector_cpu")
+
+
+def test_pcpg_bench_json_shape(capsys, tmp_path):
     code = pcpg_main(["bench", "--json", "--quiet", "--agents", "2", "--decisions", "3",
                       "--warmup", "1", "--br-decisions", "1", "--memory", "4"])
     assert code == 0
-    out = json.loads(capsys.readouterr().out)
-    assert {"machine", "sizes", "memory"} <= set(out)
+    text = capsys.readouterr().out
+    out = json.loads(text)
+    assert {"machine", "sizes", "memory", "commit", "started_utc", "ended_utc"} <= set(out)
     assert out["machine"]["cores"] >= 1
     size = out["sizes"]["2"]
-    for part in ("total", "predictor", "corrector", "step_cpu"):
+    for part in ("total", "predictor", "corrector", *CPU_PARTS):
         assert set(size[part]) == STATS
-    assert 0.0 < size["step_cpu"]["median_s"] <= size["step_cpu"]["max_s"]
+    for part in CPU_PARTS:
+        assert 0.0 < size[part]["median_s"] <= size[part]["max_s"]
+    # the two stages are parts of the step
+    assert size["predictor_cpu"]["median_s"] < size["step_cpu"]["max_s"]
+    assert size["corrector_cpu"]["median_s"] < size["step_cpu"]["max_s"]
+    assert size["load_1min"] >= 0.0
     for key in ("iterations_avg", "global_hit_rate", "br_to_potential_ratio"):
         assert isinstance(size[key], float)
     assert {"median_s", "optimizations_avg"} <= set(size["best_response"])
@@ -121,14 +135,33 @@ def test_pcpg_bench_json_shape(capsys):
     assert out["solver_path"] == "kernel" and out["kernel_warm_up_s"] > 0.0
     for fig in (size, size["path"]):
         assert fig["solver_path"] == "kernel"
-        for part in ("total", "predictor", "corrector", "step_cpu"):
+        for part in ("total", "predictor", "corrector", *CPU_PARTS):
             assert set(fig["reference"][part]) == STATS
         assert fig["speedup"] == pytest.approx(fig["reference"]["total"]["median_s"]
                                                / fig["total"]["median_s"])
         assert fig["speedup_predictor"] > 0.0 and fig["speedup_corrector"] > 0.0
-        assert fig["speedup_cpu"] == pytest.approx(fig["reference"]["step_cpu"]["median_s"]
-                                                   / fig["step_cpu"]["median_s"])
+        for part, key in zip(CPU_PARTS, ("speedup_cpu", "speedup_cpu_predictor",
+                                         "speedup_cpu_corrector")):
+            assert fig[key] == pytest.approx(fig["reference"][part]["median_s"]
+                                             / fig[part]["median_s"])
         assert 0.0 <= fig["same_minimum_rate"] <= 1.0
+        # the exhaustive grid exists for N = 2: both solvers are judged on the same games
+        assert 0.0 <= fig["global_hit_rate"] <= 1.0
+        assert 0.0 <= fig["reference"]["global_hit_rate"] <= 1.0
+    # tools/bench_table.py turns the same output into the documentation's table
+    saved = tmp_path / "bench.json"
+    saved.write_text(text)
+    table = subprocess.run([sys.executable, str(TOOLS / "bench_table.py"), str(saved)],
+                           capture_output=True, text=True, timeout=60, check=True).stdout
+    rows = [line for line in table.splitlines() if line.startswith("| 2 |")]
+    assert len(rows) == 2  # planar and path
+    cells = rows[0].split(" | ")
+    assert cells[1] == "planar"
+    assert cells[3] == "/".join(f"{1e3 * size['total'][k]:.2f}"
+                                for k in ("median_s", "p90_s", "p99_s", "max_s"))
+    assert cells[7] == f"{size['speedup']:.1f}x"
+    assert cells[11] == f"{100 * size['same_minimum_rate']:.1f}%"
+    assert f"commit {out['commit'] or '?'}" in table
 
 
 def test_same_minimum_is_within_1e6_relative_either_way():

@@ -60,6 +60,7 @@ __all__ = [
     "run_size",
     "same_minimum",
     "scene",
+    "source_commit",
     "summary_stats",
 ]
 
@@ -112,6 +113,22 @@ def machine() -> dict[str, Any]:
         load = math.nan
     return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
             "platform": platform.platform(), "load_1min": load}
+
+
+def source_commit() -> str:
+    """The git commit of the code measured (``+dirty`` with uncommitted changes; "" when
+    it is not a git checkout), for the record of a benchmark run."""
+    import subprocess
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    try:
+        head = subprocess.run(["git", "-C", here, "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, timeout=10, check=True)
+        dirty = subprocess.run(["git", "-C", here, "status", "--porcelain", "--", "."],
+                               capture_output=True, text=True, timeout=10, check=True)
+    except (OSError, subprocess.SubprocessError):
+        return ""
+    return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
 
 
 def rss_bytes() -> int:
@@ -212,6 +229,9 @@ class _Sample:
     fallback: bool = False  #: the planner's safe fallback command was used
     budget_exceeded: bool = False
     cpu: float = math.nan  #: CPU time of the whole step (this process) [s]
+    #: CPU time of the whole predictor and corrector stages of the step [s]
+    predictor_cpu: float = math.nan
+    corrector_cpu: float = math.nan
     #: the reference planner's figures of the same tick (see :func:`_decisions`)
     ref: _Sample | None = None
     solver_path: str = "reference"  #: the path of the planner that decided
@@ -229,11 +249,32 @@ def bench_config() -> PlannerConfig:
     return dataclasses.replace(PlannerConfig(), time_budget=BENCH_TIME_BUDGET)
 
 
-def _sample(dec: Decision, cpu: float, game: Game | None, path: str) -> _Sample:
+class _StageClock:
+    """The CPU time (``time.process_time``) of the last call of a planner's predictor and
+    corrector stages, read by wrapping the two stages' entry points on that planner."""
+
+    def __init__(self, planner: PCPGPlanner) -> None:
+        self.cpu = {"predict": math.nan, "correct": math.nan}
+        for stage, name in ((planner.predictor, "predict"), (planner.corrector, "correct")):
+            setattr(stage, name, self._timed(getattr(stage, name), name))
+
+    def _timed(self, call: Callable[..., Any], name: str) -> Callable[..., Any]:
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            cpu0 = time.process_time()
+            try:
+                return call(*args, **kwargs)
+            finally:
+                self.cpu[name] = time.process_time() - cpu0
+        return timed
+
+
+def _sample(dec: Decision, cpu: float, game: Game | None, path: str,
+            clock: _StageClock) -> _Sample:
     d = dec.diagnostics
     return _Sample(d.predictor_time, d.corrector_time, d.iterations, d.potential, game,
                    fallback=bool(d.fallback), budget_exceeded=d.budget_exceeded, cpu=cpu,
-                   solver_path=path)
+                   solver_path=path, predictor_cpu=clock.cpu["predict"],
+                   corrector_cpu=clock.cpu["correct"])
 
 
 def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
@@ -258,8 +299,10 @@ def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
     planner = PCPGPlanner(config, method="pcpg", model=model, cache=cache, options=opts)
     solver = RecordingSolver(planner.solver)
     planner.solver = solver
+    clock = _StageClock(planner)
     reference = (PCPGPlanner(config, method="pcpg", model=model, cache=cache,
                              options=SolverOptions()) if compare else None)
+    ref_clock = _StageClock(reference) if reference is not None else None
     same_game = PotentialSolver(config, cache) if compare else None
     out: list[_Sample] = []
     done = 0
@@ -277,13 +320,13 @@ def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
         cpu = time.process_time() - cpu0
         if done >= warmup and store:
             out.append(_sample(dec, cpu, solver.last_game if keep_games else None,
-                               planner.options.path))
-        if reference is not None and same_game is not None:
+                               planner.options.path, clock))
+        if reference is not None and same_game is not None and ref_clock is not None:
             cpu0 = time.process_time()
             ref = reference.step(tick * config.dt, obs[0], obs[1:])
             cpu = time.process_time() - cpu0
             if done >= warmup and store:
-                out[-1].ref = _sample(ref, cpu, None, reference.options.path)
+                out[-1].ref = _sample(ref, cpu, None, reference.options.path, ref_clock)
                 if solver.last_game is not None and not math.isnan(dec.diagnostics.potential):
                     out[-1].same_game_reference = same_game.solve(
                         solver.last_game, solver.last_warm_start).value
@@ -303,6 +346,10 @@ def _timings(samples: Sequence[_Sample]) -> dict[str, Any]:
         # CPU time of the whole step (process time, so other processes' load inflates it
         # far less than the wall times above; BLAS is single-threaded, core/blas.py)
         "step_cpu": summary_stats([s.cpu for s in samples]),
+        # CPU time of each whole stage (the wall times above are the solves': the
+        # corrector's starts after its inputs and game are built)
+        "predictor_cpu": summary_stats([s.predictor_cpu for s in samples]),
+        "corrector_cpu": summary_stats([s.corrector_cpu for s in samples]),
         "iterations_avg": float(np.mean([s.iterations for s in samples])),
         "fallbacks": sum(s.fallback for s in samples),
         "budget_exceeded": sum(s.budget_exceeded for s in samples),
@@ -329,8 +376,10 @@ def _comparison(samples: Sequence[_Sample]) -> dict[str, Any]:
         out[key] = ref_med / med if med > 0 else math.nan
     # CPU time of the whole step: on a loaded machine the wall-time ratio mixes in the
     # other processes' share of the cores
-    ref_cpu, cpu = out["reference"]["step_cpu"]["median_s"], mine["step_cpu"]["median_s"]
-    out["speedup_cpu"] = ref_cpu / cpu if cpu > 0 else math.nan
+    for part, key in (("step_cpu", "speedup_cpu"), ("predictor_cpu", "speedup_cpu_predictor"),
+                      ("corrector_cpu", "speedup_cpu_corrector")):
+        ref_cpu, cpu = out["reference"][part]["median_s"], mine[part]["median_s"]
+        out[key] = ref_cpu / cpu if cpu > 0 else math.nan
     same = [(s.potential, s.same_game_reference) for s in samples
             if not math.isnan(s.same_game_reference)]
     out["same_minimum_rate"] = (sum(same_minimum(a, b) for a, b in same) / len(same)
@@ -362,24 +411,31 @@ def run_size(n: int, model: Model, *, decisions: int = 200, warmup: int = 20, se
         reference = reference_affordable(model, n)
     if compare is None:
         compare = path != "reference"
+    load = machine()["load_1min"]
     samples = _decisions(n, model, decisions, warmup=warmup, seed=seed,
                          episode_ticks=episode_ticks, config=cfg, keep_games=True,
                          options=SolverOptions(path=path), compare=compare)
     out: dict[str, Any] = {"model": model.value, "solver_path": path,
                            "decisions": len(samples), **_timings(samples),
-                           "global_hit_rate": None, "reference_decisions": 0}
+                           "global_hit_rate": None, "reference_decisions": 0,
+                           "load_1min": load}
     if compare:
         out.update(_comparison(samples))
     solver = PotentialSolver(cfg)
     games = [s.game for s in samples if s.game is not None]
     if reference and games:
-        pairs = []
+        pairs: list[tuple[float, float]] = []
+        ref_pairs: list[tuple[float, float]] = []
         for s in samples:
             if s.game is None:
                 continue
             _, ref = reference_minimum(s.game, solver, points=11 if s.game.n_actions <= 4 else 7)
             pairs.append((s.potential, ref))
+            if compare and not math.isnan(s.same_game_reference):
+                ref_pairs.append((s.same_game_reference, ref))
         out["global_hit_rate"] = hit_rate(pairs)
+        if compare:  # the reference solver on the same games
+            out["reference"]["global_hit_rate"] = hit_rate(ref_pairs)
         out["reference_decisions"] = len(pairs)
         out["misses"] = [{"fast": f, "reference": r} for f, r in pairs if not is_hit(f, r)][:5]
     # best-response dynamics and the potential solver on the same games, timed alike
@@ -487,7 +543,10 @@ def run_bench(agents: Sequence[int] = (2, 3, 5, 10, 20), *, decisions: int = 200
     (``solver_path``); for a path other than the reference, ``reference`` holds the
     reference planner's ``total``, ``predictor``, ``corrector`` and ``step_cpu`` on the
     same ticks, ``speedup`` (and ``speedup_predictor``, ``speedup_corrector``) the
-    reference median over this path's (``speedup_cpu``: of the step's CPU time), and
+    reference median over this path's (``speedup_cpu``: of the step's CPU time;
+    ``speedup_cpu_predictor``, ``speedup_cpu_corrector``: of each whole stage's,
+    ``predictor_cpu`` and ``corrector_cpu``; ``reference.global_hit_rate``: the reference
+    solver's on the same games), and
     ``same_minimum_rate`` the fraction of ticks
     whose very game (and warm start) the reference solver minimises to the same potential
     within 1e-6 relative (``same_minimum_games`` of them; ``lower_when_different``: the
@@ -495,7 +554,10 @@ def run_bench(agents: Sequence[int] = (2, 3, 5, 10, 20), *, decisions: int = 200
     the same rate for the two planners' own games, which drift apart).
     """
     out: dict[str, Any] = {"machine": machine(), "decisions_per_size": decisions,
-                           "warmup": warmup, "seed": seed, "solver_path": path, "sizes": {}}
+                           "warmup": warmup, "seed": seed, "solver_path": path,
+                           "commit": source_commit(),
+                           "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                           "sizes": {}}
     if path == "kernel":
         from pcpg_planner.core.kernel import warm_up
 
@@ -526,4 +588,5 @@ def run_bench(agents: Sequence[int] = (2, 3, 5, 10, 20), *, decisions: int = 200
 
         out["ros"] = run_ros_bench()
     out["machine"]["load_1min_end"] = machine()["load_1min"]
+    out["ended_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     return out
