@@ -76,7 +76,8 @@ def test_the_readme_example_uses_what_it_sets() -> None:
     """The per-agent settings and the overrides of the example are in force."""
     scope, _ = run_example()
     planner, config = scope["planner"], scope["config"]
-    assert config.k1 == 2.5 and config.time_budget == 1.0  # type: ignore[attr-defined]
+    got = (config.k1, config.time_budget, config.footprint_circles)  # type: ignore[attr-defined]
+    assert got == (2.5, 1.0, 3)
     beliefs = planner.beliefs  # type: ignore[attr-defined]
     assert beliefs.settings["lead"].desired_speed == 4.5
     assert beliefs.settings["lead"].theta == 2.0
