@@ -9,7 +9,6 @@ import math
 
 import numpy as np
 import pytest
-from rclpy.context import Context
 from rclpy.parameter import Parameter
 
 from pcpg_msgs_py import from_odometry
@@ -27,14 +26,6 @@ pytestmark = pytest.mark.ros
 
 NODES = {"predictor": predictor_node.PredictorNode, "corrector": corrector_node.CorrectorNode}
 BUDGET = {"planner.time_budget": 10.0}  # no solve is cut short on a loaded machine
-
-
-@pytest.fixture
-def context():
-    ctx = Context()
-    ctx.init(args=[])
-    yield ctx
-    ctx.try_shutdown()
 
 
 @pytest.mark.parametrize("name", sorted(NODES))

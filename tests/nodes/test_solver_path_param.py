@@ -5,7 +5,6 @@ value that is not a path is refused naming the key, and ``--help`` lists its val
 from __future__ import annotations
 
 import pytest
-from rclpy.context import Context
 from rclpy.parameter import Parameter
 
 from pcpg_planner.core.errors import ConfigError
@@ -19,14 +18,6 @@ from pcpg_planner.nodes.warmup import kernel_note, warm_kernel
 pytestmark = pytest.mark.ros
 
 NODES = {"predictor": predictor_node.PredictorNode, "corrector": corrector_node.CorrectorNode}
-
-
-@pytest.fixture
-def context():
-    ctx = Context()
-    ctx.init(args=[])
-    yield ctx
-    ctx.try_shutdown()
 
 
 @pytest.mark.parametrize("name", sorted(NODES))
