@@ -31,6 +31,10 @@ def test_two_planners_in_two_namespaces_keep_to_their_own_topics(graph_factory):
             assert status[2]["players"] == "2"
     for g in (one, two):
         assert g.corrector.pub_cmd.topic_name == f"{g.ns}/control/accel_cmd"
+        # each pair's markers stay inside its namespace (one node's namespaces per
+        # message, no DELETEALL: tests/nodes/test_markers_live.py)
+        assert g.predictor.pub_markers.topic_name == g.corrector.pub_markers.topic_name \
+            == f"{g.ns}/pcpg/markers"
         # exactly this graph's ticks came in on its command topic: none of the other's
         assert sorted(g.commands) == sorted(
             seconds_to_ns(g.stamp(k)) for k in ticks[id(g)])

@@ -10,6 +10,8 @@
                                 the ROS graph: sim, predictor, corrector in one process
   pcpg demo [--out out]         pcpg run oncoming --record out/demo_bag --plot out/demo.png
   pcpg params oncoming          print the parameter schema (key, default, unit, range, reason)
+  pcpg lifecycle NODE {configure,activate,deactivate,cleanup,shutdown,get}
+                                drive a managed planner node's lifecycle
 """
 
 from __future__ import annotations

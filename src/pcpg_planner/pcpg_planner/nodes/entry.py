@@ -133,6 +133,7 @@ def _spin(prog: str, argv: list[str], factory: Callable[..., Node],
             executor.spin_once()
         if stop.requested is not None:
             return 0
+        _linger(executor, getattr(node, "LINGER", 0.0))
         return after(node) if after is not None else 0
     except (PCPGError, MsgsError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
@@ -145,6 +146,16 @@ def _spin(prog: str, argv: list[str], factory: Callable[..., Node],
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+def _linger(executor: Any, seconds: float) -> None:
+    """Spin ``seconds`` more (steady time) before the node is destroyed: a managed node
+    finishes in its shutdown transition, whose service response is still to be sent."""
+    import time
+
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
 
 
 def _idle() -> None:

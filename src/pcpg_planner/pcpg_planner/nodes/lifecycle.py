@@ -17,7 +17,9 @@ What a node holds in each primary state, and what each transition does:
 - **deactivate**: the odometry inputs are destroyed and processing stops (the explicit
   gate :attr:`PlannerNode.active`).
 - **cleanup** (and **shutdown**, from any state, and an error in a transition): every
-  entity created by configure or activate is destroyed and the stage dropped.
+  entity created by configure or activate is destroyed and the stage dropped. After a
+  shutdown (state finalized) the node's executable exits with status 0
+  (:attr:`PlannerNode.finished`).
 
 ``autostart`` (default true) configures and activates the node as it is constructed, so
 hand composition, ``pcpg run`` and the sim's graph see the node they saw before it was
@@ -33,6 +35,7 @@ from typing import Any
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.publisher import Publisher
 from rclpy.subscription import Subscription
+from rclpy.task import Future
 from rclpy.timer import Timer
 
 from pcpg_planner.core.config import PlannerConfig
@@ -72,10 +75,16 @@ class PlannerNode(LifecycleNode):
     and their odometry inputs in :meth:`start_inputs`; this class runs the state
     machine, the ``autostart`` and the release of what each state created."""
 
+    LINGER = 0.5
+    """[s] An executable spins this long after the shutdown transition before it
+    destroys the node, so the transition's service response reaches the caller."""
+
     def __init__(self, name: str, params: tuple[NodeParam, ...], **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
         self.node_params = params
         self.active = False  #: the gate: planning and publishing only while True
+        #: done once the node is finalized (shutdown): its executable then exits
+        self.finished: Future = Future()
         self.failure: BaseException | None = None  #: the last failed transition's error
         self._declare_error: ConfigError | None = None
         self._configured: list[Entity] = []  # created by configure, destroyed by cleanup
@@ -169,8 +178,9 @@ class PlannerNode(LifecycleNode):
 
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._release()
-        self.get_logger().info(f"Shut down from {state.label} (finalized): stop the "
-                               "process to exit.")
+        self.get_logger().info(f"Shut down from {state.label} (finalized).")
+        if not self.finished.done():
+            self.finished.set_result(state.label)
         return super().on_shutdown(state)
 
     def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
