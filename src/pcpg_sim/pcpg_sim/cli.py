@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -92,6 +93,9 @@ def markdown_table(summary: dict[str, dict], methods: Sequence[str]) -> str:
     cols = [m for m in methods if m in summary]
     lines = ["| | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
     rows = list(TABLE_ROWS)
+    if cols and all(math.isfinite(summary[m].get("min_gap_min", math.nan)) for m in cols):
+        rows.insert(2, ("Min gap between the cars' rectangles (m); rectangle overlaps",
+                        lambda s: f"{s['min_gap_min']:.2f}; {s['footprint_collisions']}"))
     if cols and all("merged" in summary[m] for m in cols):
         rows += OPTIONAL_ROWS
     for name, fmt in rows:

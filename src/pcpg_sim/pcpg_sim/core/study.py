@@ -234,6 +234,11 @@ def summarize(rows: Sequence[StudyRow], methods: Sequence[str]) -> dict[str, dic
             "collision_rate": hits / len(ms),
             "collision_rate_ci95": list(wilson_interval(hits, len(ms))),
             "min_distance_min": float(col("min_distance").min()),
+            # the cars' rectangles (nan when a scenario does not record their sizes)
+            "min_gap_min": float(np.nanmin(col("min_gap"))) if "min_gap" in ms[0]
+            and not np.all(np.isnan(col("min_gap"))) else float("nan"),
+            "footprint_collisions": int(col("footprint_collision").sum())
+            if "footprint_collision" in ms[0] else 0,
             "speed_dev_avg": float(col("speed_dev_avg").mean()),
             "speed_dev_max": float(col("speed_dev_max").max()),
             "heading_dev_avg_deg": float(col("heading_dev_avg_deg").mean()),
