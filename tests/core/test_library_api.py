@@ -79,6 +79,20 @@ def test_from_yaml_refuses_bad_files_naming_the_key(tmp_path: Path) -> None:
         PlannerConfig.from_yaml(bad)
 
 
+def test_from_yaml_reads_a_plain_planner_file(tmp_path: Path) -> None:
+    own = tmp_path / "own.yaml"
+    own.write_text("planner:\n  k1: 1.5\n  horizon_steps: 3\n")
+    got = PlannerConfig.from_yaml(own, {"seeds": 4})
+    assert (got.k1, got.horizon_steps, got.seeds) == (1.5, 3, 4)
+    assert got.replace(k1=PlannerConfig().k1, horizon_steps=4, seeds=24) == PlannerConfig()
+    own.write_text("planner:\n  k_1: 1.5\n")
+    with pytest.raises(ConfigError, match=r"Unknown parameter 'planner\.k_1'"):
+        PlannerConfig.from_yaml(own)
+    own.write_text("k1: 1.5\n")  # not under planner: refused, not silently a default
+    with pytest.raises(ConfigError, match=r"Parameter 'k1' of .* is outside any section"):
+        PlannerConfig.from_yaml(own)
+
+
 def test_replace_is_a_checked_copy() -> None:
     c = PlannerConfig().replace(k1=1.0)
     assert c.k1 == 1.0 and c.k2 == PlannerConfig().k2

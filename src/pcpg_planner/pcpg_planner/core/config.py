@@ -166,8 +166,9 @@ class PlannerConfig:
     def from_yaml(cls, path: str | Path,
                   overrides: Mapping[str, Any] | None = None) -> PlannerConfig:
         """The ``planner:`` section of the ROS 2 parameter file ``path`` (the nodes' and
-        the studies' ``config/*.yaml``: ``node_name: ros__parameters: planner: ...``),
-        with ``overrides``, checked as the nodes check their parameter files.
+        the studies' ``config/*.yaml``: ``node_name: ros__parameters: planner: ...``; a
+        plain ``planner: {KEY: value}`` file is read too), with ``overrides``, checked as
+        the nodes check their parameter files.
 
         ``overrides`` maps dotted keys (``"planner.k1"``, or ``"k1"`` for short) to
         values; they replace the file's. Keys the file and the overrides leave out take
@@ -181,7 +182,11 @@ class PlannerConfig:
         ``scenario.longitudinal_scale``): used on a real road they mean other distances,
         speeds and accelerations along the lane (README, "Library API").
         """
-        sections = load_yaml_sections(path)
+        sections = load_yaml_sections(path, plain=True)
+        top = sorted(set(sections.get("", {})) - {"use_sim_time"})
+        if top:
+            raise ConfigError(f"Parameter {top[0]!r} of {str(path)!r} is outside any section; "
+                              "planner parameters live under 'planner:'.")
         values = dict(sections.get("planner") or {})
         for key, value in (overrides or {}).items():
             section, dot, name = str(key).rpartition(".")

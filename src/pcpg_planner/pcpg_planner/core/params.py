@@ -176,12 +176,14 @@ def to_mapping(obj: Any) -> dict[str, Any]:
     return {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
 
 
-def load_yaml_sections(path: str | Path) -> dict[str, dict[str, Any]]:
+def load_yaml_sections(path: str | Path, *, plain: bool = False
+                       ) -> dict[str, dict[str, Any]]:
     """Read a ROS 2 parameter file into ``{section: {key: value}}`` for every node entry.
 
     The file layout is ``node_name: ros__parameters: section: key: value``; entries of all
-    node names (including the ``/**`` wildcard) are merged in file order. YAML is read with
-    the safe loader only.
+    node names (including the ``/**`` wildcard) are merged in file order. With ``plain``,
+    a file without any ``ros__parameters`` entry is read as ``section: key: value``
+    itself (a library user's own file). YAML is read with the safe loader only.
     """
     path = Path(path)
     try:
@@ -192,6 +194,8 @@ def load_yaml_sections(path: str | Path) -> dict[str, dict[str, Any]]:
         raise ConfigError(f"Parameter file {str(path)!r} is not valid YAML: {exc}") from exc
     if not isinstance(doc, dict):
         raise ConfigError(f"Parameter file {str(path)!r} must map node names to entries.")
+    if plain and not any(isinstance(e, dict) and "ros__parameters" in e for e in doc.values()):
+        doc = {"/**": {"ros__parameters": doc}}
     sections: dict[str, dict[str, Any]] = {}
     for node, entry in doc.items():
         if not isinstance(entry, dict) or "ros__parameters" not in entry:

@@ -90,8 +90,8 @@ class PCPGPlanner:
     may change (used for simulated human drivers). ``options`` set the solvers' limits and
     paths. ``cache`` is the problem/solver cache (:class:`~.nlp.ProblemCache`): the
     CasADi problems, built on first use for each game structure (models and number of
-    players; the first tick of a new structure builds its problems, ~0.1-1 s, later ticks
-    reuse them) and kept for the cache's life; default a new one, built with ``options``
+    players; the first tick of a new structure builds its problems, later ticks reuse
+    them) and kept for the cache's life; default a new one, built with ``options``
     and ``config.max_iter``. Several planners (for example one per simulated vehicle)
     should share one, ``ProblemCache(config.max_iter, options)``, of the same
     ``max_iter`` and options. ``max_others`` caps the players: each tick only the
