@@ -34,7 +34,6 @@
 from __future__ import annotations
 
 import math
-import struct
 from collections.abc import Mapping
 
 import numpy as np
@@ -44,6 +43,7 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
+from .cdr import SPACING_TOLERANCE_NS, YAW_UNKNOWN_INDEX, odometry_from_cdr
 from .diagnostics import make_diagnostics
 from .errors import MsgsError
 from .markers import make_markers
@@ -84,11 +84,6 @@ __all__ = [
     "to_time",
     "to_trajectory",
 ]
-
-YAW_UNKNOWN_INDEX = 35
-"""Index of the yaw variance in ``pose.covariance``; -1 there means yaw not provided."""
-SPACING_TOLERANCE_NS = 1000
-"""How far [ns] a trajectory point may sit from (k+1) dt."""
 
 
 def to_odometry(obs: Observation) -> Odometry:
@@ -144,66 +139,6 @@ def from_odometry(
         width=width,
         frame_id=msg.header.frame_id,
     )
-
-
-_ODOM_TAIL = struct.Struct("<7d36d6d36d")  # pose (position, orientation), its covariance,
-# twist (linear, angular), its covariance: the doubles that follow the two strings
-_HEAD = struct.Struct("<iI")  # stamp.sec, stamp.nanosec
-_LEN = struct.Struct("<I")
-_CDR_LE = b"\x00\x01"  # CDR encapsulation: plain CDR, little endian
-
-
-def _cdr_string(body: memoryview, off: int) -> tuple[str, int]:
-    off = (off + 3) & ~3
-    (n,) = _LEN.unpack_from(body, off)
-    off += 4
-    if n < 1 or off + n > len(body) or body[off + n - 1] != 0:
-        raise MsgsError(f"Bad CDR string of length {n} at byte {off}.")
-    return bytes(body[off:off + n - 1]).decode("utf8"), off + n
-
-
-def odometry_from_cdr(
-    data: bytes | bytearray | memoryview,
-    *,
-    sizes: Mapping[str, tuple[float, float]] | None = None,
-) -> Observation:
-    """Return a serialized nav_msgs/Odometry (as a raw subscription gets it) as an
-    Observation, the same as ``from_odometry(deserialize_message(data, Odometry))``.
-
-    Reads only the fields an Observation needs, straight from the little-endian CDR
-    bytes (about 15 times cheaper per message than building the rclpy message: a node
-    that takes 50 agents at 10 Hz spends its time in message objects otherwise). Other
-    encodings go through rclpy's deserializer. Truncated or malformed bytes raise
-    :class:`MsgsError`.
-    """
-    view = memoryview(data).cast("B")
-    if len(view) < 4:
-        raise MsgsError(f"Odometry of {len(view)} bytes: too short for CDR.")
-    if bytes(view[:2]) != _CDR_LE:
-        from rclpy.serialization import deserialize_message
-
-        try:
-            return from_odometry(deserialize_message(bytes(view), Odometry), sizes=sizes)
-        except MsgsError:
-            raise
-        except Exception as exc:  # rclpy raises assorted errors
-            raise MsgsError(f"Unreadable Odometry: {exc}") from exc
-    body = view[4:]
-    try:
-        sec, nanosec = _HEAD.unpack_from(body, 0)
-        frame_id, off = _cdr_string(body, 8)
-        child, off = _cdr_string(body, off)
-        vals = _ODOM_TAIL.unpack_from(body, (off + 7) & ~7)
-    except (struct.error, UnicodeDecodeError, ValueError) as exc:
-        raise MsgsError(f"Unreadable Odometry CDR ({len(view)} bytes): {exc}") from exc
-    qx, qy, qz, qw = vals[3:7]
-    yaw = None
-    if not (vals[7 + YAW_UNKNOWN_INDEX] < 0.0 or qx == qy == qz == qw == 0.0):
-        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-    length, width = (sizes or {}).get(child, (DEFAULT_LENGTH, DEFAULT_WIDTH))
-    return Observation(agent_id=child, stamp=ns_to_seconds(sec * 10**9 + nanosec),
-                       position=(vals[0], vals[1]), velocity=(vals[43], vals[44]), yaw=yaw,
-                       length=length, width=width, frame_id=frame_id)
 
 
 def to_trajectory(

@@ -14,7 +14,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from .errors import MsgsError
 from .stamps import to_time
 
-__all__ = ["Level", "make_diagnostics", "read_diagnostics"]
+__all__ = ["Level", "make_diagnostics", "read_diagnostics", "value_text"]
 
 
 class Level(str, enum.Enum):
@@ -34,7 +34,8 @@ class Level(str, enum.Enum):
 StatusTuple = tuple[str, "Level | str", str, Mapping[str, object]]
 
 
-def _text(value: object) -> str:
+def value_text(value: object) -> str:
+    """A diagnostic value as its text (see the module notes)."""
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
@@ -61,7 +62,7 @@ def make_diagnostics(
         status = DiagnosticStatus(
             level=level_.byte, name=name, message=message, hardware_id=hardware_id
         )
-        status.values = [KeyValue(key=str(k), value=_text(v)) for k, v in values.items()]
+        status.values = [KeyValue(key=str(k), value=value_text(v)) for k, v in values.items()]
         array.status.append(status)
     return array
 
