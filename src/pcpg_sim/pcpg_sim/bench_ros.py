@@ -1,101 +1,142 @@
 """``pcpg bench --ros``: the ROS graph's per-tick overhead over the solves, in one process
-and as three OS processes (the ``ros2 run`` way); see :func:`run_ros_bench`."""
+and as three OS processes (the ``ros2 run`` way), in one run; see :func:`run_ros_bench`."""
 
 from __future__ import annotations
 
+import contextlib
+import json
 import os
+import shutil
+import signal
+import subprocess
+import sys
+import threading
 import time
+import warnings
+from collections.abc import Iterator, Sequence
+from pathlib import Path
 from typing import Any
 
-__all__ = ["run_ros_bench"]
+import numpy as np
+
+__all__ = ["overhead_figures", "run_ros_bench"]
+
+_MS_KEYS = ("median_ms", "p90_ms", "p99_ms", "max_ms")
 
 
-def _ros_figures(summary: dict[str, Any]) -> dict[str, Any]:
-    keys = ("wall_time_s", "ticks", "unanswered_ticks", "round_trip_ms_median",
-            "round_trip_ms_max", "decision_ms_median", "overhead_ms_median",
-            "others_time_ms_median")
-    out = {k: summary.get(k) for k in keys}
+def _stats(values: Sequence[float | None]) -> dict[str, float | int | None]:
+    """Median, p90, p99 and max [ms] of the known per-tick values (``n``: how many)."""
+    known = np.array([v for v in values if v is not None and np.isfinite(v)], float)
+    if known.size == 0:
+        return {"n": 0, **dict.fromkeys(_MS_KEYS)}
+    return {"n": int(known.size), "median_ms": float(np.median(known)),
+            "p90_ms": float(np.percentile(known, 90)),
+            "p99_ms": float(np.percentile(known, 99)), "max_ms": float(known.max())}
+
+
+def overhead_figures(runs: Sequence[dict[str, Any]], *, shared_thread: bool) -> dict[str, Any]:
+    """The per-tick figures of one transport pooled over its ``runs`` (the sim summaries,
+    each with ``cpu_time_s`` the CPU time of the graph's processes over its ticks).
+
+    ``overhead``: per tick, the round trip (the sim publishing the tick's odometry to it
+    receiving the command) minus the predictor's and corrector's solve times as their
+    statuses report them. With ``shared_thread`` (one process, one executor) the other
+    agents' own decisions run on that thread inside the round trip too, so ``overhead``
+    also subtracts them (``overhead_gross`` does not). The first tick of each run (the
+    graph's first message on each topic) is left out of the statistics and reported as
+    ``first_tick_ms``."""
+    gross: list[float | None] = []
+    net: list[float | None] = []
+    first: list[float | None] = []
+    ticks = unanswered = 0
+    cpu = 0.0
+    for r in runs:
+        over, others = r["overhead_ms"], r["others_ms"]
+        first.append(over[0] if over else None)
+        for o, x in zip(over[1:], others[1:], strict=True):
+            gross.append(o)
+            net.append(None if o is None else o - x)
+        ticks += r["ticks"]
+        unanswered += r["unanswered_ticks"]
+        cpu += r["cpu_time_s"]
+    out: dict[str, Any] = {
+        "runs": len(runs), "ticks": ticks, "unanswered_ticks": unanswered,
+        "overhead": _stats(net if shared_thread else gross),
+        "first_tick_ms": first,
+        "decision_ms_median": float(np.median([r["decision_ms_median"] for r in runs])),
+        "cpu_ms_per_tick": 1e3 * cpu / ticks if ticks else None,
+        "wall_time_s": [r["wall_time_s"] for r in runs],
+        "collisions": sum(bool(r["metrics"]["collision"]) for r in runs)}
+    if shared_thread:
+        out["overhead_gross"] = _stats(gross)
     return out
 
 
-def run_ros_bench(*, seed: int = 0, run: int = 0, repeats: int = 2,
-                  processes: bool = True, timeout: float = 120.0) -> dict[str, Any]:
-    """The ROS graph's per-tick overhead and a lockstep oncoming run's wall time.
+def run_ros_bench(*, seed: int = 0, runs: int = 3, processes: bool = True,
+                  timeout: float = 120.0) -> dict[str, Any]:
+    """The ROS graph's per-tick overhead, in one process and as three, in one run.
 
     ``in_process``: :func:`pcpg_sim.ros_run.run_ros` (the three nodes on one executor in
-    this process, ``repeats`` times). ``processes``: ``pcpg-predictor``, ``pcpg-corrector``
-    and ``pcpg-sim`` as three OS processes (the ``ros2 run`` way). Per tick, the sim
-    measures the round trip from publishing tick t to receiving its command; the overhead
-    is that minus the predictor's and corrector's own solve times (as they report them);
-    in one process the other agent's own decision is also on that thread
-    (``others_time_ms_median``), so ``overhead_ms_median_net`` subtracts it. The wall
-    time is counted from the moment the sim sees the graph connected (after discovery).
-    The run uses this process's ``ROS_DOMAIN_ID``.
+    this process). ``processes``: ``pcpg-predictor``, ``pcpg-corrector`` and ``pcpg-sim``
+    as three OS processes (the ``ros2 run`` way). Both run the lockstep oncoming scenario,
+    ``runs`` runs each (run indices 0 .. runs-1 of ``seed``), alternating, so both see
+    the same machine load; the figures are :func:`overhead_figures` pooled over the runs,
+    ``one_over_three`` the ratio of the median overheads, and ``load_1min`` the load
+    average before and after. CPU time: in one process that of the process over the
+    ticks; as three, the sim's over its ticks plus the planners' over the same interval
+    (read from /proc, 10 ms resolution). The run uses this process's ``ROS_DOMAIN_ID``.
     """
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    import warnings
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
         from .ros_run import run_ros
-    runs = []
-    for _ in range(repeats):
-        res = run_ros("oncoming", seed=seed, run=run, markers=True)
-        fig = _ros_figures(res.summary)
-        fig["collision"] = bool(res.metrics.collision)
-        if fig["overhead_ms_median"] is not None and fig["others_time_ms_median"] is not None:
-            fig["overhead_ms_median_net"] = (fig["overhead_ms_median"]
-                                             - fig["others_time_ms_median"])
-        runs.append(fig)
-    out: dict[str, Any] = {"domain_id": os.environ.get("ROS_DOMAIN_ID", "0"),
-                           "in_process": runs}
+    load_start = os.getloadavg()[0]
+    one: list[dict[str, Any]] = []
+    three: list[dict[str, Any]] = []
+    errors: list[str] = []
+    for run in range(runs):
+        one.append(run_ros("oncoming", seed=seed, run=run, markers=True).summary)
+        if processes:
+            summary = _three_processes(seed=seed, run=run, timeout=timeout)
+            if "error" in summary:
+                errors.append(summary["error"])
+            else:
+                three.append(summary)
+    out: dict[str, Any] = {"domain_id": os.environ.get("ROS_DOMAIN_ID", "0"), "seed": seed,
+                           "scenario": "oncoming", "load_1min": [load_start,
+                                                                 os.getloadavg()[0]],
+                           "in_process": overhead_figures(one, shared_thread=True)}
     if processes:
-        out["processes"] = _three_processes(seed=seed, run=run, timeout=timeout)
+        out["processes"] = overhead_figures(three, shared_thread=False) if three else {}
+        if errors:
+            out["processes"]["errors"] = errors
+        a, b = out["in_process"]["overhead"]["median_ms"], out["processes"].get(
+            "overhead", {}).get("median_ms")
+        out["one_over_three"] = a / b if a is not None and b else None
     return out
 
 
-def _three_processes(*, seed: int, run: int, timeout: float) -> dict[str, Any]:
-    import json
-    import shutil
-    import signal
-    import subprocess
-    import sys
-    from pathlib import Path
+def _exe(name: str) -> str:
+    here = Path(sys.executable).parent / name
+    found = str(here) if here.exists() else shutil.which(name)
+    if found is None:
+        raise FileNotFoundError(f"{name} is not installed (pip install -e src/pcpg_sim).")
+    return found
 
-    from .core.loader import default_config_path
 
-    def exe(name: str) -> str:
-        here = Path(sys.executable).parent / name
-        found = str(here) if here.exists() else shutil.which(name)
-        if found is None:
-            raise FileNotFoundError(f"{name} is not installed (pip install -e src/pcpg_sim).")
-        return found
-
-    env = dict(os.environ)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env["PYTHONWARNINGS"] = "ignore::DeprecationWarning"
-    common = ["--ros-args", "--params-file", str(default_config_path("oncoming")),
-              "-r", "__ns:=/pcpg_bench"]
-    procs = []
-    t0 = time.perf_counter()
+def _cpu_s(pid: int) -> float:
+    """User + system CPU time [s] of a live process (0 once it is gone)."""
     try:
-        for name in ("pcpg-predictor", "pcpg-corrector"):
-            procs.append(subprocess.Popen([exe(name), *common, "-p", "use_sim_time:=true"],
-                                          env=env, stdout=subprocess.DEVNULL,
-                                          stderr=subprocess.DEVNULL))
-        sim = subprocess.Popen([exe("pcpg-sim"), *common, "-p", f"seed:={seed}", "-p",
-                                f"run:={run}"], env=env, stdout=subprocess.PIPE,
-                               stderr=subprocess.DEVNULL, text=True)
-        procs.append(sim)
-        stdout, _ = sim.communicate(timeout=timeout)
-        total = time.perf_counter() - t0
-        if sim.returncode != 0:
-            return {"error": f"pcpg-sim exited with {sim.returncode}"}
-        summary = json.loads(stdout.strip().splitlines()[-1])
-        fig = _ros_figures(summary)
-        fig["collision"] = bool(summary["metrics"]["collision"])
-        fig["start_to_end_s"] = total  # process start-up and discovery included
-        return fig
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+@contextlib.contextmanager
+def _stopped_at_exit(procs: list[subprocess.Popen[Any]]) -> Iterator[None]:
+    try:
+        yield
     finally:
         for proc in procs:
             if proc.poll() is None:
@@ -106,3 +147,53 @@ def _three_processes(*, seed: int, run: int, timeout: float) -> dict[str, Any]:
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait(timeout=10)
+
+
+def _three_processes(*, seed: int, run: int, timeout: float) -> dict[str, Any]:
+    """One lockstep run with the sim and the two planners as three processes: the sim's
+    summary, with ``cpu_time_s`` the three processes' CPU time over the ticks and
+    ``start_to_end_s`` the wall time from starting the processes to the sim's end."""
+    from .core.loader import default_config_path
+
+    env = dict(os.environ)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["PYTHONWARNINGS"] = "ignore::DeprecationWarning"
+    common = ["--ros-args", "--params-file", str(default_config_path("oncoming")),
+              "-r", "__ns:=/pcpg_bench"]
+    procs: list[subprocess.Popen[Any]] = []
+    t0 = time.perf_counter()
+    with _stopped_at_exit(procs):
+        planners = [subprocess.Popen([_exe(name), *common, "-p", "use_sim_time:=true"],
+                                     env=env, stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.DEVNULL)
+                    for name in ("pcpg-predictor", "pcpg-corrector")]
+        procs.extend(planners)
+        sim = subprocess.Popen([_exe("pcpg-sim"), *common, "-p", f"seed:={seed}", "-p",
+                                f"run:={run}"], env=env, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+        procs.append(sim)
+        at_start: list[float] = []
+
+        def watch() -> None:  # the planners' CPU time when the sim's first tick goes out
+            assert sim.stderr is not None
+            for line in sim.stderr:
+                if not at_start and "Graph connected" in line:
+                    at_start.extend(_cpu_s(p.pid) for p in planners)
+
+        watcher = threading.Thread(target=watch, daemon=True)
+        watcher.start()
+        killer = threading.Timer(timeout, sim.kill)  # a run that hangs ends as an error
+        killer.start()
+        assert sim.stdout is not None
+        stdout = sim.stdout.read()
+        sim.wait()
+        killer.cancel()
+        planners_cpu = sum(_cpu_s(p.pid) for p in planners) - sum(at_start)
+        total = time.perf_counter() - t0
+        watcher.join(timeout=5)
+        if sim.returncode != 0 or not at_start:
+            return {"error": f"pcpg-sim exited with {sim.returncode} after {total:.1f} s"}
+        summary = json.loads(stdout.strip().splitlines()[-1])
+        summary["cpu_time_s"] += planners_cpu
+        summary["start_to_end_s"] = total  # process start-up and discovery included
+        return summary

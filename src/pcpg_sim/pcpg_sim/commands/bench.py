@@ -69,19 +69,36 @@ def _table(result: dict[str, Any]) -> str:
                         if "traced_growth_bytes" in mem else ""))
     ros = result.get("ros")
     if ros:
-        lines.append("")
-        for r in ros["in_process"]:
-            lines.append(f"ros in-process: overhead median {r['overhead_ms_median']:.2f} ms "
-                         f"(net of the other agent's decision "
-                         f"{r.get('overhead_ms_median_net', math.nan):.2f} ms), wall after "
-                         f"discovery {r['wall_time_s']:.2f} s, {r['ticks']} ticks")
-        p = ros.get("processes")
-        if p and "error" not in p:
-            lines.append(f"ros 3 processes: overhead median {p['overhead_ms_median']:.2f} ms, "
-                         f"wall after discovery {p['wall_time_s']:.2f} s "
-                         f"(start to end {p['start_to_end_s']:.2f} s)")
-        elif p:
-            lines.append(f"ros 3 processes: {p['error']}")
+        lines.extend(["", ros_table(ros)])
+    return "\n".join(lines)
+
+
+def ros_table(ros: dict[str, Any]) -> str:
+    """The ``--ros`` figures: per-tick overhead over the solves, one process and three."""
+    def num(v: Any) -> str:
+        return "-" if v is None else f"{v:.2f}"
+
+    lines = [f"ROS graph, lockstep oncoming, load {ros['load_1min'][0]:.2f} -> "
+             f"{ros['load_1min'][1]:.2f}: per-tick overhead over the solves (ms; one "
+             "process: net of the other agents' decisions on its thread)", "",
+             "| transport | runs x ticks | overhead med/p90/p99/max (ms) | decision med (ms) |"
+             " CPU per tick (ms) | unanswered | collisions |",
+             "|---|---|---|---|---|---|---|"]
+    for key, label in (("processes", "three processes"), ("in_process", "one process")):
+        fig = ros.get(key)
+        if not fig or "overhead" not in fig:
+            if fig and fig.get("errors"):
+                lines.append(f"| {label} | {'; '.join(fig['errors'])} | | | | | |")
+            continue
+        o = fig["overhead"]
+        lines.append(f"| {label} | {fig['runs']} x {fig['ticks'] // max(fig['runs'], 1)} | "
+                     f"{num(o['median_ms'])}/{num(o['p90_ms'])}/{num(o['p99_ms'])}/"
+                     f"{num(o['max_ms'])} | {num(fig['decision_ms_median'])} | "
+                     f"{num(fig['cpu_ms_per_tick'])} | {fig['unanswered_ticks']} | "
+                     f"{fig['collisions']} |")
+    if ros.get("one_over_three") is not None:
+        lines.append(f"\none process / three processes (median overhead): "
+                     f"{ros['one_over_three']:.2f}")
     return "\n".join(lines)
 
 
@@ -126,10 +143,19 @@ def _run(args: argparse.Namespace) -> int:
             sys.stderr.write(f"pcpg bench: {what}\n")
             sys.stderr.flush()
 
+    if args.ros_only:
+        from pcpg_sim.bench import machine
+        from pcpg_sim.bench_ros import run_ros_bench
+
+        progress(f"ros ({args.ros_runs} runs per transport)")
+        result = {"machine": machine(), "ros": run_ros_bench(runs=args.ros_runs)}
+        print(json.dumps(result, default=float) if args.json else ros_table(result["ros"]))
+        return 0
     result = run_bench(args.agents, decisions=args.decisions, warmup=args.warmup,
                        seed=args.seed, br_decisions=args.br_decisions,
                        memory_decisions=args.memory, use_tracemalloc=args.tracemalloc,
-                       ros=args.ros, progress=progress, path=args.path)
+                       ros=args.ros, ros_runs=args.ros_runs, progress=progress,
+                       path=args.path)
     if args.json:
         print(json.dumps(result, default=float))
     else:
@@ -161,6 +187,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     p.add_argument("--ros", action="store_true",
                    help="also measure the ROS graph's per-tick overhead (in one process "
                         "and as three processes) on the current ROS_DOMAIN_ID")
+    p.add_argument("--ros-only", action="store_true",
+                   help="only the ROS graph's per-tick overhead (no decision benchmark)")
+    p.add_argument("--ros-runs", type=_positive, default=3,
+                   help="lockstep oncoming runs per transport for --ros (default 3)")
     p.add_argument("--profile", choices=("planar", "path"), default=None,
                    help="instead of the benchmark, profile --decisions decisions of the first "
                         "--agents size with this model (cProfile, CPU time)")

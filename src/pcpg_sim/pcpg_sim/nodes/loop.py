@@ -107,26 +107,30 @@ class TraceRecorder:
         return run_metrics(trace, heading=scenario.ego_heading,
                            desired_speed=pc.ego_desired_speed, safe_distance=pc.safe_distance)
 
-    def timing(self) -> dict[str, float | int]:
+    def timing(self) -> dict[str, Any]:
         """Wall-time figures of the ticks [ms] and how many went unanswered.
 
         ``decision_ms_median`` is the planner's own time per tick (the predictor's solve
-        plus the corrector's, as they report it); ``overhead_ms_median`` is the median of
-        round trip minus that, per tick: transport, conversions, executor work, and, when
-        all nodes share one thread (``pcpg run``), the other agents' own decisions
-        (``others_time_ms_median``), which separate processes make in parallel."""
-        trips = [t.round_trip for t in self.ticks if not math.isnan(t.round_trip)]
+        plus the corrector's, as they report it); the overhead of a tick is its round trip
+        minus that: transport, conversions, executor work, and, when all nodes share one
+        thread (``pcpg run``), the other agents' own decisions (``others_ms``), which
+        separate processes make in parallel. ``overhead_ms`` and ``others_ms`` hold it per
+        tick (None: unanswered, or a status missing), ``overhead_ms_median`` its median."""
         others = [t.others_time for t in self.ticks]
-        decided, overhead = [], []
+        trips, decided, overhead = [], [], []
         for t in self.ticks:
             ns = seconds_to_ns(t.stamp)
             pred, corr = self.predictor_status.get(ns), self.corrector_status.get(ns)
+            decision = math.nan
             if pred is not None and corr is not None:
-                decided.append(pred.solve_time_s + corr.corrector_time_s)
-                if not math.isnan(t.round_trip):
-                    overhead.append(t.round_trip - decided[-1])
+                decision = pred.solve_time_s + corr.corrector_time_s
+                decided.append(decision)
+            if not math.isnan(t.round_trip):
+                trips.append(t.round_trip)
+            overhead.append(t.round_trip - decision)  # nan unless both are known
 
         def ms(values: list[float], f: Any) -> float:
+            values = [v for v in values if not math.isnan(v)]
             return 1e3 * f(values) if values else math.nan
 
         return {"ticks": len(self.ticks),
@@ -135,7 +139,9 @@ class TraceRecorder:
                 "round_trip_ms_max": ms(trips, max),
                 "decision_ms_median": ms(decided, statistics.median),
                 "overhead_ms_median": ms(overhead, statistics.median),
-                "others_time_ms_median": ms(others, statistics.median)}
+                "others_time_ms_median": ms(others, statistics.median),
+                "overhead_ms": [1e3 * v for v in overhead],
+                "others_ms": [1e3 * v for v in others]}
 
 
 class SimLoop:

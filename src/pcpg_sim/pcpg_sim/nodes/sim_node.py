@@ -97,6 +97,7 @@ class SimNode(Node):
         self._latest: np.ndarray | None = None  # the command answering the current tick
         self._running = self._done = False
         self._t0 = self._wall = self._done_at = 0.0
+        self._cpu = 0.0  # process CPU time [s] at the first tick, then over the ticks
         self.pub_clock = self.create_publisher(Clock, CLOCK, qos_profile(CLOCK))
         self.pub_ego = self.create_publisher(Odometry, EGO_ODOM, qos_profile(EGO_ODOM))
         self.pub_agents = self.create_publisher(Odometry, AGENTS_ODOM, qos_profile(AGENTS_ODOM))
@@ -126,7 +127,7 @@ class SimNode(Node):
             self.get_logger().info(f"Graph connected; running {self.scenario.name} "
                                    f"{'lockstep' if self.opts['lockstep'] else 'free-run'}, "
                                    f"sample {self.sample}.")
-            self._running, self._t0 = True, time.perf_counter()
+            self._running, self._t0, self._cpu = True, time.perf_counter(), time.process_time()
             self.publish_tick()
             if not self.opts["lockstep"]:
                 self.step_timer.reset()
@@ -182,6 +183,7 @@ class SimNode(Node):
             return
         self._done, self._done_at = True, time.perf_counter()
         self._wall = self._done_at - self._t0
+        self._cpu = time.process_time() - self._cpu
         self._maybe_finish()
 
     # -- the planner's outputs, for the trace ----------------------------------------------
@@ -217,6 +219,7 @@ class SimNode(Node):
             "scenario": self.scenario.name, "seed": self.opts["seed"], "run": self.opts["run"],
             "mode": "lockstep" if self.opts["lockstep"] else "free-run",
             "sample": self.sample, "steps": self.scenario.steps, "wall_time_s": self._wall,
+            "cpu_time_s": self._cpu,  # this process's, all of its threads and nodes
             **timing, "metrics": dataclasses.asdict(metrics)}
         self.get_logger().info(f"Run finished: {timing['ticks']} ticks, collision "
                                f"{metrics.collision}, min distance {metrics.min_distance:.2f} m.")

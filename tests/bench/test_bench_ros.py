@@ -1,0 +1,43 @@
+"""``pcpg bench --ros``'s statistics (:func:`pcpg_sim.bench_ros.overhead_figures`) on
+hand-made summaries; the runs themselves are measured, not tested."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from pcpg_sim.bench_ros import overhead_figures
+from pcpg_sim.commands.bench import ros_table
+
+
+def _summary(overhead, others, *, cpu=0.3, collision=False):
+    return {"overhead_ms": overhead, "others_ms": others, "ticks": len(overhead),
+            "unanswered_ticks": sum(v is None for v in overhead), "cpu_time_s": cpu,
+            "decision_ms_median": 2.0, "wall_time_s": 0.5,
+            "metrics": {"collision": collision}}
+
+
+def test_the_first_tick_is_left_out_and_others_are_subtracted_on_a_shared_thread():
+    runs = [_summary([50.0, 3.0, 5.0, None, math.nan], [1.0, 1.0, 2.0, 1.0, 1.0]),
+            _summary([40.0, 4.0, 6.0], [9.0, 0.5, 0.5], collision=True)]
+    net = overhead_figures(runs, shared_thread=True)
+    assert net["first_tick_ms"] == [50.0, 40.0]
+    assert net["overhead"]["n"] == 4  # unanswered and unknown ticks are not counted
+    assert net["overhead"]["median_ms"] == pytest.approx(3.25)  # 2, 3, 3.5, 5.5
+    assert net["overhead"]["max_ms"] == 5.5
+    assert net["overhead_gross"]["median_ms"] == pytest.approx(4.5)  # 3, 4, 5, 6
+    assert net["ticks"] == 8 and net["unanswered_ticks"] == 1 and net["collisions"] == 1
+    assert net["cpu_ms_per_tick"] == pytest.approx(1e3 * 0.6 / 8)
+    gross = overhead_figures(runs, shared_thread=False)
+    assert gross["overhead"] == net["overhead_gross"] and "overhead_gross" not in gross
+
+
+def test_no_known_tick_gives_empty_statistics_and_a_table_still_prints():
+    fig = overhead_figures([_summary([None, None], [1.0, 1.0])], shared_thread=False)
+    assert fig["overhead"] == {"n": 0, "median_ms": None, "p90_ms": None, "p99_ms": None,
+                               "max_ms": None}
+    text = ros_table({"load_1min": [1.0, 2.0], "in_process": fig, "processes": {
+        "errors": ["pcpg-sim exited with 1 after 3.0 s"]}, "one_over_three": None})
+    assert "| one process | 1 x 2 | -/-/-/- |" in text
+    assert "pcpg-sim exited with 1" in text
