@@ -30,6 +30,7 @@ from pcpg_msgs_py import (
     from_trajectory,
     to_odometry,
 )
+from pcpg_msgs_py.cdr import accel_from_cdr
 from pcpg_msgs_py.validate import MAX_STAMP
 from pcpg_planner.nodes.corrector_node import CorrectorNode
 
@@ -192,11 +193,11 @@ def test_the_corrector_callbacks_survive_any_messages(corrector, calls, raw, jun
             corrector.input._ego(wire)
         elif kind == "agent":
             corrector.input._agent(wire)
-        else:
-            corrector.on_prediction(msg)
+        else:  # a raw subscription's bytes, or a message object
+            corrector.on_prediction(serialize_message(msg) if as_bytes else msg)
         corrector.input._check()
         corrector.on_watchdog()
     corrector.answered = getattr(corrector, "answered", 0) + len(sent)
-    for cmd in sent:
+    for cmd in sent:  # the node publishes the command serialized
         assert all(math.isfinite(v) and abs(v) <= 3.0 + 1e-9
-                   for v in (cmd.accel.linear.x, cmd.accel.linear.y))
+                   for v in accel_from_cdr(cmd).acceleration)

@@ -53,14 +53,18 @@ from pcpg_msgs_py import (
     drop_note,
     from_time,
     from_trajectory,
-    make_diagnostics,
     make_markers,
     seconds_to_ns,
-    to_accel,
-    to_trajectory,
     with_drops,
 )
 from pcpg_msgs_py import Observation as MsgObservation
+from pcpg_msgs_py.cdr import (
+    accel_cdr,
+    cdr_stamp,
+    diagnostics_cdr,
+    trajectory_cdr,
+    trajectory_from_cdr,
+)
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.correction import Corrector
 from pcpg_planner.core.decision import (
@@ -101,7 +105,7 @@ class CorrectorNode(PlannerNode):
     def __init__(self, name: str = "pcpg_corrector", **kwargs: object) -> None:
         self.input: OdometryInput | None = None
         self.pub_cmd: Publisher | None = None  # advertised once a predictor is matched
-        self.ticks: TickPairing[Snapshot, MultiDOFJointTrajectory] = TickPairing()
+        self.ticks: TickPairing[Snapshot, bytes | MultiDOFJointTrajectory] = TickPairing()
         super().__init__(name, NODE_PARAMS, **kwargs)
 
     def configure_stage(self, config: PlannerConfig, opts: dict[str, Any],
@@ -130,7 +134,7 @@ class CorrectorNode(PlannerNode):
         self.pub_markers = advertise(self, MarkerArray, MARKERS)
         self.marker_stream = MarkerStream()  # ns corrector/*: the predictor's stay
         subscribe(self, MultiDOFJointTrajectory, PREDICTION, self.on_prediction,
-                  matched=self.on_matched)
+                  matched=self.on_matched, raw=True)  # CDR bytes, read by pcpg_msgs_py.cdr
         # before the odometry: a reference ready with a tick's odometry is taken first
         self.references = LaneReferenceInput(self)
         self.create_timer(min(0.05, self.prediction_timeout / 4), self.on_watchdog,
@@ -192,10 +196,17 @@ class CorrectorNode(PlannerNode):
         if self.ticks.add_snapshot(seconds_to_ns(snapshot.stamp), snapshot, time.monotonic()):
             self._answer_complete()
 
-    def on_prediction(self, msg: MultiDOFJointTrajectory) -> None:
+    def on_prediction(self, msg: bytes | MultiDOFJointTrajectory) -> None:
+        """One ``pcpg/prediction``: serialized (the raw subscription) or a message."""
         if not self.active:  # inactive: a prediction pairs with no tick
             return
-        if self.ticks.add_prediction(seconds_to_ns(from_time(msg.header.stamp)), msg):
+        try:
+            stamp = cdr_stamp(msg) if isinstance(msg, bytes) else from_time(msg.header.stamp)
+        except MsgsError as exc:
+            self.get_logger().warning(f"Unreadable prediction: {exc}",
+                                      throttle_duration_sec=5.0)
+            return
+        if self.ticks.add_prediction(seconds_to_ns(stamp), msg):
             self._answer_complete()
 
     def _answer_complete(self) -> None:
@@ -251,7 +262,7 @@ class CorrectorNode(PlannerNode):
                                       f"or prediction never came ({self.skipped} so far).",
                                       throttle_duration_sec=2.0)
 
-    def _decide(self, snapshot: Snapshot, msg: MultiDOFJointTrajectory | None,
+    def _decide(self, snapshot: Snapshot, msg: bytes | MultiDOFJointTrajectory | None,
                 *, why: str = "") -> None:
         """Correct the tick of ``snapshot`` with its prediction ``msg`` (None: none to use,
         the core's braking fallback for ``why``) and publish the command and figures."""
@@ -260,10 +271,11 @@ class CorrectorNode(PlannerNode):
         if msg is None:
             prediction = PredictorResult(stamp=snapshot.stamp, prediction=None, solve=None,
                                          time=0.0, fallback=why)
-        elif msg.points:  # no points: the predictor failed for this tick
+        elif isinstance(msg, bytes) or msg.points:  # no points: the predictor failed
             try:
-                data = from_trajectory(msg)
-                prediction = core_prediction(data)
+                data = trajectory_from_cdr(msg) if isinstance(msg, bytes) \
+                    else from_trajectory(msg)
+                prediction = None if data is None else core_prediction(data)
             except MsgsError as exc:
                 self.get_logger().warning(f"Unreadable prediction at {snapshot.stamp} s: {exc}")
         ego, others = snapshot_to_core(snapshot)
@@ -276,9 +288,9 @@ class CorrectorNode(PlannerNode):
             self._ego = (snapshot.ego, command.acceleration)
         if self.pub_cmd is None:  # a prediction came before its matched event
             self.pub_cmd = advertise(self, AccelStamped, CMD)
-        self.pub_cmd.publish(to_accel(command))
+        self.pub_cmd.publish(accel_cdr(command))  # serialized here, as the trajectories
         corrected = prediction_data(snapshot.stamp, self.config.dt, decision.corrected)
-        self.pub_corrected.publish(to_trajectory(corrected))
+        self.pub_corrected.publish(trajectory_cdr(corrected))
         drops = self._drops()
         if decision.diagnostics.fallback:
             self.fallbacks += 1
@@ -300,7 +312,7 @@ class CorrectorNode(PlannerNode):
             diagnostics, dropped=drops, skipped=self.skipped, fallbacks=self.fallbacks,
             missing_ego=self.missing_ego,
             lane=lane_reference_status(self.references.current, self.stage.beliefs))
-        self.pub_diagnostics.publish(make_diagnostics(
+        self.pub_diagnostics.publish(diagnostics_cdr(
             stamp, [(CORRECTOR_STATUS, level, text, status.to_values())],
             hardware_id=self.get_fully_qualified_name()))
 

@@ -31,12 +31,11 @@ from pcpg_msgs_py import (
     MarkerStream,
     Snapshot,
     drop_note,
-    make_diagnostics,
     make_markers,
     to_time,
-    to_trajectory,
     with_drops,
 )
+from pcpg_msgs_py.cdr import diagnostics_cdr, trajectory_cdr
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.decision import nearest_players
 from pcpg_planner.core.game import Model
@@ -130,6 +129,7 @@ class PredictorNode(PlannerNode):
         others = nearest_players(ego, others, self.max_players)
         result = self.stage.predict(snapshot.stamp, ego, others,
             deadline=time.perf_counter() + self.time_budget)
+        msg: MultiDOFJointTrajectory | bytes
         if result.prediction is None:
             msg = MultiDOFJointTrajectory(joint_names=list(snapshot.ids))
             msg.header.stamp = to_time(snapshot.stamp)
@@ -140,7 +140,7 @@ class PredictorNode(PlannerNode):
                                       throttle_duration_sec=2.0)
         else:
             data = prediction_data(snapshot.stamp, self.config.dt, result.prediction)
-            msg = to_trajectory(data)
+            msg = trajectory_cdr(data)  # serialized here: no rclpy message objects
         self.pub_prediction.publish(msg)
         drops = input_drops(self.input.drops, self.references.drops)
         level, text, status = predictor_status(
@@ -148,7 +148,7 @@ class PredictorNode(PlannerNode):
             lane=lane_reference_status(self.references.current, self.stage.beliefs))
         level, text = with_drops(level, text, drop_note(drops, self._reported))
         self._reported = drops
-        self.pub_diagnostics.publish(make_diagnostics(
+        self.pub_diagnostics.publish(diagnostics_cdr(
             snapshot.stamp, [(PREDICTOR_STATUS, level, text, status.to_values())],
             hardware_id=self.get_fully_qualified_name()))
         if self.markers and self.pub_markers.get_subscription_count() > 0:  # lazy

@@ -13,6 +13,7 @@ it stops and reports the run's metrics (``summary``, printed as JSON by ``pcpg-s
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from typing import Any
 
@@ -43,13 +44,18 @@ from pcpg_msgs_py import (
     qos_profile,
     read_diagnostics,
     seconds_to_ns,
-    to_clock,
-    to_odometry,
+)
+from pcpg_msgs_py.cdr import (
+    accel_from_cdr,
+    clock_cdr,
+    diagnostics_from_cdr,
+    odometry_cdr,
+    trajectory_from_cdr,
 )
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.nodes.adapters import message_observation
 from pcpg_planner.nodes.entry import run_node
-from pcpg_planner.nodes.inputs import steady_clock
+from pcpg_planner.nodes.inputs import steady_clock, take_queued
 from pcpg_planner.nodes.params import NodeParam, declare_node_params, declare_section, help_text
 
 from .. import jsonout
@@ -101,14 +107,26 @@ class SimNode(Node):
         self.pub_clock = self.create_publisher(Clock, CLOCK, qos_profile(CLOCK))
         self.pub_ego = self.create_publisher(Odometry, EGO_ODOM, qos_profile(EGO_ODOM))
         self.pub_agents = self.create_publisher(Odometry, AGENTS_ODOM, qos_profile(AGENTS_ODOM))
-        self.sub_cmd = self.create_subscription(AccelStamped, CMD, self.on_cmd, qos_profile(CMD))
+        # raw: every per-tick message is read from its CDR bytes (pcpg_msgs_py.cdr)
+        self.sub_cmd = self.create_subscription(AccelStamped, CMD, self.on_cmd, qos_profile(CMD),
+                                                raw=True)
+        # The planner's outputs are kept as they come and read once the tick's command is
+        # applied (:meth:`read_outputs`): reading them is the sim's bookkeeping, kept out
+        # of the round trip it measures (in one process it would run inside it).
+        self._outputs: list[tuple[Any, Any]] = []  # (subscription, its callback)
+        self._kept: list[tuple[Any, Any]] = []  # (reader, message) not read yet
         if opts["collect_decisions"]:
-            for topic, corrected in ((PREDICTION, False), (CORRECTED, True)):
-                self.create_subscription(MultiDOFJointTrajectory, topic,
-                                         lambda m, c=corrected: self.on_trajectory(m, c),
-                                         qos_profile(topic))
-            self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics,
-                                     qos_profile(DIAGNOSTICS))
+            readers = [(MultiDOFJointTrajectory, PREDICTION, functools.partial(
+                self.on_trajectory, corrected=False)), (MultiDOFJointTrajectory, CORRECTED,
+                functools.partial(self.on_trajectory, corrected=True)),
+                (DiagnosticArray, DIAGNOSTICS, self.on_diagnostics)]
+            for msg_type, topic, reader in readers:
+                def keep(msg: Any, reader: Any = reader) -> None:
+                    self._kept.append((reader, msg))
+                    if self._done:  # after the last step: nothing to wait for
+                        self.read_outputs()
+                self._outputs.append((self.create_subscription(
+                    msg_type, topic, keep, qos_profile(topic), raw=True), keep))
         # Timers are never cancelled from another callback (rclpy raises if a timer found
         # ready is cancelled before it is taken): a watchdog checks the deadlines instead.
         steady = steady_clock()
@@ -141,15 +159,19 @@ class SimNode(Node):
     def publish_tick(self) -> None:
         t = self.loop.stamp
         self._latest = None
-        self.pub_clock.publish(to_clock(t))
+        self.pub_clock.publish(clock_cdr(t))
         obs = self.loop.observations()
-        for o in obs[1:]:
-            self.pub_agents.publish(to_odometry(message_observation(o, t)))
-        self.pub_ego.publish(to_odometry(message_observation(obs[0], t)))
+        for o in obs[1:]:  # serialized here: no rclpy message objects
+            self.pub_agents.publish(odometry_cdr(message_observation(o, t)))
+        self.pub_ego.publish(odometry_cdr(message_observation(obs[0], t)))
         self.loop.decide_others()  # while the planner works on t
 
-    def on_cmd(self, msg: AccelStamped) -> None:
-        cmd = from_accel(msg)
+    def on_cmd(self, msg: bytes | AccelStamped) -> None:
+        try:
+            cmd = accel_from_cdr(msg) if isinstance(msg, bytes) else from_accel(msg)
+        except MsgsError as exc:
+            self.get_logger().warning(f"Unreadable command: {exc}", throttle_duration_sec=5.0)
+            return
         if self._done or seconds_to_ns(cmd.stamp) != seconds_to_ns(self.loop.stamp):
             return  # not the tick being waited for (late, or a repeat)
         self._latest = np.array(cmd.acceleration, float)
@@ -178,6 +200,9 @@ class SimNode(Node):
 
     def advance(self, command: np.ndarray | None) -> None:
         self.loop.apply(command)
+        for sub, keep in self._outputs:  # the tick's outputs already in, before the next
+            take_queued(sub, keep)
+        self.read_outputs()
         if not self.loop.done:
             self.publish_tick()
             return
@@ -187,17 +212,30 @@ class SimNode(Node):
         self._maybe_finish()
 
     # -- the planner's outputs, for the trace ----------------------------------------------
-    def on_trajectory(self, msg: MultiDOFJointTrajectory, corrected: bool) -> None:
-        if msg.points:
-            try:
-                self.loop.recorder.add_prediction(from_trajectory(msg), corrected=corrected)
-            except MsgsError as exc:
-                self.get_logger().warning(f"Unreadable trajectory: {exc}")
+    def read_outputs(self) -> None:
+        """Read the planner's outputs kept so far into the trace."""
+        kept, self._kept = self._kept, []
+        for reader, msg in kept:
+            reader(msg)
+
+    def on_trajectory(self, msg: bytes | MultiDOFJointTrajectory, corrected: bool) -> None:
+        try:
+            data = trajectory_from_cdr(msg) if isinstance(msg, bytes) \
+                else from_trajectory(msg) if msg.points else None
+            if data is not None:
+                self.loop.recorder.add_prediction(data, corrected=corrected)
+        except MsgsError as exc:
+            self.get_logger().warning(f"Unreadable trajectory: {exc}")
         self._maybe_finish()
 
-    def on_diagnostics(self, msg: DiagnosticArray) -> None:
-        stamp = from_time(msg.header.stamp)
-        for name, (_, _, values) in read_diagnostics(msg).items():
+    def on_diagnostics(self, msg: bytes | DiagnosticArray) -> None:
+        try:
+            stamp, statuses = diagnostics_from_cdr(msg) if isinstance(msg, bytes) \
+                else (from_time(msg.header.stamp), read_diagnostics(msg))
+        except MsgsError as exc:
+            self.get_logger().warning(f"Unreadable diagnostics: {exc}", throttle_duration_sec=5.0)
+            return
+        for name, (_, _, values) in statuses.items():
             if name in _STATUS:
                 try:
                     self.loop.recorder.add_status(stamp, parse_status(name, values))

@@ -49,16 +49,19 @@ class Bus:
         self.published: list[tuple[str, Any]] = []
 
     def send(self, topic_name: str, msg: Any) -> None:
-        """Queue ``msg`` (as it comes off the wire) for every subscription of the topic."""
-        data = self._ser(msg)
+        """Queue ``msg`` (a message, or its serialized bytes) for every subscription of
+        the topic, as it comes off the wire: bytes for a raw subscription."""
+        data = msg if isinstance(msg, bytes) else self._ser(msg)
         for node in self.nodes:
             for sub in node.subscriptions:
                 if sub.topic_name == topic_name:
-                    self.queue.append((sub, self._de(data, sub.msg_type)))
+                    self.queue.append((sub, data if sub.raw else self._de(data, sub.msg_type)))
 
-    def publish(self, topic_name: str, msg: Any) -> None:
-        self.published.append((topic_name, self._de(self._ser(msg), type(msg))))
-        self.send(topic_name, msg)
+    def publish(self, topic_name: str, msg: Any, msg_type: Any) -> None:
+        """A node published ``msg`` (of ``msg_type``; a publisher also takes the bytes)."""
+        data = msg if isinstance(msg, bytes) else self._ser(msg)
+        self.published.append((topic_name, self._de(data, msg_type)))
+        self.send(topic_name, data)
 
     def drain(self) -> None:
         while self.queue:
@@ -73,7 +76,7 @@ class TapPublisher:
         self._real, self._bus = real, bus
 
     def publish(self, msg: Any) -> None:
-        self._bus.publish(self._real.topic_name, msg)
+        self._bus.publish(self._real.topic_name, msg, self._real.msg_type)
 
     def get_subscription_count(self) -> int:
         return 1
