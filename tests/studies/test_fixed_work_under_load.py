@@ -2,9 +2,12 @@
 beside six CPU-bound processes, gives the same outputs bit for bit.
 
 The runs use the scenarios' configured time budget (0.2 s, what the nodes run with), not
-the studies' 10 s, so the load does push decisions over the budget: each of those is only
+the studies' 10 s, so the load may push decisions over the budget: each of those is only
 reported (``budget_exceeded``), and every tick of the loaded run does the work of the
-quiet one (the same iterations and local solves): no tick is cut by the clock.
+quiet one (the same iterations and local solves): no tick is cut by the clock. How many
+ticks the load pushes over depends on the machine, so a third run of the same study with
+a budget every decision overruns (the schema's 0.1 ms) makes sure the overrun path is
+taken: every tick is reported over budget and the outputs are still the quiet run's.
 """
 
 from __future__ import annotations
@@ -31,11 +34,14 @@ BUSY = 6
 TIMING = ("decision_time_avg_s", "decision_time_max_s")
 
 
-def _study() -> list[dict[str, object]]:
+def _study(budget: float | None = None) -> list[dict[str, object]]:
     out = []
     for name, method, run in RUNS:
         scenario = load_scenario(name)
         assert scenario.planner_config.time_budget == 0.2
+        if budget is not None:
+            scenario = dataclasses.replace(scenario, planner_config=dataclasses.replace(
+                scenario.planner_config, time_budget=budget))
         sample = scenario.sample(np.random.default_rng([0, run]))
         cache = ProblemCache(scenario.planner_config.max_iter)  # built anew by each study
         trace, metrics = simulate(scenario, sample, method, cache,
@@ -51,6 +57,7 @@ def _study() -> list[dict[str, object]]:
             "work": [repr((d.iterations, d.local_solves, d.potential, d.converged, d.safe,
                            d.fallback)) for d in ds],  # repr: NaN equals NaN
             "over_budget": sum(d.budget_exceeded for d in ds),
+            "ticks": len(ds),
         })
     return out
 
@@ -75,13 +82,16 @@ def test_a_study_beside_six_busy_processes_gives_the_same_outputs():
             p.kill()
         for p in busy:
             p.wait(timeout=10)
-    for (name, method, run), q, ld in zip(RUNS, quiet, loaded):
+    overrun = _study(budget=1e-4)  # every decision runs over this budget
+    for (name, method, run), q, ld, ov in zip(RUNS, quiet, loaded, overrun, strict=True):
         case = f"{name} {method} run {run}"
-        assert ld["trace"] == q["trace"], case
-        assert ld["predictions"] == q["predictions"], case
-        assert ld["metrics"] == q["metrics"], case
-        # every tick did the quiet run's work: 0 ticks cut by the clock
-        cut = sum(a != b for a, b in zip(ld["work"], q["work"]))
-        assert cut == 0 and len(ld["work"]) == len(q["work"]) > 0, case
+        assert ov["over_budget"] == ov["ticks"] == q["ticks"] > 0, case  # all reported
+        for other in (ld, ov):
+            assert other["trace"] == q["trace"], case
+            assert other["predictions"] == q["predictions"], case
+            assert other["metrics"] == q["metrics"], case
+            # every tick did the quiet run's work: 0 ticks cut by the clock
+            cut = sum(a != b for a, b in zip(other["work"], q["work"], strict=True))
+            assert cut == 0, case
     print("ticks over the 0.2 s budget, quiet / loaded:",
           sum(r["over_budget"] for r in quiet), "/", sum(r["over_budget"] for r in loaded))
