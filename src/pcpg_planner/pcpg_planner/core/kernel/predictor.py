@@ -7,8 +7,13 @@ What differs from the reference path, and why:
 * The local solver. The reference refines up to ``SolverOptions.newton_min_vars``
   variables with CasADi's SQP (the Newton method rescuing a start SQP fails on) and above
   with Newton capped at ``SolverOptions.newton_max_iter`` iterations; the kernel uses the
-  compiled Newton method at every size, with the same cap above ``newton_min_vars``
-  (and the configuration's ``max_iter`` below).
+  compiled Newton method (the configuration's ``max_iter`` iterations) at every size.
+  The reference's cap of 20 was tried in the kernel and aligns nothing
+  (`tools/same_minimum.py --agents 50 [--kernel-newton-max-iter 20]`, the same 60 bench
+  games: the reference's minimum in 56 planar and 58 path games with 20, 55 and 59 with
+  40): the two Newton methods sum in other orders, their iterates part by rounding (an
+  active-set choice, a line-search step), and where a slow solve is handed to IPOPT such
+  a small difference becomes another local minimum whatever the cap.
   Both stop at a first-order point of the box problem from the same start; `pcpg bench`
   reports how often the two reach the same minimum (``same_minimum_rate``).
 * A Newton solve that does not converge is handed to the reference local problem
@@ -183,12 +188,6 @@ class KernelPotentialSolver:
         best_f = float(values[order[0]])
         iters = solves = rounds = 0
         success = fallback = False
-        # the reference's iteration cap: above newton_min_vars its Newton solve is handed
-        # to IPOPT after newton_max_iter iterations, so the kernel's is too (the same
-        # iterates, then the same IPOPT problem); below, Newton is the reference's rescue
-        # of an SQP solve, run for the configuration's max_iter
-        cap = (min(cfg.max_iter, opts.newton_max_iter)
-               if opts.newton and game.n_actions > opts.newton_min_vars else cfg.max_iter)
         first_gain: float | None = None
         # (start, screened F or None for a Nash-screen improvement, optional)
         queue = [(cand[k], float(values[k]), n > 0) for n, k in enumerate(chosen)]
@@ -204,7 +203,7 @@ class KernelPotentialSolver:
                     and f0 - best_f > (opts.potential_skip_factor * first_gain
                                        + opts.potential_skip_abs * max(1.0, abs(best_f))):
                 continue
-            x, f, ok, it = box_newton(x0, lo, hi, g, cap, NEWTON_TOL)
+            x, f, ok, it = box_newton(x0, lo, hi, g, cfg.max_iter, NEWTON_TOL)
             solves += 1
             iters += it
             if not ok:  # as the reference's failed Newton solves: the CasADi local problem
