@@ -21,31 +21,9 @@ from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.planner import Observation, PCPGPlanner
 
 from .helpers import CFG
+from .test_potential import games
 
 COVER = dataclasses.replace(CFG, footprint_circles=3)
-coord = st.floats(-30, 30, allow_nan=False)
-speed = st.floats(-10, 10, allow_nan=False)
-
-
-@st.composite
-def covered_games(draw):
-    n = draw(st.integers(2, 4))
-    model = draw(st.sampled_from([Model.PLANAR, Model.PATH]))
-    circles = draw(st.integers(2, 4))
-    agents, costs = [], []
-    for i in range(n):
-        ang = draw(st.floats(0, 2 * np.pi))
-        h = np.array([np.cos(ang), np.sin(ang)])
-        v = h * draw(speed) if model is Model.PATH else np.array([draw(speed), draw(speed)])
-        agents.append(AgentState(id=f"a{i}", position=[draw(coord), draw(coord)], velocity=v,
-                                 heading=h, model=model, length=draw(st.floats(2.0, 12.0)),
-                                 width=draw(st.floats(1.0, 3.0))))
-        costs.append(CostParams(theta=draw(st.floats(0.1, 100)),
-                                desired_speed=draw(st.floats(0, 15)),
-                                q_lon=draw(st.floats(0, 1)), q_lat=draw(st.floats(0, 1)),
-                                r_lon=draw(st.floats(0.01, 2)), r_lat=draw(st.floats(0.01, 2))))
-    cfg = dataclasses.replace(CFG, footprint_circles=circles)
-    return Game.build(agents, costs, cfg)
 
 
 def _p(game):
@@ -74,7 +52,7 @@ def test_body_axis_is_the_velocity_direction_when_moving_else_the_lane():
 
 
 @settings(max_examples=40, deadline=None)
-@given(covered_games(), st.data())
+@given(games(cover=True), st.data())
 def test_the_cover_keeps_an_exact_potential_game(game, data):
     """dJ_i/da_i = dF/da_i for every agent with the circle-pair J_ij (Theorem 1)."""
     a = np.array([data.draw(st.floats(-3, 3)) for _ in range(game.n_actions)])

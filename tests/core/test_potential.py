@@ -4,6 +4,8 @@ of F and J_i agree."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import casadi as ca
 import numpy as np
 from hypothesis import given, settings
@@ -19,21 +21,26 @@ speed = st.floats(-10, 10, allow_nan=False)
 
 
 @st.composite
-def games(draw):
-    n = draw(st.integers(2, 5))
+def games(draw, cover=False):
+    """Random games; ``cover``: with 2-4 footprint circles per car of random sizes."""
+    n = draw(st.integers(2, 4 if cover else 5))
     model = draw(st.sampled_from([Model.PLANAR, Model.PATH]))
+    circles = draw(st.integers(2, 4)) if cover else 1
     agents, costs = [], []
     for i in range(n):
         ang = draw(st.floats(0, 2 * np.pi))
         h = np.array([np.cos(ang), np.sin(ang)])
         v = h * draw(speed) if model is Model.PATH else np.array([draw(speed), draw(speed)])
+        size = ({"length": draw(st.floats(2.0, 12.0)), "width": draw(st.floats(1.0, 3.0))}
+                if cover else {})
         agents.append(AgentState(id=f"a{i}", position=[draw(coord), draw(coord)], velocity=v,
-                                 heading=h, model=model))
+                                 heading=h, model=model, **size))
         costs.append(CostParams(theta=draw(st.floats(0.1, 100)),
                                 desired_speed=draw(st.floats(0, 15)),
                                 q_lon=draw(st.floats(0, 1)), q_lat=draw(st.floats(0, 1)),
                                 r_lon=draw(st.floats(0.01, 2)), r_lat=draw(st.floats(0.01, 2))))
-    return Game.build(agents, costs, CFG)
+    cfg = dataclasses.replace(CFG, footprint_circles=circles) if cover else CFG
+    return Game.build(agents, costs, cfg)
 
 
 def _gradient_functions(game):
