@@ -134,8 +134,8 @@
       # The hardest braking the ego assumes of any other car at any instant, beyond
       # the action box and the jerk bound of Theorem 2 (0: off, the paper's reachable
       # sets). With b > 0 each other's reachable set also holds where braking at b
-      # from now puts it, and the ego keeps room to stop (at accel_max after the
-      # horizon) behind where each car ahead of it in its way would stop braking at b
+      # from now puts it, and the ego keeps room to stop (at accel_max after one step)
+      # behind where each car ahead of it in its way would stop braking at b
       # (core/safety.py). 6 m/s^2 is a hard emergency stop on dry asphalt. Unit:
       # m/s^2; range [0, 15].
       hard_brake: 0.0

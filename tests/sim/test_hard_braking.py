@@ -49,16 +49,23 @@ def _follow(cfg: PlannerConfig, *, gap: float, brake_at: float, seconds: float =
 
 
 @pytest.mark.slow
-def test_the_ego_keeps_a_gap_when_the_leader_brakes_at_6():
+@pytest.mark.parametrize("gap", [60.0, 30.0])
+def test_the_ego_keeps_a_gap_when_the_leader_brakes_at_6(gap):
+    """From 60 m between the centres the ego holds 20 m/s (the room-to-stop rule asks
+    for 54.9 m at 20 m/s); from 30 m it first has no safe strategy, slows and opens the
+    gap. Either way it stops behind the leader and the rectangles never touch."""
     cfg = dataclasses.replace(BASE, hard_brake=6.0)
-    trace, decisions = _follow(cfg, gap=60.0, brake_at=6.0)
+    trace, decisions = _follow(cfg, gap=gap, brake_at=6.0)
     gaps = footprint_gaps(trace, 1)
     assert trace.velocities[-1, 1, 0] == 0.0  # the leader stopped, the ego behind it
     assert trace.velocities[-1, 0, 0] < 0.1
     assert trace.positions[-1, 0, 0] < trace.positions[-1, 1, 0] - 5.0
-    assert gaps.min() > 0.5  # never touched: at least the margin apart (1.49 m measured)
-    assert all(d.diagnostics.safe for d in decisions)  # a safe strategy at every tick
+    assert gaps.min() > 0.5  # never touched: at least the margin apart (1.50 m measured)
+    unsafe = [k for k, d in enumerate(decisions) if not d.diagnostics.safe]
+    assert unsafe == ([] if gap == 60.0 else [0, 1])  # only while opening a short gap
     assert max(abs(d.command[0]) for d in decisions) <= cfg.accel_max
+    if gap == 60.0:  # no slower than it must: 20 m/s until the leader brakes
+        np.testing.assert_allclose(trace.velocities[:13, 0, 0], 20.0, atol=0.01)
 
 
 @pytest.mark.slow

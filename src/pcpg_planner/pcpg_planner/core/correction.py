@@ -331,6 +331,17 @@ class Corrector(Stage):
         u_e = ego.heading
         n_e = np.array([-u_e[1], u_e[0]])
         pos, rad, half, ax = (np.array(a, float) for a in (others_pos, radii, halves, axes))
+        n = game.footprint_circles
+
+        def spacing(i: int) -> float:
+            """Centre distance along the lane at which the ego's front cover circle and
+            agent ``i``'s rear one are ``r_e + r_i + footprint_margin`` apart."""
+            if not game.covered:
+                return cfg.safe_distance
+            r = game.cover[1]
+            reach = (0.5 - 0.5 / n) * (ego.length + states[i].length)
+            return float(reach + r[0] + r[i] + cfg.footprint_margin)
+
         rows, stops, need = [], [], []
         for j, s in enumerate(states[1:]):
             u = body_axis(s.velocity, s.heading)
@@ -345,8 +356,7 @@ class Corrector(Stage):
                 speed = max(float(s.velocity @ u), 0.0)
                 rows.append(j)
                 stops.append(float((s.position + u * speed * speed / (2.0 * b)) @ u_e))
-                need.append(0.5 * (ego.length + s.length) + cfg.footprint_margin
-                            if game.covered else cfg.safe_distance)
+                need.append(spacing(j + 1))
         rule = StopRule(u_e.copy(), cfg.accel_max, np.array(stops, float),
                         np.array(need, float), np.array(rows, dtype=np.intp))
         return pos, rad, half, ax, rule

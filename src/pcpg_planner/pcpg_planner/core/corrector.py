@@ -48,10 +48,11 @@ __all__ = ["SafeResponse", "StopRule", "corrected_actions", "cover_others",
 
 
 class StopRule(NamedTuple):
-    """Room to stop behind the cars ahead (``hard_brake``, core/safety.py): braking at
-    ``brake`` after the horizon, the ego's stopping point along ``axis`` must stay
-    ``need`` behind each car's worst-case stopping point ``stops``; its margin counts as
-    the margin of the other at row ``rows`` of the constraint arrays."""
+    """Room to stop behind the cars ahead (``hard_brake``, core/safety.py): holding its
+    action for one step and braking at ``brake`` from then on, the ego's stopping point
+    along ``axis`` must stay ``need`` behind each car's worst-case stopping point
+    ``stops``; its margin counts as the margin of the other at row ``rows`` of the
+    constraint arrays."""
 
     axis: FloatArray  #: (2,) the ego's lane direction
     brake: float  #: the ego's braking after the horizon [m/s^2]
@@ -251,15 +252,17 @@ class EgoScreen:
     def _stop_margins(self, actions: FloatArray, acc: FloatArray, off: FloatArray | None,
                       margin: FloatArray) -> FloatArray:
         """``margin`` ``(B, M)`` with each stop rule's margin folded into its car's row:
-        the ego's stopping point is its step-T position plus an upper bound of its
-        braking distance at ``stop.brake`` (:func:`~.safety.stopping_distance`)."""
+        the ego's stopping point is its step-1 position (fixed) plus an upper bound of its
+        braking distance at ``stop.brake`` from its step-1 speed ``v0 + dt a``
+        (:func:`~.safety.stopping_distance`). One step is the ego's reaction time: it
+        replans every tick, and braking at ``brake`` is then a strategy of its box."""
         rule, solo = self.stop, self.solo
         assert rule is not None
         r = solo._roll
-        pos_t = r.pos0[-1, 0][None] + r.cpos[-1] * acc  # (B, 2)
-        vel_t = r.vel0[-1, 0][None] + r.cvel[-1] * acc
-        if off is not None:  # a path ego braking to a standstill stays there
-            pos_t = pos_t + off[:, -1:] * self.ego.heading[None]
+        del off  # the first step moves dt v0 whatever the action: no standstill yet
+        pos_t = np.broadcast_to(r.pos0[0, 0], acc.shape)  # (B, 2)
+        vel_t = r.vel0[0, 0][None] + r.cvel[0] * acc
+        if self.ego.model is Model.PATH:  # a path ego stops; it does not back up
             vel_t = np.where((vel_t @ self.ego.heading < 0.0)[:, None], 0.0, vel_t)
         along = vel_t @ rule.axis
         x_stop = pos_t @ rule.axis + stopping_distance(along, rule.brake, solo.dt)  # (B,)

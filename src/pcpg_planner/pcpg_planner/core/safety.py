@@ -22,12 +22,16 @@ along its direction of travel (until it stands still), and:
 * each other's reachable set at step k is widened to a capsule that also holds the point
   where braking at b from now puts it (:func:`braking_capsules`; the capsule is convex,
   so it holds every point between, where a later start of braking puts it);
-* for every car ahead of the ego in its way and driving its way, the ego's plan must
-  leave room to stop behind it: braking at ``accel_max`` after the horizon, the ego stops
-  at least the spacing behind where that car stops braking at b from now
-  (:func:`stopping_distance`; RSS's longitudinal rule). A plan that keeps this leaves the
-  next tick a plan that keeps it (brake at ``accel_max`` from then on: the car ahead
-  can only be farther than it was assumed), so a safe strategy keeps existing.
+* for every car ahead of the ego in its way and driving its way, the ego's action must
+  leave room to stop behind it: holding the action for one step (its reaction time: it
+  replans every tick) and braking at ``accel_max`` from then on, the ego stops at least
+  the spacing behind where that car stops braking at b from now (:func:`stopping_distance`;
+  RSS's longitudinal rule with a response time of one step). An action that keeps this
+  leaves the next tick an action that keeps it (brake at ``accel_max``: the car ahead can
+  only be farther than it was assumed), and while both brake their gap is least at a
+  start or at the ego's stop, so a safe strategy keeps existing. The spacing is the
+  centre distance at which the cars' nearest cover circles (or the point model's
+  ``d_safe``) are as far apart as the corrector's constraints ask.
 """
 
 from __future__ import annotations
