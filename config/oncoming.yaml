@@ -37,6 +37,14 @@
       # R on lateral speed (eq. 35): small, a 1 m/s lateral drift costs 0.05 per step.
       # Unit: s^2/m^2; range [1e-06, 1000].
       r_lat: 0.05
+      # Weight of the road-edge barrier of each agent's own cost, per step, on the
+      # squared excess of its lateral offset beyond its corridor (lanes with edges
+      # only): 0.5 m beyond costs 5 per step, about J_ij at 6 m, so a swerve may use the
+      # margin but not leave the road. Unit: 1/m^2; range [0, 10000].
+      edge_weight: 20.0
+      # Distance the centre keeps from a road edge (the corridor is each bound minus
+      # this): half a 2 m wide car. Unit: m; range [0, 10].
+      edge_margin: 1.0
       # theta_1 of eq. 34: the ego is typical. Unit: -; range [0.001, 1000].
       theta_ego: 1.0
       # The ego's desired speed along its lane (paper: 5). Unit: m/s; range [0, 60].

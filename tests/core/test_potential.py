@@ -1,6 +1,7 @@
 """Item 3: the potential of Theorem 1 (eq. 10): dJ_i/da_i = dF/da_i for every agent,
 on random states and agent counts (hypothesis), and the CasADi and NumPy expressions
-of F and J_i agree."""
+of F and J_i agree; the same on curved games (issue 16: every agent on an arc lane with
+road edges, the barrier active, core/frenet.py)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from pcpg_planner.core.frenet import cas_frames
 from pcpg_planner.core.game import AgentState, CostParams, Game, Model
+from pcpg_planner.core.lanes import LanePath
 from pcpg_planner.core.nlp import symbolic_costs
 
 from .helpers import CFG
@@ -43,8 +46,74 @@ def games(draw, cover=False):
     return Game.build(agents, costs, cfg)
 
 
+def arc_through(p, h, radius, left_turn, span=60.0, points=40):
+    """A polyline arc through ``p`` tangent to ``h``, ``span`` m of it either side."""
+    n = np.array([-h[1], h[0]]) * (1.0 if left_turn else -1.0)
+    centre = np.asarray(p, float) + radius * n
+    start = np.arctan2(p[1] - centre[1], p[0] - centre[0])
+    ang = start + (1.0 if left_turn else -1.0) * np.linspace(-span, span, points) / radius
+    return np.stack([centre[0] + radius * np.cos(ang), centre[1] + radius * np.sin(ang)], 1)
+
+
+@st.composite
+def curved_games(draw):
+    """Games of agents on arc lanes (radius 20-200 m) with offsets and road edges
+    (0.5-4 m from the centreline, margin 0-1 m): the barrier is active often."""
+    game = draw(games())
+    agents, costs = [], []
+    for a, c in zip(game.agents, game.costs):
+        lane = LanePath(arc_through(a.position, a.heading, draw(st.floats(20, 200)),
+                                    draw(st.booleans())),
+                        offset=draw(st.floats(-1, 1)), left=draw(st.floats(0.5, 4)),
+                        right=draw(st.floats(0.5, 4)))
+        agents.append(AgentState(id=a.id, position=a.position, velocity=a.velocity,
+                                 heading=a.heading, model=a.model, lane=lane))
+        costs.append(CostParams(**{**c.__dict__, "edge_weight": draw(st.floats(0, 50)),
+                                   "edge_margin": draw(st.floats(0, 1))}))
+    return Game.build(agents, costs, CFG)
+
+
+def _params(game):
+    frames = [cas_frames(game.frames).reshape(-1)] if game.curved else []
+    return np.concatenate([game.params.reshape(-1), *frames,
+                           [game.dt, game.comfort_distance**2, game.delta]])
+
+
+@settings(max_examples=40, deadline=None)
+@given(curved_games(), st.data())
+def test_potential_property_on_curved_games_with_edges(game, data):
+    """The barrier depends on agent i's own trajectory only, so it is part of J_self_i
+    and F stays an exact potential: dJ_i/da_i = dF/da_i, and a unilateral change of J_i
+    equals that of F."""
+    a = np.array([data.draw(st.floats(-3, 3)) for _ in range(game.n_actions)])
+    grad_f, grad_j, _, _ = _gradient_functions(game)
+    p = _params(game)
+    gf = np.asarray(grad_f(a, p)).reshape(-1)
+    for i, sl in enumerate(game.slices()):
+        gj = np.asarray(grad_j[i](a, p)).reshape(-1)
+        scale = 1.0 + np.max(np.abs(gf[sl]))
+        assert np.max(np.abs(gj[sl] - gf[sl])) <= 1e-9 * scale
+        b = a.copy()
+        b[sl] = [data.draw(st.floats(-3, 3)) for _ in range(sl.stop - sl.start)]
+        dj = game.agent_costs(b)[0, i] - game.agent_costs(a)[0, i]
+        df = game.potential(b)[0] - game.potential(a)[0]
+        assert abs(dj - df) <= 1e-9 * (1.0 + abs(df) + abs(game.potential(a)[0]))
+
+
+@settings(max_examples=30, deadline=None)
+@given(curved_games(), st.data())
+def test_numpy_and_casadi_expressions_agree_on_curved_games(game, data):
+    a = np.array([data.draw(st.floats(-3, 3)) for _ in range(game.n_actions)])
+    _, _, fun_f, fun_j = _gradient_functions(game)
+    p = _params(game)
+    f_np = game.potential(a)[0]
+    assert abs(float(fun_f(a, p)) - f_np) <= 1e-9 * (1 + abs(f_np))
+    np.testing.assert_allclose(np.asarray(fun_j(a, p)).reshape(-1), game.agent_costs(a)[0],
+                               rtol=1e-9, atol=1e-9)
+
+
 def _gradient_functions(game):
-    x, p, f, costs = symbolic_costs(game.models, game.horizon_steps)
+    x, p, f, costs = symbolic_costs(game.models, game.horizon_steps, curved=game.curved)
     grad_f = ca.Function("gf", [x, p], [ca.gradient(f, x)])
     grad_j = [ca.Function(f"gj{i}", [x, p], [ca.gradient(j, x)]) for i, j in enumerate(costs)]
     fun_f = ca.Function("f", [x, p], [f])

@@ -3,12 +3,14 @@
 Each agent's lane reference (a point on the line it keeps laterally, and its direction) is
 latched the first time it is seen (the paper's agents keep the lateral position they start
 with) or set from outside (:meth:`Beliefs.set_lane`, e.g. the ``pcpg/lane_references``
-topic); the decision maker's own cost is its true one, the others get the *assumed*
-typical cost (``assumed_theta`` and the assumed desired speed), unless the decision maker
-is told an agent's true cost (``known_costs``: the studies' ``pg-known``, J-hat = J, the
-premise under which the paper's PG does well). The predictor and the
-corrector read the same beliefs (:class:`~.planner.PCPGPlanner` gives both stages one
-object); a stage built alone keeps its own.
+topic), as a straight line or as a centreline polyline with an offset and a corridor
+(:class:`~.lanes.LanePath`; a plain straight two-point one is kept as a line); the
+decision maker's own cost is its true one, the others get the *assumed* typical cost
+(``assumed_theta`` and the assumed desired speed), unless the decision maker is told an
+agent's true cost (``known_costs``: the studies' ``pg-known``, J-hat = J, the premise
+under which the paper's PG does well). The predictor and the corrector read the same
+beliefs (:class:`~.planner.PCPGPlanner` gives both stages one object); a stage built alone
+keeps its own.
 
 What a decision maker is *told* of an agent (:meth:`Beliefs.set_agent`: its desired
 speed, aggressiveness theta, footprint and model) replaces what it would assume: the
@@ -29,11 +31,13 @@ from .config import PlannerConfig
 from .decision import Observation
 from .errors import PCPGError
 from .game import AgentState, CostParams, FloatArray, Model
+from .lanes import LanePath
 
 __all__ = ["AgentSettings", "Beliefs", "GameInputs", "Lane", "agent_settings", "as_model",
            "first_lane"]
 
-Lane = tuple[FloatArray, FloatArray]  #: (point on the lane centre, unit direction)
+#: (point on the lane centre, unit direction), or a polyline lane with its corridor
+Lane = tuple[FloatArray, FloatArray] | LanePath
 GameInputs = tuple[list[AgentState], list[CostParams]]  #: one tick's states and costs
 
 
@@ -143,10 +147,28 @@ class Beliefs:
         """Forget every latched or given lane (the own cost is kept)."""
         self.lanes.clear()
 
-    def set_lane(self, agent_id: str, point: Sequence[float], heading: Sequence[float]) -> None:
-        """Fix an agent's lane reference (a point on its lane centre and its direction)."""
-        h = np.asarray(heading, float)
-        self._keep_lane(agent_id, (np.asarray(point, float), h / np.linalg.norm(h)))
+    def set_lane(self, agent_id: str, point: Sequence[float] | Sequence[Sequence[float]]
+                 | LanePath, heading: Sequence[float] | None = None, *,
+                 offset: float = 0.0, left: float | Sequence[float] | None = None,
+                 right: float | Sequence[float] | None = None) -> None:
+        """Fix an agent's lane reference: a point on its lane centre and its direction
+        (``heading``), or (``heading`` None) its centreline polyline ``(P, 2)`` or a
+        :class:`~.lanes.LanePath`, with the ``offset`` of the line it keeps (to the left)
+        and the corridor's ``left`` / ``right`` edge distances from the centreline [m]
+        (one, or one per point; None: no edge). A straight two-point polyline without
+        offset and edges is the same as a point and direction."""
+        if heading is not None:
+            h = np.asarray(heading, float)
+            norm = float(np.linalg.norm(h)) if h.shape == (2,) else 0.0
+            if not np.isfinite(norm) or norm < 1e-9:
+                raise PCPGError(f"the lane direction of {agent_id!r} must be a non-zero "
+                                f"2-vector, got {heading!r}.")
+            self._keep_lane(agent_id, (np.asarray(point, float), h / norm))
+            return
+        lane = point if isinstance(point, LanePath) else LanePath(
+            np.asarray(point, float), offset=offset, left=left, right=right)
+        line = lane.straight_line
+        self._keep_lane(agent_id, lane if line is None else line)
 
     def set_desired_speed(self, speed: float) -> None:
         """Set the decision maker's own desired speed [m/s] (other weights unchanged)."""
@@ -199,6 +221,12 @@ class Beliefs:
             lane = first_lane(obs)
             self._keep_lane(obs.id, lane)
         vel = np.asarray(obs.velocity, float)
+        path = None
+        if isinstance(lane, LanePath):  # the tangent and centre point where it is
+            path = lane
+            s0, _ = lane.project(obs.position)
+            pts, tan = lane.sample([s0])
+            lane = (pts[0], tan[0])
         model = self.model_of(obs.id, is_self=is_self)
         if model is Model.PATH:  # a path agent's velocity is along its path
             vel = float(vel @ lane[1]) * lane[1]
@@ -206,7 +234,7 @@ class Beliefs:
         return AgentState(id=obs.id, position=obs.position, velocity=vel, heading=lane[1],
                           lane_point=lane[0], model=model,
                           length=obs.length if told.length is None else told.length,
-                          width=obs.width if told.width is None else told.width)
+                          width=obs.width if told.width is None else told.width, lane=path)
 
     def typical_cost(self, state: AgentState) -> CostParams:
         """The cost assumed for another agent (its true one if told), with the desired

@@ -58,6 +58,16 @@ class PlannerConfig:
     r_lat: float = param(
         0.05, unit="s^2/m^2", lo=1e-6, hi=1e3,
         doc="R on lateral speed (eq. 35): small, a 1 m/s lateral drift costs 0.05 per step.")
+    edge_weight: float = param(
+        20.0, unit="1/m^2", lo=0.0, hi=1e4,
+        doc="Weight of the road-edge barrier of each agent's own cost, per step, on the "
+            "squared excess of its lateral offset beyond its corridor (lanes with edges "
+            "only): 0.5 m beyond costs 5 per step, about J_ij at 6 m, so a swerve may use "
+            "the margin but not leave the road.")
+    edge_margin: float = param(
+        1.0, unit="m", lo=0.0, hi=10.0,
+        doc="Distance the centre keeps from a road edge (the corridor is each bound minus "
+            "this): half a 2 m wide car.")
     theta_ego: float = param(1.0, lo=1e-3, hi=1e3, doc="theta_1 of eq. 34: the ego is typical.")
     ego_desired_speed: float = param(5.0, unit="m/s", lo=0.0, hi=60.0,
                                      doc="The ego's desired speed along its lane (paper: 5).")

@@ -271,12 +271,15 @@ class Corrector(Stage):
         joint = np.concatenate([a_hat[s.id] for s in states])
         pos, _ = game.rollout(joint)
         others_pos = np.transpose(pos[0, :, 1:, :], (1, 0, 2))  # (M, T, 2)
+        # each other's direction along its lane at each step (a curved game's turn)
+        along = (np.transpose(game.frames.tan[:, 1:], (1, 0, 2)) if game.curved
+                 else np.array([s.heading for s in states[1:]]).reshape(-1, 1, 2))
         # a car on a path brakes to a standstill; it does not back up
         for j, s in enumerate(states[1:]):
             if s.model is Model.PATH:
                 off = standstill_offsets(max(s.speed_along, 0.0), a_hat[s.id], cfg.dt,
                                          cfg.horizon_steps)[0]
-                others_pos[j] += off[:, None] * s.heading
+                others_pos[j] += off[:, None] * along[j]
         use = self.method.correction.safe
         reach = np.zeros((len(states) - 1, cfg.horizon_steps))
         if use:
@@ -293,7 +296,7 @@ class Corrector(Stage):
         path = np.array([s.model is Model.PATH for s in states[1:]], bool)[:, None]
         radii = np.where(path, 0.0, reach)
         halves = np.where(path, reach, 0.0)
-        axes = np.array([s.heading for s in states[1:]]).reshape(-1, 2)
+        axes = along if game.curved else along[:, 0]
         stop = None
         if use and cfg.hard_brake > 0.0:  # the others may brake hard (core/safety.py)
             others_pos, radii, halves, axes, stop = self._hard_braking(
@@ -311,11 +314,11 @@ class Corrector(Stage):
         if stop is not None:
             extra["stop"] = stop
         # `game` has the ego's full box (no rate limit) and this instant's constants
-        return self.safe_response(states[0], costs[0], others_pos, radii, game_like=game,
-                                  cache=self.cache, safe_distance=safe,
-                                  use_constraints=use, half_lengths=halves, axes=axes,
-                                  substeps=cfg.safety_substeps, options=self.options,
-                                  **extra)
+        respond = paths.safe_response_for(self.safe_response, game)  # curved: reference
+        return respond(states[0], costs[0], others_pos, radii, game_like=game,
+                       cache=self.cache, safe_distance=safe,
+                       use_constraints=use, half_lengths=halves, axes=axes,
+                       substeps=cfg.safety_substeps, options=self.options, **extra)
 
     def _hard_braking(self, game: Game, states: list[AgentState], others_pos: FloatArray,
                       radii: FloatArray, halves: FloatArray, axes: FloatArray

@@ -25,6 +25,13 @@ reachable set (``p_j,k + o_j,b`` plus the capsule: a rigid car's circles move wi
 centre). :func:`cover_others` writes each circle pair as one "other" of the point model,
 at ``p_j,k + o_j,b - o_e,a``, with its own safe distance and the weight ``1 / n^2`` of its
 ``J_ij`` term, so the screen and the NLP are the point model's with per-other constants.
+
+In a curved game (:mod:`.frenet`) the ego's rollout and cost are its per-step frames',
+each other's capsule axis may turn step by step (``axes`` ``(M, T, 2)``: along a path
+agent's polyline), and an ego lane with road edges adds its corridor as hard constraints,
+``lo_k <= l_k(a) <= hi_k`` for k = 2..T (its lateral offset, linear in the action): the
+margin is then also the least distance inside the corridor, and an ego that cannot keep
+both takes the minimum-loss strategy like any other unsafe one.
 """
 
 from __future__ import annotations
@@ -38,6 +45,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from . import frenet
 from .game import AgentState, CostParams, FloatArray, Game, Model
 from .nlp import ProblemCache
 from .options import SolverOptions
@@ -154,7 +162,7 @@ class EgoScreen:
     rel0: FloatArray  #: (M, T, 2) ego zero-action position minus the others'
     need_s: FloatArray  #: (M, S) d_safe + rho at the constraint points 1..S
     half_s: FloatArray  #: (M, S) capsule half-lengths at the points
-    axes: FloatArray  #: (M, 2)
+    axes: FloatArray  #: (M, 2), or per constraint point (M, S, 2) in a curved game
     interp: FloatArray  #: (S + 1, T) constraint points as weights of the steps
     n_sub: int
     weights: FloatArray | None = None  #: (M,) weights of the J_ij terms (None: all 1)
@@ -168,7 +176,8 @@ class EgoScreen:
               ) -> EgoScreen:
         steps = solo.horizon_steps
         m = others_positions.shape[0]
-        rel0 = solo._roll.pos0[:, 0, :][None] - others_positions  # (M, T, 2)
+        pos0 = solo.frames.pos0 if solo.curved else solo._roll.pos0
+        rel0 = pos0[:, 0, :][None] - others_positions  # (M, T, 2)
         dsafe = (safe_distance if np.ndim(safe_distance) == 0
                  else np.asarray(safe_distance, float).reshape(m, 1))
         need = dsafe + np.asarray(radii, float).reshape(m, steps)
@@ -183,6 +192,8 @@ class EgoScreen:
             interp[np.arange(k_of.size), k_of - 1] = 1.0 - lam
         # the reachable set grows continuously: its size is interpolated as well
         need_s, half_s = (need @ interp.T)[:, 1:], (half_lengths @ interp.T)[:, 1:]
+        if axes.ndim == 3:  # per step: a point between steps k - 1 and k takes step k's
+            axes = axes[:, k_of[1:]]
         return cls(ego, ego_cost, solo, rel0, need_s, half_s, axes, interp, n_sub, weights,
                    stop)
 
@@ -205,24 +216,36 @@ class EgoScreen:
         cpos = self.cpos
         cost = c.theta * solo._self_costs_from(actions)[:, 0]
         off = None
+        fr = solo.frames if solo.curved else None
+        along = ego.heading if fr is None else fr.tan[:, 0]  # (2,) or (T, 2)
         if self.reverses(actions).any():
             v0 = max(ego.speed_along, 0.0)
             a1 = actions[:, 0]
             vk = v0 + np.arange(1, steps + 1)[None, :] * solo.dt * a1[:, None]  # (B, T)
             off = standstill_offsets(v0, a1, solo.dt, steps)  # (B, T)
-            lane_point = solo.params[0, 6:8]  # the self cost's reference point p_d
-            lon = ((solo._roll.pos0[:, 0, :] - lane_point) @ ego.heading)[None] \
-                + cpos[None] * a1[:, None]
+            if fr is None:
+                lane_point = solo.params[0, 6:8]  # the self cost's reference point p_d
+                lon = ((solo._roll.pos0[:, 0, :] - lane_point) @ ego.heading)[None] \
+                    + cpos[None] * a1[:, None]
+            else:  # the arc length in the per-step frames
+                lon = (((fr.pos0[:, 0] - fr.ref[:, 0]) * along).sum(axis=1)[None]
+                       + (fr.gdir[:, 0] * along).sum(axis=1)[None] * a1[:, None])
             cost = cost + c.theta * (
                 c.r_lon * ((np.maximum(vk, 0.0) - c.desired_speed) ** 2
                            - (vk - c.desired_speed) ** 2).sum(axis=1)
                 + c.q_lon * ((lon + off) ** 2 - lon ** 2).sum(axis=1))
+        edge = self.edge_margin(actions, off)
         if m == 0:
-            return cost, np.full(actions.shape[0], np.inf)
-        acc = actions @ solo._roll.amap  # (B, 2)
-        d = self.rel0[None] + cpos[None, None, :, None] * acc[:, None, None, :]  # (B, M, T, 2)
+            return cost, edge
+        if fr is None:
+            acc = actions @ solo._roll.amap  # (B, 2)
+            d = self.rel0[None] + cpos[None, None, :, None] * acc[:, None, None, :]
+        else:  # (B, M, T, 2)
+            acc = actions @ solo._roll.amap  # (the stop rule rolls the frames out itself)
+            gp = np.einsum("ba,tam->btm", actions, fr.gpos)  # (B, T, 2)
+            d = self.rel0[None] + gp[:, None]
         if off is not None:
-            d = d + off[:, None, :, None] * ego.heading
+            d = d + off[:, None, :, None] * along
         d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
         pair = solo.comfort_distance**2 / (d2 + solo.delta)  # (B, M, T)
         if self.weights is not None:  # circle pairs of a cover: J_ij is their mean
@@ -237,17 +260,36 @@ class EgoScreen:
                    if self.n_sub > 1 else 0.0)
             dx, dy = px[..., 1:], py[..., 1:]
             if np.any(half_s > 0.0):  # distance to the segment p_j + s u_j, |s| <= h
-                s = np.clip(dx * axes[None, :, None, 0] + dy * axes[None, :, None, 1],
-                            -half_s[None], half_s[None])
-                dx = dx - s * axes[None, :, None, 0]
-                dy = dy - s * axes[None, :, None, 1]
+                ax = axes[None, :, None] if axes.ndim == 2 else axes[None]  # per point
+                s = np.clip(dx * ax[..., 0] + dy * ax[..., 1], -half_s[None], half_s[None])
+                dx = dx - s * ax[..., 0]
+                dy = dy - s * ax[..., 1]
             clear = np.sqrt(np.maximum(dx * dx + dy * dy - dip, 0.0))
             margin = (clear - self.need_s[None]).min(axis=2)  # (B, M)
         else:
             margin = np.full((actions.shape[0], m), np.inf)
         if self.stop is not None and self.stop.rows.size:
             margin = self._stop_margins(actions, acc, off, margin)
-        return cost, (margin if each else margin.min(axis=1))
+        return cost, (margin if each else np.minimum(margin.min(axis=1), edge))
+
+    @functools.cached_property
+    def edges(self) -> bool:
+        """Whether the ego's lane has a road edge (a corridor to keep)."""
+        return self.ego.lane is not None and self.ego.lane.has_edges
+
+    def edge_margin(self, actions: FloatArray, off: FloatArray | None = None) -> FloatArray:
+        """The least distance ``(B,)`` inside the ego's corridor at steps 2..T (inf
+        without edges); ``off`` the standstill offsets along the lane, if any."""
+        if not self.edges or self.solo.horizon_steps < 2:
+            return np.full(actions.shape[0], np.inf)
+        fr = self.solo.frames
+        pos, _ = frenet.rollout(fr, actions)
+        if off is not None:
+            pos = pos + off[:, :, None, None] * fr.tan[None]
+        lat = frenet.lateral(fr, pos)[:, 1:, 0]  # (B, T - 1)
+        inside = np.minimum(fr.hi[None, 1:, 0] - lat, lat - fr.lo[None, 1:, 0])
+        out: FloatArray = inside.min(axis=1)
+        return out
 
     def _stop_margins(self, actions: FloatArray, acc: FloatArray, off: FloatArray | None,
                       margin: FloatArray) -> FloatArray:
@@ -260,10 +302,15 @@ class EgoScreen:
         assert rule is not None
         r = solo._roll
         del off  # the first step moves dt v0 whatever the action: no standstill yet
-        pos_t = np.broadcast_to(r.pos0[0, 0], acc.shape)  # (B, 2)
-        vel_t = r.vel0[0, 0][None] + r.cvel[0] * acc
+        along_t = self.ego.heading
+        if solo.curved:  # the per-step rollout (core/frenet.py)
+            pos, vel = frenet.rollout(solo.frames, actions)
+            pos_t, vel_t, along_t = pos[:, 0, 0], vel[:, 0, 0], solo.frames.tan[0, 0]
+        else:
+            pos_t = np.broadcast_to(r.pos0[0, 0], acc.shape)  # (B, 2)
+            vel_t = r.vel0[0, 0][None] + r.cvel[0] * acc
         if self.ego.model is Model.PATH:  # a path ego stops; it does not back up
-            vel_t = np.where((vel_t @ self.ego.heading < 0.0)[:, None], 0.0, vel_t)
+            vel_t = np.where((vel_t @ along_t < 0.0)[:, None], 0.0, vel_t)
         along = vel_t @ rule.axis
         x_stop = pos_t @ rule.axis + stopping_distance(along, rule.brake, solo.dt)  # (B,)
         room = rule.stops[None, :] - x_stop[:, None] - rule.need[None, :]  # (B, J)
@@ -335,7 +382,10 @@ def safe_best_response(
     if axes is None:
         axes = np.tile([1.0, 0.0], (m, 1))
     half_lengths = np.asarray(half_lengths, float).reshape(m, steps)
-    axes = np.asarray(axes, float).reshape(m, 2)
+    axes = np.asarray(axes, float)  # (M, 2), or (M, T, 2): an axis per step
+    axes = axes.reshape(m, steps, 2) if axes.ndim == 3 else axes.reshape(m, 2)
+    if solo.curved and axes.ndim == 2:  # the curved problem takes an axis per step
+        axes = np.repeat(axes[:, None], steps, axis=1)
     n_sub = max(1, int(substeps))
     covered = pair_weights is not None
     weights_each = need_each = np.zeros(0)
@@ -356,7 +406,7 @@ def safe_best_response(
         return evaluate(actions, each=True)
 
     cost, margin_each = evaluate_each(cand) if m else evaluate(cand)
-    margin = margin_each.min(axis=1) if m else margin_each
+    margin = np.minimum(margin_each.min(axis=1), scr.edge_margin(cand)) if m else margin_each
     feasible = margin >= 0.0 if use_constraints else np.ones_like(cost, dtype=bool)
     iters = 0
     fallback = False
@@ -365,10 +415,16 @@ def safe_best_response(
                                                             FloatArray]:
             """The safe problem with the others in ``order``, the first ``n_con``
             constrained (their J_ij terms are all in the objective)."""
-            key = (kind, ego.model, m, steps, n_sub) + ((n_con,) if n_con < m else ())
+            if solo.curved:
+                key = ("safe_curved", ego.model, m, steps, n_sub, n_con, scr.edges, covered)
+                head = [solo.params.reshape(-1),
+                        frenet.cas_frames(solo.frames).reshape(-1)]
+            else:
+                key = (kind, ego.model, m, steps, n_sub) + ((n_con,) if n_con < m else ())
+                head = [solo.params.reshape(-1)]
             prob = cache.get(key)
             p = np.concatenate([
-                solo.params.reshape(-1), others_positions[order].reshape(-1),
+                *head, others_positions[order].reshape(-1),
                 radii[order].reshape(-1), half_lengths[order].reshape(-1),
                 axes[order].reshape(-1),
                 [solo.dt, solo.comfort_distance**2, solo.delta,
@@ -393,7 +449,9 @@ def safe_best_response(
             size = next((s for s in opts.subset_sizes if near <= s < m), m)
             for s in opts.subset_sizes:  # build every size at first use, not in a later tick
                 if s < m:
-                    cache.get((kind, ego.model, m, steps, n_sub, s))
+                    cache.get(("safe_curved", ego.model, m, steps, n_sub, s, scr.edges,
+                               covered) if solo.curved
+                              else (kind, ego.model, m, steps, n_sub, s))
             if size < m:
                 sub = problem(np.argsort(closest, kind="stable"), size)
 

@@ -15,6 +15,10 @@ Conventions used throughout the core:
 * Q and R act in each agent's lane frame (longitudinal ``u``, lateral ``n = rot90(u)``):
   ``J_self = sum_k q_lon (dp.u)^2 + q_lat (dp.n)^2 + r_lon (v.u - v_d)^2 + r_lat (v.n)^2``
   with ``dp = p_k - p_d`` for a reference point ``p_d`` on the desired line.
+* A polyline lane or a road edge anywhere makes the game *curved*: every agent's cost is
+  then taken in per-step Frenet frames, path agents follow their polylines, and the
+  corridor barrier joins ``J_self`` (:mod:`.frenet`, which also says why the game stays
+  an exact potential game); straight lanes without edges are computed as here.
 * ``J_ij = sum_k d_d^2 / (|p_i,k - p_j,k|^2 + delta)`` (eq. 36) is symmetric, so
   ``F = sum_i theta_i J_self_i + sum_{i<j} J_ij`` is an exact potential (Theorem 1, eq. 10):
   ``J_i - F`` does not depend on agent ``i``'s action.
@@ -42,9 +46,11 @@ from typing import NamedTuple, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from . import frenet
 from .config import PlannerConfig
 from .errors import PCPGError
 from .footprint import agents_cover, cover_pairs
+from .lanes import LanePath
 
 __all__ = [
     "AgentState",
@@ -87,8 +93,10 @@ class AgentState:
     """What the game knows of one agent at one instant.
 
     ``heading`` is the unit direction of the agent's lane (or path); ``lane_point`` is a
-    point on the line the agent wants to keep laterally (its lane centre). ``length`` and
-    ``width`` are the vehicle rectangle, used by metrics and markers.
+    point on the line the agent wants to keep laterally (its lane centre). ``lane``, if
+    given, is its lane as a polyline with a corridor (the game is then curved,
+    :mod:`.frenet`; ``heading`` is the lane's tangent at the agent's projection).
+    ``length`` and ``width`` are the vehicle rectangle, used by metrics and markers.
     """
 
     id: str
@@ -99,6 +107,7 @@ class AgentState:
     model: Model = Model.PLANAR
     length: float = 4.4
     width: float = 1.8
+    lane: LanePath | None = None
 
     def __post_init__(self) -> None:
         pos = _vec2(self.position, "position", self.id)
@@ -132,12 +141,17 @@ class CostParams:
     q_lat: float
     r_lon: float
     r_lat: float
+    #: weight [1/m^2] of the corridor barrier and the margin [m] kept from each road edge
+    #: (only lanes with edges have a corridor, :mod:`.frenet`)
+    edge_weight: float = 0.0
+    edge_margin: float = 0.0
 
     @classmethod
     def typical(cls, config: PlannerConfig, *, theta: float, desired_speed: float) -> CostParams:
         """The weights of ``config`` with a given theta and desired speed."""
         return cls(theta=theta, desired_speed=desired_speed, q_lon=config.q_lon,
-                   q_lat=config.q_lat, r_lon=config.r_lon, r_lat=config.r_lat)
+                   q_lat=config.q_lat, r_lon=config.r_lon, r_lat=config.r_lat,
+                   edge_weight=config.edge_weight, edge_margin=config.edge_margin)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -275,6 +289,16 @@ class Game:
         return c["selfq"]  # type: ignore[return-value]
 
     @functools.cached_property
+    def curved(self) -> bool:
+        """Whether an agent has a polyline lane (or edges): see :mod:`.frenet`."""
+        return any(a.lane is not None for a in self.agents)
+
+    @functools.cached_property
+    def frames(self) -> frenet.Frames:
+        """The per-step frames and rollout of a curved game (computed once per game)."""
+        return frenet.frames_of(self)
+
+    @functools.cached_property
     def _amap_identity(self) -> bool:
         """Whether every agent is planar (the action map is the identity)."""
         return all(m is Model.PLANAR for m in self.models)
@@ -298,6 +322,8 @@ class Game:
                    horizon_steps=self.horizon_steps, comfort_distance=self.comfort_distance,
                    delta=self.delta, lower=lo, upper=hi, constants=self.constants,
                    footprint_circles=self.footprint_circles)
+        if self.curved:  # its frames are its own (cheap), the shared constants keyed
+            return out  # by the parameters do not know the lanes
         n = self.n_agents
         r, q = self._roll, self._selfq
         cols = [2 * agent, 2 * agent + 1]
@@ -321,6 +347,8 @@ class Game:
     # -- evaluation ----------------------------------------------------------------------
     def rollout(self, actions: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Predicted positions and velocities ``(B, T, N, 2)`` at steps k = 1..T."""
+        if self.curved:
+            return frenet.rollout(self.frames, np.atleast_2d(np.asarray(actions, float)))
         c = self._roll
         acc = self.world_accel(actions)[:, None]  # (B, 1, N, 2)
         pos = c.pos0[None] + c.cpos[None, :, None, None] * acc
@@ -330,7 +358,10 @@ class Game:
     def _self_costs_from(self, x: FloatArray) -> FloatArray:
         """``J_self`` ``(B, N)``: each agent's is an exact quadratic in the projections
         ``s = a.u`` and ``l = a.n`` of its world acceleration (``quad`` holds, per agent,
-        ``A_s, B_s, A_l, B_l, C``: ``J = A_s s^2 + B_s s + A_l l^2 + B_l l + C``)."""
+        ``A_s, B_s, A_l, B_l, C``: ``J = A_s s^2 + B_s s + A_l l^2 + B_l l + C``);
+        a curved game's in its per-step frames (:func:`.frenet.self_costs`)."""
+        if self.curved:
+            return frenet.self_costs(self, self.frames, x)
         c = self._selfq
         proj = x @ c.proj  # (B, 2N): a.u of every agent, then a.n
         n = self.n_agents
@@ -341,6 +372,8 @@ class Game:
 
     def _pair_terms(self, x: FloatArray) -> FloatArray:
         """``J_ij`` of each unordered pair ``i < j``, ``(B, P)``."""
+        if self.curved:
+            return frenet.pair_terms(self, self.frames, x)
         c = self._pairc
         if not c.pi.size:
             return np.zeros((x.shape[0], 0))
@@ -397,6 +430,12 @@ class Game:
         x = np.asarray(x, dtype=float).reshape(-1)
         agent = np.asarray(agent, dtype=np.intp)
         own = np.asarray(own, dtype=float).reshape(agent.size, -1)
+        if self.curved:  # evaluated in full (the same values, with more pair terms)
+            batch = np.repeat(x[None], agent.size, axis=0)
+            sls = self.slices()
+            for m, i in enumerate(agent):
+                batch[m, sls[i]] = own[m, :sls[i].stop - sls[i].start]
+            return self.potential(batch)
         n = self.n_agents
         par = self.params
         r = self._roll

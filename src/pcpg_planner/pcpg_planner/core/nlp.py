@@ -11,7 +11,10 @@ path reports failure:
   prediction, with the Theorem 3 constraints ``|p_e,k - p_j,k| >= d_safe + r_j,k``.
 
 The symbolic expressions mirror :class:`~pcpg_planner.core.game.Game` line by line; a test
-checks both give the same numbers.
+checks both give the same numbers. A curved game's problems (:mod:`.frenet`: polyline
+lanes, road edges) take each agent's per-step frames as parameters too, after the agent
+rows (``curved=True``; their cache keys end in ``"curved"``); the corrector's curved
+problem adds the ego's corridor as linear constraints.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ import casadi as ca
 import numpy as np
 
 from . import blas
+from .frenet import N_FRAME
 from .game import N_PARAM, Model
 from .options import SolverOptions
 
@@ -33,6 +37,7 @@ __all__ = [
     "LocalProblem",
     "ProblemCache",
     "best_response_problem",
+    "curved_safe_problem",
     "potential_problem",
     "safe_response_problem",
 ]
@@ -189,6 +194,38 @@ def _self_cost(row: ca.SX, traj: list[tuple[ca.SX, ca.SX]]) -> ca.SX:
     return cast(ca.SX, total)
 
 
+def _curved_rollout(model: Model, row: ca.SX, fr: list[ca.SX], xs: ca.SX, dt: ca.SX
+                    ) -> list[tuple[ca.SX, ca.SX]]:
+    """A curved game's rollout: eq. 33 for a planar agent, the polyline path model of
+    :mod:`.frenet` for a path agent (``fr`` its per-step frame rows)."""
+    if model is Model.PLANAR:
+        return _rollout(row[0:2], row[2:4], xs, dt, len(fr))
+    return [(f[0:2] + xs[0] * f[2:4], f[4:6] + xs[0] * f[6:8]) for f in fr]
+
+
+def _curved_self_cost(row: ca.SX, fr: list[ca.SX], traj: list[tuple[ca.SX, ca.SX]]
+                      ) -> ca.SX:
+    """:func:`.frenet.self_costs`: eq. 35 in per-step frames plus the corridor barrier."""
+    vd = row[8]
+    q_lon, q_lat, r_lon, r_lat = row[10], row[11], row[12], row[13]
+    total: ca.SX | int = 0
+    for f, (pos, vel) in zip(fr, traj):
+        u = f[8:10]
+        n = ca.vertcat(-u[1], u[0])
+        dp = pos - f[10:12]
+        lon, lat = ca.dot(dp, u), ca.dot(dp, n)
+        vlon, vlat = ca.dot(vel, u) - vd, ca.dot(vel, n)
+        over = ca.fmax(lat - f[13], 0) + ca.fmax(f[12] - lat, 0)
+        total = (total + q_lon * lon**2 + q_lat * lat**2 + r_lon * vlon**2
+                 + r_lat * vlat**2 + f[14] * over**2)
+    return cast(ca.SX, total)
+
+
+def _frame_rows(frames: ca.SX, agent: int, steps: int) -> list[ca.SX]:
+    base = agent * steps * N_FRAME
+    return [frames[base + k * N_FRAME:base + (k + 1) * N_FRAME] for k in range(steps)]
+
+
 def _pair_cost(ta: list[tuple[ca.SX, ca.SX]], tb: list[tuple[ca.SX, ca.SX]],
                dd2: ca.SX, delta: ca.SX) -> ca.SX:
     total: ca.SX | int = 0
@@ -212,12 +249,15 @@ def _cover_pair_cost(ta: list[tuple[ca.SX, ca.SX]], tb: list[tuple[ca.SX, ca.SX]
 
 
 def _joint(
-    models: Sequence[Model], steps: int, circles: int = 1
-) -> tuple[ca.SX, ca.SX, list[ca.SX], list[Any], ca.SX, ca.SX, list[list[ca.SX]]]:
+    models: Sequence[Model], steps: int, circles: int = 1, curved: bool = False
+) -> tuple[ca.SX, ca.SX, list[ca.SX], list[Any], ca.SX, ca.SX, list[list[ca.SX]],
+           list[list[ca.SX]]]:
     n = len(models)
     n_x = sum(m.dim for m in models)
     x = ca.SX.sym("a", n_x)
     par = ca.SX.sym("P", n * N_PARAM)
+    frames = ca.SX.sym("Fr", n * steps * N_FRAME if curved else 0)
+    frs = [_frame_rows(frames, i, steps) if curved else [] for i in range(n)]
     glob = ca.SX.sym("g", 3)  # dt, d_d^2, delta
     # a footprint cover: the circles' offsets, agent after agent, after the globals
     offs = ca.SX.sym("o", n * circles * 2) if circles > 1 else ca.SX.sym("o", 0)
@@ -227,22 +267,27 @@ def _joint(
     rows = [par[i * N_PARAM:(i + 1) * N_PARAM] for i in range(n)]
     trajs = []
     start = 0
-    for m, row in zip(models, rows):
+    for m, row, fr in zip(models, rows, frs):
         xs = x[start:start + m.dim]
         start += m.dim
+        if curved:
+            trajs.append(_curved_rollout(m, row, fr, xs, dt))
+            continue
         acc = _world_accel(m, xs, row[4:6])
         trajs.append(_rollout(row[0:2], row[2:4], acc, dt, steps))
-    return x, ca.vertcat(par, glob, offs), rows, trajs, dd2, delta, cover
+    return x, ca.vertcat(par, frames, glob, offs), rows, trajs, dd2, delta, cover, frs
 
 
-def symbolic_costs(models: Sequence[Model], steps: int, circles: int = 1
-                   ) -> tuple[ca.SX, ca.SX, ca.SX, list[ca.SX]]:
+def symbolic_costs(models: Sequence[Model], steps: int, circles: int = 1,
+                   curved: bool = False) -> tuple[ca.SX, ca.SX, ca.SX, list[ca.SX]]:
     """``(x, p, F, [J_i])``: the potential and every agent's cost as SX expressions
     (``circles`` > 1: with the footprint cover, its offsets the last ``N n 2``
-    parameters, Game.cover_params)."""
-    x, p, rows, trajs, dd2, delta, cover = _joint(models, steps, circles)
+    parameters, Game.cover_params; ``curved``: in per-step frames, :mod:`.frenet`, the
+    frames after the agent rows)."""
+    x, p, rows, trajs, dd2, delta, cover, frs = _joint(models, steps, circles, curved)
     n = len(models)
-    selfs = [row[9] * _self_cost(row, tr) for row, tr in zip(rows, trajs)]
+    selfs = [row[9] * (_curved_self_cost(row, fr, tr) if curved else _self_cost(row, tr))
+             for row, fr, tr in zip(rows, frs, trajs)]
     pairs = {}
     for i in range(n):
         for j in range(i + 1, n):
@@ -295,22 +340,23 @@ def _build(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX | None, max_iter: int,
 
 
 def potential_problem(models: Sequence[Model], steps: int, max_iter: int,
-                      options: SolverOptions | None = None, circles: int = 1) -> LocalProblem:
-    """Algorithm 2's NLP: ``min_a F(a)`` in a box; p = agent rows then (dt, d_d^2, delta)
-    (then the cover's offsets if ``circles`` > 1)."""
-    x, p, f, _ = symbolic_costs(models, steps, circles)
+                      options: SolverOptions | None = None, circles: int = 1,
+                      curved: bool = False) -> LocalProblem:
+    """Algorithm 2's NLP: ``min_a F(a)`` in a box; p = agent rows (then, ``curved``, their
+    frames) then (dt, d_d^2, delta) (then the cover's offsets if ``circles`` > 1)."""
+    x, p, f, _ = symbolic_costs(models, steps, circles, curved)
     return _build(x, p, f, None, max_iter, options or SolverOptions())
 
 
 def best_response_problem(models: Sequence[Model], steps: int, agent: int,
                           max_iter: int, options: SolverOptions | None = None,
-                          circles: int = 1) -> LocalProblem:
+                          circles: int = 1, curved: bool = False) -> LocalProblem:
     """Agent ``agent``'s best response: ``min_{a_i} J_i``; p = (joint params, full joint action).
 
     The decision variable is agent ``agent``'s action; the others' actions are parameters
     (the agent's own entries of that parameter vector are ignored).
     """
-    x, p, _, costs = symbolic_costs(models, steps, circles)
+    x, p, _, costs = symbolic_costs(models, steps, circles, curved)
     dims = [m.dim for m in models]
     start = sum(dims[:agent])
     xi = ca.SX.sym("ai", dims[agent])
@@ -367,15 +413,30 @@ def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int
     halves = ca.SX.sym("h", n_others * steps)
     axes = ca.SX.sym("u", n_others * 2)
     glob = ca.SX.sym("g", 5)
-    dt, dd2, delta, dsafe, use = glob[0], glob[1], glob[2], glob[3], glob[4]
     needs = ca.SX.sym("n", n_others if cover else 0)
     weights = ca.SX.sym("w", n_others if cover else 0)
     acc = _world_accel(model, xe, row[4:6])
-    traj = _rollout(row[0:2], row[2:4], acc, dt, steps)
+    traj = _rollout(row[0:2], row[2:4], acc, glob[0], steps)
     f = row[9] * _self_cost(row, traj)
+    f, g = _others_terms(traj, f, (others, radii, halves, needs, weights), cover,
+                         lambda j, k: axes[2 * j:2 * j + 2], glob, n_con, substeps)
+    p = ca.vertcat(row, others, radii, halves, axes, glob, needs, weights)
+    return _build(xe, p, f, ca.vertcat(*g) if g else None, max_iter,
+                  options or SolverOptions())
+
+
+def _others_terms(traj: list[tuple[ca.SX, ca.SX]], f: ca.SX, syms: tuple[ca.SX, ...],
+                  cover: bool, axis: Any, glob: ca.SX, n_con: int, substeps: int
+                  ) -> tuple[ca.SX, list[ca.SX]]:
+    """The safe problem's ``J_ij`` terms (added to ``f``) and capsule constraints; ``syms``
+    the others' positions, radii, half-lengths, needs and weights; ``axis(j, k)`` other
+    ``j``'s capsule axis at the points between steps ``k - 1`` and ``k`` (0-based)."""
+    others, radii, halves, needs, weights = syms
+    steps = len(traj)
+    n_others = int(radii.numel()) // steps
+    dd2, delta, dsafe, use = glob[1], glob[2], glob[3], glob[4]
     g = []
     for j in range(n_others):
-        u = axes[2 * j:2 * j + 2]
         dsafe_j = needs[j] if cover else dsafe
         rel = []
         for k, (pos, _) in enumerate(traj):
@@ -387,6 +448,7 @@ def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int
         last = rel[0]  # the step-1 point: fixed, not constrained
         for k in range(1, steps if j < n_con else 1):
             at, prev = j * steps + k, j * steps + k - 1
+            u = axis(j, k)
             for i in range(1, substeps + 1):
                 lam = i / substeps
                 d = (1.0 - lam) * rel[k - 1] + lam * rel[k]
@@ -400,7 +462,44 @@ def safe_response_problem(model: Model, n_others: int, steps: int, max_iter: int
                     gk = gk - 0.25 * ca.dot(chord, chord)
                 g.append(use * gk)
                 last = d
-    p = ca.vertcat(row, others, radii, halves, axes, glob, needs, weights)
+    return f, g
+
+
+def curved_safe_problem(model: Model, n_others: int, steps: int, max_iter: int,
+                        substeps: int, n_constrained: int, edges: bool, cover: bool = False,
+                        options: SolverOptions | None = None) -> LocalProblem:
+    """:func:`safe_response_problem` for a curved game (:mod:`.frenet`): the ego's rollout
+    and cost in its per-step frames, each other's capsule axis per step, and, with
+    ``edges``, the ego's corridor ``lo_k <= l_k <= hi_k`` (k = 2..T, its lateral offset,
+    linear in the action) as constraints after the capsules'.
+
+    Parameters, in order: the ego's row; its frame rows ``(T, N_FRAME)``; the others'
+    positions ``(M, T, 2)``; ``rho`` and ``h`` ``(M, T)``; the axes ``(M, T, 2)``; then
+    ``(dt, d_d^2, delta, d_safe, use_constraints)``; with ``cover`` the needs and weights
+    of :func:`safe_response_problem`."""
+    n_con = max(0, min(n_others, int(n_constrained)))
+    xe = ca.SX.sym("ae", model.dim)
+    row = ca.SX.sym("P", N_PARAM)
+    frames = ca.SX.sym("Fr", steps * N_FRAME)
+    others = ca.SX.sym("o", n_others * steps * 2)
+    radii = ca.SX.sym("r", n_others * steps)
+    halves = ca.SX.sym("h", n_others * steps)
+    axes = ca.SX.sym("u", n_others * steps * 2)
+    glob = ca.SX.sym("g", 5)
+    needs = ca.SX.sym("n", n_others if cover else 0)
+    weights = ca.SX.sym("w", n_others if cover else 0)
+    fr = _frame_rows(frames, 0, steps)
+    traj = _curved_rollout(model, row, fr, xe, glob[0])
+    f = row[9] * _curved_self_cost(row, fr, traj)
+    f, g = _others_terms(traj, f, (others, radii, halves, needs, weights), cover,
+                         lambda j, k: axes[2 * (j * steps + k):2 * (j * steps + k) + 2],
+                         glob, n_con, substeps)
+    if edges:
+        for k in range(1, steps):
+            u = fr[k][8:10]
+            lat = ca.dot(traj[k][0] - fr[k][10:12], ca.vertcat(-u[1], u[0]))
+            g += [glob[4] * (fr[k][13] - lat), glob[4] * (lat - fr[k][12])]
+    p = ca.vertcat(row, frames, others, radii, halves, axes, glob, needs, weights)
     return _build(xe, p, f, ca.vertcat(*g) if g else None, max_iter,
                   options or SolverOptions())
 
@@ -423,15 +522,22 @@ class ProblemCache:
             if prob is None:
                 kind = key[0]
                 opts = self.options
+                curved = key[-1] == "curved"  # a curved game's (core/frenet.py)
                 if kind == "potential":
-                    prob = potential_problem(key[1], key[2], self.max_iter, opts)
+                    prob = potential_problem(key[1], key[2], self.max_iter, opts,
+                                             curved=curved)
                 elif kind == "potential_cover":  # (kind, models, steps, circles)
-                    prob = potential_problem(key[1], key[2], self.max_iter, opts, key[3])
+                    prob = potential_problem(key[1], key[2], self.max_iter, opts, key[3],
+                                             curved)
                 elif kind == "best_response":
-                    prob = best_response_problem(key[1], key[2], key[3], self.max_iter, opts)
+                    prob = best_response_problem(key[1], key[2], key[3], self.max_iter, opts,
+                                                 curved=curved)
                 elif kind == "best_response_cover":  # (kind, models, steps, agent, circles)
                     prob = best_response_problem(key[1], key[2], key[3], self.max_iter, opts,
-                                                 key[4])
+                                                 key[4], curved)
+                elif kind == "safe_curved":  # (kind, model, M, T, n_sub, n_con, edges, cover)
+                    prob = curved_safe_problem(key[1], key[2], key[3], self.max_iter,
+                                               key[4], key[5], key[6], key[7], options=opts)
                 elif kind in ("safe", "safe_cover"):
                     n_con = key[5] if len(key) > 5 else None
                     prob = safe_response_problem(key[1], key[2], key[3], self.max_iter,

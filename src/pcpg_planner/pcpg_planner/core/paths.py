@@ -11,20 +11,24 @@
   says, and one with ``hard_brake`` > 0 the reference corrector.
 
 Both take the same arguments and return the same result types, so a planner asks this
-module once, at construction, and calls what it gets.
+module once, at construction, and calls what it gets. The kernel computes straight lanes
+only: a curved game (:mod:`.frenet`: a polyline lane or a road edge) is handed to the
+reference path by the kernel path's entries here.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 
 from .config import PlannerConfig
 from .corrector import SafeResponse, safe_best_response
+from .game import FloatArray, Game
 from .nlp import ProblemCache
 from .options import SolverOptions
-from .solver import PotentialMinimiser, PotentialSolver
+from .solver import PotentialMinimiser, PotentialSolver, SolveResult
 
-__all__ = ["potential_solver", "safe_response"]
+__all__ = ["potential_solver", "safe_response", "safe_response_for"]
 
 
 def potential_solver(config: PlannerConfig, cache: ProblemCache,
@@ -32,9 +36,28 @@ def potential_solver(config: PlannerConfig, cache: ProblemCache,
     """The potential solver of ``options.path`` (``solve(game, warm_start)`` returns a
     :class:`~.solver.SolveResult` on either path)."""
     if options.path == "kernel" and not _covered(config):
-        from .kernel.predictor import KernelPotentialSolver
-        return KernelPotentialSolver(config, cache, options)
+        return _kernel_solver_class()(config, cache, options)
     return PotentialSolver(config, cache, options)
+
+
+@functools.cache
+def _kernel_solver_class() -> type[PotentialMinimiser]:
+    """The kernel's potential solver, with curved games solved by the reference one."""
+    from .kernel.predictor import KernelPotentialSolver
+
+    class KernelOrReference(KernelPotentialSolver):  # type: ignore[misc, valid-type]
+        def solve(self, game: Game, warm_start: FloatArray | None = None,
+                  deadline: float | None = None) -> SolveResult:
+            if game.curved:
+                ref = self.__dict__.get("_reference")
+                if ref is None:
+                    ref = self.__dict__["_reference"] = PotentialSolver(
+                        self.config, self.cache, self.options)
+                out: SolveResult = ref.solve(game, warm_start, deadline)
+                return out
+            return super().solve(game, warm_start, deadline)  # type: ignore[no-any-return]
+
+    return KernelOrReference  # type: ignore[no-any-return]
 
 
 def _covered(config: PlannerConfig | None) -> bool:
@@ -54,3 +77,10 @@ def safe_response(options: SolverOptions, config: PlannerConfig | None = None
         from .kernel.corrector import kernel_safe_best_response
         return kernel_safe_best_response
     return safe_best_response
+
+
+def safe_response_for(chosen: Callable[..., SafeResponse], game: Game
+                      ) -> Callable[..., SafeResponse]:
+    """The safe best response that computes ``game``: ``chosen`` (of :func:`safe_response`)
+    for straight lanes, the reference one for a curved game."""
+    return safe_best_response if game.curved else chosen

@@ -62,6 +62,7 @@ from .decision import (
 )
 from .errors import PCPGError
 from .game import CostParams, FloatArray, Model
+from .lanes import LanePath
 from .method import Method
 from .nlp import ProblemCache
 from .options import SolverOptions
@@ -178,7 +179,7 @@ class PCPGPlanner:
         return self.predictor.self_rate_limit
 
     @property
-    def lanes(self) -> dict[str, tuple[FloatArray, FloatArray]]:
+    def lanes(self) -> dict[str, tuple[FloatArray, FloatArray] | LanePath]:
         """Each agent's lane reference, least recently used first (the beliefs')."""
         return self.beliefs.lanes
 
@@ -215,16 +216,27 @@ class PCPGPlanner:
         self.predictor.reset()
         self.corrector.reset()
 
-    def set_lane(self, agent_id: str, point: Sequence[float], heading: Sequence[float]) -> None:
+    def set_lane(self, agent_id: str, point: Sequence[float] | Sequence[Sequence[float]]
+                 | LanePath, heading: Sequence[float] | None = None, *,
+                 offset: float = 0.0, left: float | Sequence[float] | None = None,
+                 right: float | Sequence[float] | None = None) -> None:
         """Fix an agent's lane reference (the decision maker's included): ``point`` a
         point on its lane centre [m, world frame] and ``heading`` the lane's direction
-        (any non-zero length). Without it, an agent's lane is latched at its first
-        observation (through its position, along ``Observation.heading``, else its
-        velocity) and kept; call this again whenever the lane changes (a lane change, a
-        new route segment). The lane is the line the agent's cost pulls it back to
-        laterally (``q_lat``), along which its speed is measured (``desired_speed``)
-        and, for a path agent, the line it moves on."""
-        self.beliefs.set_lane(agent_id, point, heading)
+        (any non-zero length); or, ``heading`` None, ``point`` its centreline as a
+        polyline ``(P, 2)`` (or a :class:`~.lanes.LanePath`) with the ``offset`` [m, to
+        the left] of the line it keeps and its corridor's road edges, ``left`` and
+        ``right`` [m from the centreline, one or one per point; None: no edge]. Without
+        it, an agent's lane is latched at its first observation (through its position,
+        along ``Observation.heading``, else its velocity) and kept; call this again
+        whenever the lane changes (a lane change, a new route segment). The lane is the
+        line the agent's cost pulls it back to laterally (``q_lat``, in the lane's
+        per-step frame on a polyline), along which its speed is measured
+        (``desired_speed``), for a path agent the line it moves on, and its edges bound
+        it (a barrier in its cost, a hard constraint on the decision maker's corrected
+        action; :mod:`.frenet`). A straight two-point polyline without offset and edges
+        is the same as a point and a direction."""
+        self.beliefs.set_lane(agent_id, point, heading, offset=offset, left=left,
+                              right=right)
 
     def set_desired_speed(self, speed: float) -> None:
         """Set the decision maker's own desired speed [m/s] (its other cost weights

@@ -33,6 +33,7 @@ import numpy as np
 
 from . import blas
 from .config import PlannerConfig
+from .frenet import cas_frames
 from .game import FloatArray, Game, Model
 from .newton import box_newton
 from .nlp import LocalProblem, ProblemCache
@@ -97,6 +98,19 @@ def best_response_key(game: Game, agent: int) -> tuple[object, ...]:
         return ("best_response_cover", game.models, game.horizon_steps, agent,
                 game.footprint_circles)
     return ("best_response", game.models, game.horizon_steps, agent)
+
+
+def problem_of(cache: ProblemCache, kind: str, game: Game, *rest: int
+               ) -> tuple[LocalProblem, FloatArray]:
+    """The built ``kind`` problem ("potential" or "best_response", ``rest`` its agent) of
+    ``game``'s structure and its parameters without the fixed actions: a curved game's
+    (:mod:`.frenet`) take its frames after the agent rows."""
+    key = potential_key(game) if kind == "potential" else best_response_key(game, *rest)
+    prob = cache.get(key + (("curved",) if game.curved else ()))
+    parts = [game.params.reshape(-1)]
+    if game.curved:
+        parts.append(cas_frames(game.frames).reshape(-1))
+    return prob, np.concatenate([*parts, _glob(game)])
 
 
 @functools.lru_cache(maxsize=64)
@@ -189,10 +203,9 @@ class PotentialSolver:
                 break
         best_x = cand[order[0]].copy()
         best_f = float(values[order[0]])
-        prob = self.cache.get(potential_key(game))
+        prob, p = problem_of(self.cache, "potential", game)
         if deadline is None:  # the watchdog's budget starts once the problem is built
             deadline = time.perf_counter() + self.config.time_budget
-        p = np.concatenate([game.params.reshape(-1), _glob(game)])
         iters = solves = 0
         success = False
         fallback = False
@@ -227,7 +240,7 @@ class PotentialSolver:
             fallback = fallback or fb
             x = game.clip(x)
             f = float(game.potential(x)[0])
-            if opts.newton and game.n_actions <= opts.newton_min_vars and (
+            if opts.newton and not game.curved and game.n_actions <= opts.newton_min_vars and (
                     not ok or f > best_f):
                 # SQP on the indefinite Hessian failed, or stopped above the best point
                 # known (it may end above its own start, e.g. a 5-path-agent game of the
@@ -259,7 +272,7 @@ class PotentialSolver:
         :mod:`.newton` with IPOPT as the fallback when it reports failure (``newton``
         off: the local problem's own path, IPOPT above ``sqp_max_vars``)."""
         opts = self.options
-        if opts.newton and game.n_actions > opts.newton_min_vars:
+        if opts.newton and not game.curved and game.n_actions > opts.newton_min_vars:
             res = box_newton(game, x0, game.lower, game.upper,
                              max_iter=min(self.config.max_iter, opts.newton_max_iter))
             if res.success:
@@ -367,8 +380,7 @@ def reference_minimum(game: Game, solver: PotentialMinimiser, *, points: int = 1
         if len(chosen) >= polish:
             break
     bx, bf = best_vals[0][1], best_vals[0][0]
-    prob = solver.cache.get(potential_key(game))
-    p = np.concatenate([game.params.reshape(-1), _glob(game)])
+    prob, p = problem_of(solver.cache, "potential", game)
     for x0 in chosen:
         x, _, _ok, _, _ = prob.solve(x0, p, game.lower, game.upper, options=solver.options)
         x = game.clip(x)
@@ -403,8 +415,8 @@ def best_response(game: Game, solver: PotentialMinimiser, agent: int, actions: F
     # also consider the current action so a best response never makes things worse
     cur = game.agent_costs(actions)[0, agent]
     start = mesh[int(np.argmin(costs))]
-    prob = solver.cache.get(best_response_key(game, agent))
-    p = np.concatenate([game.params.reshape(-1), _glob(game), actions])
+    prob, p = problem_of(solver.cache, "best_response", game, agent)
+    p = np.concatenate([p, actions])
     x, _, _ok, _, _ = prob.solve(start, p, game.lower[sl], game.upper[sl],
                                  options=solver.options)
     x = np.clip(x, game.lower[sl], game.upper[sl])
