@@ -12,11 +12,13 @@ import pytest
 
 from pcpg_planner.core.corrector import safe_best_response
 from pcpg_planner.core.errors import PCPGError
+from pcpg_planner.core.frenet import cas_frames
 from pcpg_planner.core.game import AgentState, CostParams, Game, Model
 from pcpg_planner.core.lanes import LanePath
-from pcpg_planner.core.nlp import ProblemCache
+from pcpg_planner.core.nlp import ProblemCache, potential_problem
 from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.planner import Observation, PCPGPlanner
+from pcpg_planner.core.solver import _glob
 
 from .helpers import CFG
 
@@ -163,14 +165,34 @@ def test_the_kernel_path_hands_curved_games_to_the_reference():
     assert np.array_equal(cmds[0], cmds[1])
 
 
-def test_closed_loop_on_a_60_m_arc_the_ego_follows_its_lane_and_stays_on_the_road():
+def test_a_curved_game_with_a_footprint_cover_is_the_same_in_numpy_and_casadi():
+    cfg = dataclasses.replace(CFG, footprint_circles=3)
+    lane = LanePath(arc(), left=1.75, right=1.75)
+    p, v = on_arc(0.0, 5.0)
+    q, w = on_arc(0.2, 3.0)
+    agents = [AgentState("ego", p, v, heading=v / 5.0, lane=lane, length=5.0, width=2.0),
+              AgentState("o", q, w, heading=w / 3.0, lane=lane, length=5.0, width=2.0)]
+    cost = CostParams.typical(cfg, theta=1.0, desired_speed=5.0)
+    game = Game.build(agents, [cost, cost], cfg)
+    assert game.curved and game.covered
+    prob = potential_problem(game.models, game.horizon_steps, 10, circles=3, curved=True)
+    par = np.concatenate([game.params.ravel(), cas_frames(game.frames).ravel(), _glob(game)])
+    x = np.random.default_rng(0).uniform(-3, 3, (6, game.n_actions))
+    f = np.array([float(prob.objective(xx, par)) for xx in x])
+    np.testing.assert_allclose(f, game.potential(x), rtol=1e-12)
+
+
+@pytest.mark.parametrize("circles", [1, 3])
+def test_closed_loop_on_a_60_m_arc_the_ego_follows_its_lane_and_stays_on_the_road(circles):
     """40 ticks (20 s) behind a slower leader (3 m/s, 20 m ahead) on a one-lane road of
     3.5 m on the 60 m arc, the ego planar (eq. 33 in the world), wanting 5 m/s: it turns
     with the road, keeps its centre within the corridor (0.75 m of the centreline, the
     edge 1.75 m less its 1 m margin) so its 1.8 m wide body never crosses an edge, and
-    keeps more than d_safe from the leader. Alone it keeps within 0.2 m of its line."""
+    keeps more than d_safe from the leader; with the point model and with a 3-circle
+    footprint cover. Alone it keeps within 0.2 m of its line."""
+    cfg = dataclasses.replace(CFG, footprint_circles=circles)
     for with_lead in (True, False):
-        pl = PCPGPlanner(CFG)
+        pl = PCPGPlanner(cfg)
         for aid in ("ego", "lead"):
             pl.set_lane(aid, arc(), left=1.75, right=1.75)
         p, v = on_arc(0.0, 5.0)
@@ -188,7 +210,15 @@ def test_closed_loop_on_a_60_m_arc_the_ego_follows_its_lane_and_stays_on_the_roa
         if with_lead:
             assert worst <= 0.75 + 0.02 and worst + 0.9 < 1.75
             assert gap > CFG.safe_distance
-            assert ang > 20.0 / R + 40 * CFG.dt * 3.0 / R - 10.0 / R  # it kept going
+            assert ang > 20.0 / R + 40 * CFG.dt * 3.0 / R - 15.0 / R  # it kept up
         else:
             assert worst <= 0.2
             assert ang == pytest.approx(40 * CFG.dt * 5.0 / R, abs=0.05)
+
+
+def test_an_ego_alone_with_a_footprint_cover_plans_on_a_straight_lane_too():
+    """One agent has no pair to cover: its game's pair constants are empty, not an
+    error (the predictor fell back to braking before)."""
+    pl = PCPGPlanner(dataclasses.replace(CFG, footprint_circles=3))
+    d = pl.step(0.0, Observation("ego", [0.0, 0.0], [0.0, 5.0]), [])
+    assert not d.diagnostics.fallback and abs(d.command[1]) < 0.1

@@ -86,8 +86,7 @@ def test_empty_message_is_no_reference() -> None:
 
 @pytest.mark.parametrize(("change", "match"), [
     (lambda m: setattr(m, "points", []), r"have 0 points; pcpg/lane_references carries "
-                                         r"exactly one"),
-    (lambda m: setattr(m, "points", [m.points[0], m.points[0]]), "have 2 points"),
+                                         r"one \(a line per agent\) or more"),
     (lambda m: m.points[0].transforms.pop(), r"1 transforms for 2 joint names \['ego', 'v12'\]"),
     (lambda m: m.joint_names.append("v13"), "2 transforms for 3 joint names"),
     (lambda m: m.points[0].velocities.pop(), r"1 velocities for 2 joint names .*or none"),
@@ -122,6 +121,12 @@ CASES = [
     (_one(EGO, point=(0.0, 2e5)), ("absurd_position", "ego")),
     (_one(EGO, speed=-1.0), ("absurd_speed", "ego")),
     (_one(EGO, speed=150.0), ("absurd_speed", "ego")),
+    (_one(EGO, polyline=((0.0, 0.0), (math.nan, 1.0))), ("non_finite", "ego")),
+    (_one(EGO, polyline=((0.0, 0.0), (0.0, 1.0)), left=(math.inf, 2.0)), ("non_finite", "ego")),
+    (_one(EGO, polyline=((0.0, 0.0), (0.0, 2e5))), ("absurd_position", "ego")),
+    (_one(EGO, polyline=((0.0, 0.0), (0.0, 1e-4), (0.0, 5.0))), ("bad_polyline", "ego")),
+    (_one(EGO, polyline=((0.0, 0.0), (0.0, 5.0)), left=(2.0,)), ("bad_polyline", "ego")),
+    (_one(EGO, polyline=((0.0, 0.0), (0.0, 5.0)), right=(2.0, -1.0)), ("bad_corridor", "ego")),
 ]
 
 
@@ -147,3 +152,36 @@ def test_qos_latches_ten_ticks_of_references() -> None:
     profile = topics.qos_profile(topics.LANE_REFERENCES)
     assert profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
     assert profile.depth == topics.qos_profile(topics.EGO_ODOM).depth == 10
+
+
+ARC = tuple((60.0 * math.cos(t), 60.0 * math.sin(t)) for t in (0.0, 0.1, 0.2, 0.3))
+
+
+def test_polylines_round_trip_with_offset_and_corridor_beside_a_line() -> None:
+    """Several points: each agent's polyline, its offset and per-vertex edges; a shorter
+    polyline and a line in the same message come back as they were sent."""
+    refs = LaneReferences(3.0, (
+        LaneReference("ego", ARC[0], (0.0, 0.0, 0.0, 1.0), 8.0, polyline=ARC, offset=0.5,
+                      left=(1.75, 1.75, 2.0, 2.5), right=(1.75,) * 4),
+        LaneReference("car", (0.0, 1.0), (0.0, 0.0, 0.0, 1.0), polyline=((0.0, 1.0),
+                                                                          (5.0, 1.0))),
+        LaneReference.along("v9", (3.0, 4.0), (0.0, 1.0), 6.0)))
+    msg = wire(to_lane_references(refs))
+    assert len(msg.points) == 4 and list(msg.joint_names) == ["ego", "car", "v9"]
+    assert msg.points[2].velocities[0].angular.x == 2.0
+    back = from_lane_references(msg)
+    assert check_lane_references(back) is None
+    ego, car, v9 = back.references
+    assert ego.polyline == ARC and ego.offset == 0.5 and ego.speed == 8.0
+    assert ego.left == (1.75, 1.75, 2.0, 2.5) and ego.right == (1.75,) * 4
+    assert car.polyline == ((0.0, 1.0), (5.0, 1.0)) and car.left == car.right == ()
+    assert v9.polyline == () and v9.point == (3.0, 4.0) and v9.speed == 6.0
+    assert v9.yaw == pytest.approx(math.pi / 2, abs=1e-12)
+
+
+def test_a_one_point_message_is_the_same_message_as_before() -> None:
+    """A line-only message still has exactly one point, and each Twist only the speed."""
+    msg = to_lane_references(sample())
+    assert len(msg.points) == 1
+    v = msg.points[0].velocities[0]
+    assert (v.linear.y, v.angular.x, v.angular.y) == (0.0, 0.0, 0.0)

@@ -19,13 +19,26 @@
     for what step k means). Rotations are identity: headings are not predicted.
 ``trajectory_msgs/MultiDOFJointTrajectory`` <-> :class:`LaneReferences` (``pcpg/lane_references``)
     ``header.stamp`` = the tick the references apply from, ``header.frame_id`` = the
-    frame of the odometry they go with, ``joint_names`` = agent ids, exactly one point
-    (``time_from_start`` 0) whose ``transforms[i]`` is agent i's reference line
+    frame of the odometry they go with, ``joint_names`` = agent ids. One point
+    (``time_from_start`` 0): ``transforms[i]`` is agent i's reference line
     (``translation`` x, y = a point on it, z = 0; ``rotation`` = the yaw quaternion of its
     direction) and ``velocities[i].linear.x`` the desired speed along it (NaN, or no
     ``velocities`` at all: keep the current one). The ego's speed sets its own cost's;
     another agent's replaces the desired speed the planner would assume for it
-    (``planner.assumed_speed_mode``; ``PCPGPlanner.set_agent``).
+    (``planner.assumed_speed_mode``; ``PCPGPlanner.set_agent``). Several points: a
+    polyline per agent, ``points[k].transforms[i].translation`` = vertex k of agent i's
+    lane centreline (``rotation`` the yaw of its segment; an agent with fewer vertices
+    repeats its last one, and one whose points all coincide is a line through it along
+    its first rotation), with the corridor in the Twists:
+    ``points[k].velocities[i].angular.x`` and ``.angular.y`` = the distances [m] from
+    the centreline to the left and the right road edge at vertex k (0 or NaN at vertex
+    0: no edge on that side; a point without velocities takes point 0's), and
+    ``points[0].velocities[i].linear.y`` = the lateral offset [m, to the left] of the
+    line the agent keeps. Why this message: it is the one this topic always was (a
+    one-point publisher is unchanged), a standard message that carries a named pose per
+    agent at each point and a Twist beside each, one message for the whole scene with its
+    stamp and frame, and no custom message to build; ``nav_msgs/Path`` would carry one
+    unnamed path with neither speed nor corridor.
 ``geometry_msgs/AccelStamped`` <-> :class:`EgoCommand`
     ``accel.linear`` x, y in the world frame; ``header.stamp`` = the tick it answers.
 ``rosgraph_msgs/Clock`` <-> float seconds.
@@ -218,54 +231,96 @@ def from_trajectory(msg: MultiDOFJointTrajectory) -> PredictionData:
 
 def to_lane_references(refs: LaneReferences) -> MultiDOFJointTrajectory:
     """Return ``refs`` as the trajectory_msgs/MultiDOFJointTrajectory of
-    ``pcpg/lane_references`` (one point; see the module text)."""
+    ``pcpg/lane_references`` (one point when every reference is a line, else one per
+    vertex of the longest polyline; see the module text)."""
     msg = MultiDOFJointTrajectory()
     msg.header.stamp = to_time(refs.stamp)
     msg.header.frame_id = refs.frame_id
     msg.joint_names = list(refs.ids)
-    point = MultiDOFJointTrajectoryPoint()
+    count = max([len(r.polyline) for r in refs.references] + [1])
+    msg.points = [MultiDOFJointTrajectoryPoint() for _ in range(count)]
     for ref in refs.references:
-        transform = Transform()
-        transform.translation.x, transform.translation.y = ref.point
-        r = transform.rotation
-        r.x, r.y, r.z, r.w = ref.orientation
-        point.transforms.append(transform)
-        velocity = Twist()
-        velocity.linear.x = ref.speed
-        point.velocities.append(velocity)
-    msg.points = [point]
+        verts = list(ref.polyline) or [ref.point]
+        for k, point in enumerate(msg.points):
+            at = min(k, len(verts) - 1)
+            transform = Transform()
+            transform.translation.x, transform.translation.y = verts[at]
+            r = transform.rotation
+            r.x, r.y, r.z, r.w = (_segment_rotation(verts, at) if ref.polyline
+                                  else ref.orientation)
+            point.transforms.append(transform)
+            velocity = Twist()
+            velocity.linear.x = ref.speed if k == 0 else math.nan
+            if ref.polyline:
+                velocity.linear.y = ref.offset if k == 0 else 0.0
+                velocity.angular.x = ref.left[at] if ref.left else 0.0
+                velocity.angular.y = ref.right[at] if ref.right else 0.0
+            point.velocities.append(velocity)
     return msg
+
+
+def _segment_rotation(verts: list[tuple[float, float]], at: int
+                      ) -> tuple[float, float, float, float]:
+    """The yaw quaternion of the polyline segment from vertex ``at`` (the last one's)."""
+    a, b = (at, at + 1) if at + 1 < len(verts) else (at - 1, at)
+    yaw = math.atan2(verts[b][1] - verts[a][1], verts[b][0] - verts[a][0])
+    return 0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)
 
 
 def from_lane_references(msg: MultiDOFJointTrajectory) -> LaneReferences:
     """Return a ``pcpg/lane_references`` message as LaneReferences.
 
-    Raises :class:`MsgsError` for a message of the wrong shape: not exactly one point, or
+    Raises :class:`MsgsError` for a message of the wrong shape: no point, or a point with
     a number of transforms (or of velocities, when there are any) other than that of the
-    joint names. Values (NaN, a quaternion that is not a yaw, duplicate ids) are left to
-    :func:`pcpg_msgs_py.validate.check_lane_references`.
+    joint names. Values (NaN, a quaternion that is not a yaw, duplicate ids, vertices too
+    close) are left to :func:`pcpg_msgs_py.validate.check_lane_references`.
     """
     ids = list(msg.joint_names)
-    if len(msg.points) != 1:
-        text = (f"The lane references for {ids} have {len(msg.points)} points; "
-                "pcpg/lane_references carries exactly one.")
+    if not msg.points:
+        text = (f"The lane references for {ids} have 0 points; pcpg/lane_references "
+                "carries one (a line per agent) or more (a polyline per agent).")
         raise MsgsError(text)
-    point = msg.points[0]
-    transforms, velocities = list(point.transforms), list(point.velocities)
-    if len(transforms) != len(ids):
-        text = (f"The lane references have {len(transforms)} transforms for "
-                f"{len(ids)} joint names {ids}.")
-        raise MsgsError(text)
-    if velocities and len(velocities) != len(ids):
-        text = (f"The lane references have {len(velocities)} velocities for "
-                f"{len(ids)} joint names {ids} (give one per joint, or none).")
-        raise MsgsError(text)
-    speeds = [v.linear.x for v in velocities] if velocities else [math.nan] * len(ids)
+    for k, point in enumerate(msg.points):
+        transforms, velocities = list(point.transforms), list(point.velocities)
+        if len(transforms) != len(ids):
+            text = (f"The lane references have {len(transforms)} transforms for "
+                    f"{len(ids)} joint names {ids} (point {k}).")
+            raise MsgsError(text)
+        if velocities and len(velocities) != len(ids):
+            text = (f"The lane references have {len(velocities)} velocities for "
+                    f"{len(ids)} joint names {ids} (point {k}; give one per joint, or "
+                    "none).")
+            raise MsgsError(text)
+    first = msg.points[0]
+    twists0 = list(first.velocities)
     refs = []
-    for agent_id, transform, speed in zip(ids, transforms, speeds, strict=True):
-        t, r = transform.translation, transform.rotation
-        refs.append(LaneReference(agent_id, (t.x, t.y), (r.x, r.y, r.z, r.w), speed))
+    for i, agent_id in enumerate(ids):
+        t, r = first.transforms[i].translation, first.transforms[i].rotation
+        speed = twists0[i].linear.x if twists0 else math.nan
+        verts: list[tuple[float, float]] = []
+        left: list[float] = []
+        right: list[float] = []
+        for point in msg.points:
+            tr = point.transforms[i].translation
+            tw = (point.velocities[i] if point.velocities
+                  else twists0[i] if twists0 else Twist())
+            if verts and (tr.x, tr.y) == verts[-1]:
+                continue  # a repeated vertex: a shorter polyline's padding
+            verts.append((tr.x, tr.y))
+            left.append(tw.angular.x)
+            right.append(tw.angular.y)
+        poly = len(verts) > 1
+        refs.append(LaneReference(
+            agent_id, (t.x, t.y), (r.x, r.y, r.z, r.w), speed,
+            polyline=tuple(verts) if poly else (),
+            offset=twists0[i].linear.y if poly and twists0 else 0.0,
+            left=_edge(left) if poly else (), right=_edge(right) if poly else ()))
     return LaneReferences(from_time(msg.header.stamp), tuple(refs), msg.header.frame_id)
+
+
+def _edge(side: list[float]) -> tuple[float, ...]:
+    """One side's edge distances; () when vertex 0 has none (0 or NaN)."""
+    return tuple(side) if side[0] > 0.0 else ()
 
 
 def to_accel(cmd: EgoCommand, *, frame_id: str = DEFAULT_FRAME) -> AccelStamped:

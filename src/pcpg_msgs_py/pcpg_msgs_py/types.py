@@ -178,13 +178,21 @@ class PredictionData:
 class LaneReference:
     """One agent's lane reference: a line (a point on it and the yaw quaternion of its
     direction, as the message carries them) and the desired speed along it (NaN: keep
-    the current one). Values are not checked here (see
+    the current one); or, with two or more ``polyline`` vertices, its centreline as a
+    polyline (``point`` its first vertex), the ``offset`` of the line it keeps (to the
+    left) and its corridor's road edges, ``left`` and ``right``, the distances from the
+    centreline at each vertex (empty, or a value <= 0 or NaN at the first vertex: no
+    edge on that side). Values are not checked here (see
     :func:`pcpg_msgs_py.validate.check_lane_references`)."""
 
     agent_id: str
     point: tuple[float, float]  #: (x, y) [m] in the frame of the odometry
     orientation: tuple[float, float, float, float]  #: quaternion (x, y, z, w)
     speed: float = math.nan  #: [m/s, planning-frame units]; NaN: keep the current one
+    polyline: tuple[tuple[float, float], ...] = ()  #: centreline vertices [m]; () a line
+    offset: float = 0.0  #: [m] of the kept line from the centreline, to the left
+    left: tuple[float, ...] = ()  #: [m] per vertex, left edge from the centreline
+    right: tuple[float, ...] = ()  #: [m] per vertex, right edge from the centreline
 
     @classmethod
     def along(cls, agent_id: str, point: Sequence[float], direction: Sequence[float],

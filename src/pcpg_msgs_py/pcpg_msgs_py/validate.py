@@ -8,12 +8,13 @@ the caller counts in a :class:`DropCounter` and reports in diagnostics, and
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import Counter
 from collections.abc import Iterable
 from typing import Final
 
-from .types import LaneReferences, Observation
+from .types import LaneReference, LaneReferences, Observation
 
 __all__ = [
     "ID_CHARACTERS",
@@ -125,10 +126,14 @@ LANE_REFERENCE_REASONS: Final = (
     "bad_rotation",
     "absurd_position",
     "absurd_speed",
+    "bad_polyline",
+    "bad_corridor",
 )
 """Reason codes of :func:`check_lane_references`, in the order they are tested."""
 ROTATION_TOLERANCE: Final = 1e-3
 """How far a reference's quaternion may be from a unit rotation about z (norm, x, y)."""
+MIN_SEGMENT: Final = 1e-3
+"""Shortest segment [m] of a lane polyline (two vertices closer than this are a repeat)."""
 
 
 def check_lane_references(
@@ -150,7 +155,11 @@ def check_lane_references(
     NaN speed means "keep the current one"), ``bad_rotation`` (the quaternion is not a
     unit rotation about z to :data:`ROTATION_TOLERANCE`: zero, not normalised, or tilted
     out of the plane), ``absurd_position`` (|x| or |y| > ``max_abs_position`` m),
-    ``absurd_speed`` (speed < 0 or > ``max_speed``).
+    ``absurd_speed`` (speed < 0 or > ``max_speed``), then of a polyline (several points):
+    ``non_finite``, ``absurd_position`` (a vertex or the offset), ``bad_polyline`` (two
+    consecutive vertices closer than :data:`MIN_SEGMENT`, or edge lists of another
+    length), ``bad_corridor`` (an edge given at the first vertex that is not positive at
+    every vertex).
     """
     if not (_finite(refs.stamp) and 0.0 <= refs.stamp <= MAX_STAMP):
         return "absurd_stamp", ""
@@ -174,6 +183,30 @@ def check_lane_references(
             return "absurd_position", ref.agent_id
         if not math.isnan(ref.speed) and not 0.0 <= ref.speed <= max_speed:
             return "absurd_speed", ref.agent_id
+        bad = _check_polyline(ref, max_abs_position)
+        if bad is not None:
+            return bad, ref.agent_id
+    return None
+
+
+def _check_polyline(ref: LaneReference, max_abs_position: float) -> str | None:
+    """Why a lane reference's polyline and corridor are unusable (None: usable)."""
+    if not ref.polyline:
+        return None
+    flat = [c for p in ref.polyline for c in p]
+    if (not _finite(*flat, ref.offset)
+            or any(math.isinf(v) for v in (*ref.left, *ref.right))):
+        return "non_finite"
+    if max(abs(c) for c in flat) > max_abs_position or abs(ref.offset) > max_abs_position:
+        return "absurd_position"
+    for (x0, y0), (x1, y1) in itertools.pairwise(ref.polyline):
+        if math.hypot(x1 - x0, y1 - y0) < MIN_SEGMENT:
+            return "bad_polyline"
+    for side in (ref.left, ref.right):
+        if side and len(side) != len(ref.polyline):
+            return "bad_polyline"
+        if side and side[0] > 0.0 and not all(v > 0.0 for v in side):
+            return "bad_corridor"
     return None
 
 

@@ -580,7 +580,7 @@ def _self_quad_of(game: Game) -> _SelfQuad:
 def _pair_consts_of(game: Game) -> _PairConsts:
     pi, pj, pair_diff = _pairs(game.n_agents)
     pos0 = game._roll.pos0
-    if not game.covered:
+    if not game.covered or not pi.size:  # (one agent alone has no pair to cover)
         return _PairConsts(pi, pj, pair_diff, pos0[:, pi] - pos0[:, pj])
     combos = game.footprint_circles**2
     offs = game.cover[0]  # (N, n, 2)

@@ -20,11 +20,11 @@ import numpy as np
 
 from pcpg_msgs_py.errors import MsgsError
 from pcpg_msgs_py.status import CorrectorStatus, LaneReferenceStatus, PredictorStatus
-from pcpg_msgs_py.types import LaneReferences, PredictionData, Snapshot
+from pcpg_msgs_py.types import LaneReference, LaneReferences, PredictionData, Snapshot
 from pcpg_msgs_py.types import Observation as MsgObservation
 from pcpg_planner.core.beliefs import Beliefs
 from pcpg_planner.core.decision import Diagnostics, Observation, Prediction, PredictorResult
-from pcpg_planner.core.lanes import LaneLine, apply_lanes
+from pcpg_planner.core.lanes import LaneLine, LanePath, apply_lanes
 
 __all__ = [
     "apply_lane_references",
@@ -33,6 +33,7 @@ __all__ = [
     "corrector_status",
     "decision_diagnostics",
     "heading_of",
+    "lane_path_of",
     "lane_reference_status",
     "message_observation",
     "prediction_data",
@@ -95,9 +96,19 @@ def core_prediction(data: PredictionData) -> Prediction:
 def apply_lane_references(beliefs: Beliefs, refs: LaneReferences, ego_id: str) -> None:
     """Give ``beliefs`` (a stage's, or a planner with the same setters) the lane
     references of ``refs`` (:func:`pcpg_planner.core.lanes.apply_lanes`), each line's
-    direction from its yaw, as :func:`to_core` takes an odometry's."""
-    apply_lanes(beliefs, (LaneLine(r.agent_id, r.point, heading_of(r.yaw), r.speed)
+    direction from its yaw, as :func:`to_core` takes an odometry's, and each polyline as
+    a :class:`~pcpg_planner.core.lanes.LanePath` with its offset and corridor."""
+    apply_lanes(beliefs, (LaneLine(r.agent_id, r.point, heading_of(r.yaw), r.speed,
+                                   path=lane_path_of(r))
                           for r in refs.references), ego_id)
+
+
+def lane_path_of(ref: LaneReference) -> LanePath | None:
+    """The polyline lane of a (validated) reference, None for a line."""
+    if not ref.polyline:
+        return None
+    return LanePath(np.asarray(ref.polyline, float), offset=ref.offset,
+                    left=ref.left or None, right=ref.right or None)
 
 
 def lane_reference_status(refs: LaneReferences | None,
