@@ -212,7 +212,8 @@ def test_a_node_started_later_gets_the_reference_in_force() -> None:
                                                         12.0),))
         pub.publish(to_lane_references(refs))
         node = PredictorNode(context=context, cli_args=["--ros-args", "-r", f"__ns:={ns}"],
-                             parameter_overrides=[Parameter("publish_markers", value=False)])
+                             parameter_overrides=[Parameter("publish_markers", value=False),
+                                                  Parameter("trigger", value="lockstep")])
         made.append(node)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)

@@ -84,7 +84,7 @@ class Graph:
         args = ["--ros-args", "-r", f"__ns:={self.ns}"]
         for old, new in remaps.items():
             args += ["-r", f"{old}:={new}"]
-        base = {"publish_markers": False}
+        base = {"publish_markers": False, "trigger": "lockstep"}
         self.nodes: list[Node] = []
         if with_predictor:
             self.predictor = PredictorNode(context=self.context, cli_args=args,

@@ -155,7 +155,8 @@ def corrector():
     ctx.init(args=[])
     node = CorrectorNode(context=ctx, cli_args=["--ros-args", "-r", "__ns:=/rel_fuzz"],
                          parameter_overrides=[Parameter("max_age", value=0.0),
-                                              Parameter("publish_markers", value=False)])
+                                              Parameter("publish_markers", value=False),
+                                              Parameter("trigger", value="lockstep")])
     yield node
     assert getattr(node, "answered", 0) >= 10
     node.destroy_node()

@@ -27,7 +27,8 @@ LAST_TICK_NS = 29 * STEP_NS  # oncoming: 30 ticks of 0.5 s
 def start(name, ns, env, *extra):
     args = [executable(name), "--ros-args", "--params-file", str(CONFIG), "-r", f"__ns:={ns}"]
     if name != "pcpg-sim":
-        args += ["-p", "use_sim_time:=true", "-p", "publish_markers:=false"]
+        args += ["-p", "use_sim_time:=true", "-p", "publish_markers:=false",
+                 "-p", "trigger:=lockstep"]
     return subprocess.Popen([*args, *extra], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
 

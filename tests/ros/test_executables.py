@@ -59,7 +59,8 @@ def test_three_processes_run_oncoming_in_lockstep_to_the_end(ros_env, processes)
     common = ["--ros-args", "--params-file", str(CONFIG), "-r", "__ns:=/pcpg_test"]
     for name in NAMES[:2]:
         processes.append(subprocess.Popen(
-            [executable(name), *common, "-p", "use_sim_time:=true"], env=ros_env,
+            [executable(name), *common, "-p", "use_sim_time:=true", "-p", "trigger:=lockstep"],
+            env=ros_env,
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
     sim = subprocess.Popen([executable("pcpg-sim"), *common, "-p", "seed:=0", "-p", "run:=1"],
                            env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,

@@ -110,7 +110,8 @@ def test_sigterm_and_sigint_stop_the_nodes_quietly_at_any_moment(ros_env, proces
             logs = [tempfile.TemporaryFile("w+") for _ in NAMES]  # noqa: SIM115 (closed below)
             procs = [subprocess.Popen(
                 [executable(name), "--ros-args", "-r", f"__ns:={ns}", "-p",
-                 "publish_markers:=false", "-p", "max_age:=0.0"], env=ros_env,
+                 "publish_markers:=false", "-p", "max_age:=0.0", "-p", "trigger:=lockstep"],
+                env=ros_env,
                 stdout=subprocess.DEVNULL, stderr=log, text=True)
                 for name, log in zip(NAMES, logs, strict=True)]
             processes.extend(procs)

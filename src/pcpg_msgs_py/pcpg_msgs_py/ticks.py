@@ -1,6 +1,7 @@
 """The corrector's per-tick bookkeeping, ROS-free: pairing each tick's snapshot with its
-prediction by stamp (:class:`TickPairing`), and the ego state of a tick whose
-``ego/odom`` never came (:func:`dead_reckon`).
+prediction by stamp (:class:`TickPairing`, the lockstep trigger), which predictions to
+answer and when to brake without one (:class:`RatePairing`, the rate trigger), and the
+ego state of a tick whose ``ego/odom`` never came (:func:`dead_reckon`).
 
 Time is passed in (``now``, any monotonic clock in seconds), so the rules are tested
 without a node or a clock.
@@ -15,7 +16,7 @@ import numpy as np
 
 from .types import Observation
 
-__all__ = ["TickPairing", "dead_reckon"]
+__all__ = ["OVERDUE_PERIODS", "RatePairing", "TickPairing", "dead_reckon"]
 
 S = TypeVar("S")
 P = TypeVar("P")
@@ -99,6 +100,61 @@ class TickPairing(Generic[S, P]):
         if ns not in self.predictions and now - self._arrived.get(ns, now) >= timeout:
             return ns
         return None
+
+
+OVERDUE_PERIODS = 1.5
+"""Periods without a prediction after which the rate-mode corrector brakes: one period,
+plus half of one for the predictor's solve and the transport's jitter."""
+
+
+class RatePairing:
+    """The rate-mode corrector's rules (times [s] on the node's clock, passed in).
+
+    A prediction stamped ``t`` is answered when it arrives, for ``t`` (the corrector's
+    state at ``t`` comes from its own track buffer, by the rule the predictor used), unless
+    :meth:`accept` gives a reason: ``stale_prediction`` (not newer than the last one
+    answered), ``prediction_before_reset`` (stamped before the last clock reset: the old
+    timeline of a forward jump) or ``future_prediction`` (stamped more than a period after
+    ``now``: the old timeline of a backward jump, or another clock). The node's own timer
+    brakes (:meth:`overdue`) while no prediction has been accepted for
+    :data:`OVERDUE_PERIODS` periods since the last one or the start (:meth:`reset`).
+    """
+
+    def __init__(self, period: float) -> None:
+        self.period = float(period)
+        self._heard: float | None = None  # when the last prediction was accepted, or reset
+        self._floor: float | None = None  # the last reset's time
+        self._last: int | None = None  # ns of the last prediction accepted
+
+    def reset(self, now: float) -> None:
+        """Start (or start again after a clock jump) at ``now``."""
+        self._heard = self._floor = now
+        self._last = None
+
+    def hold(self, now: float) -> None:
+        """Nothing to command yet (no ego since the start): the overdue clock starts
+        again at ``now``."""
+        self._heard = now
+        if self._floor is None:
+            self._floor = now
+
+    def accept(self, stamp_ns: int, now: float) -> str | None:
+        """Whether to answer the prediction stamped ``stamp_ns`` arriving at ``now``:
+        None (and it counts as heard) or the reason to ignore it."""
+        stamp = stamp_ns * 1e-9
+        if self._last is not None and stamp_ns <= self._last:
+            return "stale_prediction"
+        if self._floor is not None and stamp < self._floor:
+            return "prediction_before_reset"
+        if stamp > now + self.period:
+            return "future_prediction"
+        self._last, self._heard = stamp_ns, now
+        return None
+
+    def overdue(self, now: float) -> bool:
+        """Whether no prediction has come for :data:`OVERDUE_PERIODS` periods (False
+        before :meth:`reset`)."""
+        return self._heard is not None and now - self._heard > OVERDUE_PERIODS * self.period
 
 
 def dead_reckon(ego: Observation, command: tuple[float, float], stamp: float) -> Observation:

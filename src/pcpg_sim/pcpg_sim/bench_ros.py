@@ -163,7 +163,8 @@ def _three_processes(*, seed: int, run: int, timeout: float) -> dict[str, Any]:
     procs: list[subprocess.Popen[Any]] = []
     t0 = time.perf_counter()
     with _stopped_at_exit(procs):
-        planners = [subprocess.Popen([_exe(name), *common, "-p", "use_sim_time:=true"],
+        planners = [subprocess.Popen([_exe(name), *common, "-p", "use_sim_time:=true",
+                                      "-p", "trigger:=lockstep"],
                                      env=env, stdout=subprocess.DEVNULL,
                                      stderr=subprocess.DEVNULL)
                     for name in ("pcpg-predictor", "pcpg-corrector")]

@@ -189,7 +189,7 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
     schema = {f"{section}.{k}": v for section in ("planner", "scenario")
               for k, v in sections.get(section, {}).items()}
     planning = {**{f"planner.{k}": v for k, v in sections.get("planner", {}).items()},
-                "use_sim_time": True, "publish_markers": markers,
+                "use_sim_time": True, "publish_markers": markers, "trigger": "lockstep",
                 "model": checked.model.value,
                 **(LOCKSTEP_INPUT_QOS if not free_run else {})}
     sim_params = {**schema, "scenario_name": scenario, "seed": seed, "run": run,

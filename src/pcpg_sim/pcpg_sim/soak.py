@@ -237,7 +237,7 @@ class _Driver(Node):
 def _node_cmd(name: str, ns: str, max_players: int) -> list[str]:
     exe = Path(sys.executable).parent / name
     return [str(exe), "--ros-args", "-r", f"__ns:={ns}", "-p", "publish_markers:=false",
-            "-p", f"max_players:={max_players}", *EXTRA]
+            "-p", f"max_players:={max_players}", "-p", "trigger:=lockstep", *EXTRA]
 
 
 def _spin_for(executor: SingleThreadedExecutor, seconds: float) -> None:

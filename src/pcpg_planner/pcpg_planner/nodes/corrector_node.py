@@ -23,11 +23,30 @@ Like the predictor it subscribes ``pcpg/lane_references`` (optional): before the
 stamp t is corrected, the newest references stamped <= t are given to its stage (the
 same :class:`~pcpg_planner.nodes.inputs.LaneReferenceInput` rule, so both planners pose
 the same game), and its diagnostics carry the references in force.
+
+All of the above is the ``lockstep`` trigger (the project's simulator passes it). With
+``rate`` (the default: any other feed) the corrector keeps its own track buffer
+(:class:`~pcpg_planner.nodes.rate.TrackInput`, the predictor's rules) and pairs by the
+prediction's stamp (:class:`~pcpg_msgs_py.ticks.RatePairing`): a ``pcpg/prediction``
+stamped t is answered *when it arrives*, for t: the ego and the agents the prediction
+names, each track's newest odometry moved to t by the same rule (so both stages pose the
+same game, and the corrector uses any odometry that came during the predictor's solve),
+and eq. 16's observed actions from each track's own stamps. A prediction that is not
+newer than the last one answered, or is stamped before the last clock reset or more
+than a period ahead of the node's clock (another timeline), is ignored and counted
+(``dropped.<reason>``); one older than ``max_age`` gets the braking fallback. Its own
+timer at ``rate_hz`` (node clock) brakes on the state at its time when no prediction has
+come for 1.5 periods (predictor down or late); a decision without a current ego
+(``track_timeout``) brakes from the dead-reckoned ego as above. Before the first ego
+odometry since the activation or the last clock reset there is nothing to command and
+no decision. A clock jump (:func:`~pcpg_planner.nodes.rate.watch_clock_jumps`) resets
+the stage's memories, its lanes, the inputs and the pairing.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -54,6 +73,7 @@ from pcpg_msgs_py import (
     from_time,
     from_trajectory,
     make_markers,
+    ns_to_seconds,
     seconds_to_ns,
     with_drops,
 )
@@ -65,6 +85,7 @@ from pcpg_msgs_py.cdr import (
     trajectory_cdr,
     trajectory_from_cdr,
 )
+from pcpg_msgs_py.ticks import OVERDUE_PERIODS, RatePairing
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.correction import Corrector
 from pcpg_planner.core.decision import (
@@ -91,6 +112,7 @@ from .inputs import LaneReferenceInput, OdometryInput, input_drops, steady_clock
 from .lifecycle import LIFECYCLE_HELP, PlannerNode
 from .live_params import LIVE_HELP
 from .params import CORRECTOR_PARAMS, SOLVER_SECTION, help_text, others_model
+from .rate import TrackInput, now_seconds, watch_clock_jumps
 from .warmup import kernel_note, warm_kernel, warm_up
 
 __all__ = ["NODE_PARAMS", "CorrectorNode", "main"]
@@ -103,7 +125,8 @@ class CorrectorNode(PlannerNode):
     states and transitions: :mod:`~pcpg_planner.nodes.lifecycle`)."""
 
     def __init__(self, name: str = "pcpg_corrector", **kwargs: object) -> None:
-        self.input: OdometryInput | None = None
+        self.input: OdometryInput | TrackInput | None = None
+        self._jumps: object = None
         self.pub_cmd: Publisher | None = None  # advertised once a predictor is matched
         self.ticks: TickPairing[Snapshot, bytes | MultiDOFJointTrajectory] = TickPairing()
         super().__init__(name, NODE_PARAMS, **kwargs)
@@ -137,24 +160,39 @@ class CorrectorNode(PlannerNode):
                   matched=self.on_matched, raw=True)  # CDR bytes, read by pcpg_msgs_py.cdr
         # before the odometry: a reference ready with a tick's odometry is taken first
         self.references = LaneReferenceInput(self)
-        self.create_timer(min(0.05, self.prediction_timeout / 4), self.on_watchdog,
-                          clock=steady_clock())
+        self.pairing = RatePairing(1.0 / opts["rate_hz"])
+        self._ignored: dict[str, int] = {}  # predictions the rate trigger did not answer
+        if opts["trigger"] == "lockstep":
+            self.create_timer(min(0.05, self.prediction_timeout / 4), self.on_watchdog,
+                              clock=steady_clock())
+        self._jumps = watch_clock_jumps(self, opts["jump_threshold"], self.reset)
         self._method = opts["method"]
 
     def start_inputs(self) -> None:
         self.stage.reset()  # a fresh start: no last tick from before the activation
         self.ticks = TickPairing()
         self._ego = None
-        self.input = OdometryInput(self, self.on_snapshot, grace=self.opts["snapshot_grace"],
-                                   max_age=self.max_age, on_stale=self.on_stale,
-                                   ego_timeout=self.opts["ego_timeout"],
-                                   on_missing_ego=self.on_missing_ego)
+        if self.opts["trigger"] == "lockstep":
+            self.input = OdometryInput(self, self.on_snapshot,
+                                       grace=self.opts["snapshot_grace"], max_age=self.max_age,
+                                       on_stale=self.on_stale,
+                                       ego_timeout=self.opts["ego_timeout"],
+                                       on_missing_ego=self.on_missing_ego)
+        else:
+            self.input = TrackInput(self, dt=self.config.dt,
+                                    track_timeout=self.opts["track_timeout"],
+                                    max_extrapolation=self.opts["max_extrapolation"])
+            self.pairing.reset(now_seconds(self))
+            self.create_timer(self.pairing.period, self.on_rate_timer)
         self.get_logger().info(f"Corrector ready: method {self._method}, {self._path_note}.")
 
     def stop_inputs(self) -> None:
         self.input = None
 
     def drop_stage(self) -> None:
+        if self._jumps is not None:
+            self._jumps.unregister()  # type: ignore[attr-defined]
+            self._jumps = None
         if self.pub_cmd is not None:
             self.destroy_publisher(self.pub_cmd)
             self.pub_cmd = None
@@ -169,7 +207,7 @@ class CorrectorNode(PlannerNode):
 
     def _drops(self) -> dict[str, int]:
         return input_drops({} if self.input is None else self.input.drops,
-                           self.references.drops)
+                           self.references.drops, self._ignored)
 
     def on_matched(self, info: QoSSubscriptionMatchedInfo) -> None:
         """Advertise ``ego/cmd_accel`` once a prediction source is matched, so a lockstep
@@ -206,8 +244,69 @@ class CorrectorNode(PlannerNode):
             self.get_logger().warning(f"Unreadable prediction: {exc}",
                                       throttle_duration_sec=5.0)
             return
-        if self.ticks.add_prediction(seconds_to_ns(stamp), msg):
+        if isinstance(self.input, TrackInput):
+            self.on_rate_prediction(seconds_to_ns(stamp), msg, self.input)
+        elif self.ticks.add_prediction(seconds_to_ns(stamp), msg):
             self._answer_complete()
+
+    def reset(self) -> None:
+        """Forget the stage's memories and lanes, the inputs, the pairing and the last ego
+        state (a clock jump)."""
+        if not self.configured:
+            return
+        self.stage.reset()
+        self.stage.beliefs.reset()
+        self.references.reset()
+        if self.input is not None:
+            self.input.reset()
+        skipped, self.ticks = self.ticks.skipped, TickPairing()
+        self.ticks.skipped = skipped
+        self._ego = None
+        self.pairing.reset(now_seconds(self))
+
+    def on_rate_prediction(self, ns: int, msg: bytes | MultiDOFJointTrajectory,
+                           tracks: TrackInput) -> None:
+        """trigger 'rate': answer the prediction stamped ``ns`` from the own tracks."""
+        now = now_seconds(self)
+        ignored = self.pairing.accept(ns, now)
+        if ignored is not None:
+            self._ignored[ignored] = self._ignored.get(ignored, 0) + 1
+            self.get_logger().warning(
+                f"pcpg/prediction stamped {ns * 1e-9:.3f} s not answered at {now:.3f} s: "
+                f"{ignored}.", throttle_duration_sec=2.0)
+            return
+        stamp = ns_to_seconds(ns)
+        try:  # the agents it names (none: the predictor failed, the tick brakes)
+            data = trajectory_from_cdr(msg) if isinstance(msg, bytes) \
+                else from_trajectory(msg) if msg.points else None
+        except MsgsError:
+            data = None  # _decide says why
+        tracked = tracks.snapshot_at(stamp, only=None if data is None else frozenset(data.ids))
+        if tracked.snapshot.ego is None:
+            self._brake_without_ego(tracked.snapshot)
+        elif self.max_age > 0.0 and now - stamp > self.max_age:
+            self._decide(tracked.snapshot, None, why=(
+                f"snapshot too old: {now - stamp:.3f} s > max_age {self.max_age} s"))
+        else:
+            self._decide(tracked.snapshot, msg, observed=tracked.observed)
+
+    def on_rate_timer(self) -> None:
+        """trigger 'rate': brake when no prediction came for 1.5 periods."""
+        now = now_seconds(self)
+        if not self.active or not isinstance(self.input, TrackInput) or now <= 0.0:
+            return  # (no time yet: use_sim_time before the first /clock)
+        if not self.input.ego_seen:
+            self.pairing.hold(now)  # nothing to command yet
+            return
+        if not self.pairing.overdue(now):
+            return
+        tracked = self.input.snapshot_at(now)
+        if tracked.snapshot.ego is None:
+            self._brake_without_ego(tracked.snapshot)
+            return
+        self._decide(tracked.snapshot, None, why=(
+            f"no pcpg/prediction for {OVERDUE_PERIODS} periods "
+            f"({OVERDUE_PERIODS * self.pairing.period:.3f} s: predictor down or late)"))
 
     def _answer_complete(self) -> None:
         for ns in self.ticks.complete():
@@ -229,8 +328,13 @@ class CorrectorNode(PlannerNode):
         ns = seconds_to_ns(lost.stamp)
         if not self.active or self.ticks.done(ns):
             return
-        self.missing_ego += 1
         self._warn_skipped(self.ticks.close(ns))
+        self._brake_without_ego(lost)
+
+    def _brake_without_ego(self, lost: Snapshot) -> None:
+        """Brake from the ego dead-reckoned from the last tick answered (ERROR, counted);
+        without one, an ERROR status and no command."""
+        self.missing_ego += 1
         if self._ego is None:
             self._status(lost.stamp, "ERROR", f"missing ego/odom at t={lost.stamp:.3f} s and "
                          "no earlier ego state: no command",
@@ -263,9 +367,12 @@ class CorrectorNode(PlannerNode):
                                       throttle_duration_sec=2.0)
 
     def _decide(self, snapshot: Snapshot, msg: bytes | MultiDOFJointTrajectory | None,
-                *, why: str = "") -> None:
+                *, why: str = "", observed: Mapping[str, tuple[float, float]] | None = None
+                ) -> None:
         """Correct the tick of ``snapshot`` with its prediction ``msg`` (None: none to use,
-        the core's braking fallback for ``why``) and publish the command and figures."""
+        the core's braking fallback for ``why``) and publish the command and figures.
+        ``observed``: eq. 16's observed actions of the rate trigger (None: the stage's
+        own velocity differences, lockstep)."""
         prediction: Prediction | PredictorResult | None = None
         data = None
         if msg is None:
@@ -282,7 +389,7 @@ class CorrectorNode(PlannerNode):
         self.references.apply(self.stage.beliefs, snapshot.stamp, ego.id)
         others = nearest_players(ego, others, self.max_players)
         decision = self.stage.correct(snapshot.stamp, ego, others, prediction,
-            deadline=time.perf_counter() + self.time_budget)
+            deadline=time.perf_counter() + self.time_budget, observed=observed)
         command = EgoCommand(snapshot.stamp, tuple(decision.command))
         if snapshot.ego is not None:  # always (snapshot_to_core checked it)
             self._ego = (snapshot.ego, command.acceleration)

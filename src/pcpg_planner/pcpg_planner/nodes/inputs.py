@@ -125,6 +125,14 @@ class OdometryInput:
         not an Odometry)."""
         return dict(sorted({**self.assembler.drops.counts, **self._own}.items()))
 
+    def reset(self) -> None:
+        """Forget every pending tick and the stamps seen (a clock jump: stamps start again
+        in another timeline). The drop counts stay."""
+        drops = self.assembler.drops
+        self.assembler = SnapshotAssembler()
+        self.assembler.drops = drops
+        self._waiting = None
+
     def age(self, snapshot: Snapshot) -> float:
         """Age [s] of ``snapshot`` on the node's clock (sim time with use_sim_time)."""
         return self._node.get_clock().now().nanoseconds * 1e-9 - snapshot.stamp
@@ -220,6 +228,7 @@ class LaneReferenceInput:
         self.pending: dict[int, LaneReferences] = {}
         self.current: LaneReferences | None = None  #: the references in force, if any
         self._current_ns = -1
+        self._reapply = False  # the references in force are given again at the next tick
         self._drops: dict[str, int] = {}
         self.sub = subscribe(node, MultiDOFJointTrajectory, LANE_REFERENCES, self.on_message)
 
@@ -251,6 +260,14 @@ class LaneReferenceInput:
         for old in sorted(self.pending)[:-_MAX_PENDING_REFERENCES]:
             del self.pending[old]
 
+    def reset(self) -> None:
+        """A clock jump: forget the waiting messages and the stamp in force (the next
+        timeline's references apply from their stamps), and give the stage the
+        references in force again at the next tick (its beliefs were reset)."""
+        self.pending.clear()
+        self._current_ns = -1
+        self._reapply = self.current is not None
+
     def _drop(self, reason: str, text: str) -> None:
         key = f"lane_reference.{reason}"
         self._drops[key] = self._drops.get(key, 0) + 1
@@ -270,4 +287,7 @@ class LaneReferenceInput:
                 del self.pending[k]
             adapters.apply_lane_references(beliefs, refs, ego_id)
             self.current, self._current_ns = refs, due[-1]
+        elif self._reapply and self.current is not None:
+            adapters.apply_lane_references(beliefs, self.current, ego_id)
+        self._reapply = False
         return self.current

@@ -51,6 +51,8 @@ __all__ = [
     "PREDICTOR_PARAMS",
     "SOLVER_SECTION",
     "STACK_KEYS",
+    "TIMING_PARAMS",
+    "TRIGGERS",
     "NodeParam",
     "SolverParams",
     "declare_node_params",
@@ -74,6 +76,7 @@ STACK_KEYS = frozenset({
     # predictor and corrector
     "method", "model", "others_model", "snapshot_grace", "publish_markers", "max_age",
     "fault_injection", "prediction_timeout", "max_players", "ego_timeout", "autostart",
+    "trigger", "rate_hz", "track_timeout", "max_extrapolation", "jump_threshold",
     # sim
     "scenario_name", "seed", "run", "lockstep", "timeout", "speed", "subscribers",
     "collect_decisions", "drain_timeout"})
@@ -121,8 +124,9 @@ OTHERS_MODEL = NodeParam(
 """The ``others_model`` parameter of the predictor and the corrector."""
 
 INPUT_PARAMS = (
-    NodeParam("snapshot_grace", 0.1, "Wall time a snapshot that has its ego waits for more "
-              "agents before it is planned as it is (first tick, or an agent left).",
+    NodeParam("snapshot_grace", 0.1, "trigger 'lockstep': wall time a snapshot that has its "
+              "ego waits for more agents before it is planned as it is (first tick, or an "
+              "agent left).",
               unit="s", lo=0.0, hi=10.0),
     NodeParam("publish_markers", True, "Publish pcpg/markers (agents, safety circles, "
               "predicted paths) for RViz/Foxglove; they are built only while someone "
@@ -132,7 +136,8 @@ INPUT_PARAMS = (
               "the corrector answers its tick with the braking fallback. 0 disables the "
               "check. 1 s is two ticks of the paper's dt, far above lockstep's lag.",
               unit="s", lo=0.0, hi=3600.0),
-    NodeParam("ego_timeout", 0.5, "Wall time of idle input after which a tick whose agents "
+    NodeParam("ego_timeout", 0.5,
+              "trigger 'lockstep': wall time of idle input after which a tick whose agents "
               "came without its ego/odom is dropped as 'missing_ego'; the corrector then "
               "answers it with the braking fallback on the ego state dead-reckoned from "
               "its last tick. The ego comes milliseconds after its agents; 0.5 s is half "
@@ -150,11 +155,47 @@ INPUT_PARAMS = (
 """The parameters of the odometry and lane-reference inputs and of the planner that the
 predictor and the corrector share (both pose the same game from the same snapshots)."""
 
+TRIGGERS = ("lockstep", "rate")
+"""The ``trigger`` modes: the project's simulator's, and every other feed's (default)."""
+
+TIMING_PARAMS = (
+    NodeParam("trigger", "rate", "When a decision is made. 'rate': a timer at rate_hz on "
+              "the node's clock decides with each track's newest odometry, extrapolated to "
+              "the decision time (for any feed: asynchronous topics, different rates, "
+              "skewed stamps). 'lockstep': one decision per complete snapshot of one "
+              "stamp, as the project's simulator publishes them (exact stamps; pcpg run, "
+              "the replay and the tests pass it).", choices=TRIGGERS),
+    NodeParam("rate_hz", 2.0, "trigger 'rate': decisions per second of the node's clock "
+              "(sim time with use_sim_time). 2 Hz is one per game step at the default "
+              "planner.dt of 0.5 s; a decision's solve must fit in a period.",
+              unit="Hz", lo=0.1, hi=100.0),
+    NodeParam("track_timeout", 1.0, "trigger 'rate': a track (the ego's or an agent's) "
+              "whose newest odometry is further than this from the decision time is "
+              "dropped and counted (track_timeout, future_stamp, ego_timeout); without a "
+              "current ego the corrector brakes from its dead-reckoned state. 1 s is two "
+              "game steps: a tracker that loses a car for a second keeps it in the game.",
+              unit="s", lo=0.01, hi=60.0),
+    NodeParam("max_extrapolation", 0.5, "trigger 'rate': the cap on the constant-velocity "
+              "extrapolation of a track's newest odometry to the decision time "
+              "(p + v * clamp(t - stamp, -cap, cap)); it bounds the error an outdated "
+              "velocity makes. One game step at the default planner.dt.",
+              unit="s", lo=0.0, hi=10.0),
+    NodeParam("jump_threshold", 2.0, "A jump of the node's clock backwards (any size) or "
+              "forwards by more than this resets the planner's memories (latched lanes, "
+              "omega, the K2 box) and the inputs, with one WARN; planning resumes within a "
+              "period. 2 s is four game steps, beyond which no memory is carried anyway.",
+              unit="s", lo=0.01, hi=3600.0),
+)
+"""When the predictor and the corrector decide, and the rules of the rate trigger."""
+
 PREDICTION_TIMEOUT = NodeParam(
-    "prediction_timeout", 1.0, "Wall time a complete snapshot waits for its pcpg/prediction "
-    "before its tick is answered with the braking fallback (predictor down or late). Five "
-    "times the default time_budget, and below the sim's lockstep timeout (2 s), so the "
-    "brake reaches the sim before it holds the last command.", unit="s", lo=0.01, hi=60.0)
+    "prediction_timeout", 1.0,
+    "trigger 'lockstep': wall time a complete snapshot waits for its pcpg/prediction "
+    "before its tick is answered with the braking fallback (predictor down or late). "
+    "Five times the default time_budget, and below the sim's lockstep timeout (2 s), so the "
+    "brake reaches the sim before it holds the last command. (trigger 'rate': the "
+    "corrector brakes when no prediction came for 1.5 periods.)",
+    unit="s", lo=0.01, hi=60.0)
 """The corrector's wait for the predictor."""
 
 AUTOSTART = NodeParam(
@@ -163,10 +204,10 @@ AUTOSTART = NodeParam(
     "manager's transitions on <node>/change_state (pcpg lifecycle NODE TRANSITION).")
 """The planner nodes' self-activation (they are managed lifecycle nodes)."""
 
-PREDICTOR_PARAMS = (MODEL, OTHERS_MODEL, *INPUT_PARAMS, AUTOSTART)
+PREDICTOR_PARAMS = (MODEL, OTHERS_MODEL, *INPUT_PARAMS, *TIMING_PARAMS, AUTOSTART)
 """The predictor node's own parameters."""
 CORRECTOR_PARAMS = (METHOD, MODEL, OTHERS_MODEL, *INPUT_PARAMS, PREDICTION_TIMEOUT,
-                    AUTOSTART)
+                    *TIMING_PARAMS, AUTOSTART)
 """The corrector node's own parameters."""
 
 

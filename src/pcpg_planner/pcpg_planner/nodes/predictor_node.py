@@ -12,6 +12,17 @@ snapshot of t is solved, the newest references stamped <= t are given to the sta
 lane is latched from its first odometry and the desired speed is
 ``planner.ego_desired_speed``. The diagnostics then also carry ``lane_reference_stamp``,
 ``lane_reference_agents`` and the ego's ``desired_speed`` in force.
+
+When it decides is the ``trigger`` parameter. ``lockstep`` (the project's simulator,
+which passes it): per complete snapshot of stamp t, as above, exact to the stamp.
+``rate`` (the default: any other feed): a timer at ``rate_hz`` on the node's clock
+decides at its time t with each track's newest odometry moved to t
+(:class:`~pcpg_planner.nodes.rate.TrackInput`, the rules of
+:mod:`pcpg_msgs_py.tracks`) and publishes the prediction stamped t. No current ego
+(``track_timeout``): an empty prediction stamped t (the corrector brakes) and an ERROR
+status; no ego since the activation or the last clock reset: no decision (nothing to
+plan from). A clock jump (:func:`~pcpg_planner.nodes.rate.watch_clock_jumps`) resets the
+stage's memories, its latched lanes and the inputs.
 """
 
 from __future__ import annotations
@@ -37,7 +48,7 @@ from pcpg_msgs_py import (
 )
 from pcpg_msgs_py.cdr import diagnostics_cdr, trajectory_cdr
 from pcpg_planner.core.config import PlannerConfig
-from pcpg_planner.core.decision import nearest_players
+from pcpg_planner.core.decision import PredictorResult, nearest_players
 from pcpg_planner.core.game import Model
 from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.predictor import Predictor
@@ -55,6 +66,7 @@ from .inputs import LaneReferenceInput, OdometryInput, input_drops
 from .lifecycle import LIFECYCLE_HELP, PlannerNode
 from .live_params import LIVE_HELP
 from .params import PREDICTOR_PARAMS, SOLVER_SECTION, help_text, others_model
+from .rate import TrackInput, now_seconds, watch_clock_jumps
 from .warmup import kernel_note, warm_kernel, warm_up
 
 __all__ = ["NODE_PARAMS", "PredictorNode", "main"]
@@ -67,7 +79,8 @@ class PredictorNode(PlannerNode):
     states and transitions: :mod:`~pcpg_planner.nodes.lifecycle`)."""
 
     def __init__(self, name: str = "pcpg_predictor", **kwargs: object) -> None:
-        self.input: OdometryInput | None = None
+        self.input: OdometryInput | TrackInput | None = None
+        self._jumps: object = None
         super().__init__(name, NODE_PARAMS, **kwargs)
 
     def configure_stage(self, config: PlannerConfig, opts: dict[str, Any],
@@ -93,11 +106,19 @@ class PredictorNode(PlannerNode):
         self.marker_stream = MarkerStream()  # ns predictor/*: the corrector's stay
         # before the odometry: a reference ready with a tick's odometry is taken first
         self.references = LaneReferenceInput(self)
+        self._jumps = watch_clock_jumps(self, opts["jump_threshold"], self.reset)
 
     def start_inputs(self) -> None:
         self.stage.reset()  # a fresh start: no last tick from before the activation
-        self.input = OdometryInput(self, self.on_snapshot, grace=self.opts["snapshot_grace"],
-                                   max_age=self.max_age, ego_timeout=self.opts["ego_timeout"])
+        if self.opts["trigger"] == "lockstep":
+            self.input = OdometryInput(self, self.on_snapshot,
+                                       grace=self.opts["snapshot_grace"], max_age=self.max_age,
+                                       ego_timeout=self.opts["ego_timeout"])
+        else:
+            self.input = TrackInput(self, dt=self.config.dt,
+                                    track_timeout=self.opts["track_timeout"],
+                                    max_extrapolation=self.opts["max_extrapolation"])
+            self.create_timer(1.0 / self.opts["rate_hz"], self.on_timer)
         self.get_logger().info(f"Predictor ready: dt {self.config.dt} s, horizon "
                                f"{self.config.horizon_steps} steps, {self._path_note}.")
 
@@ -105,6 +126,9 @@ class PredictorNode(PlannerNode):
         self.input = None
 
     def drop_stage(self) -> None:
+        if self._jumps is not None:
+            self._jumps.unregister()  # type: ignore[attr-defined]
+            self._jumps = None
         for name in ("stage", "references", "pub_prediction", "pub_diagnostics",
                      "pub_markers"):
             self.__dict__.pop(name, None)
@@ -120,6 +144,48 @@ class PredictorNode(PlannerNode):
             self.markers = bool(value)
         elif name == "planner.time_budget":
             self.time_budget = float(value)
+
+    def reset(self) -> None:
+        """Forget the stage's memories and lanes and the inputs (a clock jump)."""
+        if not self.configured:
+            return
+        self.stage.reset()
+        self.stage.beliefs.reset()
+        self.references.reset()
+        if self.input is not None:
+            self.input.reset()
+
+    def on_timer(self) -> None:
+        """trigger 'rate': decide now with each track's newest odometry."""
+        now = now_seconds(self)
+        if not self.active or not isinstance(self.input, TrackInput) or now <= 0.0:
+            return  # (no time yet: use_sim_time before the first /clock)
+        tracked = self.input.snapshot_at(now)
+        if tracked.snapshot.ego is not None:
+            self.on_snapshot(tracked.snapshot)
+        elif self.input.ego_seen:  # it timed out: the corrector brakes on this
+            msg = MultiDOFJointTrajectory(joint_names=list(tracked.snapshot.ids))
+            msg.header.stamp = to_time(now)
+            msg.header.frame_id = "map"
+            self.pub_prediction.publish(msg)
+            self.fallbacks += 1
+            why = (f"missing ego/odom: none within track_timeout "
+                   f"{self.input.buffer.track_timeout} s of t={now:.3f} s")
+            self.get_logger().warning(why, throttle_duration_sec=2.0)
+            self._status(now, PredictorResult(stamp=now, prediction=None, solve=None,
+                                              time=0.0, fallback=why))
+
+    def _status(self, stamp: float, result: PredictorResult) -> None:
+        drops = input_drops({} if self.input is None else self.input.drops,
+                            self.references.drops)
+        level, text, status = predictor_status(
+            result, dropped=drops, fallbacks=self.fallbacks,
+            lane=lane_reference_status(self.references.current, self.stage.beliefs))
+        level, text = with_drops(level, text, drop_note(drops, self._reported))
+        self._reported = drops
+        self.pub_diagnostics.publish(diagnostics_cdr(
+            stamp, [(PREDICTOR_STATUS, level, text, status.to_values())],
+            hardware_id=self.get_fully_qualified_name()))
 
     def on_snapshot(self, snapshot: Snapshot) -> None:
         if not self.active or self.input is None:
@@ -142,15 +208,7 @@ class PredictorNode(PlannerNode):
             data = prediction_data(snapshot.stamp, self.config.dt, result.prediction)
             msg = trajectory_cdr(data)  # serialized here: no rclpy message objects
         self.pub_prediction.publish(msg)
-        drops = input_drops(self.input.drops, self.references.drops)
-        level, text, status = predictor_status(
-            result, dropped=drops, fallbacks=self.fallbacks,
-            lane=lane_reference_status(self.references.current, self.stage.beliefs))
-        level, text = with_drops(level, text, drop_note(drops, self._reported))
-        self._reported = drops
-        self.pub_diagnostics.publish(diagnostics_cdr(
-            snapshot.stamp, [(PREDICTOR_STATUS, level, text, status.to_values())],
-            hardware_id=self.get_fully_qualified_name()))
+        self._status(snapshot.stamp, result)
         if self.markers and self.pub_markers.get_subscription_count() > 0:  # lazy
             self.pub_markers.publish(self.marker_stream.next(make_markers(
                 snapshot, prediction=data, safety_radius=0.5 * self.config.safe_distance,

@@ -102,7 +102,7 @@ def node_parameters(params: Mapping[str, Any], markers: bool) -> list[Any]:
 
     # a bag whose run parameters name no model is a planar run
     values = {**{f"planner.{k}": v for k, v in params["planner"].items()},
-              "use_sim_time": True, "publish_markers": markers,
+              "use_sim_time": True, "publish_markers": markers, "trigger": "lockstep",
               "model": str(params.get("run", {}).get("model", "planar"))}
     return [Parameter(k, value=v) for k, v in values.items()]
 
