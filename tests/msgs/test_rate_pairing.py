@@ -29,12 +29,15 @@ def test_old_timelines_are_refused_after_a_reset() -> None:
 
 def test_overdue_after_one_and_a_half_periods_without_a_prediction() -> None:
     rp = RatePairing(0.5)
-    assert not rp.overdue(1e9)  # not started
-    rp.reset(0.0)
-    assert not rp.overdue(OVERDUE_PERIODS * 0.5)
-    assert rp.overdue(OVERDUE_PERIODS * 0.5 + 1e-6)
+    rp.reset(0.0)  # no time yet: nothing starts
+    assert not rp.overdue(1e9)  # the first look starts the clock
+    assert not rp.overdue(1e9 + OVERDUE_PERIODS * 0.5)
+    assert rp.overdue(1e9 + OVERDUE_PERIODS * 0.5 + 1e-6)
+    rp.reset(0.1)
+    assert not rp.overdue(0.1 + OVERDUE_PERIODS * 0.5)
+    assert rp.overdue(0.1 + OVERDUE_PERIODS * 0.5 + 1e-6)
     assert rp.accept(1 * NS, 1.0) is None
-    assert not rp.overdue(1.7) and rp.overdue(1.76)
+    assert not rp.overdue(1.75) and rp.overdue(1.76)
     assert rp.accept(5 * NS, 5.0) is None and not rp.overdue(5.0)
     assert rp.accept(5 * NS, 5.1) == "stale_prediction" and rp.overdue(5.8)  # not heard
 

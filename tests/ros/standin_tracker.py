@@ -8,11 +8,14 @@ the ego's grid (k / ego_hz) and the tracked agents' at ``--agent-hz`` stamped
 ``--skew`` s after their grid (k / agent_hz + skew); agent ``--gap-agent`` is not
 published while its stamp is in [``--gap-from``, ``--gap-to``) (a track lost). Every
 agent moves at constant velocity from sim time 0, so a jump moves the scene back too.
-It ignores the planner (open loop) and stops after ``--duration`` s of wall time.
+It ignores the planner (open loop) and stops after ``--duration`` s of wall time. Its
+clock starts once both odometry publishers have ``--subscribers`` matched readers
+(best-effort samples sent before a reader matched are lost, not retransmitted).
 
 Each published agent sample and the jump are written to ``--log`` as JSON lines
-(``{"agent": id, "stamp": s, "wall": w}``, ``{"jump_wall": w, "to": s}``), for the
-test to know which tracks were current at each decision.
+(``{"agent": id, "stamp": s, "sim": clock when published, "wall": w}``,
+``{"jump_wall": w, "to": s}``), for the test to know which tracks were current at each
+decision.
 """
 
 from __future__ import annotations
@@ -62,6 +65,7 @@ def main() -> None:
     ap.add_argument("--gap-agent", default="car_b")
     ap.add_argument("--gap-from", type=float, default=102.0)
     ap.add_argument("--gap-to", type=float, default=103.5)
+    ap.add_argument("--subscribers", type=int, default=2)
     ap.add_argument("--log", required=True)
     args = ap.parse_args()
 
@@ -71,6 +75,14 @@ def main() -> None:
     pub_ego = node.create_publisher(Odometry, args.ego_topic, qos_profile_sensor_data)
     pub_agents = node.create_publisher(Odometry, args.agents_topic, qos_profile_sensor_data)
     log = open(args.log, "w", buffering=1)  # noqa: SIM115 (closed below)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    limit = time.monotonic() + 60.0
+    while min(pub_ego.get_subscription_count(), pub_agents.get_subscription_count()) \
+            < args.subscribers:
+        if time.monotonic() > limit:
+            raise SystemExit("the planners' odometry subscriptions never matched")
+        executor.spin_once(timeout_sec=0.05)
     began = time.monotonic()
     last = {"ego": None, "agents": None}
     jumped = False
@@ -98,12 +110,10 @@ def main() -> None:
                 if agent == args.gap_agent and args.gap_from <= stamp < args.gap_to:
                     continue
                 pub_agents.publish(odometry(agent, stamp))
-                log.write(json.dumps({"agent": agent, "stamp": stamp,
+                log.write(json.dumps({"agent": agent, "stamp": stamp, "sim": sim,
                                       "wall": time.time()}) + "\n")
 
     node.create_timer(0.01, tick)
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
     try:
         executor.spin()
     except SystemExit:

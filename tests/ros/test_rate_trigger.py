@@ -113,10 +113,11 @@ def test_rate_trigger_plans_a_foreign_feed_through_a_clock_jump(ros_env, process
     events = [json.loads(line) for line in record.read_text().splitlines()]
     (jump,) = [e for e in events if "jump_wall" in e]
     jump_wall, jump_to = jump["jump_wall"], jump["to"]
-    samples = {0: {}, 1: {}}  # timeline -> agent -> stamps
+    samples = {0: {}, 1: {}}  # timeline -> agent -> (stamp, clock when published)
     for e in events:
         if "agent" in e:
-            samples[int(e["wall"] >= jump_wall)].setdefault(e["agent"], []).append(e["stamp"])
+            samples[int(e["wall"] >= jump_wall)].setdefault(e["agent"], []).append(
+                (e["stamp"], e["sim"]))
 
     def timeline(wall: float, stamp: float) -> int:
         # a decision of the old timeline may still be in flight just after the jump
@@ -150,10 +151,9 @@ def test_rate_trigger_plans_a_foreign_feed_through_a_clock_jump(ros_env, process
         assert abs(float(size) + JUMP) < 0.1, text[name]
 
     # players: every agent whose track is current at t, and no other. The predictor at t
-    # has the samples stamped up to t (the stand-in publishes a sample once its clock
-    # reaches the stamp), and the corrector plans the agents the prediction names; a
-    # decision within 50 ms of a track's timeout, or within 20 ms of a sample, is not
-    # judged
+    # has the samples published up to t, and the corrector plans the agents the
+    # prediction names; a decision within 50 ms of a track's timeout, or within 20 ms of
+    # a sample's publication, is not judged
     checked, ambiguous, seen = 0, 0, set()
     for k in (0, 1):
         for t, status in planned[k]:
@@ -161,8 +161,10 @@ def test_rate_trigger_plans_a_foreign_feed_through_a_clock_jump(ros_env, process
                 continue
             expect, sure = 1, True
             for stamps_of in samples[k].values():
-                current = any(t - TRACK_TIMEOUT + 0.05 <= s <= t - 0.02 for s in stamps_of)
-                stale = not any(t - TRACK_TIMEOUT - 0.05 <= s <= t + 0.02 for s in stamps_of)
+                current = any(s >= t - TRACK_TIMEOUT + 0.05 and sim <= t - 0.02
+                              for s, sim in stamps_of)
+                stale = not any(s >= t - TRACK_TIMEOUT - 0.05 and sim <= t + 0.02
+                                for s, sim in stamps_of)
                 expect += current
                 sure = sure and (current or stale)
             if not sure:

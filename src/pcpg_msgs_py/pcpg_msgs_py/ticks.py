@@ -117,7 +117,9 @@ class RatePairing:
     timeline of a forward jump) or ``future_prediction`` (stamped more than a period after
     ``now``: the old timeline of a backward jump, or another clock). The node's own timer
     brakes (:meth:`overdue`) while no prediction has been accepted for
-    :data:`OVERDUE_PERIODS` periods since the last one or the start (:meth:`reset`).
+    :data:`OVERDUE_PERIODS` periods since the last one or the start: :meth:`reset` at a
+    time > 0, :meth:`hold` (nothing to command yet) or else the first :meth:`overdue`
+    (a clock that had no time yet, 0 before the first ``/clock``, starts nothing).
     """
 
     def __init__(self, period: float) -> None:
@@ -127,8 +129,8 @@ class RatePairing:
         self._last: int | None = None  # ns of the last prediction accepted
 
     def reset(self, now: float) -> None:
-        """Start (or start again after a clock jump) at ``now``."""
-        self._heard = self._floor = now
+        """Start (or start again after a clock jump) at ``now`` (<= 0: no time yet)."""
+        self._heard = self._floor = now if now > 0.0 else None
         self._last = None
 
     def hold(self, now: float) -> None:
@@ -152,9 +154,13 @@ class RatePairing:
         return None
 
     def overdue(self, now: float) -> bool:
-        """Whether no prediction has come for :data:`OVERDUE_PERIODS` periods (False
-        before :meth:`reset`)."""
-        return self._heard is not None and now - self._heard > OVERDUE_PERIODS * self.period
+        """Whether no prediction has come for :data:`OVERDUE_PERIODS` periods (the first
+        call without a start starts the clock at ``now``: False)."""
+        if self._heard is None:
+            self._heard = now
+            if self._floor is None:
+                self._floor = now
+        return now - self._heard > OVERDUE_PERIODS * self.period
 
 
 def dead_reckon(ego: Observation, command: tuple[float, float], stamp: float) -> Observation:
