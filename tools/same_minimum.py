@@ -12,6 +12,10 @@ document: the games with the same minimum (within 1e-6 relative, ``pcpg bench``'
 CPU time of either solve. ``--kernel-newton-max-iter`` caps the kernel's Newton solves
 at that many iterations before the reference's CasADi problem (as the reference caps its
 own above 12 variables; default: the configuration's ``max_iter``, the kernel's rule).
+``--reference-solver-path newton`` runs every reference local solve by its projected
+Newton method (IPOPT when it fails), as the kernel does. ``--trace TICK,...`` adds, for
+those ticks, every local solve of either solver: the potential at its start and at its
+end, whether it converged, and its iterations.
 """
 
 from __future__ import annotations
@@ -40,7 +44,15 @@ def main() -> int:
     ap.add_argument("--warmup", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--kernel-newton-max-iter", type=int, default=None)
+    ap.add_argument("--trace", default="", help="ticks whose local solves are listed")
+    ap.add_argument("--reference-solver-path", choices=("sqp", "newton", "ipopt"),
+                    default="sqp", help="the reference's local solves "
+                    "(SolverOptions.for_solver_path; sqp: as in operation)")
     args = ap.parse_args()
+    trace_ticks = {int(v) for v in args.trace.split(",") if v.strip()}
+    log: list[dict[str, object]] = []
+    if trace_ticks:
+        _trace_local_solves(log)
     n, model = args.agents, Model(args.model)
     cfg = bench_config()
     options = SolverOptions(path="kernel")
@@ -53,10 +65,12 @@ def main() -> int:
         import dataclasses
         kernel_cfg = dataclasses.replace(cfg, max_iter=args.kernel_newton_max_iter)
     kernel = KernelPotentialSolver(kernel_cfg, cache, options)
-    reference = PotentialSolver(cfg, cache)
+    reference = PotentialSolver(cfg, cache,
+                                SolverOptions().for_solver_path(args.reference_solver_path))
     rng = np.random.default_rng([args.seed, n, 0 if model is Model.PLANAR else 1])
     done, tick, agents = 0, 20, []
     same, differ, t_k, t_r = 0, [], [], []
+    traced: list[dict[str, object]] = []
     while done < args.warmup + args.decisions:
         if tick >= 20:  # bench's episodes of 20 ticks
             agents, tick = scene(rng, n, model), 0
@@ -65,11 +79,15 @@ def main() -> int:
         dec = planner.step(tick * cfg.dt, obs[0], obs[1:])
         if done >= args.warmup and not math.isnan(dec.diagnostics.potential):
             game, warm = recorder.last_game, recorder.last_warm_start
+            log.clear()
             c0 = time.process_time()
             fk = kernel.solve(game, warm).value
             c1 = time.process_time()
             fr = reference.solve(game, warm).value
             c2 = time.process_time()
+            if done in trace_ticks:
+                traced.append({"tick": done, "kernel": fk, "reference": fr,
+                               "local_solves": list(log)})
             t_k.append(c1 - c0)
             t_r.append(c2 - c1)
             if same_minimum(fk, fr):
@@ -86,10 +104,39 @@ def main() -> int:
         "same_minimum_rate": same / games if games else math.nan,
         "kernel_lower": sum(d["lower"] == "kernel" for d in differ),
         "kernel_newton_max_iter": kernel_cfg.max_iter,
+        "reference_solver_path": args.reference_solver_path,
         "kernel_cpu_median_ms": 1e3 * float(np.median(t_k)) if t_k else math.nan,
         "reference_cpu_median_ms": 1e3 * float(np.median(t_r)) if t_r else math.nan,
-        "differ": differ}, indent=1))
+        "differ": differ, **({"trace": traced} if trace_ticks else {})}, indent=1))
     return 0
+
+
+def _trace_local_solves(log: list[dict[str, object]]) -> None:
+    """Record every local solve of both solvers in ``log`` (wrapping, in this process,
+    the reference's ``PotentialSolver._local`` and the kernel's Newton entry point)."""
+    from pcpg_planner.core import solver as reference_module
+    from pcpg_planner.core.kernel import predictor as kernel_module
+    from pcpg_planner.core.kernel.potential import potential_one
+
+    local = reference_module.PotentialSolver._local
+
+    def traced_local(self, prob, game, x0, p):  # type: ignore[no-untyped-def]
+        x, f, ok, it, fb = local(self, prob, game, x0, p)
+        log.append({"solver": "reference", "start": float(game.potential(x0)[0]),
+                    "end": float(f), "converged": bool(ok), "iterations": int(it),
+                    "ipopt": bool(fb)})
+        return x, f, ok, it, fb
+
+    newton = kernel_module.box_newton
+
+    def traced_newton(x0, lo, hi, g, cap, tol):  # type: ignore[no-untyped-def]
+        x, f, ok, it = newton(x0, lo, hi, g, cap, tol)
+        log.append({"solver": "kernel", "start": float(potential_one(np.clip(x0, lo, hi), g)),
+                    "end": float(f), "converged": bool(ok), "iterations": int(it)})
+        return x, f, ok, it
+
+    reference_module.PotentialSolver._local = traced_local  # type: ignore[method-assign]
+    kernel_module.box_newton = traced_newton
 
 
 if __name__ == "__main__":
