@@ -192,6 +192,42 @@ def test_kernel_safe_response_equals_the_reference_on_planner_inputs(model, monk
     assert agree / len(calls) >= 0.99
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_kernel_screen_judges_a_stopping_path_ego_as_the_reference(seed):
+    """A path ego's action grid at low speed holds actions whose rollout would back it up;
+    the compiled screen judges them, as the reference's ``EgoScreen``, on the standstill
+    motion: the same costs and margins to rounding, for every action of the grid, with
+    capsules, substeps and the ego's lane point off its position."""
+    from pcpg_planner.core.corrector import EgoScreen, _ego_grid
+    from pcpg_planner.core.kernel.corrector import ego_arrays
+    from pcpg_planner.core.kernel.safe import screen
+
+    rng = np.random.default_rng(seed)
+    game = random_game(rng, 3, Model.PATH)
+    ego = dataclasses.replace(game.agents[0], velocity=game.agents[0].heading
+                              * rng.uniform(0.2, 3.0))
+    game = Game.build([ego, *game.agents[1:]], game.costs, CFG)
+    steps = CFG.horizon_steps
+    pos, _ = game.rollout(rng.uniform(-1.0, 1.0, game.n_actions))
+    others = np.transpose(pos[0, :, 1:, :], (1, 0, 2))
+    radii = rng.uniform(0.0, 2.0, (2, steps))
+    halves = rng.uniform(0.0, 3.0, (2, steps))
+    axes = np.array([a.heading for a in game.agents[1:]])
+    v0 = ego.speed_along
+    lo = np.array([max(-CFG.accel_max, -v0 / CFG.dt)])
+    grid = np.clip(_ego_grid(Model.PATH, CFG.accel_max, 25), lo, CFG.accel_max)
+    backs = v0 + steps * CFG.dt * grid[:, 0] < 0.0
+    assert backs.sum() >= 3  # the screen meets such actions
+    for n_sub in (1, 4):
+        ref = EgoScreen.build(ego, game.costs[0], game.solo(0), others, radii, halves, axes,
+                              CFG.safe_distance, n_sub)
+        f_ref, m_ref = ref.evaluate(grid, each=True)
+        e = ego_arrays(game, others, radii, halves, axes, CFG.safe_distance, n_sub)
+        f, m = screen(grid, e)
+        np.testing.assert_allclose(f, f_ref, rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(m, m_ref, rtol=1e-12, atol=1e-9)
+
+
 def test_cache_directory_precedence(tmp_path, monkeypatch):
     mine, numba_dir, xdg = tmp_path / "mine", tmp_path / "numba", tmp_path / "xdg"
     monkeypatch.setenv(jit.CACHE_ENV, str(mine))

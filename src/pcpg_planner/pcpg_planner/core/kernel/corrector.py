@@ -11,6 +11,9 @@ What differs from the reference path, and why:
   box itself). Both are checked against every constraint by the same screen.
 * A polish that does not converge is handed to the reference local problem (CasADi SQP,
   then IPOPT), built at first need; ``fallback_used`` then reports what it reports.
+* A path ego's action whose rollout would back up is judged (cost and margins) on its
+  standstill motion by the compiled screen itself, as the reference's ``EgoScreen``
+  does, to rounding (tests/core/test_kernel.py).
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ import time
 
 import numpy as np
 
-from ..corrector import EgoScreen, SafeResponse, _ego_grid
+from ..corrector import SafeResponse, _ego_grid
 from ..game import AgentState, CostParams, FloatArray, Game, Model
 from ..nlp import ProblemCache
 from ..options import SolverOptions
@@ -67,6 +70,7 @@ def ego_arrays(game: Game, others_positions: FloatArray, radii: FloatArray,
         pk, pw = np.zeros(interp.shape[0], dtype=np.int64), np.zeros(interp.shape[0])
         need = half = np.zeros((m, 0))
     u = game.params[0, 4:6]
+    cost = game.costs[0]
     quad = self_quad(np.ascontiguousarray(game.params[:1]), roll.cpos, roll.cvel, roll.pos0)
     return EgoArrays(
         amap=np.array(roll.amap[:dim, 0:2]), u=np.array(u),
@@ -76,7 +80,12 @@ def ego_arrays(game: Game, others_positions: FloatArray, radii: FloatArray,
         interp=interp, pk=pk, pw=pw, need=np.ascontiguousarray(need),
         half=np.ascontiguousarray(half), axes=np.ascontiguousarray(axes, dtype=float),
         capsules=bool(np.any(half_lengths > 0.0)), chord=n_sub > 1,
-        dd2=float(game.comfort_distance**2), delta=float(game.delta))
+        dd2=float(game.comfort_distance**2), delta=float(game.delta),
+        standstill=game.agents[0].model is Model.PATH,
+        v0=max(float(game.agents[0].speed_along), 0.0),
+        dt=float(game.dt), vd=float(cost.desired_speed), r_lon=float(cost.r_lon),
+        q_lon=float(cost.q_lon),
+        lon0=np.ascontiguousarray((roll.pos0[:, 0, :] - game.params[0, 6:8]) @ u))
 
 
 def kernel_safe_best_response(
@@ -110,8 +119,8 @@ def kernel_safe_best_response(
     v_ego = max(ego.speed_along, 0.0)
     if path_ego:  # a car on a path cannot brake below standstill within one step
         lo = np.minimum(np.maximum(lo, -v_ego / game_like.dt), hi)
-    # the compiled screen and polish are the affine rollout's: the polish stays where it
-    # is exact, and actions that would back a path ego up are judged by the reference
+    # the polish works on the affine rollout, so it stays where that one is exact; the
+    # screen judges an action that would back a path ego up on its standstill motion
     lo_polish = np.minimum(np.maximum(lo, -v_ego / (steps * game_like.dt)), hi) \
         if path_ego else lo
     if game_like.agents[0] is ego and game_like.costs[0] is ego_cost:
@@ -133,19 +142,11 @@ def kernel_safe_best_response(
     others_positions = np.asarray(others_positions, float).reshape(m, steps, 2)
     e = ego_arrays(solo, others_positions, radii, half_lengths, axes, safe_distance,
                    substeps)
-    ref = EgoScreen.build(ego, ego_cost, solo if solo.n_agents == 1 else solo.solo(0),
-                          others_positions, radii, half_lengths, axes, safe_distance,
-                          max(1, int(substeps))) if path_ego else None
 
     def judge(x: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Cost ``(B,)`` and each other's margin ``(B, M)`` of a batch of actions."""
-        f, mg = screen(x, e)
-        if ref is not None:
-            back = ref.reverses(x)
-            if back.any():
-                f, mg = f.copy(), mg.copy()
-                f[back], mg[back] = ref.evaluate(x[back], each=True)
-        return f, mg
+        out: tuple[FloatArray, FloatArray] = screen(x, e)
+        return out
 
     cost, margin_each = judge(cand)
     margin = margin_each.min(axis=1) if m else np.full(cand.shape[0], np.inf)

@@ -54,6 +54,15 @@ class EgoArrays(NamedTuple):
     chord: bool  #: substeps > 1: the chord term is in the constraints
     dd2: float
     delta: float
+    #: a path ego brakes to a standstill, it does not back up (the reference's
+    #: ``EgoScreen``): an action with ``v0 + T dt a < 0`` is judged on that motion
+    standstill: bool
+    v0: float  #: the ego's speed along its path, floored at 0
+    dt: float
+    vd: float  #: its desired speed
+    r_lon: float  #: its cost's r_lon and q_lon (times theta where used)
+    q_lon: float
+    lon0: FloatArray  #: (T,) zero-action longitudinal offsets from its lane point
 
 
 @njit
@@ -80,12 +89,49 @@ def _cost(e: EgoArrays, ax: float, ay: float) -> float:
 
 
 @njit
+def _standstill(e: EgoArrays, a: float, off: FloatArray) -> float:
+    """For a path ego's action ``a`` whose rollout would back up: ``off`` (T,) how far
+    ahead of the rollout the standstill motion is at steps 1..T
+    (``corrector.standstill_offsets``), and the change of its own cost (the reference's
+    ``EgoScreen.evaluate``: speeds floored at 0, positions moved by ``off``)."""
+    steps = e.cpos.size
+    acc_off = 0.0
+    dv = dl = 0.0
+    for k in range(steps):
+        v_m = e.v0 + k * e.dt * a  # the speed at the start of step k + 1
+        acc_off += max(-v_m, 0.0)
+        off[k] = e.dt * acc_off
+        vk = e.v0 + (k + 1) * e.dt * a
+        dv += (max(vk, 0.0) - e.vd) ** 2 - (vk - e.vd) ** 2
+        lon = e.lon0[k] + e.cpos[k] * a
+        dl += (lon + off[k]) ** 2 - lon ** 2
+    return e.theta * (e.r_lon * dv + e.q_lon * dl)
+
+
+@njit
+def _cost_moved(e: EgoArrays, ax: float, ay: float, off: FloatArray) -> float:
+    """:func:`_cost` of the rollout moved by ``off`` along the ego's path (without the
+    own-cost change, :func:`_standstill`)."""
+    s = ax * e.u[0] + ay * e.u[1]
+    lat = ax * e.nrm[0] + ay * e.nrm[1]
+    q = e.quad
+    f = e.theta * ((q[0] * s + q[1]) * s + (q[2] * lat + q[3]) * lat + q[4])
+    for j in range(e.rel0.shape[0]):
+        for k in range(e.cpos.size):
+            dx = e.rel0[j, k, 0] + e.cpos[k] * ax + off[k] * e.u[0]
+            dy = e.rel0[j, k, 1] + e.cpos[k] * ay + off[k] * e.u[1]
+            f += e.dd2 / (dx * dx + dy * dy + e.delta)
+    return float(f)
+
+
+@njit
 def _margins(e: EgoArrays, ax: float, ay: float, out: FloatArray, dxs: FloatArray,
-             dys: FloatArray) -> None:
+             dys: FloatArray, off: FloatArray, moved: bool) -> None:
     """Each other's least clearance minus ``d_safe + rho`` over the points 1..S (inf for
     a horizon without such points), as the reference's ``evaluate``: point ``t`` is
     ``(1 - w_t) d[k_t] + w_t d[k_t + 1]`` of the relative positions ``d`` of the steps.
-    ``dxs`` and ``dys`` are ``(T + 1,)`` scratch arrays (allocated once per screen)."""
+    ``dxs`` and ``dys`` are ``(T + 1,)`` scratch arrays (allocated once per screen);
+    with ``moved`` the ego's positions are moved by ``off`` (T,) along its path."""
     m, steps = e.rel0.shape[0], e.cpos.size
     n_pts = e.pk.size
     dxs[steps] = dys[steps] = 0.0  # (weight 0: point 0 reads one step past k = 0 only)
@@ -96,6 +142,9 @@ def _margins(e: EgoArrays, ax: float, ay: float, out: FloatArray, dxs: FloatArra
         for k in range(steps):
             dxs[k] = e.rel0[j, k, 0] + e.cpos[k] * ax
             dys[k] = e.rel0[j, k, 1] + e.cpos[k] * ay
+            if moved:
+                dxs[k] += off[k] * e.u[0]
+                dys[k] += off[k] * e.u[1]
         px_prev = py_prev = 0.0
         ux, uy = e.axes[j, 0], e.axes[j, 1]
         for t in range(n_pts):
@@ -119,16 +168,24 @@ def _margins(e: EgoArrays, ax: float, ay: float, out: FloatArray, dxs: FloatArra
 
 @njit
 def screen(actions: FloatArray, e: EgoArrays) -> tuple[FloatArray, FloatArray]:
-    """Cost ``(B,)`` and each other's margin ``(B, M)`` of a batch of ego actions."""
+    """Cost ``(B,)`` and each other's margin ``(B, M)`` of a batch of ego actions (a path
+    ego's action that would back up judged on its standstill motion)."""
     b_n = actions.shape[0]
     cost = np.empty(b_n)
     margin = np.empty((b_n, e.rel0.shape[0]))
-    dxs = np.empty(e.cpos.size + 1)
-    dys = np.empty(e.cpos.size + 1)
+    steps = e.cpos.size
+    dxs = np.empty(steps + 1)
+    dys = np.empty(steps + 1)
+    off = np.zeros(steps)
     for b in range(b_n):
         ax, ay = _acc(actions[b], e)
-        cost[b] = _cost(e, ax, ay)
-        _margins(e, ax, ay, margin[b], dxs, dys)
+        moved = e.standstill and e.v0 + steps * e.dt * actions[b, 0] < 0.0
+        if moved:
+            change = _standstill(e, actions[b, 0], off)
+            cost[b] = _cost_moved(e, ax, ay, off) + change
+        else:
+            cost[b] = _cost(e, ax, ay)
+        _margins(e, ax, ay, margin[b], dxs, dys, off, moved)
     return cost, margin
 
 
