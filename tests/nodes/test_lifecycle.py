@@ -1,8 +1,9 @@
 """The predictor and corrector as managed nodes, driven through their lifecycle services
 (``<node>/change_state``, ``<node>/get_state``) from a client node (the graph's driver):
 unconfigured -> configure -> inactive (nothing out, inputs flowing) -> activate (commands
-and predictions) -> deactivate (nothing out) -> cleanup -> shutdown; a configure with a
-bad parameter fails cleanly and a good value set while unconfigured then configures."""
+and predictions) -> deactivate (nothing out) -> cleanup -> shutdown, with each trigger
+(lockstep ticks; the rate timer fed by a free-running feed); a configure with a bad
+parameter fails cleanly and a good value set while unconfigured then configures."""
 
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ from pcpg_msgs_py import EGO_ODOM, PREDICTION, qos_profile, seconds_to_ns
 from pcpg_planner.core.errors import ConfigError
 from pcpg_planner.nodes.corrector_node import CorrectorNode
 
-from ..reliability.conftest import Graph
+from ..reliability.conftest import Graph, odom
 
 pytestmark = pytest.mark.ros
 
@@ -65,6 +66,20 @@ def quiet_window(g: Graph, seconds: float) -> None:
     end = time.monotonic() + seconds
     while time.monotonic() < end:
         g.executor.spin_once(timeout_sec=0.01)
+
+
+def settle(g: Graph, quiet: float = 0.5, timeout: float = 10.0) -> int:
+    """Spin until no output came for ``quiet`` s (what was in flight at a deactivation
+    has landed); the output count then."""
+    end = time.monotonic() + timeout
+    count, since = outputs(g), time.monotonic()
+    while time.monotonic() - since < quiet:
+        if time.monotonic() > end:
+            pytest.fail(f"outputs still coming {timeout} s after the deactivation")
+        g.executor.spin_once(timeout_sec=0.01)
+        if outputs(g) != count:
+            count, since = outputs(g), time.monotonic()
+    return count
 
 
 def outputs(g: Graph) -> int:
@@ -122,7 +137,7 @@ def test_transitions_through_the_lifecycle_services(graph_factory):
     assert [state(g, n) for n in NODES] == ["inactive", "inactive"]
     g.spin_until(lambda: g.pub_ego.get_subscription_count() == 1, 10.0, "inputs dropped")
     g.count_inputs()
-    before = outputs(g)
+    before = settle(g)
     g.tick(5, wait=False)
     g.spin_until(lambda: seconds_to_ns(g.stamp(5)) in heard, 10.0, "the odometry")
     quiet_window(g, 1.5)
@@ -187,3 +202,52 @@ def test_a_bad_override_without_autostart_fails_configure_not_the_process():
                 Parameter("planner.k1", value=-1.0)])
     finally:
         context.try_shutdown()
+
+
+def feed(g: Graph, seconds: float, *, until: Any = None, t0: float) -> None:
+    """Publish the ego (north at 5 m/s) and one oncoming car stamped with the wall clock,
+    20 Hz, while spinning the graph, for ``seconds`` or until ``until()`` holds (then
+    failing after ``seconds``)."""
+    end = time.monotonic() + seconds
+    last = 0.0
+    while until is None or not until():
+        now = time.monotonic()
+        if now > end:
+            if until is not None:
+                pytest.fail(f"no {until.__doc__ or 'condition'} within {seconds} s of feed")
+            return
+        if now - last >= 0.05:
+            last = now
+            t = time.time()
+            g.pub_agents.publish(odom("v2", t, (0.5, 80.0 - 5.0 * (t - t0)), (0.0, -5.0)))
+            g.pub_ego.publish(odom("ego", t, (0.0, 5.0 * (t - t0)), (0.0, 5.0)))
+        g.executor.spin_once(timeout_sec=0.01)
+
+
+def test_the_rate_trigger_plans_only_while_active(graph_factory):
+    rate = {**MANUAL, "trigger": "rate", "rate_hz": 4.0}
+    g = graph_factory(predictor=rate, corrector=rate, wait_for_matching=False)
+    t0 = time.time()
+    for node in NODES:
+        assert change(g, node, "configure")
+    feed(g, 1.5, t0=t0)  # six periods of input while inactive: no timer, no subscription
+    assert outputs(g) == 0
+
+    for node in NODES:
+        assert change(g, node, "activate")
+
+    def planned() -> bool:
+        """three commands planned with both players"""
+        return sum(1 for ns in g.commands if g.status.get(ns, ("", "", {}))[2].get(
+            "players") == "2") >= 3
+
+    feed(g, 30.0, until=planned, t0=t0)
+    assert g.predictions and g.corrected
+
+    for node in NODES:
+        assert change(g, node, "deactivate")
+    g.spin_until(lambda: g.pub_ego.get_subscription_count() == 0, 10.0, "inputs dropped")
+    before = settle(g)
+    feed(g, 1.5, t0=t0)  # six periods: the timers are gone with the inputs
+    assert outputs(g) == before
+    assert [state(g, n) for n in NODES] == ["inactive", "inactive"]

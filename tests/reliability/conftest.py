@@ -130,7 +130,8 @@ class Graph:
         """Count the agents each planner node's odometry input takes in (:meth:`send`
         waits for them); again after an activation, which creates a fresh input."""
         for node in self.nodes:
-            if getattr(node, "input", None) is not None and node.input not in self._counted:
+            if hasattr(getattr(node, "input", None), "assembler") \
+                    and node.input not in self._counted:  # trigger lockstep's input
                 self._counted.append(node.input)  # held: no id of a freed one is reused
                 self.taken[id(node)] = 0
                 node.input.assembler.add_agent = self._counting(node.input.assembler.add_agent,
