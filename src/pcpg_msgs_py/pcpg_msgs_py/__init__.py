@@ -12,7 +12,15 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .bag import BagMessage, BagWarning, BagWriter, Compression, read_bag, read_parameters
+    from .bag import (
+        BagMessage,
+        BagWarning,
+        BagWriter,
+        Compression,
+        read_bag,
+        read_parameters,
+        read_topics,
+    )
     from .convert import (
         from_accel,
         from_clock,
@@ -126,6 +134,7 @@ _HOME = {  # public name -> defining module
     "read_bag": "bag",
     "read_diagnostics": "diagnostics",
     "read_parameters": "bag",
+    "read_topics": "bag",
     "seconds_to_ns": "stamps",
     "subscription_qos": "topics",
     "to_accel": "convert",
@@ -193,6 +202,7 @@ __all__ = [
     "read_bag",
     "read_diagnostics",
     "read_parameters",
+    "read_topics",
     "seconds_to_ns",
     "subscription_qos",
     "to_accel",

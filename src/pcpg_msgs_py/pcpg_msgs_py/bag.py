@@ -57,6 +57,7 @@ __all__ = [
     "Compression",
     "read_bag",
     "read_parameters",
+    "read_topics",
     "type_name",
 ]
 
@@ -375,6 +376,19 @@ def read_bag(path: Path | str, topics: Iterable[str] | None = None) -> list[BagM
         if cls is not None:
             out.append(BagMessage(topic, msgtype, stamp_ns, deserialize_message(data, cls)))
     return out
+
+
+def read_topics(path: Path | str) -> dict[str, str]:
+    """Return the bag's topics and their ROS type names (unknown types included)."""
+    path = Path(path)
+    if path.is_dir() and (path / "metadata.yaml").exists() \
+            and not (path / ABORTED_MARKER).exists():
+        try:
+            with Reader(path) as reader:
+                return {c.topic: c.msgtype for c in reader.connections}
+        except Exception:  # read below, as read_bag does
+            pass
+    return {topic: msgtype for topic, msgtype, _, _ in _read_raw(path, None)}
 
 
 def read_parameters(path: Path | str) -> dict[str, Any] | None:

@@ -24,13 +24,14 @@ from pcpg_msgs_py import (
     MsgsError,
     read_bag,
     read_parameters,
+    read_topics,
 )
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.errors import ConfigError, PCPGError
 from pcpg_planner.core.params import drop_retired, load_section, load_yaml_sections, to_mapping
 
-__all__ = ["RecordedBag", "ReplayError", "effective_parameters", "load_bag",
-           "merge_streams", "param_file", "replace_bag", "stamp_ns", "write_bag"]
+__all__ = ["REMAP_TARGETS", "RecordedBag", "Remap", "ReplayError", "effective_parameters",
+           "load_bag", "merge_streams", "param_file", "replace_bag", "stamp_ns", "write_bag"]
 
 
 class ReplayError(PCPGError):
@@ -61,6 +62,8 @@ class RecordedBag:
     parameters: dict[str, Any] | None
     notes: list[str]
     truncated: bool
+    log_ns: list[int] = dataclasses.field(default_factory=list)  #: each message's log time
+    topics: dict[str, str] = dataclasses.field(default_factory=dict)  #: the bag's, by type
 
     @property
     def ticks(self) -> list[int]:
@@ -71,12 +74,75 @@ class RecordedBag:
         return [m for m in self.messages if m.topic == name]
 
 
-def load_bag(path: str | Path) -> RecordedBag:
-    """Read a bag for replay; raise :class:`ReplayError` if it cannot be replayed."""
+@dataclasses.dataclass(frozen=True)
+class Remap:
+    """``--remap FROM:=TO``: the bag's topic FROM is read as the contract topic TO."""
+
+    source: str  #: the bag's topic, absolute
+    target: str  #: a contract topic name (``ego/odom``, ``/clock``, ...)
+
+    @classmethod
+    def parse(cls, text: str) -> Remap:
+        """``FROM:=TO``, as ``ros2 run ... -r`` writes it; refuses anything else."""
+        source, sep, target = text.partition(":=")
+        source, target = source.strip(), target.strip()
+        if not sep or not source or not target or ":=" in target:
+            raise ReplayError(f"The remap {text!r} is not FROM:=TO (e.g. "
+                              f"--remap /localization/odom:={EGO_ODOM}).")
+        name = CLOCK if target in (CLOCK, CLOCK[1:]) else target.lstrip("/")
+        if name not in REMAP_TARGETS:
+            raise ReplayError(f"The remap {text!r} names {target!r}, which is not a topic "
+                              "of the contract; remap onto one of "
+                              f"{', '.join(REMAP_TARGETS)}.")
+        return cls("/" + source.lstrip("/"), name)
+
+
+REMAP_TARGETS = tuple(t for t in MESSAGE_TYPES if t != PARAMETERS)
+"""The contract topics a bag's topic can be remapped onto."""
+
+
+def _listing(topics: Mapping[str, str]) -> str:
+    return ", ".join(f"{t} ({k})" for t, k in sorted(topics.items())) or "none"
+
+
+def _remapped(raw: Sequence[BagMessage], remaps: Sequence[Remap], path: Path,
+              topics: Mapping[str, str]) -> tuple[list[BagMessage], str | None]:
+    """``raw`` with the remapped topics renamed to their contract names (absolute, without
+    a namespace); the namespace the remaps imply ('' when one names ego/odom)."""
+    if not remaps:
+        return list(raw), None
+    table: dict[str, str] = {}
+    for r in remaps:
+        if r.source not in topics:
+            raise ReplayError(f"The bag {path} has no topic {r.source!r} to remap; its "
+                              f"topics: {_listing(topics)}.")
+        if r.source in table:
+            raise ReplayError(f"The bag's topic {r.source} is remapped twice "
+                              f"({table[r.source]} and {r.target}); remap it once.")
+        if topics[r.source] != MESSAGE_TYPES[r.target]:
+            raise ReplayError(f"The bag's topic {r.source} carries {topics[r.source]}; "
+                              f"{r.target} is {MESSAGE_TYPES[r.target]} (its topics: "
+                              f"{_listing(topics)}).")
+        table[r.source] = r.target
+    egos = [s for s, t in table.items() if t == EGO_ODOM]
+    native = [t for t in topics if t.endswith("/" + EGO_ODOM) and t not in table]
+    if len(egos) > 1 or (egos and native):
+        raise ReplayError(f"Two ego odometry feeds: {', '.join([*egos, *native])}; the "
+                          f"replay needs one {EGO_ODOM}.")
+    namespace = "" if egos else None
+    renamed = [m._replace(topic=CLOCK if table[m.topic] == CLOCK else f"/{table[m.topic]}")
+               if m.topic in table else m for m in raw]
+    return renamed, namespace
+
+
+def load_bag(path: str | Path, remaps: Sequence[Remap] = ()) -> RecordedBag:
+    """Read a bag for replay, its topics renamed by ``remaps``; raise :class:`ReplayError`
+    if it cannot be replayed."""
     path = Path(path)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", BagWarning)
         try:
+            topics = read_topics(path)
             raw = read_bag(path)
             parameters = read_parameters(path)
         except MsgsError as exc:
@@ -86,13 +152,16 @@ def load_bag(path: str | Path) -> RecordedBag:
     truncated = any("read in part" in n for n in notes)
     for note in notes:  # said again, once, to the caller
         warnings.warn(note, BagWarning, stacklevel=2)
-    egos = [m.topic for m in raw if m.topic.endswith("/" + EGO_ODOM)]
-    if not egos:
-        raise ReplayError(f"The bag {path} holds no {EGO_ODOM} message "
-                          f"(topics: {sorted({m.topic for m in raw}) or 'none'}): nothing "
-                          "to replay.")
-    namespace = egos[0][: -len("/" + EGO_ODOM)]
+    raw, namespace = _remapped(raw, remaps, path, topics)
+    if namespace is None:
+        egos = [m.topic for m in raw if m.topic.endswith("/" + EGO_ODOM)]
+        if not egos:
+            raise ReplayError(f"The bag {path} holds no {EGO_ODOM} message (its topics: "
+                              f"{_listing(topics)}): nothing to replay; name the ego's "
+                              f"odometry with --remap FROM:={EGO_ODOM}.")
+        namespace = egos[0][: -len("/" + EGO_ODOM)]
     messages: list[BagMessage] = []
+    log_ns: list[int] = []
     skipped: collections.Counter[str] = collections.Counter()
     for m in raw:
         if m.topic == CLOCK:
@@ -108,23 +177,29 @@ def load_bag(path: str | Path) -> RecordedBag:
             skipped[f"{m.topic} ({m.msgtype}, the contract says {MESSAGE_TYPES[name]})"] += 1
             continue
         messages.append(BagMessage(name, m.msgtype, stamp_ns(m.msg, m.stamp_ns), m.msg))
+        log_ns.append(m.stamp_ns)
     notes += [f"Skipped {n} message(s) on {what}: not a contract topic." for what, n in
               sorted(skipped.items())]
-    return RecordedBag(path, namespace, messages, parameters, notes, truncated)
+    notes += [f"Read the bag's {r.source} as {r.target}." for r in remaps]
+    return RecordedBag(path, namespace, messages, parameters, notes, truncated, log_ns, topics)
 
 
 def write_bag(path: str | Path, messages: Iterable[BagMessage], *,
-              parameters: Mapping[str, Any] | None, namespace: str = "") -> Path:
-    """Write contract ``messages`` (stamped by ``stamp_ns``) and ``parameters`` as a bag."""
+              parameters: Mapping[str, Any] | None, namespace: str = "",
+              log_ns: Sequence[int] | None = None) -> Path:
+    """Write contract ``messages`` and ``parameters`` as a bag, each message logged at its
+    ``log_ns`` (default: its ``stamp_ns``)."""
     path = Path(path)
     if path.exists():
         raise ReplayError(f"The bag folder {str(path)!r} exists already; choose a new one.")
+    messages = list(messages)
+    logs = [m.stamp_ns for m in messages] if log_ns is None else list(log_ns)
     with BagWriter(path) as writer:
         if parameters is not None:
-            writer.write_parameters(parameters)
-        for m in messages:
+            writer.write_parameters(parameters, stamp_ns=min(logs, default=0))
+        for m, log in zip(messages, logs, strict=True):
             topic = CLOCK if m.topic == CLOCK else f"{namespace}/{m.topic}"
-            writer.write(topic, m.msg, m.stamp_ns)
+            writer.write(topic, m.msg, log)
     return path
 
 

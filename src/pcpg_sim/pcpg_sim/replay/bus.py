@@ -14,6 +14,15 @@ graph. The nodes live in a private namespace (``/pcpg_replay_<pid>_<n>``, ``/clo
 remapped into it), so a graph running on the same ROS domain is neither heard nor
 disturbed. The harness counts as a subscriber of every output, so lazily built outputs
 (markers) are built as they were for the recorder.
+
+In the ``rate`` trigger (``NodeGraph(..., drive_timers=True)``) the timers a node creates
+on its own clock (the decision timer, the corrector's overdue brake) are the harness's to
+call: they are created stopped, and :meth:`NodeGraph.fire_timers` calls each one that is
+due at the replay's clock, in the order they were created (the predictor's first), with
+what each publishes delivered before the next. That is what rcl does when the sim clock
+reaches the timers' next call, without the wall-time wait and the timers' phase: the
+decision times are the replay's, and every decision is complete when the call returns.
+Timers on another clock (a steady clock) run as before.
 """
 
 from __future__ import annotations
@@ -30,7 +39,8 @@ from pcpg_msgs_py import CLOCK, MESSAGE_TYPES, BagMessage
 from .bag import stamp_ns
 from .contract import ORDER
 
-__all__ = ["TICK_LIMIT", "Bus", "NodeGraph", "TapPublisher", "node_parameters", "tapped"]
+__all__ = ["TICK_LIMIT", "Bus", "DrivenTimer", "NodeGraph", "TapPublisher", "node_parameters",
+           "tapped"]
 
 TICK_LIMIT = 30.0
 """[s] wall time a tick may take before the harness gives up on it."""
@@ -47,6 +57,8 @@ class Bus:
         self.nodes: list[Any] = []
         self.queue: collections.deque[tuple[Any, Any]] = collections.deque()
         self.published: list[tuple[str, Any]] = []
+        self.drive_timers = False  #: take over the timers on a node's own clock
+        self.timers: list[DrivenTimer] = []
 
     def send(self, topic_name: str, msg: Any) -> None:
         """Queue ``msg`` (a message, or its serialized bytes) for every subscription of
@@ -85,12 +97,33 @@ class TapPublisher:
         return getattr(self._real, name)
 
 
+class DrivenTimer:
+    """A node's timer on its own clock, called by the harness (:meth:`NodeGraph.fire_timers`)."""
+
+    def __init__(self, timer: Any, callback: Callable[[], Any]) -> None:
+        self.timer, self.callback = timer, callback
+        self.period_ns = int(timer.timer_period_ns)
+        self.due: int | None = None  #: [ns] the next call (None: at the first clock)
+
+
 def tapped(cls: type, bus: Bus) -> type:
-    """``cls`` with its publishers wired to ``bus`` (an adapter: nothing else changes)."""
+    """``cls`` with its publishers wired to ``bus`` (an adapter: nothing else changes) and,
+    with ``bus.drive_timers``, its timers on its own clock handed to the harness."""
 
     class Tapped(cls):  # type: ignore[misc, valid-type]
         def create_publisher(self, *args: Any, **kwargs: Any) -> Any:
             return TapPublisher(super().create_publisher(*args, **kwargs), bus)
+
+        def create_timer(self, timer_period_sec: float, callback: Callable[[], Any],
+                         callback_group: Any = None, clock: Any = None,
+                         autostart: bool = True) -> Any:
+            if not bus.drive_timers or clock is not None:
+                return super().create_timer(timer_period_sec, callback, callback_group,
+                                            clock, autostart)
+            timer = super().create_timer(timer_period_sec, callback, callback_group,
+                                         autostart=False)
+            bus.timers.append(DrivenTimer(timer, callback))
+            return timer
 
     Tapped.__name__ = Tapped.__qualname__ = f"Replayed{cls.__name__}"
     return Tapped
@@ -114,9 +147,11 @@ class NodeGraph:
     context is shut down. ``predictor`` / ``corrector``: the node's parameter overrides
     (``rclpy.parameter.Parameter`` list), or None for a node that is not run."""
 
-    def __init__(self, predictor: list[Any] | None, corrector: list[Any] | None) -> None:
+    def __init__(self, predictor: list[Any] | None, corrector: list[Any] | None, *,
+                 drive_timers: bool = False) -> None:
         self._wanted = (predictor, corrector)
         self.bus = Bus()
+        self.bus.drive_timers = drive_timers
         self.nodes: list[Any] = []
         self.resolved: dict[str, str] = {}  #: contract topic -> the nodes' topic name
 
@@ -174,6 +209,22 @@ class NodeGraph:
             self.executor.spin_once(timeout_sec=0.005)
             bus.drain()
         return True
+
+    def fire_timers(self, now_ns: int) -> int:
+        """Call every driven timer due at ``now_ns`` (the nodes' clock, set before), each
+        followed by the delivery of what it published; return how many were called. A
+        timer is due at its first clock, once its period has passed since its last call,
+        and when the clock went back before its last call (as rcl moves a timer with a
+        jump back)."""
+        called = 0
+        for t in self.bus.timers:
+            if t.due is not None and t.due - t.period_ns <= now_ns < t.due:
+                continue
+            t.callback()
+            self.bus.drain()
+            t.due = now_ns + t.period_ns
+            called += 1
+        return called
 
     def outputs(self, since: int = 0) -> list[BagMessage]:
         """The outputs the nodes published (from the ``since``-th message on), as contract
