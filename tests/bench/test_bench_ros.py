@@ -18,23 +18,22 @@ def _summary(overhead, others, *, cpu=0.3, collision=False):
             "metrics": {"collision": collision}}
 
 
-def test_the_first_tick_is_left_out_and_others_are_subtracted_on_a_shared_thread():
+def test_the_first_tick_and_unknown_ticks_are_left_out_of_the_statistics():
     runs = [_summary([50.0, 3.0, 5.0, None, math.nan], [1.0, 1.0, 2.0, 1.0, 1.0]),
             _summary([40.0, 4.0, 6.0], [9.0, 0.5, 0.5], collision=True)]
-    net = overhead_figures(runs, shared_thread=True)
-    assert net["first_tick_ms"] == [50.0, 40.0]
-    assert net["overhead"]["n"] == 4  # unanswered and unknown ticks are not counted
-    assert net["overhead"]["median_ms"] == pytest.approx(3.25)  # 2, 3, 3.5, 5.5
-    assert net["overhead"]["max_ms"] == 5.5
-    assert net["overhead_gross"]["median_ms"] == pytest.approx(4.5)  # 3, 4, 5, 6
-    assert net["ticks"] == 8 and net["unanswered_ticks"] == 1 and net["collisions"] == 1
-    assert net["cpu_ms_per_tick"] == pytest.approx(1e3 * 0.6 / 8)
-    gross = overhead_figures(runs, shared_thread=False)
-    assert gross["overhead"] == net["overhead_gross"] and "overhead_gross" not in gross
+    fig = overhead_figures(runs)
+    assert fig["first_tick_ms"] == [50.0, 40.0]
+    assert fig["overhead"]["n"] == 4  # unanswered and unknown ticks are not counted
+    assert fig["overhead"]["median_ms"] == pytest.approx(4.5)  # 3, 4, 5, 6
+    assert fig["overhead"]["max_ms"] == 6.0
+    assert fig["overhead"]["p90_ms"] == pytest.approx(5.7)
+    assert fig["others_ms_median"] == 1.0  # reported, not subtracted: not in the trip
+    assert fig["ticks"] == 8 and fig["unanswered_ticks"] == 1 and fig["collisions"] == 1
+    assert fig["cpu_ms_per_tick"] == pytest.approx(1e3 * 0.6 / 8)
 
 
 def test_no_known_tick_gives_empty_statistics_and_a_table_still_prints():
-    fig = overhead_figures([_summary([None, None], [1.0, 1.0])], shared_thread=False)
+    fig = overhead_figures([_summary([None, None], [1.0, 1.0])])
     assert fig["overhead"] == {"n": 0, "median_ms": None, "p90_ms": None, "p99_ms": None,
                                "max_ms": None}
     text = ros_table({"load_1min": [1.0, 2.0], "in_process": fig, "processes": {

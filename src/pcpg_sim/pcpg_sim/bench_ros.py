@@ -34,42 +34,34 @@ def _stats(values: Sequence[float | None]) -> dict[str, float | int | None]:
             "p99_ms": float(np.percentile(known, 99)), "max_ms": float(known.max())}
 
 
-def overhead_figures(runs: Sequence[dict[str, Any]], *, shared_thread: bool) -> dict[str, Any]:
+def overhead_figures(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """The per-tick figures of one transport pooled over its ``runs`` (the sim summaries,
     each with ``cpu_time_s`` the CPU time of the graph's processes over its ticks).
 
     ``overhead``: per tick, the round trip (the sim publishing the tick's odometry to it
     receiving the command) minus the predictor's and corrector's solve times as their
-    statuses report them. With ``shared_thread`` (one process, one executor) the other
-    agents' own decisions run on that thread inside the round trip too, so ``overhead``
-    also subtracts them (``overhead_gross`` does not). The first tick of each run (the
-    graph's first message on each topic) is left out of the statistics and reported as
-    ``first_tick_ms``."""
-    gross: list[float | None] = []
-    net: list[float | None] = []
+    statuses report them (the sim's own work, the other agents' decisions and the
+    reading of the planner's outputs, comes after the round trip). The first tick of
+    each run (the graph's first message on each topic) is left out of the statistics and
+    reported as ``first_tick_ms``."""
+    overhead: list[float | None] = []
     first: list[float | None] = []
     ticks = unanswered = 0
     cpu = 0.0
     for r in runs:
-        over, others = r["overhead_ms"], r["others_ms"]
-        first.append(over[0] if over else None)
-        for o, x in zip(over[1:], others[1:], strict=True):
-            gross.append(o)
-            net.append(None if o is None else o - x)
+        first.append(r["overhead_ms"][0] if r["overhead_ms"] else None)
+        overhead.extend(r["overhead_ms"][1:])
         ticks += r["ticks"]
         unanswered += r["unanswered_ticks"]
         cpu += r["cpu_time_s"]
-    out: dict[str, Any] = {
+    return {
         "runs": len(runs), "ticks": ticks, "unanswered_ticks": unanswered,
-        "overhead": _stats(net if shared_thread else gross),
-        "first_tick_ms": first,
+        "overhead": _stats(overhead), "first_tick_ms": first,
         "decision_ms_median": float(np.median([r["decision_ms_median"] for r in runs])),
+        "others_ms_median": float(np.median([x for r in runs for x in r["others_ms"]])),
         "cpu_ms_per_tick": 1e3 * cpu / ticks if ticks else None,
         "wall_time_s": [r["wall_time_s"] for r in runs],
         "collisions": sum(bool(r["metrics"]["collision"]) for r in runs)}
-    if shared_thread:
-        out["overhead_gross"] = _stats(gross)
-    return out
 
 
 def run_ros_bench(*, seed: int = 0, runs: int = 3, processes: bool = True,
@@ -105,9 +97,9 @@ def run_ros_bench(*, seed: int = 0, runs: int = 3, processes: bool = True,
     out: dict[str, Any] = {"domain_id": os.environ.get("ROS_DOMAIN_ID", "0"), "seed": seed,
                            "scenario": "oncoming", "load_1min": [load_start,
                                                                  os.getloadavg()[0]],
-                           "in_process": overhead_figures(one, shared_thread=True)}
+                           "in_process": overhead_figures(one)}
     if processes:
-        out["processes"] = overhead_figures(three, shared_thread=False) if three else {}
+        out["processes"] = overhead_figures(three) if three else {}
         if errors:
             out["processes"]["errors"] = errors
         a, b = out["in_process"]["overhead"]["median_ms"], out["processes"].get(

@@ -79,8 +79,7 @@ def ros_table(ros: dict[str, Any]) -> str:
         return "-" if v is None else f"{v:.2f}"
 
     lines = [f"ROS graph, lockstep oncoming, load {ros['load_1min'][0]:.2f} -> "
-             f"{ros['load_1min'][1]:.2f}: per-tick overhead over the solves (ms; one "
-             "process: net of the other agents' decisions on its thread)", "",
+             f"{ros['load_1min'][1]:.2f}: per-tick overhead over the solves (ms)", "",
              "| transport | runs x ticks | overhead med/p90/p99/max (ms) | decision med (ms) |"
              " CPU per tick (ms) | unanswered | collisions |",
              "|---|---|---|---|---|---|---|"]

@@ -112,10 +112,10 @@ class TraceRecorder:
 
         ``decision_ms_median`` is the planner's own time per tick (the predictor's solve
         plus the corrector's, as they report it); the overhead of a tick is its round trip
-        minus that: transport, conversions, executor work, and, when all nodes share one
-        thread (``pcpg run``), the other agents' own decisions (``others_ms``), which
-        separate processes make in parallel. ``overhead_ms`` and ``others_ms`` hold it per
-        tick (None: unanswered, or a status missing), ``overhead_ms_median`` its median."""
+        minus that: transport, conversions, executor work (the other agents' own
+        decisions, ``others_ms``, come after the round trip: :meth:`SimLoop.apply`).
+        ``overhead_ms`` holds it per tick (None: unanswered, or a status missing),
+        ``overhead_ms_median`` its median."""
         others = [t.others_time for t in self.ticks]
         trips, decided, overhead = [], [], []
         for t in self.ticks:
@@ -178,11 +178,17 @@ class SimLoop:
         self._others_time = time.perf_counter() - start
 
     def apply(self, command: FloatArray | None) -> None:
-        """Step the world with the ego ``command`` (None: none came, hold the last)."""
+        """Step the world with the ego ``command`` (None: none came, hold the last).
+
+        The other agents decide here, once the ego's command is in (the world's calls keep
+        ``simulate()``'s order: observations, the others' commands, the step): their
+        decisions are the sim's own work and stay out of the round trip it measures, and
+        they do not take the CPU from the planner nodes while those solve the tick."""
         answered = command is not None
         cmd = np.array(command if answered else self.last, float)
         trip = time.perf_counter() - self.sent if answered else math.nan
         stamp = self.world.time
+        self.decide_others()
         self.world.step(cmd, self._others)
         self.last = cmd
         self.recorder.step(self.world, TickRecord(stamp, cmd, answered, trip,

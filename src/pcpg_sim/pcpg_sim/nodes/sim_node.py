@@ -2,12 +2,13 @@
 
 Each tick t it publishes ``/clock`` = t, one ``agents/odom`` per surrounding agent and
 ``ego/odom``, all stamped t; the other agents decide with their own (true) policies inside
-the world; the ego's acceleration comes from ``ego/cmd_accel``. Lockstep (default): the
-world steps when the command answering t arrives, or after ``timeout`` s of wall time with
-a warning, holding the last command. Free-run: it steps on a wall timer every
-dt / ``speed`` s with the newest command. The first tick waits until ``subscribers``
-odometry subscribers and a command publisher are matched. After the scenario's duration
-it stops and reports the run's metrics (``summary``, printed as JSON by ``pcpg-sim``).
+the world (once the ego's command for t is in, so not inside the round trip); the ego's
+acceleration comes from ``ego/cmd_accel``. Lockstep (default): the world steps when the
+command answering t arrives, or after ``timeout`` s of wall time with a warning, holding
+the last command. Free-run: it steps on a wall timer every dt / ``speed`` s with the
+newest command. The first tick waits until ``subscribers`` odometry subscribers and a
+command publisher are matched. After the scenario's duration it stops and reports the
+run's metrics (``summary``, printed as JSON by ``pcpg-sim``).
 """
 
 from __future__ import annotations
@@ -164,7 +165,6 @@ class SimNode(Node):
         for o in obs[1:]:  # serialized here: no rclpy message objects
             self.pub_agents.publish(odometry_cdr(message_observation(o, t)))
         self.pub_ego.publish(odometry_cdr(message_observation(obs[0], t)))
-        self.loop.decide_others()  # while the planner works on t
 
     def on_cmd(self, msg: bytes | AccelStamped) -> None:
         try:
