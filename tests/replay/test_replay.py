@@ -132,6 +132,28 @@ def _copy_bag(src, dst, *, chunk_size=4096, extra=()):
     return dst
 
 
+def test_a_bag_logged_at_receive_times_replays_as_one_logged_at_its_stamps(golden, tmp_path):
+    """The recorder logs at receive times (ros_run.Recorder); the golden bags were logged
+    at their stamps. The replay reads the header stamps, so the log times change nothing:
+    here the inputs are logged a tick early (a recorder whose clock lags) and the outputs
+    a tick late, which interleaves the ticks in log order, and the bag still MATCHes."""
+    dt = 500_000_000
+    moved = tmp_path / "receive_times"
+    with BagWriter(moved) as writer:
+        writer.write_parameters(read_parameters(golden))
+        for m in read_bag(golden):
+            if m.topic == "/pcpg/parameters":
+                continue
+            inputs = ("/clock", "/ego/odom", "/agents/odom")
+            writer.write(m.topic, m.msg, max(0, m.stamp_ns + (-dt if m.topic in inputs
+                                                            else dt)))
+    order = [m.topic for m in read_bag(moved)][:8]
+    assert order != [m.topic for m in read_bag(golden)][:8]  # the log order did change
+    result = replay(moved)
+    assert result.status == "match", result.report()
+    assert result.compared["ego/cmd_accel"] == 30
+
+
 def test_truncated_bag_replays_up_to_its_last_complete_message(golden, tmp_path):
     bag = _copy_bag(golden, tmp_path / "killed")
     (bag / "metadata.yaml").unlink()  # the recorder was killed: no metadata, file cut

@@ -114,17 +114,15 @@ def _log_times(bag) -> list[tuple[str, int, object]]:
 
 def test_a_run_is_logged_at_its_receive_times_on_the_sim_clock(recorded):
     """Every message keeps its header stamp and is logged when the recorder got it, on
-    the sim clock: within a tick of its stamp (lockstep: the recorder may take a tick's
-    messages before or after its own clock has moved), and the bag spans the run."""
-    dt_ns = round(recorded.trace.dt * 1e9)
+    the sim clock: the parameters at 0 (before the first /clock), everything else within
+    the run's sim time (how far behind its stamp depends on the load: not checked)."""
     logged = _log_times(recorded.bag)
-    stamped = [(t, log, m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)
-               for t, log, m in logged if hasattr(m, "header")]
-    assert len(stamped) > 100
-    assert all(abs(log - stamp) <= dt_ns for _, log, stamp in stamped)
-    last = max(stamp for *_, stamp in stamped)
-    assert all(0 <= log <= last + dt_ns for _, log, _ in logged)
-    assert [log for t, log, _ in logged if t == "/pcpg/parameters"] == [0]  # before /clock
+    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, _, m in logged
+              if hasattr(m, "header")]
+    clocks = [m.clock.sec * 10**9 + m.clock.nanosec for t, _, m in logged if t == "/clock"]
+    assert len(stamps) > 100 and max(stamps) == max(clocks)
+    assert all(0 <= log <= max(clocks) for _, log, _ in logged)
+    assert [log for t, log, _ in logged if t == "/pcpg/parameters"] == [0]
 
 
 def test_the_recorder_logs_a_live_feed_at_wall_receive_times_not_its_stamps(tmp_path):
@@ -173,3 +171,4 @@ def test_the_recorder_logs_a_live_feed_at_wall_receive_times_not_its_stamps(tmp_
     odoms = [m for t, _, m in logged if t.endswith("/ego/odom")]
     assert odoms and all(m.header.stamp.sec == 1_000_000_000
                          and m.header.stamp.nanosec == 250_000_000 for m in odoms)
+
