@@ -251,3 +251,21 @@ def test_malformed_input_never_raises_nor_leaks(actions, expected) -> None:
         assert all(_finite_obs(o) and o.stamp == snap.stamp for o in everyone)
         names = [a.agent_id for a in snap.agents]
         assert names == sorted(set(names)) and snap.ego.agent_id not in names
+
+
+def test_reset_starts_a_new_timeline(make_obs) -> None:
+    """After a clock jump back the older stamps are planned again, not stale."""
+    asm = SnapshotAssembler()
+    asm.add_ego(make_obs("ego", 5.0))
+    asm.add_agent(make_obs("a", 5.0))
+    asm.flush(5.0)
+    assert [s.stamp for s in asm.pop_ready()] == [5.0]
+    assert asm.add_ego(make_obs("ego", 1.0)) == "stale_stamp"
+    asm.add_agent(make_obs("a", 6.0))  # pending when the clock jumps
+    asm.reset()
+    assert asm.waiting() is None and asm.waiting_for_ego() is None
+    assert asm.expected_ids is None and asm.drops["stale_stamp"] == 1
+    assert asm.add_ego(make_obs("ego", 1.0)) is None
+    asm.add_agent(make_obs("a", 1.0))
+    asm.flush(1.0)
+    assert [s.ids for s in asm.pop_ready()] == [("ego", "a")]

@@ -174,3 +174,8 @@ def test_rate_trigger_plans_a_foreign_feed_through_a_clock_jump(ros_env, process
             seen.add(expect)
             assert status.players == expect, (k, t, status.players, expect)
     assert checked >= 15 and ambiguous <= 6 and seen == {2, 3}, (checked, ambiguous, seen)
+    rates = ", ".join(f"{_rate(stamps[k])[0]:.3f} Hz over {len(stamps[k])} commands"
+                      for k in (0, 1))
+    print(f"\nrate trigger (pytest -s): {rates} (before, after the jump); first command "
+          f"{first_wall - jump_wall:.3f} s (wall) after the jump; {checked} decisions' "
+          f"players checked, {ambiguous} at a track's timeout not judged")

@@ -64,6 +64,7 @@ class SnapshotAssembler:
     ) -> None:
         self.drops = DropCounter()
         self._expected = None if expected_ids is None else frozenset(expected_ids)
+        self._initial_expected = self._expected
         self._frames = tuple(known_frames)
         self._max_abs_position = max_abs_position
         self._max_speed = max_speed
@@ -72,6 +73,15 @@ class SnapshotAssembler:
         self._watermark: int | None = None  # ns of the newest stamp emitted or flushed
         self._ready: list[Snapshot] = []
         self._lost: list[Snapshot] = []  # ticks dropped for missing_ego, ego None
+
+    def reset(self) -> None:
+        """Forget every pending tick, the stamps emitted and the expected ids (a clock
+        jump: stamps start again in another timeline); the drop counts stay."""
+        self._expected = self._initial_expected
+        self._pending.clear()
+        self._watermark = None
+        self._ready.clear()
+        self._lost.clear()
 
     @property
     def expected_ids(self) -> frozenset[str] | None:

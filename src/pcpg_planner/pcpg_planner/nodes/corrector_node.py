@@ -112,7 +112,7 @@ from .inputs import LaneReferenceInput, OdometryInput, input_drops, steady_clock
 from .lifecycle import LIFECYCLE_HELP, PlannerNode
 from .live_params import LIVE_HELP
 from .params import CORRECTOR_PARAMS, SOLVER_SECTION, help_text, others_model
-from .rate import TrackInput, now_seconds, watch_clock_jumps
+from .rate import TrackInput, now_seconds, reset_memories, watch_clock_jumps
 from .warmup import kernel_note, warm_kernel, warm_up
 
 __all__ = ["NODE_PARAMS", "CorrectorNode", "main"]
@@ -254,11 +254,7 @@ class CorrectorNode(PlannerNode):
         state (a clock jump)."""
         if not self.configured:
             return
-        self.stage.reset()
-        self.stage.beliefs.reset()
-        self.references.reset()
-        if self.input is not None:
-            self.input.reset()
+        reset_memories(self.stage, self.references, self.input)
         skipped, self.ticks = self.ticks.skipped, TickPairing()
         self.ticks.skipped = skipped
         self._ego = None

@@ -42,8 +42,10 @@ from . import adapters
 from .endpoints import subscribe
 
 __all__ = [
+    "UNREADABLE",
     "LaneReferenceInput",
     "OdometryInput",
+    "feed_odometry",
     "input_drops",
     "steady_clock",
     "take_queued",
@@ -67,6 +69,29 @@ def take_queued(sub: Subscription, handle: Callable[[Any], None]) -> None:
         if got is None:
             return
         handle(got[0])
+
+
+UNREADABLE = "unreadable"
+"""The drop reason of bytes that are not an Odometry (:func:`feed_odometry`)."""
+
+
+def feed_odometry(node: Node, add: Callable[[MsgObservation], str | None],
+                  msg: bytes | Odometry) -> str | None:
+    """Decode one odometry message (serialized, from a raw subscription, or an rclpy
+    object) and hand it to ``add``; return why it was dropped (logged, throttled):
+    ``add``'s reason or :data:`UNREADABLE` (the caller counts that one), or None."""
+    what = "unreadable odometry"
+    try:
+        obs = odometry_from_cdr(msg) if isinstance(msg, (bytes, bytearray, memoryview)) \
+            else from_odometry(msg)
+        what = f"the odometry of {shown_id(obs.agent_id)} stamped {obs.stamp:.9f} s"
+        reason = add(obs)
+        text = reason
+    except MsgsError as exc:
+        reason, text = UNREADABLE, str(exc)
+    if reason is not None:
+        node.get_logger().warning(f"Dropped {what}: {text}.", throttle_duration_sec=5.0)
+    return reason
 
 
 def input_drops(*counts: Mapping[str, int]) -> dict[str, int]:
@@ -128,9 +153,7 @@ class OdometryInput:
     def reset(self) -> None:
         """Forget every pending tick and the stamps seen (a clock jump: stamps start again
         in another timeline). The drop counts stay."""
-        drops = self.assembler.drops
-        self.assembler = SnapshotAssembler()
-        self.assembler.drops = drops
+        self.assembler.reset()
         self._waiting = None
 
     def age(self, snapshot: Snapshot) -> float:
@@ -147,18 +170,8 @@ class OdometryInput:
 
     def _feed(self, add: Callable[[MsgObservation], str | None], msg: bytes | Odometry) -> None:
         """One odometry message: serialized (the raw subscriptions) or an rclpy object."""
-        what = "unreadable odometry"
-        try:
-            obs = odometry_from_cdr(msg) if isinstance(msg, (bytes, bytearray, memoryview)) \
-                else from_odometry(msg)
-            what = f"the odometry of {shown_id(obs.agent_id)} stamped {obs.stamp:.9f} s"
-            reason = add(obs)
-        except MsgsError as exc:
-            self._own["unreadable"] = self._own.get("unreadable", 0) + 1
-            reason = str(exc)
-        if reason is not None:
-            self._node.get_logger().warning(f"Dropped {what}: {reason}.",
-                                            throttle_duration_sec=5.0)
+        if feed_odometry(self._node, add, msg) == UNREADABLE:
+            self._own[UNREADABLE] = self._own.get(UNREADABLE, 0) + 1
         self._drain()
 
     def _drain(self) -> None:

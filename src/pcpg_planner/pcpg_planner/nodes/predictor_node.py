@@ -66,7 +66,7 @@ from .inputs import LaneReferenceInput, OdometryInput, input_drops
 from .lifecycle import LIFECYCLE_HELP, PlannerNode
 from .live_params import LIVE_HELP
 from .params import PREDICTOR_PARAMS, SOLVER_SECTION, help_text, others_model
-from .rate import TrackInput, now_seconds, watch_clock_jumps
+from .rate import TrackInput, now_seconds, reset_memories, watch_clock_jumps
 from .warmup import kernel_note, warm_kernel, warm_up
 
 __all__ = ["NODE_PARAMS", "PredictorNode", "main"]
@@ -149,11 +149,7 @@ class PredictorNode(PlannerNode):
         """Forget the stage's memories and lanes and the inputs (a clock jump)."""
         if not self.configured:
             return
-        self.stage.reset()
-        self.stage.beliefs.reset()
-        self.references.reset()
-        if self.input is not None:
-            self.input.reset()
+        reset_memories(self.stage, self.references, self.input)
 
     def on_timer(self) -> None:
         """trigger 'rate': decide now with each track's newest odometry."""

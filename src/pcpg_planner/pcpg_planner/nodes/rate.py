@@ -26,22 +26,16 @@ from rclpy.clock import JumpThreshold, TimeJump
 from rclpy.duration import Duration
 from rclpy.node import Node
 
-from pcpg_msgs_py import (
-    AGENTS_ODOM,
-    EGO_ODOM,
-    MsgsError,
-    TrackBuffer,
-    TrackedSnapshot,
-    from_odometry,
-    odometry_from_cdr,
-)
+from pcpg_msgs_py import AGENTS_ODOM, EGO_ODOM, TrackBuffer, TrackedSnapshot
 from pcpg_msgs_py import Observation as MsgObservation
 from pcpg_msgs_py.validate import shown_id
+from pcpg_planner.core.correction import Corrector
+from pcpg_planner.core.predictor import Predictor
 
 from .endpoints import subscribe
-from .inputs import take_queued
+from .inputs import UNREADABLE, LaneReferenceInput, OdometryInput, feed_odometry, take_queued
 
-__all__ = ["TrackInput", "now_seconds", "watch_clock_jumps"]
+__all__ = ["TrackInput", "now_seconds", "reset_memories", "watch_clock_jumps"]
 
 
 def now_seconds(node: Node) -> float:
@@ -111,19 +105,21 @@ class TrackInput:
     def _feed(self, add: Callable[[MsgObservation], str | None], msg: bytes | Odometry
               ) -> bool:
         """Add one sample; whether it was kept."""
-        what = "unreadable odometry"
-        try:
-            obs = odometry_from_cdr(msg) if isinstance(msg, (bytes, bytearray, memoryview)) \
-                else from_odometry(msg)
-            what = f"the odometry of {shown_id(obs.agent_id)} stamped {obs.stamp:.9f} s"
-            reason = add(obs)
-        except MsgsError as exc:
-            self._unreadable += 1
-            reason = str(exc)
-        if reason is not None:
-            self._node.get_logger().warning(f"Dropped {what}: {reason}.",
-                                            throttle_duration_sec=5.0)
+        reason = feed_odometry(self._node, add, msg)
+        self._unreadable += reason == UNREADABLE
         return reason is None
+
+
+def reset_memories(stage: Predictor | Corrector, references: LaneReferenceInput,
+                   inputs: OdometryInput | TrackInput | None) -> None:
+    """After a clock jump: the stage forgets its last tick (omega, the K2 box, the bound
+    monitor) and its lanes, the lane references their stamps (those in force are given
+    again), the odometry input its samples."""
+    stage.reset()
+    stage.beliefs.reset()
+    references.reset()
+    if inputs is not None:
+        inputs.reset()
 
 
 def watch_clock_jumps(node: Node, threshold: float, reset: Callable[[], None]) -> object:
