@@ -15,6 +15,9 @@ from pcpg_msgs_py.stamps import ns_to_time
 pytestmark = pytest.mark.ros
 
 SIM = {"use_sim_time": True}
+#: the graph's own clock topic (inside its namespace): a /clock of another test session
+#: on the same domain must not move it
+CLOCK_REMAP = {"/clock": "clock"}
 
 
 def set_clock(g, pub, t: float) -> None:
@@ -35,8 +38,8 @@ def forgot(g) -> bool:
 
 
 def test_a_jump_resets_the_memories_and_the_new_timeline_is_planned(graph_factory):
-    g = graph_factory(predictor=SIM, corrector=SIM)
-    pub = g.driver.create_publisher(Clock, "/clock", 10)
+    g = graph_factory(predictor=SIM, corrector=SIM, remaps=CLOCK_REMAP)
+    pub = g.driver.create_publisher(Clock, "clock", 10)
     g.spin_until(lambda: pub.get_subscription_count() >= 2, 10.0, "the nodes' /clock readers")
     for k in (0, 1):
         set_clock(g, pub, g.stamp(k))

@@ -1,9 +1,9 @@
 """A stand-in for a real AV stack's localisation and tracker, as its own process.
 
-It owns sim time: it publishes ``/clock`` at 100 Hz, running at the wall clock's rate
-from ``--start`` s, and jumps it by ``--jump`` s once ``--jump-after`` s of wall time
-have passed (a looped log, a restarted simulator). From that clock it publishes, best
-effort (``qos_profile_sensor_data``), the ego's odometry at ``--ego-hz`` stamped on
+It owns sim time: it publishes ``/clock`` (``--clock-topic``) at 100 Hz, running at the
+wall clock's rate from ``--start`` s, and jumps it by ``--jump`` s once ``--jump-after`` s
+of wall time have passed (a looped log, a restarted simulator). From that clock it
+publishes, best effort (``qos_profile_sensor_data``), the ego's odometry at ``--ego-hz`` stamped on
 the ego's grid (k / ego_hz) and the tracked agents' at ``--agent-hz`` stamped
 ``--skew`` s after their grid (k / agent_hz + skew); agent ``--gap-agent`` is not
 published while its stamp is in [``--gap-from``, ``--gap-to``) (a track lost). Every
@@ -55,6 +55,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--ego-topic", required=True)
     ap.add_argument("--agents-topic", required=True)
+    ap.add_argument("--clock-topic", default="/clock")
     ap.add_argument("--start", type=float, default=100.0)
     ap.add_argument("--jump-after", type=float, default=6.0)
     ap.add_argument("--jump", type=float, default=-5.0)
@@ -71,7 +72,7 @@ def main() -> None:
 
     rclpy.init()
     node = Node("standin_tracker")
-    pub_clock = node.create_publisher(Clock, "/clock", 10)
+    pub_clock = node.create_publisher(Clock, args.clock_topic, 10)
     pub_ego = node.create_publisher(Odometry, args.ego_topic, qos_profile_sensor_data)
     pub_agents = node.create_publisher(Odometry, args.agents_topic, qos_profile_sensor_data)
     log = open(args.log, "w", buffering=1)  # noqa: SIM115 (closed below)

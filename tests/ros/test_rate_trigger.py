@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import os
 import re
 import subprocess
 import sys
@@ -35,10 +36,11 @@ from .conftest import CONFIG, executable
 pytestmark = [pytest.mark.ros, pytest.mark.serial, pytest.mark.slow]
 
 STANDIN = Path(__file__).with_name("standin_tracker.py")
-NS = "/car1"
-#: the README's "Into an existing AV graph" remaps (relative names in a namespace)
+NS = f"/car_{os.getpid()}"
+#: the README's "Into an existing AV graph" remaps (relative names in a namespace), and
+#: /clock inside it: a /clock of another test session on the same domain must not move it
 REMAPS = ["-r", f"__ns:={NS}", "-r", "ego/odom:=localization/odometry",
-          "-r", "agents/odom:=perception/tracks"]
+          "-r", "agents/odom:=perception/tracks", "-r", "/clock:=clock"]
 EGO, AGENTS = f"{NS}/localization/odometry", f"{NS}/perception/tracks"
 COMMANDS, DIAGNOSTICS = f"{NS}/control/accel_cmd", f"{NS}/diagnostics"
 RATE_HZ = 2.0  # the default
@@ -92,6 +94,7 @@ def test_rate_trigger_plans_a_foreign_feed_through_a_clock_jump(ros_env, process
         record = tmp_path / "standin.jsonl"
         standin = subprocess.Popen(
             [sys.executable, str(STANDIN), "--ego-topic", EGO, "--agents-topic", AGENTS,
+             "--clock-topic", f"{NS}/clock",
              "--start", str(START), "--jump-after", str(JUMP_AFTER), "--jump", str(JUMP),
              "--duration", str(DURATION), "--gap-agent", GAP[0], "--gap-from", str(GAP[1]),
              "--gap-to", str(GAP[2]), "--log", str(record)],
