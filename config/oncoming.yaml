@@ -39,8 +39,8 @@
       r_lat: 0.05
       # Weight of the road-edge barrier of each agent's own cost, per step, on the
       # squared excess of its lateral offset beyond its corridor (lanes with edges
-      # only): 0.5 m beyond costs 5 per step, about J_ij at 6 m, so a swerve may use the
-      # margin but not leave the road. Unit: 1/m^2; range [0, 10000].
+      # only): 0.5 m beyond costs 5 per step, about J_ij at 6 m, so a swerve may use
+      # the margin but not leave the road. Unit: 1/m^2; range [0, 10000].
       edge_weight: 20.0
       # Distance the centre keeps from a road edge (the corridor is each bound minus
       # this): half a 2 m wide car. Unit: m; range [0, 10].
@@ -69,6 +69,18 @@
       # predictor as a rate limit on the others' predicted actions. Unit: m/s^3; range
       # [0, 100].
       k2: 2.94
+      # The others' reachable sets of the corrector (core/safety.py). 'ball': the
+      # paper's, every error within C (tau - t + 1) dt of the corrected prediction, C
+      # = K1 + K2 (eq. 21). 'jerk': what eq. 19 alone allows, each action within K1
+      # (tau - t + 1) dt of the agent's last observed action a*(t-1) (the prediction's
+      # own change a+(t) - a+(t-1) is known at t, so K2 need not be bounded), clipped
+      # axis by axis by the action box. Unit: -; range one of ball, jerk.
+      reach_set: "ball"
+      # Factor on the bound the reachable sets rest on (C for 'ball', K1 for 'jerk').
+      # 1 is the stated premise; below 1 the ego assumes less of the others than they
+      # can do (trade-off studies only). The bound monitor checks the unscaled
+      # premise. Unit: -; range [0, 10].
+      reach_scale: 1.0
       # Restrict each other agent's predicted action to within K2*dt of its last
       # prediction, so eq. 20 holds by construction. Unit: -; range true/false.
       enforce_k2: true

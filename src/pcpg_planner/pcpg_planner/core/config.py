@@ -91,6 +91,20 @@ class PlannerConfig:
         2.94, unit="m/s^3", lo=0.0, hi=100.0,
         doc="K2 of Theorem 2, chosen equal to K1 as the paper suggests; enforced in the "
             "predictor as a rate limit on the others' predicted actions.")
+    reach_set: str = param(
+        "ball", choices=("ball", "jerk"),
+        doc="The others' reachable sets of the corrector (core/safety.py). 'ball': the "
+            "paper's, every error within C (tau - t + 1) dt of the corrected prediction, C "
+            "= K1 + K2 (eq. 21). 'jerk': what eq. 19 alone allows, each action within K1 "
+            "(tau - t + 1) dt of the agent's last observed action a*(t-1) (the "
+            "prediction's own change a+(t) - a+(t-1) is known at t, so K2 need not be "
+            "bounded), clipped axis by axis by the action box.")
+    reach_scale: float = param(
+        1.0, lo=0.0, hi=10.0,
+        doc="Factor on the bound the reachable sets rest on (C for 'ball', K1 for "
+            "'jerk'). 1 is the stated premise; below 1 the ego assumes less of the others "
+            "than they can do (trade-off studies only). The bound monitor checks the "
+            "unscaled premise.")
     enforce_k2: bool = param(
         True, doc="Restrict each other agent's predicted action to within K2*dt of its last "
                   "prediction, so eq. 20 holds by construction.")
@@ -216,6 +230,8 @@ class PlannerConfig:
 
     def check(self) -> None:
         """Cross-field checks."""
+        if self.reach_set not in ("ball", "jerk"):
+            raise ConfigError(f"reach_set {self.reach_set!r} is unknown.")
         if self.assumed_speed_mode not in ("fixed", "current"):
             raise ConfigError(f"assumed_speed_mode {self.assumed_speed_mode!r} is unknown.")
 

@@ -5,12 +5,14 @@
    ``omega = a*(t-1) - a+(t-1)`` (eq. 16; an agent seen for the first time has omega 0);
 2. the corrected prediction ``a_hat = clip(a+ + omega)`` (eq. 18);
 3. by the method's correction rule: the ego's best response to it, keeping ``d_safe``
-   from the others' reachable sets under ``C = K1 + K2`` (Theorem 2) for ``pcpg``
-   (eq. 17, Theorem 3), without them for ``pcpg-nominal``; for ``pg`` the predictor's
-   own ego action;
-4. a runtime monitor of the Theorem 2 bound, of the predictions the theorem speaks of
-   (an agent whose omega(t-1) is not known -- first seen, or no a+ last tick -- is
-   bounded by the action box alone, and not monitored).
+   from the others' reachable sets for ``pcpg`` (eq. 17, Theorem 3), without them for
+   ``pcpg-nominal``; for ``pg`` the predictor's own ego action. The sets are
+   ``reach_set``'s: the paper's balls under ``C = K1 + K2`` (Theorem 2), or the 'jerk'
+   sets under eq. 19 alone around each agent's observed ``a*(t-1)`` (core/safety.py);
+4. a runtime monitor of the Theorem 2 bound (and, for the 'jerk' sets, of eq. 19), of
+   the predictions the theorem speaks of (an agent whose omega(t-1) is not known --
+   first seen, or no a+ last tick -- is bounded by the action box alone, and not
+   monitored).
 
 The stage remembers the velocities it last observed and the ``a+`` it was last given
 (the previous ``pcpg/prediction``), which is all eq. 16 needs. A caller whose inputs are
@@ -56,7 +58,7 @@ from .game import AgentState, ConstantsCache, CostParams, FloatArray, Game, Mode
 from .method import Method
 from .nlp import ProblemCache
 from .options import SolverOptions
-from .safety import BoundMonitor, braking_capsules, max_box_error, reach_radii
+from .safety import BoundMonitor, braking_capsules, jerk_reach, max_box_error, reach_radii
 from .stage import Stage
 
 __all__ = ["Corrector", "CorrectorMemory"]
@@ -100,16 +102,21 @@ class Corrector(Stage):
                          others_model=others_model)
         #: the safe best response of ``options.path`` (core/paths.py)
         self.safe_response = paths.safe_response(self.options, config)
-        self.monitor = BoundMonitor(config.error_bound, config.dt, config.horizon_steps)
+        self.monitor = self._new_monitor()
         self.memory = CorrectorMemory()
 
     def reset(self) -> None:
         """Forget the last tick, the monitor's history and the overrun count (the beliefs
         are the owner's)."""
-        self.monitor = BoundMonitor(self.config.error_bound, self.config.dt,
-                                    self.config.horizon_steps)
+        self.monitor = self._new_monitor()
         self.memory = CorrectorMemory()
         self.overruns = 0
+
+    def _new_monitor(self) -> BoundMonitor:
+        """The bound monitor of C, and of eq. 19 (K1) when the sets rest on it alone."""
+        cfg = self.config
+        return BoundMonitor(cfg.error_bound, cfg.dt, cfg.horizon_steps,
+                            jerk=cfg.k1 if cfg.reach_set == "jerk" else None)
 
     def correct(self, stamp: float, ego: Observation, others: Sequence[Observation],
                 predicted: PredictorResult | Prediction | None,
@@ -202,7 +209,8 @@ class Corrector(Stage):
                     raise RuntimeError("injected solver exception (test-only fault injection)")
                 if fault == "overrun":  # a tick that takes longer than its budget
                     time.sleep(max(0.0, deadline - time.perf_counter()) + 1e-3)
-                response = self._respond(game, states, costs, a_hat, known)
+                response = self._respond(game, states, costs, a_hat,
+                                         {k: actual[k] for k in known})
             except Exception as exc:
                 fallback = f"corrector failed: {type(exc).__name__}: {exc}"
         if fallback:
@@ -217,7 +225,8 @@ class Corrector(Stage):
         mem.predicted = a_plus
         mem.stamp = stamp
         mem.omega_filtered = {k: v.copy() for k, v in omega.items()}
-        self.monitor.record(mem.tick, {k: v for k, v in a_hat.items() if k in known})
+        self.monitor.record(mem.tick, {k: v for k, v in a_hat.items() if k in known},
+                            {k: actual[k] for k in known})
         mem.tick += 1
 
         prediction = (predicted.prediction if predicted.solve is not None
@@ -266,7 +275,10 @@ class Corrector(Stage):
                 else np.array([float(acc[j] @ s.heading)]) for j, s in enumerate(states)}
 
     def _respond(self, game: Game, states: list[AgentState], costs: list[CostParams],
-                 a_hat: dict[str, FloatArray], observed: set[str]) -> SafeResponse:
+                 a_hat: dict[str, FloatArray], observed: dict[str, FloatArray]
+                 ) -> SafeResponse:
+        """The ego's safe best response to ``a_hat``; ``observed`` maps each other whose
+        omega(t-1) is known to its observed ``a*(t-1)``."""
         cfg = self.config
         joint = np.concatenate([a_hat[s.id] for s in states])
         pos, _ = game.rollout(joint)
@@ -288,9 +300,16 @@ class Corrector(Stage):
                              for s in states[1:]])
             # Theorem 2 bounds the error of an agent whose omega(t-1) was observed; of
             # any other (first seen, or no a+ last tick) only the action box is known
-            bound = np.array([cfg.error_bound if s.id in observed else math.inf
-                              for s in states[1:]])
+            bound = np.array([cfg.reach_scale * cfg.error_bound if s.id in observed
+                              else math.inf for s in states[1:]])
             reach = reach_radii(bound, cfg.dt, cfg.horizon_steps, emax)
+            if cfg.reach_set == "jerk":  # eq. 19 alone, around a*(t-1) (core/safety.py)
+                for j, s in enumerate(states[1:]):
+                    if s.id in observed:
+                        box = np.full(s.model.dim, cfg.accel_max)
+                        reach[j] = jerk_reach(observed[s.id], a_hat[s.id], -box, box,
+                                              cfg.reach_scale * cfg.k1, cfg.dt,
+                                              cfg.horizon_steps)
         # a planar agent can reach a ball of radius r_k; a path agent only the segment of
         # half-length r_k along its path (Theorem 2 bounds its error along the path)
         path = np.array([s.model is Model.PATH for s in states[1:]], bool)[:, None]

@@ -14,6 +14,19 @@ largest error the action box still allows (the paper's "limit the maximum accele
 further narrow the error bounds"). ``r_1 = 0``: the next position does not depend on the
 action.
 
+**The 'jerk' sets** (``PlannerConfig.reach_set``). Theorem 2's proof bounds
+``e(tau) = (a*(tau) - a*(t-1)) - (a+(tau) - a+(t-1))`` by the triangle inequality, K1 for
+the first difference and K2 for the second. With constant-action strategies the second is
+``a+(t) - a+(t-1)``, known at t, so the set of eq. 21 can rest on eq. 19 (K1) alone: each
+action ``a*(tau)`` is within ``K1 (m + 1) dt`` of the last observed ``a*(t-1)`` (m = tau -
+t) and in the action box. Around the corrected prediction that is, per step, the ball of
+radius ``K1 (m + 1) dt + |a*(t-1) - a_hat|`` and, per axis, the interval ``[max(-A,
+a*_x(t-1) - K1 (m + 1) dt), min(A, a*_x(t-1) + K1 (m + 1) dt)] - a_hat_x``. The positions
+then lie within ``r_k = dt^2 sum_{m<k} (k - 1 - m) e_m`` of the prediction with ``e_m``
+the lesser of the ball's radius and the norm of the intervals' largest ends
+(:func:`jerk_reach`); a path agent's set is the segment of that half-length along its path.
+The premise is eq. 19 on observed actions, which :class:`BoundMonitor` checks beside C.
+
 **Hard braking** (``PlannerConfig.hard_brake`` = b > 0). A car ahead may brake harder and
 faster than the jerk bound allows (6 m/s^2 within 0.5 s). The ego then assumes of every
 other car that, at any instant, it either stays in its Theorem 2 set or brakes at up to b
@@ -44,7 +57,7 @@ import numpy as np
 
 from .game import FloatArray
 
-__all__ = ["BoundMonitor", "braking_capsules", "max_box_error", "reach_radii",
+__all__ = ["BoundMonitor", "braking_capsules", "jerk_reach", "max_box_error", "reach_radii",
            "stopping_distance"]
 
 
@@ -62,6 +75,30 @@ def reach_radii(bound: float | FloatArray, dt: float, steps: int,
     e = np.minimum(bound_arr[..., None] * dt * np.arange(1, steps + 1),
                    e_max_arr[..., None])  # e_m
     out: FloatArray = dt * dt * (e @ _reach_weights(steps).T)
+    return out
+
+
+def jerk_reach(last: FloatArray, corrected: FloatArray, lower: FloatArray,
+               upper: FloatArray, bound: float, dt: float, steps: int) -> FloatArray:
+    """Radii ``r_k`` (k = 1..T) of one agent's reachable positions around its corrected
+    prediction under eq. 19 alone (the module's 'jerk' sets) [m].
+
+    ``last`` is its observed action ``a*(t-1)``, ``corrected`` the ``a_hat`` its
+    prediction holds, ``lower``/``upper`` the action box, ``bound`` K1: the action of
+    step m is in the box and within ``bound (m + 1) dt`` of ``last``. Its error from
+    ``corrected`` is then at most ``bound (m + 1) dt + |last - corrected|`` and, axis by
+    axis, at most the farther end of the box-clipped interval; ``e_m`` is the lesser of
+    the two, and ``r_k = dt^2 sum_{m<k} (k - 1 - m) e_m`` as in :func:`reach_radii`."""
+    o = np.asarray(last, float).reshape(-1, 1)
+    c = np.asarray(corrected, float).reshape(-1, 1)
+    lo = np.asarray(lower, float).reshape(-1, 1)
+    hi = np.asarray(upper, float).reshape(-1, 1)
+    reach = bound * dt * np.arange(1, steps + 1)[None, :]  # (1, T)
+    low = np.maximum(lo, o - reach) - c  # (dim, T): the interval of e_m, axis by axis
+    high = np.minimum(hi, o + reach) - c
+    ends = np.hypot.reduce(np.maximum(np.abs(low), np.abs(high)), axis=0)  # (T,)
+    e = np.minimum(reach[0] + float(np.sqrt(((o - c) ** 2).sum())), ends)
+    out: FloatArray = dt * dt * (_reach_weights(steps) @ e)
     return out
 
 
@@ -141,20 +178,33 @@ class BoundMonitor:
     agent's actual action of the previous step is observed (:meth:`check`), it is compared
     with every still-live prediction of that step: the one made ``s`` ticks earlier must be
     within ``C s dt``. The largest ratio ``|e| / (s dt)`` seen is the empirical C.
+
+    With ``jerk`` (K1, the premise of the 'jerk' sets) each record also holds the
+    agents' observed ``a*(t-1)`` of that tick (``observed``), and the check also asks eq.
+    19 of the actual action: within ``K1 s dt`` of it. A tick breaks the bound when either
+    check fails.
     """
 
     bound: float
     dt: float
     steps: int
+    jerk: float | None = None
     ticks: int = 0
     violations: int = 0
     max_ratio: float = 0.0
     max_error: float = 0.0
     _history: list[tuple[int, dict[str, FloatArray]]] = dataclasses.field(default_factory=list)
+    _observed: list[tuple[int, dict[str, FloatArray]]] = dataclasses.field(
+        default_factory=list)
 
-    def record(self, tick: int, actions: dict[str, FloatArray]) -> None:
+    def record(self, tick: int, actions: dict[str, FloatArray],
+               observed: dict[str, FloatArray] | None = None) -> None:
         self._history.append((tick, {k: np.asarray(v, float) for k, v in actions.items()}))
         self._history = [(t, a) for t, a in self._history if tick - t < self.steps]
+        if self.jerk is not None:
+            self._observed.append((tick, {k: np.asarray(v, float) for k, v in
+                                          (observed or {}).items()}))
+            self._observed = [(t, a) for t, a in self._observed if tick - t < self.steps]
 
     def check(self, tick: int, actual: dict[str, FloatArray]) -> bool:
         """Check the actions of step ``tick - 1``; returns whether the bound held."""
@@ -175,8 +225,26 @@ class BoundMonitor:
                 self.max_ratio = max(self.max_ratio, ratio)
                 if err > self.bound * s * self.dt + 1e-9:
                     held = False
+        if self.jerk is not None:
+            held = self._check_jerk(tick, actual) and held
         if seen:
             self.ticks += 1
             if not held:
                 self.violations += 1
+        return held
+
+    def _check_jerk(self, tick: int, actual: dict[str, FloatArray]) -> bool:
+        """Eq. 19 for the 'jerk' sets: the action of step ``tick - 1`` within ``K1 s dt``
+        of the ``a*(made - 1)`` observed ``s = tick - made`` ticks earlier."""
+        assert self.jerk is not None
+        held = True
+        for made, obs in self._observed:
+            s = tick - made
+            if s < 1 or s > self.steps:
+                continue
+            for aid, act in actual.items():
+                if aid in obs and obs[aid].shape == np.shape(act):
+                    diff = np.asarray(act, dtype=float) - obs[aid]
+                    if math.sqrt(float(diff.dot(diff))) > self.jerk * s * self.dt + 1e-9:
+                        held = False
         return held
