@@ -201,5 +201,9 @@ def test_a_covered_config_runs_the_reference_path_on_the_kernel_option():
     from pcpg_planner.core.solver import PotentialSolver
     opts = SolverOptions(path="kernel")
     assert paths.safe_response(opts, COVER) is reference
+    # the hard-braking rule is the reference corrector's too; the point model's kernel
+    # keeps serving a configuration without either
+    assert paths.safe_response(opts, dataclasses.replace(CFG, hard_brake=6.0)) is reference
+    assert paths.safe_response(opts, CFG) is not reference
     solver = paths.potential_solver(COVER, ProblemCache(COVER.max_iter, opts), opts)
     assert type(solver) is PotentialSolver
