@@ -143,6 +143,8 @@ def test_a_foreign_log_is_planned_once_per_period_with_both_agents(foreign, tmp_
     again = replay(out)
     assert again.status == "match", again.report()
     assert len(again.ticks) == 16 and again.compared["ego/cmd_accel"] == 16
+    assert [m.stamp_ns for m in again.outputs if m.topic == "ego/cmd_accel"] == again.ticks
+    assert again.ticks == periods
 
 
 def _commands(result) -> list[tuple[int, float, float]]:

@@ -47,7 +47,7 @@ from .bag import (
 from .bus import TICK_LIMIT, NodeGraph, node_parameters
 from .contract import INPUTS, NODES, ORDER, producer
 from .diff import Tolerance, diff_messages
-from .rate_loop import RATE_INPUTS, replay_rate, track
+from .rate_loop import RATE_INPUTS, at_decision, replay_rate, track
 from .result import ReplayResult
 from .timing import unstamped
 
@@ -169,6 +169,7 @@ def replay(bag: str | Path, *, nodes: Sequence[str] = NODES,
                           rate_hz=rate_hz, time=time, notes=notes)
         produced, ticks = run.outputs, run.schedule.decisions
         inputs, logs = run.logged()
+        reference = [at_decision(m, run.schedule) for m in reference]
     if not markers:
         reference = [m for m in reference if m.topic != MARKERS]
     last = max((m.stamp_ns for m in reference), default=None) if loaded.truncated else None

@@ -8,9 +8,9 @@ the replay sets the nodes' ``/clock`` to it and calls their decision timers
 corrector answers its prediction from its own. So the decision times are on the bag's
 time axis, never the wall clock, and every decision is complete when the call returns. A
 jump of the inputs' time sets the clock to the new time first (the nodes' clock-jump
-reset runs). The commands' stamps are compared with the decision times to within
+reset runs). The outputs' stamps are matched with the decision times to within
 :data:`STAMP_SLACK`: a wall-clock epoch stamp keeps about 0.2 us in the float seconds the
-core carries.
+core carries, so a node's stamp may sit a few tens of ns from its decision time.
 """
 
 from __future__ import annotations
@@ -35,8 +35,8 @@ from .bag import RecordedBag, ReplayError
 from .bus import NodeGraph
 from .timing import JUMP, Feed, RateSchedule, rate_schedule
 
-__all__ = ["RATE_INPUTS", "STAMP_SLACK", "RateRun", "node_timing", "rate_feed", "rate_parameters",
-           "replay_rate", "run_rate", "track"]
+__all__ = ["RATE_INPUTS", "STAMP_SLACK", "RateRun", "at_decision", "node_timing", "rate_feed",
+           "rate_parameters", "replay_rate", "run_rate", "track"]
 
 RATE_INPUTS = (LANE_REFERENCES, AGENTS_ODOM, EGO_ODOM)
 """The topics a rate replay feeds (the bag's ``/clock`` is not: the replay steps its own)."""
@@ -122,12 +122,19 @@ def run_rate(bag: RecordedBag, predictor: list[Any] | None, corrector: list[Any]
                         topic == cmd and abs(time_to_ns(msg.header.stamp) - value)
                         <= STAMP_SLACK for topic, msg in graph.bus.published[since:]):
                     unanswered.append(value)
-        outputs = graph.outputs()
+        outputs = [at_decision(m, schedule) for m in graph.outputs()]
     if unanswered:
         notes.append(f"{len(unanswered)} of {len(schedule.decisions)} decision(s) gave no "
                      f"command (see the diagnostics), the first at "
                      f"{unanswered[0] * 1e-9:.3f} s.")
     return RateRun(schedule, fed, logs, outputs, unanswered)
+
+
+def at_decision(m: BagMessage, schedule: RateSchedule) -> BagMessage:
+    """``m`` keyed by the decision time it answers (its header stamp is that time to
+    within :data:`STAMP_SLACK`), so outputs pair with the decisions and across replays."""
+    near = round(m.stamp_ns / schedule.period_ns) * schedule.period_ns
+    return m._replace(stamp_ns=near) if abs(near - m.stamp_ns) <= STAMP_SLACK else m
 
 
 def node_timing() -> dict[str, Any]:

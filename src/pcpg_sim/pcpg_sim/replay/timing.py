@@ -70,6 +70,7 @@ class RateSchedule:
     times: tuple[int, ...]  #: [ns] each input's time on the replay's axis
     source: str  #: "header" or "log"
     notes: tuple[str, ...]
+    period_ns: int = 0  #: the decision period
 
     @property
     def decisions(self) -> list[int]:
@@ -156,4 +157,4 @@ def rate_schedule(feed: Sequence[Feed], rate_hz: float, *, time: str = "auto",
                      "(stale_stamp).")
     if not any(kind == "decide" for kind, _ in events):
         notes.append("No decision: the inputs hold no ego odometry before their last input.")
-    return RateSchedule(tuple(events), tuple(times), source, tuple(notes))
+    return RateSchedule(tuple(events), tuple(times), source, tuple(notes), period)
