@@ -101,7 +101,7 @@ def test_the_path_model_follows_an_arc_of_60_m(speed):
     predicted positions against the arc's at the same travelled distance. Tolerance:
     0.02 m at a = 0 (the polyline's chords), 0.85 m at +-3 (the fixed directions);
     measured 0.006 m and 0.61 m at 10 m/s, where the straight model is 3.3 m and 5.0 m
-    off (tested: below a quarter of it)."""
+    off (tested: below a quarter of it; the table: tools/frenet_arc.py)."""
     lane = LanePath(arc(start=0.0, stop=2.0, points=400))
     curved = AgentState("a", [R, 0.0], [0.0, speed], heading=[0, 1], model=Model.PATH,
                         lane=lane)
@@ -222,3 +222,23 @@ def test_an_ego_alone_with_a_footprint_cover_plans_on_a_straight_lane_too():
     pl = PCPGPlanner(dataclasses.replace(CFG, footprint_circles=3))
     d = pl.step(0.0, Observation("ego", [0.0, 0.0], [0.0, 5.0]), [])
     assert not d.diagnostics.fallback and abs(d.command[1]) < 0.1
+
+
+def test_closed_loop_a_path_ego_follows_a_path_leader_round_the_arc():
+    """Both cars on the 60 m arc as path agents (they move along the lane: s += v dt,
+    v += a dt, a the command along the tangent), the leader 20 m ahead at 3 m/s: every
+    tick is safe, the ego settles at the leader's speed and keeps more than d_safe of
+    arc behind it (the reachable segments turn with the leader's lane)."""
+    pl = PCPGPlanner(CFG, model="path")
+    for aid in ("ego", "lead"):
+        pl.set_lane(aid, arc(), left=1.75, right=1.75)
+    s, v, s_lead, gap = 0.0, 5.0, 20.0, math.inf
+    for tick in range(40):
+        (p, vel), (q, w) = on_arc(s / R, v), on_arc(s_lead / R, 3.0)
+        d = pl.step(tick * CFG.dt, Observation("ego", p, vel), [Observation("lead", q, w)])
+        assert not d.diagnostics.fallback and d.diagnostics.safe
+        along = float(d.command @ on_arc(s / R, 1.0)[1])
+        s, v = s + v * CFG.dt, max(0.0, v + along * CFG.dt)
+        s_lead += 3.0 * CFG.dt
+        gap = min(gap, s_lead - s)
+    assert gap > CFG.safe_distance and v == pytest.approx(3.0, abs=0.1)

@@ -41,7 +41,7 @@ Lane = tuple[FloatArray, FloatArray] | LanePath
 GameInputs = tuple[list[AgentState], list[CostParams]]  #: one tick's states and costs
 
 
-def first_lane(obs: Observation) -> Lane:
+def first_lane(obs: Observation) -> tuple[FloatArray, FloatArray]:
     """The lane latched from an agent's first observation: through its position, along
     its heading where known, else its velocity (above 0.1 m/s), else north."""
     if obs.heading is not None and np.linalg.norm(obs.heading) > 1e-9:

@@ -415,6 +415,7 @@ def safe_best_response(
                                                             FloatArray]:
             """The safe problem with the others in ``order``, the first ``n_con``
             constrained (their J_ij terms are all in the objective)."""
+            key: tuple[object, ...]
             if solo.curved:
                 key = ("safe_curved", ego.model, m, steps, n_sub, n_con, scr.edges, covered)
                 head = [solo.params.reshape(-1),

@@ -23,8 +23,8 @@ agents, from :class:`Frames`, fixed per game:
   chords of the expected points, the model is on the polyline at ``a = 0`` and off by
   about ``ds * ds / R`` where an action changes the progress by ``ds`` on a curve of
   radius ``R`` (tests/core/test_frenet.py, a 60 m arc at 10 m/s over the default 2 s
-  horizon: 6 mm at a = 0 and 0.61 m at +-3 m/s^2, where the straight model is 3.3 m and
-  5.0 m off). A planar agent's rollout is eq. 33's, whatever its lane.
+  horizon: 6 mm at a = 0 and 0.61 m at +3 m/s^2, where the straight model is 3.3 m and
+  5.0 m off; tools/frenet_arc.py). A planar agent's rollout is eq. 33's, whatever its lane.
 * the corridor: with the edges ``left_k``, ``right_k`` of the lane at ``s_k`` and the
   agent's ``edge_margin``, the lateral offset ``l_k`` must stay in
   ``[-right_k + margin - offset, left_k - margin - offset]``; beyond it, ``J_self`` adds

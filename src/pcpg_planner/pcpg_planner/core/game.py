@@ -34,14 +34,12 @@ problems in :mod:`.nlp` build the same expressions symbolically.
 
 from __future__ import annotations
 
-import collections
 import dataclasses
 import enum
 import functools
 import math
-import threading
 from collections.abc import Sequence
-from typing import NamedTuple, TypeVar
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -50,6 +48,11 @@ from . import frenet
 from .config import PlannerConfig
 from .errors import PCPGError
 from .footprint import agents_cover, cover_pairs
+from .game_structure import ConstantsCache
+from .game_structure import others as _others
+from .game_structure import pairs as _pairs
+from .game_structure import readonly as _readonly
+from .game_structure import steps as _steps
 from .lanes import LanePath
 
 __all__ = [
@@ -61,7 +64,6 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-_T = TypeVar("_T")
 
 #: Columns of :attr:`Game.params`, one row per agent.
 PARAM_COLUMNS = ("px", "py", "vx", "vy", "ux", "uy", "pdx", "pdy", "vd",
@@ -589,71 +591,3 @@ def _pair_consts_of(game: Game) -> _PairConsts:
         pair_diff.shape[0], -1)
     return _PairConsts(pi, pj, diff, rel0.reshape(pos0.shape[0], -1, 2), combos,
                        1.0 / combos)
-
-
-@functools.lru_cache(maxsize=64)
-def _steps(steps: int, dt: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-    k = np.arange(1, steps + 1, dtype=float)
-    out = (k, dt * dt * k * (k - 1) / 2, k * dt)
-    for arr in out:
-        arr.setflags(write=False)
-    return out
-
-
-class ConstantsCache:
-    """The shared constants of recently used games (see :attr:`Game._shared`), most
-    recent last, at most ``size`` of them; owned by a planner and passed to the games it
-    builds. Thread-safe."""
-
-    def __init__(self, size: int = 16) -> None:
-        self.size = size
-        self._items: collections.OrderedDict[tuple[object, ...], dict[str, object]] = \
-            collections.OrderedDict()
-        self._lock = threading.Lock()
-
-    def get(self, key: tuple[object, ...]) -> dict[str, object]:
-        """The (possibly empty, to be filled) constants of the games of ``key``."""
-        with self._lock:
-            c = self._items.get(key)
-            if c is None:
-                c = self._items[key] = {}
-                while len(self._items) > self.size:
-                    self._items.popitem(last=False)
-            else:
-                self._items.move_to_end(key)
-            return c
-
-    def __len__(self) -> int:
-        return len(self._items)
-
-
-def _readonly(consts: _T) -> _T:
-    for arr in consts:  # type: ignore[attr-defined]
-        if isinstance(arr, np.ndarray):
-            arr.setflags(write=False)
-    return consts
-
-
-@functools.lru_cache(maxsize=64)
-def _others(n: int) -> NDArray[np.intp]:
-    """``(N, N-1)``: row ``i`` lists the agents other than ``i`` (structural, cached)."""
-    out = np.array([[j for j in range(n) if j != i] for i in range(n)], dtype=np.intp)
-    out = out.reshape(n, max(n - 1, 0))
-    out.setflags(write=False)
-    return out
-
-
-@functools.lru_cache(maxsize=64)
-def _pairs(n: int) -> tuple[NDArray[np.intp], NDArray[np.intp], FloatArray]:
-    """Pairs ``i < j`` of ``n`` agents and the ``(2N, 2P)`` map from flat world
-    accelerations to the pairs' relative accelerations (structural, cached per ``n``)."""
-    pi, pj = np.triu_indices(n, 1)
-    full = np.zeros((n, 2, pi.size, 2))
-    q = np.arange(pi.size)
-    for d in range(2):
-        full[pi, d, q, d] = 1.0
-        full[pj, d, q, d] = -1.0
-    diff: FloatArray = full.reshape(2 * n, 2 * pi.size)
-    for arr in (pi, pj, diff):
-        arr.setflags(write=False)
-    return pi, pj, diff

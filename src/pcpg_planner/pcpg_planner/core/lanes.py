@@ -57,8 +57,8 @@ class LanePath:
 
     points: FloatArray
     offset: float = 0.0
-    left: FloatArray | None = None
-    right: FloatArray | None = None
+    left: FloatArray | float | Sequence[float] | None = None
+    right: FloatArray | float | Sequence[float] | None = None
 
     def __post_init__(self) -> None:
         pts = np.asarray(self.points, dtype=float)
@@ -102,8 +102,8 @@ class LanePath:
     @property
     def has_edges(self) -> bool:
         """Whether the corridor has an edge anywhere."""
-        assert self.left is not None and self.right is not None
-        return bool(np.isfinite(self.left).any() or np.isfinite(self.right).any())
+        return bool(np.isfinite(np.asarray(self.left, float)).any()
+                    or np.isfinite(np.asarray(self.right, float)).any())
 
     @property
     def straight_line(self) -> tuple[FloatArray, FloatArray] | None:
@@ -136,10 +136,10 @@ class LanePath:
         values beyond the ends)."""
         s = np.asarray(s, dtype=float).reshape(-1)
         cum = self._cum  # type: ignore[attr-defined]
-        assert self.left is not None and self.right is not None
-        return _interp(s, cum, self.left), _interp(s, cum, self.right)
+        return (_interp(s, cum, np.asarray(self.left, float)),
+                _interp(s, cum, np.asarray(self.right, float)))
 
-    def project(self, p: Sequence[float]) -> tuple[float, float]:
+    def project(self, p: Sequence[float] | FloatArray) -> tuple[float, float]:
         """``(s, l)``: the arc length of the centreline point nearest ``p`` and the signed
         lateral distance of ``p`` from it (positive to the left)."""
         q = np.asarray(p, dtype=float).reshape(2)

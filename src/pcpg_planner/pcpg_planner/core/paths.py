@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
+from typing import Any
 
 from .config import PlannerConfig
 from .corrector import SafeResponse, safe_best_response
@@ -36,16 +37,17 @@ def potential_solver(config: PlannerConfig, cache: ProblemCache,
     """The potential solver of ``options.path`` (``solve(game, warm_start)`` returns a
     :class:`~.solver.SolveResult` on either path)."""
     if options.path == "kernel" and not _covered(config):
-        return _kernel_solver_class()(config, cache, options)
+        kernel: PotentialMinimiser = _kernel_solver_class()(config, cache, options)
+        return kernel
     return PotentialSolver(config, cache, options)
 
 
 @functools.cache
-def _kernel_solver_class() -> type[PotentialMinimiser]:
+def _kernel_solver_class() -> Any:
     """The kernel's potential solver, with curved games solved by the reference one."""
     from .kernel.predictor import KernelPotentialSolver
 
-    class KernelOrReference(KernelPotentialSolver):  # type: ignore[misc, valid-type]
+    class KernelOrReference(KernelPotentialSolver):
         def solve(self, game: Game, warm_start: FloatArray | None = None,
                   deadline: float | None = None) -> SolveResult:
             if game.curved:
@@ -55,9 +57,9 @@ def _kernel_solver_class() -> type[PotentialMinimiser]:
                         self.config, self.cache, self.options)
                 out: SolveResult = ref.solve(game, warm_start, deadline)
                 return out
-            return super().solve(game, warm_start, deadline)  # type: ignore[no-any-return]
+            return super().solve(game, warm_start, deadline)
 
-    return KernelOrReference  # type: ignore[no-any-return]
+    return KernelOrReference
 
 
 def _covered(config: PlannerConfig | None) -> bool:
