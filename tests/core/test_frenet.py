@@ -242,3 +242,17 @@ def test_closed_loop_a_path_ego_follows_a_path_leader_round_the_arc():
         s_lead += 3.0 * CFG.dt
         gap = min(gap, s_lead - s)
     assert gap > CFG.safe_distance and v == pytest.approx(3.0, abs=0.1)
+
+
+def test_the_bulge_widens_a_tangent_segment_to_hold_the_arc():
+    """On the 60 m arc a segment of half-length h along the tangent misses the lane by
+    h^2 / (2 R) at its ends: the bulge is at least that, and within 3 cm of it (the
+    polyline's 0.4 m segments: its tangent is a segment's); on a straight lane, 0."""
+    from pcpg_planner.core.frenet import bulge
+
+    lane = LanePath(arc(points=400))
+    half = np.array([1.0, 4.0, 8.0])
+    got = bulge(lane, np.full(3, 30.0), half)
+    assert np.all(got >= half**2 / (2 * R)) and np.all(got <= half**2 / (2 * R) + 0.03)
+    line = LanePath(np.array([[0.0, 0.0], [0.0, 100.0]]))
+    assert np.all(bulge(line, np.full(3, 30.0), half) < 1e-12)

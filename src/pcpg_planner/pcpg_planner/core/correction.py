@@ -33,7 +33,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from . import paths
+from . import frenet, paths
 from .beliefs import Beliefs, GameInputs
 from .config import PlannerConfig
 from .corrector import (
@@ -316,6 +316,11 @@ class Corrector(Stage):
         radii = np.where(path, 0.0, reach)
         halves = np.where(path, reach, 0.0)
         axes = along if game.curved else along[:, 0]
+        if game.curved:  # a path agent's segment along its tangent, widened to its curve
+            for j, s in enumerate(states[1:]):
+                if s.model is Model.PATH and s.lane is not None:
+                    radii[j] = radii[j] + frenet.bulge(s.lane, game.frames.arc[:, j + 1],
+                                                       halves[j])
         stop = None
         if use and cfg.hard_brake > 0.0:  # the others may brake hard (core/safety.py)
             others_pos, radii, halves, axes, stop = self._hard_braking(

@@ -28,8 +28,10 @@ at ``p_j,k + o_j,b - o_e,a``, with its own safe distance and the weight ``1 / n^
 
 In a curved game (:mod:`.frenet`) the ego's rollout and cost are its per-step frames',
 each other's capsule axis may turn step by step (``axes`` ``(M, T, 2)``: along a path
-agent's polyline), and an ego lane with road edges adds its corridor as hard constraints,
-``lo_k <= l_k(a) <= hi_k`` for k = 2..T (its lateral offset, linear in the action): the
+agent's polyline, its radius widened by how far the lane bends away from that tangent
+over the segment, :func:`.frenet.bulge`), and an ego lane with road edges adds its
+corridor as hard constraints, ``lo_k <= l_k(a) <= hi_k`` for k = 2..T (its lateral
+offset, linear in the action): the
 margin is then also the least distance inside the corridor, and an ego that cannot keep
 both takes the minimum-loss strategy like any other unsafe one.
 """

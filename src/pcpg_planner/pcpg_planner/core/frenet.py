@@ -49,10 +49,11 @@ from .footprint import cover_pairs
 
 if TYPE_CHECKING:
     from .game import Game
+    from .lanes import LanePath
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["BIG", "FRAME_COLUMNS", "Frames", "cas_frames", "frames_of", "lateral",
+__all__ = ["BIG", "FRAME_COLUMNS", "Frames", "bulge", "cas_frames", "frames_of", "lateral",
            "pair_terms", "rollout", "self_costs"]
 
 #: Columns of :func:`cas_frames`, one row per agent and step (the CasADi parameters):
@@ -79,6 +80,7 @@ class Frames(NamedTuple):
     w_edge: FloatArray  #: (N,) edge weights
     gdir: FloatArray  #: (T, N, 2) a path agent's position offset per unit action (else 0)
     gvdir: FloatArray  #: (T, N, 2) its velocity offset per unit action (else 0)
+    arc: FloatArray  #: (T, N) expected arc lengths s_k on each polyline (NaN: a line)
 
     @property
     def nrm(self) -> FloatArray:
@@ -95,7 +97,8 @@ def _agent_frame(game: Game, i: int, k: FloatArray) -> tuple[FloatArray, ...]:
         tan = np.repeat(a.heading[None], steps, axis=0)
         ref = np.repeat(np.asarray(a.lane_point, float)[None], steps, axis=0)
         chords = np.repeat(a.heading[None], steps, axis=0)
-        return tan, ref, np.full(steps, -BIG), np.full(steps, BIG), chords
+        return tan, ref, np.full(steps, -BIG), np.full(steps, BIG), chords, np.full(
+            steps, np.nan)
     s0, _ = lane.project(a.position)
     _, t0 = lane.sample([s0])
     speed = max(0.0, float(a.velocity @ t0[0]))
@@ -114,7 +117,7 @@ def _agent_frame(game: Game, i: int, k: FloatArray) -> tuple[FloatArray, ...]:
     mid = 0.5 * (hi + lo)
     narrow = lo > hi  # narrower than two margins: the barrier keeps the middle
     hi, lo = np.where(narrow, mid, hi), np.where(narrow, mid, lo)
-    return tans[1:], ref[1:], lo, hi, chords
+    return tans[1:], ref[1:], lo, hi, chords, s[1:]
 
 
 def frames_of(game: Game) -> Frames:
@@ -131,9 +134,10 @@ def frames_of(game: Game) -> Frames:
     gvdir = np.zeros((steps, n, 2))
     lo = np.zeros((steps, n))
     hi = np.zeros((steps, n))
+    arc = np.zeros((steps, n))
     start = 0
     for i, a in enumerate(game.agents):
-        tan[:, i], ref[:, i], lo[:, i], hi[:, i], chords = _agent_frame(game, i, k)
+        tan[:, i], ref[:, i], lo[:, i], hi[:, i], chords, arc[:, i] = _agent_frame(game, i, k)
         if a.model.dim == 2:  # planar: eq. 33 in the world frame
             pos0[:, i] = a.position + (k * dt)[:, None] * a.velocity
             vel0[:, i] = a.velocity
@@ -160,9 +164,25 @@ def frames_of(game: Game) -> Frames:
         start += 1
     w = np.array([c.edge_weight for c in game.costs], dtype=float)
     out = Frames(pos0, vel0, gpos.reshape(steps, na, 2 * n), gvel.reshape(steps, na, 2 * n),
-                 tan, ref, lo, hi, w, gdir, gvdir)
+                 tan, ref, lo, hi, w, gdir, gvdir, arc)
     for arr in out:
         arr.setflags(write=False)
+    return out
+
+
+def bulge(lane: LanePath, s: FloatArray, half: FloatArray, samples: int = 9) -> FloatArray:
+    """How far a lane strays from its tangent over ``|sigma| <= half`` around each arc
+    length ``s`` [m]: the largest distance of ``c(s + sigma)`` from ``c(s) + sigma t(s)``
+    (0 on a straight piece, about ``half^2 / (2 R)`` on an arc of radius ``R``), so a
+    path agent's reachable segment along its tangent, inflated by it, holds the lane's
+    curve (``samples`` points of each side)."""
+    s = np.asarray(s, float).reshape(-1)
+    half = np.asarray(half, float).reshape(-1)
+    sigma = np.linspace(-1.0, 1.0, 2 * samples + 1)[None] * half[:, None]  # (K, S)
+    centre, tan = lane.sample(s)
+    pts, _ = lane.sample((s[:, None] + sigma).reshape(-1))
+    off = pts.reshape(s.size, -1, 2) - centre[:, None] - sigma[..., None] * tan[:, None]
+    out: FloatArray = np.hypot(off[..., 0], off[..., 1]).max(axis=1)
     return out
 
 
