@@ -158,13 +158,21 @@ class SimNode(Node):
                 f"(have {self.sub_cmd.get_publisher_count()}).")
 
     def publish_tick(self) -> None:
+        """Publish tick t: /clock, the agents' odometry, the ego's. All are serialized
+        first (no rclpy message objects) and then sent back to back, so a planner woken
+        by the clock finds the odometry already there instead of waking a second time;
+        the tick counts as sent from its first message."""
         t = self.loop.stamp
         self._latest = None
-        self.pub_clock.publish(clock_cdr(t))
         obs = self.loop.observations()
-        for o in obs[1:]:  # serialized here: no rclpy message objects
-            self.pub_agents.publish(odometry_cdr(message_observation(o, t)))
-        self.pub_ego.publish(odometry_cdr(message_observation(obs[0], t)))
+        clock = clock_cdr(t)
+        agents = [odometry_cdr(message_observation(o, t)) for o in obs[1:]]
+        ego = odometry_cdr(message_observation(obs[0], t))
+        self.loop.sent = time.perf_counter()
+        self.pub_clock.publish(clock)
+        for data in agents:
+            self.pub_agents.publish(data)
+        self.pub_ego.publish(ego)
 
     def on_cmd(self, msg: bytes | AccelStamped) -> None:
         try:
