@@ -252,3 +252,34 @@ def test_an_open_loop_replay_feeds_recorded_lane_references(tmp_path) -> None:
               .get("desired_speed") for m in result.outputs if m.topic == "diagnostics"}
     assert speeds[golden.ticks[2]] is None and speeds[tick] == "8.0"
     assert speeds[golden.ticks[-1]] == "8.0"  # in force from then on
+
+
+def test_a_polyline_reference_reaches_both_stages_and_a_bad_one_is_dropped(graph) -> None:
+    """Issue 16: several points are a polyline per agent with its corridor; both nodes'
+    stages hold it as a LanePath (the ego's edges and offset as sent), and a message with
+    a repeated vertex is dropped whole, the polyline in force kept."""
+    from pcpg_planner.core.lanes import LanePath
+
+    g = graph
+    g.tick(0)
+    verts = tuple((0.1 * k * k, 10.0 * k) for k in range(6))  # a gentle curve northwards
+    good = LaneReferences(g.stamp(1), (
+        LaneReference("ego", verts[0], (0.0, 0.0, 0.0, 1.0), 6.0, polyline=verts,
+                      offset=0.25, left=(1.75,) * 6, right=(1.5,) * 6),))
+    publish(g, good)
+    cmd, (level, _, _) = g.tick(1)
+    assert level == "OK" and all(math.isfinite(c) for c in cmd)
+    for p in planners(g):
+        ego = p.lanes["ego"]
+        assert isinstance(ego, LanePath) and ego.offset == 0.25
+        assert ego.points.tolist() == [list(v) for v in verts]
+        assert ego.left.tolist() == [1.75] * 6 and ego.right.tolist() == [1.5] * 6
+        assert p.self_cost.desired_speed == 6.0
+    bad = dataclasses.replace(good, stamp=g.stamp(2), references=(dataclasses.replace(
+        good.references[0], polyline=(verts[0], (0.0, 1e-4), *verts[1:]), left=(),
+        right=()),))
+    publish(g, bad, dropped="lane_reference.bad_polyline")
+    _, (level, text, _) = g.tick(2)
+    assert level == "WARN" and "lane_reference.bad_polyline x1" in text
+    for p in planners(g):
+        assert p.lanes["ego"].points.shape == (6, 2)  # the one in force stays
