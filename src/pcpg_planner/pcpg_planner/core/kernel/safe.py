@@ -75,7 +75,9 @@ def _acc(a: FloatArray, e: EgoArrays) -> tuple[float, float]:
 
 
 @njit
-def _cost(e: EgoArrays, ax: float, ay: float) -> float:
+def _cost(e: EgoArrays, ax: float, ay: float, off: FloatArray, moved: bool) -> float:
+    """The ego's cost at the world acceleration ``(ax, ay)``; with ``moved`` its positions
+    moved by ``off`` (T,) along its path (without the own-cost change, :func:`_standstill`)."""
     s = ax * e.u[0] + ay * e.u[1]
     lat = ax * e.nrm[0] + ay * e.nrm[1]
     q = e.quad
@@ -84,6 +86,9 @@ def _cost(e: EgoArrays, ax: float, ay: float) -> float:
         for k in range(e.cpos.size):
             dx = e.rel0[j, k, 0] + e.cpos[k] * ax
             dy = e.rel0[j, k, 1] + e.cpos[k] * ay
+            if moved:
+                dx += off[k] * e.u[0]
+                dy += off[k] * e.u[1]
             f += e.dd2 / (dx * dx + dy * dy + e.delta)
     return float(f)
 
@@ -106,22 +111,6 @@ def _standstill(e: EgoArrays, a: float, off: FloatArray) -> float:
         lon = e.lon0[k] + e.cpos[k] * a
         dl += (lon + off[k]) ** 2 - lon ** 2
     return e.theta * (e.r_lon * dv + e.q_lon * dl)
-
-
-@njit
-def _cost_moved(e: EgoArrays, ax: float, ay: float, off: FloatArray) -> float:
-    """:func:`_cost` of the rollout moved by ``off`` along the ego's path (without the
-    own-cost change, :func:`_standstill`)."""
-    s = ax * e.u[0] + ay * e.u[1]
-    lat = ax * e.nrm[0] + ay * e.nrm[1]
-    q = e.quad
-    f = e.theta * ((q[0] * s + q[1]) * s + (q[2] * lat + q[3]) * lat + q[4])
-    for j in range(e.rel0.shape[0]):
-        for k in range(e.cpos.size):
-            dx = e.rel0[j, k, 0] + e.cpos[k] * ax + off[k] * e.u[0]
-            dy = e.rel0[j, k, 1] + e.cpos[k] * ay + off[k] * e.u[1]
-            f += e.dd2 / (dx * dx + dy * dy + e.delta)
-    return float(f)
 
 
 @njit
@@ -182,9 +171,9 @@ def screen(actions: FloatArray, e: EgoArrays) -> tuple[FloatArray, FloatArray]:
         moved = e.standstill and e.v0 + steps * e.dt * actions[b, 0] < 0.0
         if moved:
             change = _standstill(e, actions[b, 0], off)
-            cost[b] = _cost_moved(e, ax, ay, off) + change
+            cost[b] = _cost(e, ax, ay, off, True) + change
         else:
-            cost[b] = _cost(e, ax, ay)
+            cost[b] = _cost(e, ax, ay, off, False)
         _margins(e, ax, ay, margin[b], dxs, dys, off, moved)
     return cost, margin
 
@@ -385,7 +374,7 @@ def _merit_terms(e: EgoArrays, pr: FloatArray, cp: FloatArray, a: FloatArray,
                  n_con: int, val: FloatArray, dummy_g: FloatArray,
                  dummy_h: FloatArray) -> tuple[float, float]:
     ax, ay = _acc(a, e)
-    f = _cost(e, ax, ay)
+    f = _cost(e, ax, ay, e.cpos, False)  # (the affine rollout: no offsets read)
     viol = 0.0
     if n_con:
         _constraints(e, pr, cp, ax, ay, val, dummy_g, dummy_h, False)
