@@ -212,3 +212,21 @@ def test_profile_lists_the_hot_functions():
     assert 1 <= len(rows) <= 40
     assert {"function", "calls", "cumulative_s", "own_s"} <= set(rows[0])
     assert any("solve" in r["function"] for r in rows)
+
+
+def test_same_minimum_tool_reports_the_games_and_their_local_solves():
+    out = subprocess.run([sys.executable, str(TOOLS / "same_minimum.py"), "--agents", "2",
+                          "--decisions", "4", "--warmup", "1", "--trace", "1",
+                          "--reference-solver-path", "newton"],
+                         capture_output=True, text=True, timeout=300, check=True).stdout
+    result = json.loads(out)
+    assert result["games"] == 4
+    assert result["same"] + len(result["differ"]) == 4
+    assert result["same_minimum_rate"] == result["same"] / 4
+    assert result["reference_solver_path"] == "newton"
+    (traced,) = result["trace"]
+    assert traced["tick"] == 1
+    solvers = {s["solver"] for s in traced["local_solves"]}
+    assert solvers == {"kernel", "reference"}
+    for s in traced["local_solves"]:
+        assert s["end"] <= s["start"] + 1e-9 * max(1.0, abs(s["start"]))  # Newton descends
