@@ -75,4 +75,4 @@ def test_the_registry_holds_every_scenario_module():
     assert set(SCENARIOS) == modules - {"__init__", "base"}
     assert {n: s.kind for n, s in SCENARIOS.items()} == {
         "highway_merge": Kind.SAMPLED, "intersection": Kind.SAMPLED, "merge": Kind.RECORDED,
-        "oncoming": Kind.SAMPLED}
+        "oncoming": Kind.SAMPLED, "oncoming_arc": Kind.SAMPLED}

@@ -1,0 +1,263 @@
+"""The oncoming road of section VI-A bent on an arc: two 5 m x 2 m cars meet on a
+two-lane road curving left with radius 60 m, the other driver's theta hidden.
+
+The road: one centreline polyline, the ego's lane centre, an arc of ``radius`` about
+``(-radius, 0)`` traversed counter-clockwise from ``(0, 0)`` (heading +y, so the road
+bends to the ego's left), sampled every ``spacing`` metres. The opposing lane lies to
+the ego's left; the road's edges are the outer lane boundaries, ``lane_width / 2`` to
+the ego's right and ``1.5 lane_width`` to its left. The other driver, as in the paper,
+keeps a line only ``offset ~ U[offset_min, offset_max]`` left of the ego's centreline
+(an arc of radius ``radius - offset``), cutting across the centre of the road: the
+interaction of section VI-A on a curve. Every lane is given to every planner as a
+:class:`~pcpg_planner.core.lanes.LanePath` with its corridor, the ego's too; the other
+drives its own curved lane in the sim (its planar game tracks the arc in the lane's
+Frenet frame). PCCA, whose nominal controller tracks a straight line, is given each
+tick the tangent line of every lane at that agent's place on it.
+
+Judged on the cars' rectangles (:meth:`OncomingArcScenario.run_metrics`): collisions
+are overlaps of the rectangles, speed and heading deviations are measured against the
+ego's lane tangent at its place on the arc, and ``off_road_s`` is the time any corner of
+the ego's rectangle is outside the road's edges (``off_road_centre_s``: its centre
+outside the planner's corridor, the edges less ``edge_margin``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+
+from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.core.footprint import body_axis
+from pcpg_planner.core.game import CostParams, FloatArray, Model
+from pcpg_planner.core.lanes import LanePath
+from pcpg_planner.core.metrics import paper_average
+from pcpg_planner.core.nlp import ProblemCache
+from pcpg_planner.core.params import param
+from pcpg_planner.core.pcca import PCCAController
+from pcpg_planner.core.planner import Observation, PCPGPlanner
+
+from ..geometry import car_corners
+from ..world import RunMetrics, RunTrace, SimAgent, World, run_metrics
+from .base import (
+    EgoNorthbound,
+    Kind,
+    PlannerValue,
+    ScenarioSpec,
+    ego_policy,
+    noise_params,
+    ordered,
+    world_accel_limit,
+)
+
+__all__ = ["SPEC", "OncomingArcConfig", "OncomingArcScenario", "TangentLanes"]
+
+#: points per step at which the ego's rectangle is checked against the road edges
+#: (the motion is linear within a step, eq. 33; 0 and every quarter step)
+EDGE_SUBSTEPS = 4
+
+
+@dataclasses.dataclass(frozen=True)
+class OncomingArcConfig:
+    """The oncoming road on an arc (section ``scenario``)."""
+
+    duration: float = param(15.0, unit="s", lo=0.5, hi=600.0,
+                            doc="Run length (the paper's oncoming runs: 15 s).")
+    speed: float = param(5.0, unit="m/s", lo=0.0, hi=40.0,
+                         doc="Initial and desired speed of both cars (paper: 5 m/s); "
+                             "on a 60 m arc it needs 0.42 m/s^2 of lateral acceleration.")
+    radius: float = param(60.0, unit="m", lo=10.0, hi=10000.0,
+                          doc="Radius of the ego's lane centreline (issue 16: 60 m).")
+    lane_width: float = param(3.5, unit="m", lo=2.0, hi=6.0,
+                              doc="Width of each of the two lanes: 3.5 m, a rural road's "
+                                  "lane; the road is 7 m between its edges.")
+    spacing: float = param(2.0, unit="m", lo=0.1, hi=10.0,
+                           doc="Arc length between the centreline polyline's points: "
+                               "2 m chords of a 60 m arc lie within 8 mm of it.")
+    initial_gap: float = param(
+        60.0, unit="m", lo=5.0, hi=1000.0,
+        doc="Initial distance along the ego's centreline (as the straight road's 60 m: "
+            "the encounter at about 6 s at a 10 m/s closing speed).")
+    offset_min: float = param(0.2, unit="m", lo=0.0, hi=10.0,
+                              doc="Lower end of the other's line, left of the ego's "
+                                  "centreline, ~ U[0.2, 2] (the paper's offset).")
+    offset_max: float = param(2.0, unit="m", lo=0.0, hi=10.0,
+                              doc="Upper end of the other's line offset (paper).")
+    theta_min: float = param(1.0, lo=1e-3, hi=1e3, doc="Lower end of theta2 ~ U[1, 10].")
+    theta_max: float = param(10.0, lo=1e-3, hi=1e3, doc="Upper end of theta2 (paper).")
+    car_length: float = param(5.0, unit="m", lo=1.0, hi=20.0,
+                              doc="Length of both cars (issue 16: 5 m x 2 m cars).")
+    car_width: float = param(2.0, unit="m", lo=0.5, hi=5.0, doc="Width of both cars.")
+    jerk_limit: float = param(
+        2.94, unit="m/s^3", lo=0.0, hi=1e3,
+        doc="How fast the simulated human may change its action: K1's six-sigma highway "
+            "jerk. The decision makers are human drivers, and humans are jerk-limited.")
+    obs_noise_pos: float = noise_params("other vehicle")[0]
+    obs_noise_vel: float = noise_params("other vehicle")[1]
+
+    def check(self) -> None:
+        ordered(self, "offset")
+        ordered(self, "theta")
+
+
+def arc_centreline(cfg: OncomingArcConfig) -> FloatArray:
+    """The ego's lane centreline ``(P, 2)``: the arc from 40 m behind the ego's start to
+    40 m past where it would be at the end of a run at its speed."""
+    reach = cfg.speed * cfg.duration + 40.0
+    count = int(math.ceil((reach + 40.0) / cfg.spacing)) + 1
+    s = np.linspace(-40.0, reach, count)
+    phi = s / cfg.radius
+    return np.stack([-cfg.radius + cfg.radius * np.cos(phi), cfg.radius * np.sin(phi)],
+                    axis=1)
+
+
+class TangentLanes:
+    """A :class:`PCCAController` whose straight lanes are, every tick, each agent's lane
+    tangent at its place on the lane (the line through the point it keeps there), so the
+    baseline's nominal controller follows the curve as far as a straight line can."""
+
+    def __init__(self, inner: PCCAController, lanes: dict[str, LanePath]) -> None:
+        self.inner = inner
+        self.paths = lanes
+        self.method = inner.method
+
+    def step(self, stamp: float, ego: Observation, others: Sequence[Observation]) -> Any:
+        for obs in (ego, *others):
+            lane = self.paths.get(obs.id)
+            if lane is None:
+                continue
+            s, _ = lane.project(obs.position)
+            pts, tan = lane.sample([s])
+            n = np.array([-tan[0, 1], tan[0, 0]])
+            self.inner.lanes[obs.id] = (pts[0] + lane.offset * n, tan[0])
+        return self.inner.step(stamp, ego, others)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+
+@dataclasses.dataclass
+class OncomingArcScenario(EgoNorthbound):
+    """Ego starts at (0, 0) heading +y on the arc; the other starts ``initial_gap``
+    further along it, on its own line ``offset`` to the ego's left, heading back."""
+
+    config: OncomingArcConfig
+    planner_config: PlannerConfig
+    name: ClassVar[str] = "oncoming_arc"
+    model: ClassVar[Model] = Model.PLANAR
+
+    def sample(self, rng: np.random.Generator) -> dict[str, float]:
+        c = self.config
+        return {"offset": float(rng.uniform(c.offset_min, c.offset_max)),
+                "theta2": float(rng.uniform(c.theta_min, c.theta_max))}
+
+    def lanes(self, offset: float) -> dict[str, LanePath]:
+        """Both agents' lanes: the ego's centreline with the road's edges, and the same
+        centreline reversed for the other with its line ``offset`` to the ego's left
+        (to its own right) and the same edges seen from its side."""
+        c = self.config
+        pts = arc_centreline(c)
+        near, far = 0.5 * c.lane_width, 1.5 * c.lane_width
+        return {"ego": LanePath(pts, 0.0, left=far, right=near),
+                "v2": LanePath(pts[::-1].copy(), -offset, left=near, right=far)}
+
+    def build(self, sample: dict[str, float], method: str, cache: ProblemCache) -> World:
+        c, pc = self.config, self.planner_config
+        lanes = self.lanes(sample["offset"])
+        true_cost = CostParams.typical(pc, theta=sample["theta2"], desired_speed=c.speed)
+        policy: Any = ego_policy(pc, method, Model.PLANAR, cache, known={"v2": true_cost})
+        if isinstance(policy, PCCAController):
+            policy = TangentLanes(policy, lanes)
+        other_policy = PCPGPlanner(pc, method="pg", self_cost=true_cost,
+                                   self_rate_limit=c.jerk_limit, cache=cache)
+        for planner in (policy, other_policy):
+            if isinstance(planner, PCPGPlanner):
+                for agent_id, lane in lanes.items():
+                    planner.set_lane(agent_id, lane)
+                    planner.set_agent(agent_id, length=c.car_length, width=c.car_width)
+        phi = c.initial_gap / c.radius
+        r2 = c.radius - sample["offset"]
+        heading2 = np.array([math.sin(phi), -math.cos(phi)])
+        ego = SimAgent(id="ego", position=np.array([0.0, 0.0]),
+                       velocity=np.array([0.0, c.speed]), heading=np.array([0.0, 1.0]),
+                       policy=policy, length=c.car_length, width=c.car_width)
+        other = SimAgent(
+            id="v2", position=np.array([-c.radius + r2 * math.cos(phi), r2 * math.sin(phi)]),
+            velocity=c.speed * heading2, heading=heading2, policy=other_policy,
+            length=c.car_length, width=c.car_width)
+        return World([ego, other], pc.dt, world_accel_limit(pc, method))
+
+    def _ego_lane_samples(self, trace: RunTrace) -> tuple[FloatArray, FloatArray]:
+        """The ego lane's unit tangent ``(n+1, 2)`` at the ego's place each sample, and
+        the ego's lateral offset ``(n+1,)`` from its centreline."""
+        lane = self.lanes(0.0)["ego"]
+        tangents, lats = [], []
+        for p in trace.positions[:, 0]:
+            s, lat = lane.project(p)
+            tangents.append(lane.sample([s])[1][0])
+            lats.append(lat)
+        return np.stack(tangents), np.array(lats)
+
+    def run_metrics(self, trace: RunTrace) -> RunMetrics:
+        """The runner's metrics on the rectangles, with the speed and heading deviations
+        against the lane tangent at the ego's place (not a fixed axis)."""
+        pc = self.planner_config
+        base = run_metrics(trace, heading=self.ego_heading,
+                           desired_speed=pc.ego_desired_speed,
+                           safe_distance=pc.safe_distance, footprint=True)
+        tangents, _ = self._ego_lane_samples(trace)
+        v = trace.velocities[:, 0]
+        sv = np.abs(np.einsum("ij,ij->i", v, tangents) - pc.ego_desired_speed)
+        cross = tangents[:, 0] * v[:, 1] - tangents[:, 1] * v[:, 0]
+        hd = np.degrees(np.abs(np.arctan2(cross, np.einsum("ij,ij->i", v, tangents))))
+        return dataclasses.replace(
+            base, speed_dev_avg=paper_average(sv), speed_dev_max=float(sv.max()),
+            heading_dev_avg_deg=paper_average(hd), heading_dev_max_deg=float(hd.max()))
+
+    def extra_metrics(self, trace: RunTrace) -> dict[str, float]:
+        """``off_road_s``: time [s] with a corner of the ego's rectangle outside the road
+        edges, checked at ``EDGE_SUBSTEPS`` points per step of the linear motion with the
+        step's body axis (each checked point stands for ``dt / EDGE_SUBSTEPS``);
+        ``edge_excess_m``: the largest distance a corner got past an edge (0: none);
+        ``off_road_centre_s``: the same time for the ego's centre outside the corridor the
+        planner keeps it in (the edges less ``edge_margin``)."""
+        c, pc = self.config, self.planner_config
+        lane = self.lanes(0.0)["ego"]
+        left, right = 1.5 * c.lane_width, 0.5 * c.lane_width
+        pos, vel = trace.positions[:, 0], trace.velocities[:, 0]
+        n = pos.shape[0] - 1
+        tangents, _ = self._ego_lane_samples(trace)
+        worst, outside, centre_out = -math.inf, 0, 0
+        for k in range(n):
+            axis = body_axis(vel[k], tangents[k])
+            for q in range(EDGE_SUBSTEPS):
+                p = pos[k] + (q / EDGE_SUBSTEPS) * (pos[k + 1] - pos[k])
+                lats = [lane.project(x)[1] for x in car_corners(p, axis, c.car_length,
+                                                                 c.car_width)]
+                excess = max(max(lats) - left, -right - min(lats))
+                worst = max(worst, excess)
+                outside += excess > 0.0
+                lat = lane.project(p)[1]
+                centre_out += (lat > left - pc.edge_margin + 1e-9
+                               or lat < -(right - pc.edge_margin) - 1e-9)
+        step = trace.dt / EDGE_SUBSTEPS
+        return {"off_road_s": outside * step, "edge_excess_m": max(worst, 0.0),
+                "off_road_centre_s": centre_out * step}
+
+
+SPEC = ScenarioSpec(
+    name="oncoming_arc",
+    title="Oncoming road on a 60 m arc, 5 m x 2 m cars, road edges (issue 16)",
+    kind=Kind.SAMPLED, config=OncomingArcConfig, scenario=OncomingArcScenario,
+    planner={
+        "footprint_circles": PlannerValue(
+            3, "the cover on: three circles of radius 1.30 m cover each 5 m x 2 m car, "
+               "so the game and the corrector see the cars' length (issue 16)"),
+        "edge_margin": PlannerValue(
+            1.3, "the cover circles' radius: a centre this far inside an edge keeps the "
+                 "2 m wide car's corners on the road at a heading error up to 7 deg "
+                 "(1.0 + 2.5 sin 7 deg = 1.30 m)"),
+    })
