@@ -173,3 +173,23 @@ def test_remaps_and_namespaces_apply_to_every_contract_topic(context):
     assert {"/car1/pcpg/corrected_prediction", "/car1/diagnostics"} <= pubs
     assert node.resolve_topic_name("ego/cmd_accel") == "/vehicle/accel_cmd"
     node.destroy_node()
+
+
+def test_ros_run_of_the_arc_gets_the_lanes_and_equals_the_ros_free_run(tmp_path):
+    """The sim node publishes the scenario's polyline lanes and edges on
+    pcpg/lane_references before the first tick, so the nodes' ego plans on the arc as the
+    ROS-free one does (with lanes latched straight from the odometry it would not)."""
+    from pcpg_sim.replay import golden_config
+
+    config = golden_config("oncoming_arc", tmp_path, duration=2.0)  # 4 ticks
+    ros = run_ros("oncoming_arc", seed=0, method="pcpg", config=config,
+                  timeout=LOCKSTEP_TIMEOUT)
+    scenario = load_scenario("oncoming_arc", config)
+    sample = scenario.sample(np.random.default_rng([0, 0]))
+    trace, _ = simulate(scenario, sample, "pcpg")
+    assert ros.summary["unanswered_ticks"] == 0 and ros.summary["ticks"] == 4
+    # to 1e-4 m, not the 1e-9 of the straight roads: measured 2.4e-5 m at tick 4 (the
+    # lanes and the other's curved heading pass through the messages' floats)
+    np.testing.assert_allclose(ros.trace.positions, trace.positions, rtol=0, atol=1e-4)
+    # on the arc the ego steers left (-x) from the first tick: a straight lane would not
+    assert ros.trace.commands[0, 0] < -0.2

@@ -7,8 +7,12 @@ acceleration comes from ``ego/cmd_accel``. Lockstep (default): the world steps w
 command answering t arrives, or after ``timeout`` s of wall time with a warning, holding
 the last command. Free-run: it steps on a wall timer every dt / ``speed`` s with the
 newest command. The first tick waits until ``subscribers`` odometry subscribers and a
-command publisher are matched. After the scenario's duration it stops and reports the
-run's metrics (``summary``, printed as JSON by ``pcpg-sim``).
+command publisher are matched. A scenario that knows its lanes as polylines
+(``lane_paths(sample)``, e.g. ``oncoming_arc``) publishes them once on
+``pcpg/lane_references`` (latched, stamped 0) just before the first tick, so the planner
+nodes are given the lanes and road edges the ROS-free runs set directly. After the
+scenario's duration it stops and reports the run's metrics (``summary``, printed as JSON
+by ``pcpg-sim``).
 """
 
 from __future__ import annotations
@@ -35,8 +39,11 @@ from pcpg_msgs_py import (
     CORRECTOR_STATUS,
     DIAGNOSTICS,
     EGO_ODOM,
+    LANE_REFERENCES,
     PREDICTION,
     PREDICTOR_STATUS,
+    LaneReference,
+    LaneReferences,
     MsgsError,
     from_accel,
     from_time,
@@ -45,6 +52,7 @@ from pcpg_msgs_py import (
     qos_profile,
     read_diagnostics,
     seconds_to_ns,
+    to_lane_references,
 )
 from pcpg_msgs_py.cdr import (
     accel_from_cdr,
@@ -87,6 +95,20 @@ NODE_PARAMS = (
 )
 
 
+def lane_references(paths: dict[str, Any]) -> LaneReferences:
+    """Each agent's :class:`~pcpg_planner.core.lanes.LanePath` as the reference of
+    ``pcpg/lane_references`` that applies from the first tick (stamp 0), speeds kept."""
+    refs = []
+    for agent_id, path in paths.items():
+        pts = [(float(x), float(y)) for x, y in path.points]
+        d = path.points[1] - path.points[0]
+        refs.append(dataclasses.replace(
+            LaneReference.along(agent_id, pts[0], d), polyline=tuple(pts),
+            offset=float(path.offset), left=tuple(float(v) for v in path.left),
+            right=tuple(float(v) for v in path.right)))
+    return LaneReferences(stamp=0.0, references=tuple(refs))
+
+
 class SimNode(Node):
     """The scenario world; commands in, clock and odometry out (translation only)."""
 
@@ -108,6 +130,12 @@ class SimNode(Node):
         self.pub_clock = self.create_publisher(Clock, CLOCK, qos_profile(CLOCK))
         self.pub_ego = self.create_publisher(Odometry, EGO_ODOM, qos_profile(EGO_ODOM))
         self.pub_agents = self.create_publisher(Odometry, AGENTS_ODOM, qos_profile(AGENTS_ODOM))
+        paths = getattr(self.scenario, "lane_paths", None)
+        self.lanes_msg = (to_lane_references(lane_references(paths(self.sample)))
+                          if paths is not None else None)
+        self.pub_lanes = (self.create_publisher(MultiDOFJointTrajectory, LANE_REFERENCES,
+                                                qos_profile(LANE_REFERENCES))
+                          if self.lanes_msg is not None else None)
         # raw: every per-tick message is read from its CDR bytes (pcpg_msgs_py.cdr)
         self.sub_cmd = self.create_subscription(AccelStamped, CMD, self.on_cmd, qos_profile(CMD),
                                                 raw=True)
@@ -141,12 +169,16 @@ class SimNode(Node):
     # -- ticks ---------------------------------------------------------------------------
     def on_start(self) -> None:
         subs = min(self.pub_ego.get_subscription_count(), self.pub_agents.get_subscription_count())
+        if self.pub_lanes is not None:
+            subs = min(subs, self.pub_lanes.get_subscription_count())
         if subs >= self.opts["subscribers"] and self.sub_cmd.get_publisher_count() >= 1:
             self.start_timer.cancel()  # its own callback: safe
             self.get_logger().info(f"Graph connected; running {self.scenario.name} "
                                    f"{'lockstep' if self.opts['lockstep'] else 'free-run'}, "
                                    f"sample {self.sample}.")
             self._running, self._t0, self._cpu = True, time.perf_counter(), time.process_time()
+            if self.pub_lanes is not None:
+                self.pub_lanes.publish(self.lanes_msg)
             self.publish_tick()
             if not self.opts["lockstep"]:
                 self.step_timer.reset()

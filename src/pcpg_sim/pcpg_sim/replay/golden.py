@@ -53,6 +53,7 @@ class Golden:
     run: int
     method: str
     shows: str
+    duration: float | None = None  #: [s] scenario.duration of the run (None: the file's)
 
 
 GOLDEN = (
@@ -66,20 +67,30 @@ GOLDEN = (
     Golden("intersection_pcpg", "intersection", 0, 1, "pcpg",
            "PCPG at the five-vehicle intersection (path agents, 3 s horizon): slows for the "
            "crossing cars, no collision"),
+    Golden("oncoming_arc_pcpg", "oncoming_arc", 0, 0, "pcpg",
+           "PCPG on the oncoming road on a 60 m arc (5 m x 2 m cars, the cover, road edges, "
+           "the lanes as polylines on pcpg/lane_references): the first 6 ticks, steering "
+           "round the curve", duration=3.0),
 )
 """The golden runs (each recorded by ``run_ros``, the function behind ``pcpg run``)."""
 
 
-def golden_config(scenario: str, directory: Path = BAGS_DIR) -> Path:
-    """``bags/<scenario>_golden.yaml``: ``config/<scenario>.yaml`` with the golden budget."""
+def golden_config(scenario: str, directory: Path = BAGS_DIR,
+                  duration: float | None = None) -> Path:
+    """``bags/<scenario>_golden.yaml``: ``config/<scenario>.yaml`` with the golden budget
+    (and ``scenario.duration``, if given: a golden run cut to its first ticks)."""
     from ..core.loader import default_config_path
 
     sections = load_yaml_sections(default_config_path(scenario))
     sections.setdefault("planner", {})["time_budget"] = GOLDEN_BUDGET
+    if duration is not None:
+        sections.setdefault("scenario", {})["duration"] = float(duration)
     path = directory / f"{scenario}_golden.yaml"
     doc = {"/**": {"ros__parameters": {k: v for k, v in sections.items() if k}}}
+    cut = "" if duration is None else f" and scenario.duration {float(duration)} s"
     path.write_text(f"# Written by python -m pcpg_sim.replay --regenerate-golden: "
-                    f"config/{scenario}.yaml with planner.time_budget {GOLDEN_BUDGET} s.\n"
+                    f"config/{scenario}.yaml with planner.time_budget {GOLDEN_BUDGET} s"
+                    f"{cut}.\n"
                     + yaml.safe_dump(doc, sort_keys=False))
     return path
 
@@ -115,7 +126,7 @@ def regenerate_golden(directory: str | Path = BAGS_DIR, names: Sequence[str] | N
                           f"{', '.join(g.name for g in GOLDEN)}.")
     facts = []
     for g in chosen:
-        config = golden_config(g.scenario, directory)
+        config = golden_config(g.scenario, directory, g.duration)
         target = directory / g.name
         with tempfile.TemporaryDirectory(prefix=f".{g.name}.", dir=directory) as tmp:
             new = Path(tmp) / g.name  # the .mcap inside is named after its folder

@@ -164,6 +164,11 @@ class OncomingArcScenario(EgoNorthbound):
         return {"ego": LanePath(pts, 0.0, left=far, right=near),
                 "v2": LanePath(pts[::-1].copy(), -offset, left=near, right=far)}
 
+    def lane_paths(self, sample: dict[str, float]) -> dict[str, LanePath]:
+        """Every agent's lane of a run (what the sim node publishes on
+        ``pcpg/lane_references`` for the planner nodes)."""
+        return self.lanes(sample["offset"])
+
     def build(self, sample: dict[str, float], method: str, cache: ProblemCache) -> World:
         c, pc = self.config, self.planner_config
         lanes = self.lanes(sample["offset"])
