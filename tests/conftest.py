@@ -20,3 +20,10 @@ def worker_domain() -> int:
 
 os.environ["ROS_DOMAIN_ID"] = str(worker_domain())
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+
+# No property test may depend on how fast the machine is: hypothesis's per-example
+# deadline (200 ms by default) fails examples on a loaded machine, so it is off.
+from hypothesis import settings  # noqa: E402
+
+settings.register_profile("pcpg", deadline=None)
+settings.load_profile("pcpg")
