@@ -51,12 +51,20 @@ def replay(bag, env, ticks: int) -> None:
     assert found and int(found.group(1)) >= ticks, out.stdout[-2000:]
 
 
+def stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+
+
 def check_ticks(messages) -> int:
+    """The ticks the bag holds: the ego odometry's header stamps (which tick each message
+    is) are 0, dt, 2 dt, ... with no hole and no repeat. The log times are receive times on
+    the recorder's sim clock (the last /clock its time source took in), so they identify
+    no tick: how far they lag or lead a stamp depends on the load and on the order in
+    which the executor takes the ready subscriptions, and messages of equal log time may
+    be read in either order (tests/ros/test_bag.py checks them on a whole run)."""
     ego = [m for m in messages if m.topic == "/ego/odom"]
-    stamps = [m.stamp_ns for m in ego]
+    stamps = sorted(stamp_ns(m.msg) for m in ego)
     assert stamps == [round(k * DT * 1e9) for k in range(len(stamps))]  # no hole
-    for m in ego:
-        assert m.msg.header.stamp.sec * 10**9 + m.msg.header.stamp.nanosec == m.stamp_ns
     return len(ego)
 
 
@@ -78,8 +86,8 @@ def test_sigint_closes_a_valid_bag(tmp_path, ros_env, chunks):
     assert {"/ego/odom", "/agents/odom", "/ego/cmd_accel", "/pcpg/prediction",
             "/diagnostics"} <= topics
     # the last tick recorded was answered: the graph was drained before the bag closed
-    last = max(m.stamp_ns for m in messages if m.topic == "/ego/odom")
-    assert any(m.topic == "/ego/cmd_accel" and m.stamp_ns == last for m in messages)
+    last = max(stamp_ns(m.msg) for m in messages if m.topic == "/ego/odom")
+    assert any(m.topic == "/ego/cmd_accel" and stamp_ns(m.msg) == last for m in messages)
     if chunks == 2.5:
         replay(bag, ros_env, check_ticks(messages))
 

@@ -61,7 +61,7 @@ from .core.loader import default_config_path, load_scenario
 from .core.world import RunMetrics, RunTrace
 from .nodes.sim_node import SimNode
 
-__all__ = ["EXECUTORS", "Recorder", "RosRun", "run_ros"]
+__all__ = ["EXECUTORS", "Recorder", "RosRun", "run_ros", "unmatched"]
 
 EXECUTORS = ("single", "multi")
 
@@ -119,6 +119,31 @@ class Recorder(Node):
     def _write(self, topic: str, msg: Any) -> None:
         self.writer.write(self._names[topic], msg, self._now_ns())
         self.count += 1
+
+
+_CONTRACT = frozenset("/" + t.lstrip("/") for t in MESSAGE_TYPES)
+
+
+def unmatched(nodes: list[Node]) -> list[str]:
+    """The contract-topic readers among ``nodes`` that have not matched every writer of
+    their topic among ``nodes`` yet, as ``node <- topic (matched/writers)``.
+
+    Matching is asynchronous (DDS discovery), also within one process: a reader not yet
+    matched when the first message goes out never gets it. ``pcpg run`` holds its first
+    tick until this is empty, so the recorder has every recorded topic (the predictor's
+    ``pcpg/prediction`` included, which no odometry count tells) and the sim every output
+    it collects, from tick 0 on."""
+    writers: dict[str, int] = {}
+    for node in nodes:
+        for pub in node.publishers:
+            writers[pub.topic_name] = writers.get(pub.topic_name, 0) + 1
+    missing = []
+    for node in nodes:
+        for sub in node.subscriptions:
+            want = writers.get(sub.topic_name, 0)
+            if sub.topic_name in _CONTRACT and (have := sub.get_publisher_count()) < want:
+                missing.append(f"{node.get_name()} <- {sub.topic_name} ({have}/{want})")
+    return missing
 
 
 def _drain(spinner: Executor, recorder: Recorder, *, idle: float = 0.2,
@@ -222,6 +247,8 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
             nodes.append(attach_live_view(nodes[0], live_view))
         sim = SimNode(context=context, parameter_overrides=_overrides(sim_params))
         nodes.append(sim)
+        graph = list(nodes)
+        sim.start_conditions.append(lambda: unmatched(graph))
         spinner = (SingleThreadedExecutor(context=context) if executor == "single"
                    else MultiThreadedExecutor(num_threads=len(nodes) + 1, context=context))
         stack.callback(spinner.shutdown)
@@ -234,7 +261,9 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
                 and time.monotonic() - started < limit:
             spinner.spin_until_future_complete(sim.finished, timeout_sec=_POLL)
         if not (sim.finished.done() or interrupt.raised):
-            raise PCPGError(f"The run did not finish within {limit:.0f} s of wall time.")
+            missing = unmatched(graph)
+            raise PCPGError(f"The run did not finish within {limit:.0f} s of wall time"
+                            + (f"; not matched: {', '.join(missing)}." if missing else "."))
         if interrupt.raised:  # no new ticks: the drain below ends once the graph is idle
             spinner.remove_node(sim)
         if recorder is not None:  # let the last tick's messages reach the bag

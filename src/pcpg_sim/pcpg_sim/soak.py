@@ -10,8 +10,9 @@ over +-200 m around the ego and wrapped around to stay there (an endless road).
 
 Measured after ``warmup`` s (problem builds, discovery):
 
-* ``dropped_snapshots``: ticks sent that no ``ego/cmd_accel`` answered (the driver waits
-  ``drain`` s after the last), plus the inputs the nodes report as dropped;
+* ``dropped_snapshots``: ticks sent that no ``ego/cmd_accel`` answered (after the last
+  tick the driver waits until every tick is answered, at most ``drain`` s), plus the
+  inputs the nodes report as dropped;
 * per-tick latency: wall time from publishing the ego odometry of a tick to receiving the
   command that answers it; percentiles over the run and p99 per 10 s window;
 * memory: resident set (VmRSS) of each planner process at the end of warm-up and at the
@@ -23,6 +24,14 @@ The planner cannot solve a 51-player game at 10 Hz (about 12 s to build its NLP 
 with 8 the corrector's best response alone took 36-92 ms per tick at p50 under this
 machine's load, most of the 100 ms tick): the nearest agents to the ego are players, the
 rest are not planned for.
+
+The nodes run ``trigger:=lockstep``, which answers every tick it is given, so nothing may
+be lost on the way (:func:`lockstep_qos`): every reader and writer between the driver and
+the nodes, and between the nodes, is reliable and keeps :data:`HISTORY_TICKS` ticks (a
+keep-last history that fills up overwrites its oldest sample, and under load a node can be
+seconds of ticks behind). A tick is then dropped only if a node falls more than that far
+behind, or if its answer does not come within ``drain``: a load the soak cannot keep
+up with shows as latency, not as drops.
 """
 
 from __future__ import annotations
@@ -54,6 +63,7 @@ from pcpg_msgs_py import (
     CORRECTOR_STATUS,
     DIAGNOSTICS,
     EGO_ODOM,
+    PREDICTION,
     PREDICTOR_STATUS,
     CorrectorStatus,
     Observation,
@@ -234,10 +244,43 @@ class _Driver(Node):
                 self.reasons[why] = self.reasons.get(why, 0) + 1
 
 
-def _node_cmd(name: str, ns: str, max_players: int) -> list[str]:
+HISTORY_TICKS = 100
+"""Ticks of history every endpoint of the soak keeps (10 s at 10 Hz)."""
+
+
+def lockstep_qos(ns: str, agents: int) -> dict[str, str]:
+    """The standard QoS override parameters (``qos_overrides.<topic>...``) of both nodes:
+    the odometry read reliably (the nodes' default is best effort, for foreign feeds),
+    and every endpoint of the soak's topics :data:`HISTORY_TICKS` ticks deep."""
+    depth = {EGO_ODOM: HISTORY_TICKS, AGENTS_ODOM: HISTORY_TICKS * (agents + 1),
+             PREDICTION: HISTORY_TICKS, CMD: HISTORY_TICKS, DIAGNOSTICS: 2 * HISTORY_TICKS}
+    out = {f"qos_overrides.{ns}/{t}.subscription.reliability": "reliable"
+           for t in (EGO_ODOM, AGENTS_ODOM)}
+    for topic, n in depth.items():
+        for endpoint in ("publisher", "subscription"):
+            out[f"qos_overrides.{ns}/{topic}.{endpoint}.depth"] = str(n)
+    return out
+
+
+def _node_cmd(name: str, ns: str, max_players: int, agents: int) -> list[str]:
     exe = Path(sys.executable).parent / name
+    qos = [arg for k, v in lockstep_qos(ns, agents).items() for arg in ("-p", f"{k}:={v}")]
     return [str(exe), "--ros-args", "-r", f"__ns:={ns}", "-p", "publish_markers:=false",
-            "-p", f"max_players:={max_players}", "-p", "trigger:=lockstep", *EXTRA]
+            "-p", f"max_players:={max_players}", "-p", "trigger:=lockstep", *qos, *EXTRA]
+
+
+def _check_readers(driver: Node, ns: str) -> None:
+    """Refuse a soak whose nodes do not read the odometry reliably, as
+    :func:`lockstep_qos` asks (an override that did not apply would make drops a matter
+    of the load again; the depth is not seen over discovery)."""
+    from rclpy.qos import ReliabilityPolicy
+
+    for topic in (EGO_ODOM, AGENTS_ODOM):
+        for info in driver.get_subscriptions_info_by_topic(f"{ns}/{topic}"):
+            qos = info.qos_profile
+            if qos.reliability != ReliabilityPolicy.RELIABLE:
+                raise PCPGError(f"{info.node_name} reads {topic} {qos.reliability.name}; "
+                                "the soak needs it RELIABLE.")
 
 
 def _spin_for(executor: SingleThreadedExecutor, seconds: float) -> None:
@@ -247,7 +290,7 @@ def _spin_for(executor: SingleThreadedExecutor, seconds: float) -> None:
 
 
 def run_soak(agents: int = 50, rate: float = 10.0, duration: float = 600.0, *,
-             max_players: int = 4, warmup: float = 5.0, drain: float = 2.0) -> SoakResult:
+             max_players: int = 4, warmup: float = 5.0, drain: float = 30.0) -> SoakResult:
     """Run the soak described in the module notes; return its figures."""
     if agents < 1 or rate <= 0 or duration <= 0:
         raise PCPGError(f"Soak needs agents >= 1, rate > 0 and duration > 0, got {agents}, "
@@ -262,9 +305,9 @@ def run_soak(agents: int = 50, rate: float = 10.0, duration: float = 600.0, *,
             # the nodes' logs go to a file, not a pipe: a pipe that no one reads during
             # the run fills up (64 KiB of warnings) and then blocks the node
             logs[name] = stack.enter_context(tempfile.TemporaryFile("w+"))
-            procs[name] = subprocess.Popen(_node_cmd(name, ns, max_players), env=env,
-                                           stdout=subprocess.DEVNULL, stderr=logs[name],
-                                           text=True)
+            procs[name] = subprocess.Popen(_node_cmd(name, ns, max_players, agents),
+                                           env=env, stdout=subprocess.DEVNULL,
+                                           stderr=logs[name], text=True)
         stack.callback(lambda: [_stop(p) for p in procs.values()])
         context = Context()
         context.init(args=[])
@@ -281,6 +324,7 @@ def run_soak(agents: int = 50, rate: float = 10.0, duration: float = 600.0, *,
                 raise PCPGError("The planner nodes did not connect within 60 s: " + " ".join(
                     _tail(logs[n]) for n, p in procs.items() if p.poll() is not None))
             executor.spin_once(timeout_sec=0.05)
+        _check_readers(driver, ns)
         driver.running = True
         _spin_for(executor, warmup)
         first = seconds_to_ns(time.time())
@@ -298,7 +342,10 @@ def run_soak(agents: int = 50, rate: float = 10.0, duration: float = 600.0, *,
         rss1 = {n: rss_kib(p.pid) for n, p in procs.items()}
         wall = time.monotonic() - wall0
         cpu = {n: (cpu_seconds(pid) - cpu0[n]) / wall for n, pid in pids.items()}
-        _spin_for(executor, drain)
+        end = time.monotonic() + drain  # until every tick is answered, at most drain s
+        while any(k >= first and k not in driver.answered for k in driver.sent) \
+                and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.01)
     ticks = sorted(k for k in driver.sent if k >= first)
     lat = [1e3 * (driver.answered[k] - driver.sent[k]) for k in ticks if k in driver.answered]
     windows: list[float] = []

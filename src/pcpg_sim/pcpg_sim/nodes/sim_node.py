@@ -7,12 +7,14 @@ acceleration comes from ``ego/cmd_accel``. Lockstep (default): the world steps w
 command answering t arrives, or after ``timeout`` s of wall time with a warning, holding
 the last command. Free-run: it steps on a wall timer every dt / ``speed`` s with the
 newest command. The first tick waits until ``subscribers`` odometry subscribers and a
-command publisher are matched. A scenario that knows its lanes as polylines
-(``lane_paths(sample)``, e.g. ``oncoming_arc``) publishes them once on
-``pcpg/lane_references`` (latched, stamped 0) just before the first tick, so the planner
-nodes are given the lanes and road edges the ROS-free runs set directly. After the
-scenario's duration it stops and reports the run's metrics (``summary``, printed as JSON
-by ``pcpg-sim``).
+command publisher are matched (a planner node has its odometry subscriptions only while
+active, so an inactive one is not counted) and every condition in ``start_conditions``
+holds (``pcpg run``: every reader of the graph has matched every writer of its topic). A
+scenario that knows its lanes as polylines (``lane_paths(sample)``, e.g. ``oncoming_arc``)
+publishes them once on ``pcpg/lane_references`` (latched, stamped 0) just before the first
+tick, so the planner nodes are given the lanes and road edges the ROS-free runs set
+directly. After the scenario's duration it stops and reports the run's metrics
+(``summary``, printed as JSON by ``pcpg-sim``).
 """
 
 from __future__ import annotations
@@ -165,13 +167,18 @@ class SimNode(Node):
                                             clock=steady, autostart=False)  # free-run
         self.start_timer = self.create_timer(0.01, self.on_start, clock=steady)
         self._waited = time.monotonic()
+        #: further conditions of the first tick: a callable returning what is still
+        #: missing (empty when ready), e.g. the graph's unmatched topics
+        self.start_conditions: list[Any] = []
 
     # -- ticks ---------------------------------------------------------------------------
     def on_start(self) -> None:
         subs = min(self.pub_ego.get_subscription_count(), self.pub_agents.get_subscription_count())
         if self.pub_lanes is not None:
             subs = min(subs, self.pub_lanes.get_subscription_count())
-        if subs >= self.opts["subscribers"] and self.sub_cmd.get_publisher_count() >= 1:
+        connected = subs >= self.opts["subscribers"] and self.sub_cmd.get_publisher_count() >= 1
+        missing = [m for cond in self.start_conditions for m in cond()] if connected else []
+        if connected and not missing:
             self.start_timer.cancel()  # its own callback: safe
             self.get_logger().info(f"Graph connected; running {self.scenario.name} "
                                    f"{'lockstep' if self.opts['lockstep'] else 'free-run'}, "
@@ -187,7 +194,8 @@ class SimNode(Node):
             self.get_logger().warning(
                 f"Waiting for {self.opts['subscribers']} subscribers of {EGO_ODOM} and "
                 f"{AGENTS_ODOM} (have {subs}) and a publisher of {CMD} "
-                f"(have {self.sub_cmd.get_publisher_count()}).")
+                f"(have {self.sub_cmd.get_publisher_count()})"
+                + (f"; not matched yet: {', '.join(missing)}." if missing else "."))
 
     def publish_tick(self) -> None:
         """Publish tick t: /clock, the agents' odometry, the ego's. All are serialized
