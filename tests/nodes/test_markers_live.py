@@ -9,6 +9,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from pcpg_msgs_py import MARKERS, qos_profile
 
+from ..reliability.conftest import WAIT
+
 pytestmark = pytest.mark.ros
 
 PARAMS = {"planner.time_budget": 10.0, "publish_markers": True}
@@ -19,12 +21,12 @@ def test_each_node_touches_only_its_own_markers(graph_factory):
     got: list[MarkerArray] = []
     g.driver.create_subscription(MarkerArray, MARKERS, got.append, qos_profile(MARKERS))
     g.spin_until(lambda: g.predictor.pub_markers.get_subscription_count() == 1
-                 and g.corrector.pub_markers.get_subscription_count() == 1, 10.0,
+                 and g.corrector.pub_markers.get_subscription_count() == 1, WAIT,
                  "the marker subscription matched")
     two = {"v2": ((0.5, 60.0), (0.0, -5.0)), "v3": ((-3.5, 70.0), (0.0, -5.0))}
     g.tick(0, others=two)
     g.tick(1, others={"v2": two["v2"]})  # v3 left
-    g.spin_until(lambda: len(got) >= 4, 10.0, "two marker messages per node")
+    g.spin_until(lambda: len(got) >= 4, WAIT, "two marker messages per node")
     by_node: dict[str, list[list[tuple[str, int, int]]]] = {}
     for array in got:
         roles = {m.ns.split("/")[0] for m in array.markers}

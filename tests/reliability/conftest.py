@@ -54,6 +54,10 @@ FUZZ_EXAMPLES = 10_000 if os.environ.get("HYPOTHESIS_PROFILE") == "soak" else 20
 
 DT = 0.5
 _graphs = itertools.count()
+WAIT = 60.0
+"""[s] How long a graph waits for a condition (matching, a tick's answer) before the test
+fails: generous, since a wait on a condition ends as soon as it holds, and on a loaded
+machine (load 20 on 2 cores) a node gets a tenth of a core."""
 
 
 def odom(agent_id: str, stamp: float, position: Sequence[float],
@@ -124,7 +128,7 @@ class Graph:
         self.t0 = math.ceil(time.time())  # ticks run ahead of the clock: age <= 0
         subs = (2 if with_predictor else 1) if wait_for_matching else 0
         self.spin_until(lambda: self.pub_ego.get_subscription_count() >= subs
-                        and self.pub_agents.get_subscription_count() >= subs, 10.0, "matching")
+                        and self.pub_agents.get_subscription_count() >= subs, WAIT, "matching")
 
     def count_inputs(self) -> None:
         """Count the agents each planner node's odometry input takes in (:meth:`send`
@@ -171,14 +175,14 @@ class Graph:
         for msg in agents:
             self.pub_agents.publish(msg)
         self.spin_until(lambda: all(self.taken[k] >= v for k, v in want.items()
-                                    if k in self.taken), 10.0, "the agents taken in")
+                                    if k in self.taken), WAIT, "the agents taken in")
         if ego is not None:
             self.pub_ego.publish(ego)
 
     def tick(self, k: float, *, others: dict[str, tuple[tuple[float, float],
                                                         tuple[float, float]]] | None = None,
              extra: Sequence[Odometry] = (), ego: bool = True, stamp: float | None = None,
-             wait: bool = True, timeout: float = 10.0) -> tuple[tuple[float, float] | None,
+             wait: bool = True, timeout: float = WAIT) -> tuple[tuple[float, float] | None,
                                                                tuple[str, str, dict[str, str]]
                                                                | None]:
         """Send tick k (ego driving north at 5 m/s, ``others`` by id: (position,

@@ -16,7 +16,7 @@ import pytest
 from pcpg_msgs_py import BagWarning, read_bag, read_parameters
 from pcpg_msgs_py.bag import ABORTED_MARKER, DEFAULT_CHUNK_SIZE
 
-from .conftest import executable
+from .conftest import CONFIG, executable
 
 pytestmark = pytest.mark.ros
 
@@ -24,8 +24,16 @@ DT = 0.5
 
 
 def record_and_stop(bag, sig, env, *, chunks: float = 2.5) -> tuple[subprocess.Popen, int, str]:
+    """Record a lockstep run of oncoming lasting 100 s of sim time (200 ticks, each
+    answered or timed out: about 15 KiB each), and send ``sig`` once ``chunks`` chunks
+    are on disk (3.5 chunks: about 15 ticks). The bag grows by ticks, not by wall time,
+    so however loaded the machine, the signal lands mid-run, never after its end."""
+    config = bag.parent / "oncoming_100s.yaml"
+    text = CONFIG.read_text()
+    assert text.count("duration: 15.0") == 1
+    config.write_text(text.replace("duration: 15.0", "duration: 100.0"))
     proc = subprocess.Popen([executable("pcpg"), "run", "oncoming", "--record", str(bag),
-                             "--free-run", "--speed", "2"],
+                             "--config", str(config)],
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     end = time.monotonic() + 60
     size = 0
@@ -42,8 +50,8 @@ def record_and_stop(bag, sig, env, *, chunks: float = 2.5) -> tuple[subprocess.P
 def replay(bag, env, ticks: int) -> None:
     """``pcpg replay`` reads the bag (whole or in part) and replays every tick it holds
     through fresh nodes: exit 0 (match) or 1 (divergence), not 2 (unusable bag). What is
-    tested here is that a cut-off bag is read; whether a free-run recording (ticks paced by
-    the wall clock) matches its lockstep replay is not."""
+    tested here is that a cut-off bag is read, not whether it matches (the golden bags'
+    tests do that)."""
     out = subprocess.run([executable("pcpg"), "replay", str(bag)], env=env, text=True,
                          capture_output=True, timeout=300, check=False)
     assert out.returncode in (0, 1), (out.stdout + out.stderr)[-3000:]

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+import time
 
 import numpy as np
 import pytest
@@ -12,8 +14,9 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from pcpg_msgs_py import CMD, qos_profile
+from pcpg_msgs_py import CMD, PREDICTION, qos_profile
 from pcpg_planner.core.errors import ConfigError
 from pcpg_planner.nodes.corrector_node import CorrectorNode
 from pcpg_planner.nodes.predictor_node import PredictorNode
@@ -21,7 +24,7 @@ from pcpg_sim.cli import main as cli_main
 from pcpg_sim.core.loader import load_scenario
 from pcpg_sim.core.runner import simulate
 from pcpg_sim.nodes.sim_node import SimNode
-from pcpg_sim.ros_run import run_ros
+from pcpg_sim.ros_run import run_ros, unmatched
 
 pytestmark = pytest.mark.ros
 
@@ -123,6 +126,52 @@ def test_lockstep_timeout_holds_the_last_command_and_warns(context):
     assert summary["ticks"] == 4 and summary["unanswered_ticks"] == 4
     np.testing.assert_array_equal(sim.trace.commands, 0.0)
     for node in (mute, sim):
+        node.destroy_node()
+
+
+def test_the_first_tick_waits_until_every_reader_matched_its_writers(context):
+    """A start condition of :func:`unmatched`: while one reader of ``pcpg/prediction``
+    has not matched the writer (here never: it asks for transient local of a volatile
+    writer) the sim does not tick, though a compatible reader of it has matched; once
+    that reader is gone, the run starts and ends."""
+    from rclpy.qos import DurabilityPolicy
+    from rosgraph_msgs.msg import Clock
+
+    ns = f"/unmatched_{os.getpid()}"
+    args = ["--ros-args", "-r", f"__ns:={ns}"]
+    mute = Node("mute_corrector", context=context, cli_args=args)
+    mute.create_publisher(AccelStamped, CMD, qos_profile(CMD))
+    mute.create_publisher(MultiDOFJointTrajectory, PREDICTION, qos_profile(PREDICTION))
+    good = Node("good_reader", context=context, cli_args=args)
+    seen = good.create_subscription(MultiDOFJointTrajectory, PREDICTION, lambda m: None,
+                                    qos_profile(PREDICTION))
+    bad = Node("bad_reader", context=context, cli_args=args)
+    strict = qos_profile(PREDICTION)
+    strict.durability = DurabilityPolicy.TRANSIENT_LOCAL
+    bad_sub = bad.create_subscription(MultiDOFJointTrajectory, PREDICTION, lambda m: None,
+                                      strict)
+    sim = SimNode(context=context, cli_args=args, parameter_overrides=[
+        Parameter("timeout", value=0.02), Parameter("subscribers", value=0),
+        Parameter("collect_decisions", value=False), Parameter("scenario.duration", value=2.0)])
+    graph = [mute, good, bad, sim]
+    asked: list[list[str]] = []  # what the sim's start found missing, each time it looked
+    sim.start_conditions.append(lambda: asked.append(unmatched(graph)) or asked[-1])
+    ticks: list[object] = []
+    mute.create_subscription(Clock, "/clock", ticks.append, qos_profile("/clock"))
+    executor = SingleThreadedExecutor(context=context)
+    for node in graph:
+        executor.add_node(node)
+    end = time.monotonic() + 30.0
+    bad_only = [f"bad_reader <- {ns}/{PREDICTION} (0/1)"]
+    while not (len(asked) >= 3 and asked[-3:] == [bad_only] * 3):  # the sim looked 3 times
+        assert time.monotonic() < end, asked[-3:]
+        executor.spin_once(timeout_sec=0.01)
+    assert seen.get_publisher_count() == 1  # discovery did its work: the good one matched
+    assert ticks == [] and not sim.finished.done()  # no /clock: no tick went out
+    bad.destroy_subscription(bad_sub)
+    executor.spin_until_future_complete(sim.finished, timeout_sec=30)
+    assert sim.finished.done() and sim.summary["ticks"] == 4
+    for node in graph:
         node.destroy_node()
 
 

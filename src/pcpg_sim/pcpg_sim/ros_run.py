@@ -121,9 +121,6 @@ class Recorder(Node):
         self.count += 1
 
 
-_CONTRACT = frozenset("/" + t.lstrip("/") for t in MESSAGE_TYPES)
-
-
 def unmatched(nodes: list[Node]) -> list[str]:
     """The contract-topic readers among ``nodes`` that have not matched every writer of
     their topic among ``nodes`` yet, as ``node <- topic (matched/writers)``.
@@ -139,9 +136,10 @@ def unmatched(nodes: list[Node]) -> list[str]:
             writers[pub.topic_name] = writers.get(pub.topic_name, 0) + 1
     missing = []
     for node in nodes:
+        contract = {node.resolve_topic_name(t) for t in MESSAGE_TYPES}
         for sub in node.subscriptions:
             want = writers.get(sub.topic_name, 0)
-            if sub.topic_name in _CONTRACT and (have := sub.get_publisher_count()) < want:
+            if sub.topic_name in contract and (have := sub.get_publisher_count()) < want:
                 missing.append(f"{node.get_name()} <- {sub.topic_name} ({have}/{want})")
     return missing
 
