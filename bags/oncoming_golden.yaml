@@ -11,6 +11,8 @@
       q_lon: 0.0
       r_lon: 1.0
       r_lat: 0.05
+      edge_weight: 20.0
+      edge_margin: 1.0
       theta_ego: 1.0
       ego_desired_speed: 5.0
       assumed_theta: 1.0
@@ -19,6 +21,8 @@
       safe_distance: 4.0
       k1: 2.94
       k2: 2.94
+      reach_set: jerk
+      reach_scale: 1.0
       enforce_k2: true
       safety_substeps: 4
       seeds: 24
@@ -33,6 +37,9 @@
       pcca_q_speed: 1.0
       pcca_r_accel: 1.0
       pcca_qp_solver: qrqp
+      footprint_circles: 1
+      footprint_margin: 0.5
+      hard_brake: 0.0
     scenario:
       duration: 15.0
       speed: 5.0

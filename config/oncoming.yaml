@@ -69,13 +69,15 @@
       # predictor as a rate limit on the others' predicted actions. Unit: m/s^3; range
       # [0, 100].
       k2: 2.94
-      # The others' reachable sets of the corrector (core/safety.py). 'ball': the
-      # paper's, every error within C (tau - t + 1) dt of the corrected prediction, C
-      # = K1 + K2 (eq. 21). 'jerk': what eq. 19 alone allows, each action within K1
-      # (tau - t + 1) dt of the agent's last observed action a*(t-1) (the prediction's
-      # own change a+(t) - a+(t-1) is known at t, so K2 need not be bounded), clipped
-      # axis by axis by the action box. Unit: -; range one of ball, jerk.
-      reach_set: "ball"
+      # Oncoming: 'jerk', not the paper's C ball. The other car's action stays within
+      # K1 (tau - t + 1) dt of its last observed one (eq. 19; the simulated driver's
+      # rate limit keeps it) and in the action box; its predicted change a+(t) -
+      # a+(t-1) is known at t, so the K2 half of C need not be assumed. The set is
+      # about half the ball (3.6 m against 5.4 m at 2 s), and no less than the driver
+      # can do (docs/results.md, oncoming: 0/500 collisions, 0 broken ticks of eq. 19
+      # or of C); 'ball' reproduces the paper's sets. Unit: -; range one of ball,
+      # jerk.
+      reach_set: "jerk"
       # Factor on the bound the reachable sets rest on (C for 'ball', K1 for 'jerk').
       # 1 is the stated premise; below 1 the ego assumes less of the others than they
       # can do (trade-off studies only). The bound monitor checks the unscaled

@@ -4,11 +4,13 @@ rosbag2_bagfile_information:
   custom_data:
     pcpg.parameters: "planner:\n  accel_max: 3.0\n  assumed_desired_speed: 5.0\n \
       \ assumed_speed_mode: fixed\n  assumed_theta: 1.0\n  comfort_distance: 15.0\n\
-      \  delta: 1.0\n  dt: 0.5\n  ego_desired_speed: 5.0\n  enforce_k2: true\n  horizon_steps:
-      4\n  k1: 2.94\n  k2: 2.94\n  local_solves: 2\n  max_iter: 40\n  nash_screen_points:
-      7\n  omega_filter_tau: 1.0\n  pcca_l0: 1.0\n  pcca_l1: 2.0\n  pcca_q_pos: 0.1\n\
-      \  pcca_q_speed: 1.0\n  pcca_qp_solver: qrqp\n  pcca_r_accel: 1.0\n  q_lat:
-      0.1\n  q_lon: 0.0\n  r_lat: 0.05\n  r_lon: 1.0\n  safe_distance: 4.0\n  safety_substeps:
+      \  delta: 1.0\n  dt: 0.5\n  edge_margin: 1.0\n  edge_weight: 20.0\n  ego_desired_speed:
+      5.0\n  enforce_k2: true\n  footprint_circles: 1\n  footprint_margin: 0.5\n \
+      \ hard_brake: 0.0\n  horizon_steps: 4\n  k1: 2.94\n  k2: 2.94\n  local_solves:
+      2\n  max_iter: 40\n  nash_screen_points: 7\n  omega_filter_tau: 1.0\n  pcca_l0:
+      1.0\n  pcca_l1: 2.0\n  pcca_q_pos: 0.1\n  pcca_q_speed: 1.0\n  pcca_qp_solver:
+      qrqp\n  pcca_r_accel: 1.0\n  q_lat: 0.1\n  q_lon: 0.0\n  r_lat: 0.05\n  r_lon:
+      1.0\n  reach_scale: 1.0\n  reach_set: jerk\n  safe_distance: 4.0\n  safety_substeps:
       4\n  seeds: 24\n  theta_ego: 1.0\n  time_budget: 10.0\nrun:\n  config: bags/oncoming_golden.yaml\n\
       \  lockstep: true\n  method: pg\n  model: planar\n  run: 0\n  scenario_name:
       oncoming\n  seed: 3\n  speed: 1.0\n  timeout: 60.0\nscenario:\n  duration: 15.0\n\
@@ -147,6 +149,29 @@ rosbag2_bagfile_information:
       type: trajectory_msgs/msg/MultiDOFJointTrajectory
       type_description_hash: 
         RIHS01_3a18fd095292a65cfde8833c72985a30af981f3ec44494655c6267262b443a4a
+  - message_count: 60
+    topic_metadata:
+      name: /diagnostics
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 10
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: diagnostic_msgs/msg/DiagnosticArray
+      type_description_hash: 
+        RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
   - message_count: 30
     topic_metadata:
       name: /pcpg/corrected_prediction
@@ -193,27 +218,4 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/AccelStamped
       type_description_hash: 
         RIHS01_ef1df9eabae0a708cc049a061ebcddc4e2a5f745730100ba680e086a9698b165
-  - message_count: 60
-    topic_metadata:
-      name: /diagnostics
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 0
-          sec: 0
-        depth: 10
-        durability: volatile
-        history: keep_last
-        lifespan:
-          nsec: 0
-          sec: 0
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 0
-          sec: 0
-        reliability: reliable
-      serialization_format: cdr
-      type: diagnostic_msgs/msg/DiagnosticArray
-      type_description_hash: 
-        RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
   version: 9

@@ -17,6 +17,7 @@ from ..world import SimAgent, World
 from .base import (
     EgoNorthbound,
     Kind,
+    PlannerValue,
     ScenarioSpec,
     ego_policy,
     noise_params,
@@ -88,4 +89,12 @@ class OncomingScenario(EgoNorthbound):
 
 SPEC = ScenarioSpec(
     name="oncoming", title="Oncoming-traffic scenario (paper section VI-A)",
-    kind=Kind.SAMPLED, config=OncomingConfig, scenario=OncomingScenario)
+    kind=Kind.SAMPLED, config=OncomingConfig, scenario=OncomingScenario,
+    planner={"reach_set": PlannerValue("jerk", (
+        "Oncoming: 'jerk', not the paper's C ball. The other car's action stays within K1 "
+        "(tau - t + 1) dt of its last observed one (eq. 19; the simulated driver's rate "
+        "limit keeps it) and in the action box; its predicted change a+(t) - a+(t-1) is "
+        "known at t, so the K2 half of C need not be assumed. The set is about half the "
+        "ball (3.6 m against 5.4 m at 2 s), and no less than the driver can do "
+        "(docs/results.md, oncoming: 0/500 collisions, 0 broken ticks of eq. 19 or of "
+        "C); 'ball' reproduces the paper's sets."))})
