@@ -12,7 +12,7 @@ interaction of section VI-A on a curve. Every lane is given to every planner as 
 :class:`~pcpg_planner.core.lanes.LanePath` with its corridor, the ego's too; the other
 drives its own curved lane in the sim (its planar game tracks the arc in the lane's
 Frenet frame). PCCA, whose nominal controller tracks a straight line, is given each
-tick the tangent line of every lane at that agent's place on it.
+tick every lane's chord from that agent's place on it to one horizon ahead.
 
 Judged on the cars' rectangles (:meth:`OncomingArcScenario.run_metrics`): collisions
 are overlaps of the rectangles, speed and heading deviations are measured against the
@@ -116,12 +116,16 @@ def arc_centreline(cfg: OncomingArcConfig) -> FloatArray:
 
 class TangentLanes:
     """A :class:`PCCAController` whose straight lanes are, every tick, each agent's lane
-    tangent at its place on the lane (the line through the point it keeps there), so the
-    baseline's nominal controller follows the curve as far as a straight line can."""
+    chord from its place on the lane to the point one horizon ahead at its speed (the
+    line kept, ``offset`` from the centreline, through both), so the baseline's LQR
+    nominal, which tracks a straight line, steers round the curve; on the tangent line it
+    would see no error and drive straight off the arc."""
 
-    def __init__(self, inner: PCCAController, lanes: dict[str, LanePath]) -> None:
+    def __init__(self, inner: PCCAController, lanes: dict[str, LanePath],
+                 horizon: float) -> None:
         self.inner = inner
         self.paths = lanes
+        self.horizon = horizon  #: [s] how far ahead the chord reaches, at each car's speed
         self.method = inner.method
 
     def step(self, stamp: float, ego: Observation, others: Sequence[Observation]) -> Any:
@@ -130,9 +134,11 @@ class TangentLanes:
             if lane is None:
                 continue
             s, _ = lane.project(obs.position)
-            pts, tan = lane.sample([s])
-            n = np.array([-tan[0, 1], tan[0, 0]])
-            self.inner.lanes[obs.id] = (pts[0] + lane.offset * n, tan[0])
+            ahead = max(float(np.hypot(*obs.velocity)) * self.horizon, 1.0)
+            pts, tan = lane.sample([s, s + ahead])
+            kept = pts + lane.offset * np.stack([-tan[:, 1], tan[:, 0]], axis=1)
+            chord = kept[1] - kept[0]
+            self.inner.lanes[obs.id] = (kept[0], chord / float(np.hypot(*chord)))
         return self.inner.step(stamp, ego, others)
 
     def __getattr__(self, name: str) -> Any:
@@ -175,7 +181,7 @@ class OncomingArcScenario(EgoNorthbound):
         true_cost = CostParams.typical(pc, theta=sample["theta2"], desired_speed=c.speed)
         policy: Any = ego_policy(pc, method, Model.PLANAR, cache, known={"v2": true_cost})
         if isinstance(policy, PCCAController):
-            policy = TangentLanes(policy, lanes)
+            policy = TangentLanes(policy, lanes, pc.horizon_steps * pc.dt)
         other_policy = PCPGPlanner(pc, method="pg", self_cost=true_cost,
                                    self_rate_limit=c.jerk_limit, cache=cache)
         for planner in (policy, other_policy):
