@@ -184,6 +184,10 @@
       theta_min: 1.0
       # Upper end of theta2 (paper). Unit: -; range [0.001, 1000].
       theta_max: 10.0
+      # Give every lane its corridor (the road's edges); false: lanes without edges, a
+      # diagnostic (the metrics still judge against the road's edges). Unit: -; range
+      # true/false.
+      road_edges: true
       # Length of both cars (issue 16: 5 m x 2 m cars). Unit: m; range [1, 20].
       car_length: 5.0
       # Width of both cars. Unit: m; range [0.5, 5].

@@ -88,6 +88,9 @@ class OncomingArcConfig:
                               doc="Upper end of the other's line offset (paper).")
     theta_min: float = param(1.0, lo=1e-3, hi=1e3, doc="Lower end of theta2 ~ U[1, 10].")
     theta_max: float = param(10.0, lo=1e-3, hi=1e3, doc="Upper end of theta2 (paper).")
+    road_edges: bool = param(
+        True, doc="Give every lane its corridor (the road's edges); false: lanes without "
+                  "edges, a diagnostic (the metrics still judge against the road's edges).")
     car_length: float = param(5.0, unit="m", lo=1.0, hi=20.0,
                               doc="Length of both cars (issue 16: 5 m x 2 m cars).")
     car_width: float = param(2.0, unit="m", lo=0.5, hi=5.0, doc="Width of both cars.")
@@ -167,6 +170,8 @@ class OncomingArcScenario(EgoNorthbound):
         c = self.config
         pts = arc_centreline(c)
         near, far = 0.5 * c.lane_width, 1.5 * c.lane_width
+        if not c.road_edges:
+            return {"ego": LanePath(pts), "v2": LanePath(pts[::-1].copy(), -offset)}
         return {"ego": LanePath(pts, 0.0, left=far, right=near),
                 "v2": LanePath(pts[::-1].copy(), -offset, left=near, right=far)}
 
@@ -236,7 +241,7 @@ class OncomingArcScenario(EgoNorthbound):
         ``off_road_centre_s``: the same time for the ego's centre outside the corridor the
         planner keeps it in (the edges less ``edge_margin``)."""
         c, pc = self.config, self.planner_config
-        lane = self.lanes(0.0)["ego"]
+        lane = self.lanes(0.0)["ego"]  # its centreline; the edges are the road's
         left, right = 1.5 * c.lane_width, 0.5 * c.lane_width
         pos, vel = trace.positions[:, 0], trace.velocities[:, 0]
         n = pos.shape[0] - 1
