@@ -90,3 +90,15 @@ def test_both_cars_follow_the_curve_in_a_short_closed_loop():
         assert abs(lat) < 0.5 and abs(lat2 + 1.5) < 0.5, (k, lat, lat2)
     assert metrics.heading_dev_max_deg < 10.0
     assert sc.extra_metrics(trace)["off_road_s"] == 0.0
+
+
+def test_pcca_given_the_lane_chords_follows_the_curve_before_the_encounter():
+    """PCCA's LQR tracks a straight line: given each tick the chord one horizon ahead it
+    stays near its lane on the arc (on the tangent line it sees no error and drives
+    straight on, off the arc)."""
+    sc = _scenario()
+    sc = dataclasses.replace(sc, config=dataclasses.replace(sc.config, duration=3.0))
+    trace, _ = simulate(sc, {"offset": 1.5, "theta2": 3.0}, "pcca-clipped")
+    lane = sc.lanes(1.5)["ego"]
+    lats = [lane.project(p)[1] for p in trace.positions[:, 0]]
+    assert max(abs(v) for v in lats) < 0.4, lats
