@@ -158,43 +158,26 @@
       # m/s^2; range [0, 15].
       hard_brake: 0.0
     scenario:
-      # Run length (the paper's oncoming runs: 15 s). Unit: s; range [0.5, 600].
+      # Run length (paper: 15 s). Unit: s; range [0.5, 600].
       duration: 15.0
       # Initial and desired speed of both cars (paper: 5 m/s); on a 60 m arc it needs
       # 0.42 m/s^2 of lateral acceleration. Unit: m/s; range [0, 40].
       speed: 5.0
-      # Radius of the ego's lane centreline (issue 16: 60 m). Unit: m; range [10,
-      # 10000].
-      radius: 60.0
-      # Width of each of the two lanes: 3.5 m, a rural road's lane; the road is 7 m
-      # between its edges. Unit: m; range [2, 6].
-      lane_width: 3.5
-      # Arc length between the centreline polyline's points: 2 m chords of a 60 m arc
-      # lie within 8 mm of it. Unit: m; range [0.1, 10].
-      spacing: 2.0
       # Initial distance along the ego's centreline (as the straight road's 60 m: the
       # encounter at about 6 s at a 10 m/s closing speed). Unit: m; range [5, 1000].
       initial_gap: 60.0
       # Lower end of the other's line, left of the ego's centreline, ~ U[0.2, 2] (the
       # paper's offset). Unit: m; range [0, 10].
       offset_min: 0.2
-      # Upper end of the other's line offset (paper). Unit: m; range [0, 10].
+      # Upper end of the lateral offset (paper). Unit: m; range [0, 10].
       offset_max: 2.0
       # Lower end of theta2 ~ U[1, 10]. Unit: -; range [0.001, 1000].
       theta_min: 1.0
       # Upper end of theta2 (paper). Unit: -; range [0.001, 1000].
       theta_max: 10.0
-      # Give every lane its corridor (the road's edges); false: lanes without edges, a
-      # diagnostic (the metrics still judge against the road's edges). Unit: -; range
-      # true/false.
-      road_edges: true
-      # Length of both cars (issue 16: 5 m x 2 m cars). Unit: m; range [1, 20].
-      car_length: 5.0
-      # Width of both cars. Unit: m; range [0.5, 5].
-      car_width: 2.0
-      # How fast the simulated human may change its action: K1's six-sigma highway
-      # jerk. The decision makers are human drivers, and humans are jerk-limited.
-      # Unit: m/s^3; range [0, 1000].
+      # How fast a simulated human may change its action: K1's six-sigma highway jerk.
+      # The decision makers are human drivers, and humans are jerk-limited. Unit:
+      # m/s^3; range [0, 1000].
       jerk_limit: 2.94
       # Std of the Gaussian noise on every position the ego observes of the other
       # vehicle (each axis, each tick; 0 = exact, the paper's setting). The ego's own
@@ -204,3 +187,20 @@
       # Std of the Gaussian noise on every velocity the ego observes of the others
       # (each axis, each tick; 0 = exact). Unit: m/s; range [0, 10].
       obs_noise_vel: 0.0
+      # Radius of the ego's lane centreline (issue 16: 60 m). Unit: m; range [10,
+      # 10000].
+      radius: 60.0
+      # Width of each of the two lanes: 3.5 m, a rural road's lane; the road is 7 m
+      # between its edges. Unit: m; range [2, 6].
+      lane_width: 3.5
+      # Arc length between the centreline polyline's points: 2 m chords of a 60 m arc
+      # lie within 8 mm of it. Unit: m; range [0.1, 10].
+      spacing: 2.0
+      # Give every lane its corridor (the road's edges); false: lanes without edges, a
+      # diagnostic (the metrics still judge against the road's edges). Unit: -; range
+      # true/false.
+      road_edges: true
+      # Length of both cars (issue 16: 5 m x 2 m cars). Unit: m; range [1, 20].
+      car_length: 5.0
+      # Width of both cars. Unit: m; range [0.5, 5].
+      car_width: 2.0

@@ -43,15 +43,13 @@ from pcpg_planner.core.planner import Observation, PCPGPlanner
 from ..geometry import car_corners
 from ..world import RunMetrics, RunTrace, SimAgent, World, run_metrics
 from .base import (
-    EgoNorthbound,
     Kind,
     PlannerValue,
     ScenarioSpec,
     ego_policy,
-    noise_params,
-    ordered,
     world_accel_limit,
 )
+from .oncoming import OncomingConfig, OncomingScenario
 
 __all__ = ["SPEC", "OncomingArcConfig", "OncomingArcScenario", "TangentLanes"]
 
@@ -61,14 +59,21 @@ EDGE_SUBSTEPS = 4
 
 
 @dataclasses.dataclass(frozen=True)
-class OncomingArcConfig:
-    """The oncoming road on an arc (section ``scenario``)."""
+class OncomingArcConfig(OncomingConfig):
+    """The oncoming road on an arc (section ``scenario``): the straight road's values
+    (run length, speed, gap, offset and theta2 ranges, jerk limit, noise), measured along
+    the arc, and the road's and cars' geometry."""
 
-    duration: float = param(15.0, unit="s", lo=0.5, hi=600.0,
-                            doc="Run length (the paper's oncoming runs: 15 s).")
     speed: float = param(5.0, unit="m/s", lo=0.0, hi=40.0,
                          doc="Initial and desired speed of both cars (paper: 5 m/s); "
                              "on a 60 m arc it needs 0.42 m/s^2 of lateral acceleration.")
+    initial_gap: float = param(
+        60.0, unit="m", lo=5.0, hi=1000.0,
+        doc="Initial distance along the ego's centreline (as the straight road's 60 m: "
+            "the encounter at about 6 s at a 10 m/s closing speed).")
+    offset_min: float = param(0.2, unit="m", lo=0.0, hi=10.0,
+                              doc="Lower end of the other's line, left of the ego's "
+                                  "centreline, ~ U[0.2, 2] (the paper's offset).")
     radius: float = param(60.0, unit="m", lo=10.0, hi=10000.0,
                           doc="Radius of the ego's lane centreline (issue 16: 60 m).")
     lane_width: float = param(3.5, unit="m", lo=2.0, hi=6.0,
@@ -77,33 +82,12 @@ class OncomingArcConfig:
     spacing: float = param(2.0, unit="m", lo=0.1, hi=10.0,
                            doc="Arc length between the centreline polyline's points: "
                                "2 m chords of a 60 m arc lie within 8 mm of it.")
-    initial_gap: float = param(
-        60.0, unit="m", lo=5.0, hi=1000.0,
-        doc="Initial distance along the ego's centreline (as the straight road's 60 m: "
-            "the encounter at about 6 s at a 10 m/s closing speed).")
-    offset_min: float = param(0.2, unit="m", lo=0.0, hi=10.0,
-                              doc="Lower end of the other's line, left of the ego's "
-                                  "centreline, ~ U[0.2, 2] (the paper's offset).")
-    offset_max: float = param(2.0, unit="m", lo=0.0, hi=10.0,
-                              doc="Upper end of the other's line offset (paper).")
-    theta_min: float = param(1.0, lo=1e-3, hi=1e3, doc="Lower end of theta2 ~ U[1, 10].")
-    theta_max: float = param(10.0, lo=1e-3, hi=1e3, doc="Upper end of theta2 (paper).")
     road_edges: bool = param(
         True, doc="Give every lane its corridor (the road's edges); false: lanes without "
                   "edges, a diagnostic (the metrics still judge against the road's edges).")
     car_length: float = param(5.0, unit="m", lo=1.0, hi=20.0,
                               doc="Length of both cars (issue 16: 5 m x 2 m cars).")
     car_width: float = param(2.0, unit="m", lo=0.5, hi=5.0, doc="Width of both cars.")
-    jerk_limit: float = param(
-        2.94, unit="m/s^3", lo=0.0, hi=1e3,
-        doc="How fast the simulated human may change its action: K1's six-sigma highway "
-            "jerk. The decision makers are human drivers, and humans are jerk-limited.")
-    obs_noise_pos: float = noise_params("other vehicle")[0]
-    obs_noise_vel: float = noise_params("other vehicle")[1]
-
-    def check(self) -> None:
-        ordered(self, "offset")
-        ordered(self, "theta")
 
 
 def arc_centreline(cfg: OncomingArcConfig) -> FloatArray:
@@ -149,19 +133,14 @@ class TangentLanes:
 
 
 @dataclasses.dataclass
-class OncomingArcScenario(EgoNorthbound):
+class OncomingArcScenario(OncomingScenario):
     """Ego starts at (0, 0) heading +y on the arc; the other starts ``initial_gap``
-    further along it, on its own line ``offset`` to the ego's left, heading back."""
+    further along it, on its own line ``offset`` to the ego's left, heading back (the
+    straight road's samples: offset and theta2)."""
 
     config: OncomingArcConfig
     planner_config: PlannerConfig
     name: ClassVar[str] = "oncoming_arc"
-    model: ClassVar[Model] = Model.PLANAR
-
-    def sample(self, rng: np.random.Generator) -> dict[str, float]:
-        c = self.config
-        return {"offset": float(rng.uniform(c.offset_min, c.offset_max)),
-                "theta2": float(rng.uniform(c.theta_min, c.theta_max))}
 
     def lanes(self, offset: float) -> dict[str, LanePath]:
         """Both agents' lanes: the ego's centreline with the road's edges, and the same
