@@ -181,10 +181,11 @@
       # m/s^2; range [0, 15].
       hard_brake: 0.0
     scenario:
-      # Run length: 16 s carries the ego at 15 m/s 240 m, 40 m past the lane end, so a
-      # merge at the deadline is followed for about 4 s in the main lane. Unit: s;
-      # range [0.5, 600].
-      duration: 16.0
+      # Run length: long enough for an ego that found no gap to stop at the stop line,
+      # let the platoon pass and merge behind it; on seed 100's run 35 that merge came
+      # at 21.0 s (16 s ended 2 of the 50 runs before it) (seed 100, runs 0-49, method
+      # pcpg). Unit: s; range [0.5, 600].
+      duration: 22.0
       # Lane width, centre to centre: 3.7 m, as the NGSIM US-101 lanes (and US freeway
       # lanes) the merge set-up was built for. Unit: m; range [2.5, 6].
       lane_width: 3.7
@@ -291,8 +292,40 @@
       # Fastest desired speed while lining up: 20 m/s, 2 m/s above the fastest main-
       # lane vehicle, to get ahead of a slow one. Unit: m/s; range [0, 60].
       line_up_speed_max: 20.0
-      # The deadline's distance before the lane end: the forced merge must be done,
-      # not begun, at the end. 20 m is 1.3 s at 15 m/s, the slack between the 2.7 s a
-      # lane change takes and lane_change_time (3 s) (seed 100, runs 0-49, method
-      # pcpg). Unit: m; range [0, 500].
+      # The stop line's distance before the lane end: an ego that has not accepted a
+      # gap slows to stop here and waits. 20 m leaves a stopped ego the room to move
+      # its centre into the main lane (1.85 m across) while pulling away behind the
+      # gap it accepts (seed 100, runs 0-49, method pcpg). Unit: m; range [0, 500].
       end_margin: 20.0
+      # The deceleration the ego's speed cap before the stop line (and, once committed
+      # but not yet in the main lane, before the lane end itself) is planned with: v
+      # <= sqrt(2 b d). 2 m/s^2 is a driver's firm but comfortable braking, well
+      # inside the action box, so the planner can follow the cap (seed 100, runs 0-49,
+      # method pcpg). Unit: m/s^2; range [0.1, 10].
+      stop_decel: 2.0
+      # Abandoning a closing gap: a committed ego not yet in the main lane goes back
+      # to the merge lane and takes a gap behind when the bumper gap to the main-lane
+      # car ahead of or behind it would be under this within abort_horizon at the
+      # present speeds. 4 m is under the 7.5 m the acceptance rule asks at 15 m/s, so
+      # an accepted gap is not abandoned at once (seed 100, runs 0-49, method pcpg).
+      # Unit: m; range [0, 100].
+      abort_gap: 4.0
+      # How far ahead the abandoning rule looks (see abort_gap): 1.5 s, the planner's
+      # horizon (seed 100, runs 0-49, method pcpg). Unit: s; range [0, 20].
+      abort_horizon: 1.5
+      # Give a merged ego's planner the main lane's road edges (MergingEgo.main_lane:
+      # a barrier in its cost and a hard bound on its corrected action). Off: on seed
+      # 100's 50 runs the edges left the corrector without a safe strategy on 58-68
+      # ticks (2 without them) and 1 run collided, and still 2-5 runs crossed the lane
+      # end (seed 100, runs 0-49, method pcpg). Unit: -; range true/false.
+      road_edges: false
+      # Road edge of a merged ego (MergingEgo.main_lane): the corridor's right edge
+      # narrows from the merge lane's outer edge to the main lane's over this length
+      # before the lane end, so the planner's 1.5 s horizon (22 m at 15 m/s) sees the
+      # edge coming; with a 1 m taper 5 of seed 100's 50 runs crossed it past the lane
+      # end (seed 100, runs 0-49, method pcpg). Unit: m; range [1, 500].
+      edge_taper: 40.0
+      # Most times one run's ego abandons a gap; after that a commitment holds, so the
+      # ego does not weave between two lanes (seed 100, runs 0-49, method pcpg). Unit:
+      # -; range [0, 100].
+      merge_abort_limit: 2

@@ -35,6 +35,7 @@ import numpy as np
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.errors import ConfigError
 from pcpg_planner.core.game import CostParams, FloatArray, Model
+from pcpg_planner.core.lanes import LanePath
 from pcpg_planner.core.metrics import heading_deviation_deg, paper_average, speed_deviation
 from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.params import param
@@ -59,9 +60,11 @@ class HighwayMergeConfig:
     on the road, speeds in m/s (the scenario scales them into the planning frame)."""
 
     duration: float = param(
-        16.0, unit="s", lo=0.5, hi=600.0,
-        doc="Run length: 16 s carries the ego at 15 m/s 240 m, 40 m past the lane end, "
-            "so a merge at the deadline is followed for about 4 s in the main lane.")
+        22.0, unit="s", lo=0.5, hi=600.0,
+        doc="Run length: long enough for an ego that found no gap to stop at the stop "
+            "line, let the platoon pass and merge behind it; on seed 100's run 35 that "
+            "merge came at 21.0 s (16 s ended 2 of the 50 runs before it) "
+            f"({CALIBRATION}).")
     lane_width: float = param(
         3.7, unit="m", lo=2.5, hi=6.0,
         doc="Lane width, centre to centre: 3.7 m, as the NGSIM US-101 lanes (and US "
@@ -180,9 +183,45 @@ class HighwayMergeConfig:
             "main-lane vehicle, to get ahead of a slow one.")
     end_margin: float = param(
         20.0, unit="m", lo=0.0, hi=500.0,
-        doc="The deadline's distance before the lane end: the forced merge must be done, "
-            "not begun, at the end. 20 m is 1.3 s at 15 m/s, the slack between the 2.7 s "
-            f"a lane change takes and lane_change_time (3 s) ({CALIBRATION}).")
+        doc="The stop line's distance before the lane end: an ego that has not accepted "
+            "a gap slows to stop here and waits. 20 m leaves a stopped ego the room to "
+            "move its centre into the main lane (1.85 m across) while pulling away "
+            f"behind the gap it accepts ({CALIBRATION}).")
+    stop_decel: float = param(
+        2.0, unit="m/s^2", lo=0.1, hi=10.0,
+        doc="The deceleration the ego's speed cap before the stop line (and, once "
+            "committed but not yet in the main lane, before the lane end itself) is "
+            "planned with: v <= sqrt(2 b d). 2 m/s^2 is a driver's firm but comfortable "
+            "braking, well inside the action box, so the planner can follow the cap "
+            f"({CALIBRATION}).")
+    abort_gap: float = param(
+        4.0, unit="m", lo=0.0, hi=100.0,
+        doc="Abandoning a closing gap: a committed ego not yet in the main lane goes back "
+            "to the merge lane and takes a gap behind when the bumper gap to the main-lane "
+            "car ahead of or behind it would be under this within abort_horizon at the "
+            "present speeds. 4 m is under the 7.5 m the acceptance rule asks at 15 m/s, so "
+            f"an accepted gap is not abandoned at once ({CALIBRATION}).")
+    abort_horizon: float = param(
+        1.5, unit="s", lo=0.0, hi=20.0,
+        doc="How far ahead the abandoning rule looks (see abort_gap): 1.5 s, the "
+            f"planner's horizon ({CALIBRATION}).")
+    road_edges: bool = param(
+        False, doc="Give a merged ego's planner the main lane's road edges "
+        "(MergingEgo.main_lane: a barrier in its cost and a hard bound on its corrected "
+        "action). Off: on seed 100's 50 runs the edges left the corrector without a safe "
+        "strategy on 58-68 ticks (2 without them) and 1 run collided, and still 2-5 runs "
+        f"crossed the lane end ({CALIBRATION}).")
+    edge_taper: float = param(
+        40.0, unit="m", lo=1.0, hi=500.0,
+        doc="Road edge of a merged ego (MergingEgo.main_lane): the corridor's right edge "
+            "narrows from the merge lane's outer edge to the main lane's over this "
+            "length before the lane end, so the planner's 1.5 s horizon (22 m at 15 m/s) "
+            "sees the edge coming; with a 1 m taper 5 of seed 100's 50 runs crossed it "
+            f"past the lane end ({CALIBRATION}).")
+    merge_abort_limit: int = param(
+        2, lo=0, hi=100,
+        doc="Most times one run's ego abandons a gap; after that a commitment holds, so "
+            f"the ego does not weave between two lanes ({CALIBRATION}).")
 
     def check(self) -> None:
         ordered(self, "lead")
@@ -218,17 +257,33 @@ class MergingEgo:
         self.commit_time = math.nan
         self.commit_reason = ""
         self.target: tuple[str, str] | None = None  #: the gap lined up with (ids)
+        self.aborts = 0  #: gaps abandoned so far
+        self.behind = False  #: only gaps behind the ego are targets from now on
+        self.entered = False  #: the ego's centre has been inside the main lane
 
     @property
     def method(self) -> Any:
         return self.inner.method
 
-    def _set_lane(self, agent_id: str, d: float, s: float) -> None:
+    def _set_lane(self, agent_id: str, d: float, s: float, road: bool = False) -> None:
         point, axis = np.array([s, d]), np.array([1.0, 0.0])
-        if hasattr(self.inner, "set_lane"):
+        if road and hasattr(self.inner, "set_lane"):
+            self.inner.set_lane(agent_id, self.main_lane())
+        elif hasattr(self.inner, "set_lane"):
             self.inner.set_lane(agent_id, point, axis)
-        else:  # PCCA keeps its lanes in a dict
+        else:  # PCCA keeps its lanes in a dict (and has no corridor)
             self.inner.lanes[agent_id] = (point, axis)
+
+    def main_lane(self) -> LanePath:
+        """The main lane with its road edges, in the planning frame, for an ego that has
+        entered it: the left edge half a lane width from its centre; the right edge the
+        merge lane's outer edge until ``edge_taper`` before the lane end (room to give
+        way sideways), then narrowing linearly to half a lane width at the lane end."""
+        c = self.config
+        k, half = c.longitudinal_scale, 0.5 * c.lane_width
+        xs = [-1e4, (c.lane_end - c.edge_taper) / k, c.lane_end / k, 1e4]
+        return LanePath(np.array([[x, 0.0] for x in xs]), left=half,
+                        right=[c.lane_width + half, c.lane_width + half, half, half])
 
     def _set_speed(self, speed: float) -> None:
         if hasattr(self.inner, "set_desired_speed"):
@@ -268,7 +323,7 @@ class MergingEgo:
         kept = self._targets(cars, c.line_up_keep).get(self.target) if self.target else None
         if kept is None:
             fresh = self._targets(cars, c.line_up_gap)
-            if self.committed:  # late: drop back to a gap, never race ahead for one
+            if self.committed or self.aborts or self.behind:  # drop back, never race
                 fresh = {k: t for k, t in fresh.items() if t[0] <= s_e} or fresh
 
             def reach(item: tuple[tuple[str, str], tuple[float, float]]) -> float:
@@ -281,6 +336,41 @@ class MergingEgo:
         return float(np.clip(v_t + (s_t - s_e) / c.line_up_time, c.line_up_speed_min,
                              c.line_up_speed_max))
 
+    def _decide(self, stamp: float, s_e: float, v_e: float, half_e: float,
+                lane: Sequence[tuple[str, float, float]], halves: dict[str, float]) -> None:
+        """The merge decision of an ego not yet in the main lane: commit when the gap
+        beside it passes the acceptance rule (there is no forced merge: short of a gap
+        the speed cap stops it at the stop line to wait); once committed, abandon the
+        gap (back to the merge lane, a gap behind next) when the car ahead of or behind
+        it would come within ``abort_gap`` in ``abort_horizon`` at the present speeds,
+        at most ``merge_abort_limit`` times a run."""
+        c = self.config
+        cars = [(s, max(0.0, w), halves[i]) for i, s, w in lane]
+        if not self.committed:
+            left = (c.lane_end - c.end_margin - s_e) / max(v_e, 1.0)
+            gap = self._gap_rule(s_e, v_e, half_e, cars, lead_headway=c.accept_lead_headway,
+                                 lag_headway=c.accept_lag_headway,
+                                 tau=c.lane_change_time, time_left=left)
+            if gap.acceptable:
+                self.committed, self.commit_time = True, stamp
+                self.commit_reason = "gap accepted" if v_e >= 1.0 else \
+                    "gap accepted after waiting"
+        elif self.aborts < c.merge_abort_limit:
+            soon = self._gap_rule(s_e, v_e, half_e, cars, lead_headway=0.0,
+                                  lag_headway=0.0, tau=c.abort_horizon, time_left=0.0)
+            if min(soon.lead_gap, soon.lag_gap) < c.abort_gap:
+                self.committed, self.target = False, None
+                self.aborts += 1
+                self.commit_reason = "gap abandoned"
+
+    def speed_cap(self, s_e: float, half_e: float) -> float:
+        """The fastest desired speed [m/s] of an ego not yet in the main lane: the speed
+        from which ``stop_decel`` stops it at the stop line (``end_margin`` before the
+        lane end) or, once committed, with its front at the lane end."""
+        c = self.config
+        stop = c.lane_end - (half_e if self.committed else c.end_margin)
+        return math.sqrt(2.0 * c.stop_decel * max(0.0, stop - s_e))
+
     def step(self, stamp: float, ego: Observation, others: Sequence[Observation],
              **kw: Any) -> Decision:
         c = self.config
@@ -289,27 +379,28 @@ class MergingEgo:
         road = [(o, _real(o.position, kappa), _real(o.velocity, kappa)) for o in others]
         lane = [(o.id, float(q[0]), float(w[0])) for o, q, w in road
                 if abs(q[1]) <= 0.5 * c.lane_width]
-        merged = abs(p[1]) <= 0.5 * c.lane_width
-        if not self.committed:
-            v_e = max(0.0, float(v[0]))
-            left = (c.lane_end - c.end_margin - float(p[0])) / max(v_e, 1.0)
-            halves = {o.id: 0.5 * o.length for o in others}
-            gap = self._gap_rule(float(p[0]), v_e, 0.5 * ego.length,
-                                 [(s, max(0.0, w), halves[i]) for i, s, w in lane],
-                                 lead_headway=c.accept_lead_headway,
-                                 lag_headway=c.accept_lag_headway,
-                                 tau=c.lane_change_time, time_left=left)
-            if merged:
-                self.committed, self.commit_reason = True, "already in the main lane"
-            elif gap.acceptable:
-                self.committed, self.commit_reason = True, "gap accepted"
-            elif gap.time_left <= c.lane_change_time:
-                self.committed, self.commit_reason = True, "deadline"
-            if self.committed:
-                self.commit_time = stamp
+        self.entered = self.entered or abs(p[1]) <= 0.5 * c.lane_width
+        merged = self.entered  # once in the main lane, the ego's lane for good
+        if not merged:
+            self._decide(stamp, float(p[0]), max(0.0, float(v[0])), 0.5 * ego.length,
+                         lane, {o.id: 0.5 * o.length for o in others})
+        elif not self.committed:
+            self.committed, self.commit_reason = True, "already in the main lane"
+            self.commit_time = stamp
         d_ref = 0.0 if self.committed else -c.lane_width
-        self._set_lane(ego.id, d_ref, float(ego.position[0]))
-        speed = c.ego_speed if merged else self.line_up(float(p[0]), lane)
+        self._set_lane(ego.id, d_ref, float(ego.position[0]),
+                       road=merged and c.road_edges)
+        if merged:
+            speed = c.ego_speed
+        else:
+            want = self.line_up(float(p[0]), lane)
+            cap = self.speed_cap(float(p[0]), 0.5 * ego.length)
+            if cap < want and self.target is not None and self.target[0] == "":
+                # the open road ahead of the first car is out of reach before the stop
+                # line: give it up for a gap behind
+                self.behind, self.target = True, None
+                want = self.line_up(float(p[0]), lane)
+            speed = min(want, cap)
         self._set_speed(speed / kappa)
         near = np.array([p[0], 0.0])
         picks = select_players([(p, v), (near, np.array([v[0], 0.0]))],
