@@ -258,11 +258,10 @@
       # the same reason; chosen here (seed 100, runs 0-49, method pcpg). Unit: s;
       # range [0, 10].
       accept_lag_headway: 0.5
-      # The lane change's duration: the rule must still hold after it, and the ego
-      # commits anyway once the lane end is less than this (plus end_margin) away at
-      # its speed. 3 s: ~2.7 s to move the 3.7 m at the 1.4 m/s^2 lateral bound, as
-      # merge.yaml's; kept here (seed 100, runs 0-49, method pcpg). Unit: s; range
-      # [0.1, 20].
+      # The lane change's duration: the acceptance rule must still hold after it with
+      # everyone at their present speeds. 3 s: ~2.7 s to move the 3.7 m at the 1.4
+      # m/s^2 lateral bound, as merge.yaml's; kept here (seed 100, runs 0-49, method
+      # pcpg). Unit: s; range [0.1, 20].
       lane_change_time: 3.0
       # Lining up: until it is in the main lane the ego aims at the middle of the
       # main-lane gap at least this long bumper to bumper (or the open road ahead of

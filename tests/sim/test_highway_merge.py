@@ -73,3 +73,39 @@ def test_the_command_line_takes_the_hyphenated_name(capsys):
     assert main(["params", "highway-merge"]) == 0
     out = capsys.readouterr().out
     assert "line_up_gap" in out and "accept_lead_headway" in out
+
+
+def test_the_speed_cap_stops_an_ego_without_a_gap_at_the_stop_line(scenario):
+    c = scenario.config
+    ego = MergingEgo(inner=None, config=c)
+    stop = c.lane_end - c.end_margin
+    assert ego.speed_cap(0.0, 2.2) == pytest.approx(np.sqrt(2.0 * c.stop_decel * stop))
+    assert ego.speed_cap(stop, 2.2) == 0.0 and ego.speed_cap(stop + 5.0, 2.2) == 0.0
+    ego.committed = True  # committed, it may run on until its front reaches the lane end
+    assert ego.speed_cap(stop, 2.2) == pytest.approx(
+        np.sqrt(2.0 * c.stop_decel * (c.end_margin - 2.2)))
+
+
+def test_a_closing_gap_is_abandoned_and_there_is_no_forced_merge(scenario):
+    c = scenario.config
+    halves = {"a": 2.2, "b": 2.2}
+    ego = MergingEgo(inner=None, config=c)
+    # near the lane end with a car beside: no gap, no commitment (it waits instead)
+    ego._decide(10.0, c.lane_end - c.end_margin - 1.0, 2.0, 2.2,
+                [("a", c.lane_end - 20.0, 15.0)], halves)
+    assert not ego.committed
+    # committed, a follower 5.6 m behind closes at 5 m/s: under abort_gap within 1.5 s
+    ego.committed, ego.commit_reason = True, "gap accepted"
+    lane = [("a", 130.0, 15.0), ("b", 90.0, 15.0)]
+    ego._decide(11.0, 100.0, 10.0, 2.2, lane, halves)
+    assert not ego.committed and ego.aborts == 1 and ego.commit_reason == "gap abandoned"
+    assert ego.target is None
+    # at the limit a commitment holds
+    ego.committed, ego.aborts = True, c.merge_abort_limit
+    ego._decide(11.5, 100.0, 10.0, 2.2, lane, halves)
+    assert ego.committed
+    # a stopped ego at the stop line takes the open road behind the last car
+    ego = MergingEgo(inner=None, config=c)
+    ego._decide(20.0, c.lane_end - c.end_margin, 0.0, 2.2,
+                [("a", c.lane_end - c.end_margin + 10.0, 15.0)], halves)
+    assert ego.committed and ego.commit_reason == "gap accepted after waiting"

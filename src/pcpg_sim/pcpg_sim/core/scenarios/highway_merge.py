@@ -11,10 +11,13 @@ to metres (:meth:`HighwayMergeScenario.run_metrics`).
 
 * The ego (``ego``) starts at the merge lane's centre and lines up with a main-lane gap
   (its desired speed); it holds the merge lane until the gap beside it passes the
-  acceptance rule of the NGSIM merge (:func:`pcpg_sim.core.merge.gap_rule`) or the lane
-  end is near (the deadline); then its lateral reference is the main lane's centre, for
-  good (:class:`MergingEgo`). Its players are chosen by the TTC rule, as in the NGSIM
-  merge.
+  acceptance rule of the NGSIM merge (:func:`pcpg_sim.core.merge.gap_rule`); then its
+  lateral reference is the main lane's centre. As a driver does, it abandons a gap that
+  closes before it is in the main lane (back to the merge lane, a gap behind next), and
+  short of an acceptable gap it slows to stop at a stop line before the lane end and
+  waits there for one; there is no forced merge. Once its centre is in the main lane the
+  main lane is its lane for good (:class:`MergingEgo`). Its players are chosen by the
+  TTC rule, as in the NGSIM merge.
 * Each main-lane vehicle ``v1..vN`` (``N ~ U{min_vehicles..max_vehicles}``, the first
   one ahead) drives along its lane (longitudinal acceleration only) and solves its own
   potential game with its *true* cost (theta and desired speed sampled), assuming
@@ -146,9 +149,9 @@ class HighwayMergeConfig:
             f"for the same reason; chosen here ({CALIBRATION}).")
     lane_change_time: float = param(
         3.0, unit="s", lo=0.1, hi=20.0,
-        doc="The lane change's duration: the rule must still hold after it, and the ego "
-            "commits anyway once the lane end is less than this (plus end_margin) away at "
-            "its speed. 3 s: ~2.7 s to move the 3.7 m at the 1.4 m/s^2 lateral bound, as "
+        doc="The lane change's duration: the acceptance rule must still hold after it "
+            "with everyone at their present speeds. 3 s: ~2.7 s to move the 3.7 m at the "
+            "1.4 m/s^2 lateral bound, as "
             f"merge.yaml's; kept here ({CALIBRATION}).")
     line_up_gap: float = param(
         24.0, unit="m", lo=0.0, hi=500.0,
@@ -244,10 +247,12 @@ def _real(x: FloatArray, kappa: float) -> FloatArray:
 class MergingEgo:
     """The ego's merge decision around its decision maker (a planner or PCCA).
 
-    Each tick: the players by the TTC rule (on the road, in metres); the gap rule or the
-    deadline moves the lateral reference from the merge lane to the main lane, latched;
-    the desired speed lines the ego up with a gap until it is in the main lane; then the
-    decision maker plans with that lane reference and speed."""
+    Each tick: the players by the TTC rule (on the road, in metres); the gap rule moves
+    the lateral reference from the merge lane to the main lane, and a gap that closes
+    before the ego is in the main lane moves it back (:meth:`_decide`); the desired speed
+    lines the ego up with a gap, capped so that it stops at the stop line without a gap
+    (:meth:`speed_cap`), until its centre is in the main lane, which is then its lane for
+    good; the decision maker plans with that lane reference and speed."""
 
     def __init__(self, inner: Any, config: HighwayMergeConfig) -> None:
         from ..merge import gap_rule
@@ -312,8 +317,9 @@ class MergingEgo:
         vehicle or behind the last, its middle ``line_up_gap / 2`` beyond the car), the
         one whose middle the ego reaches first within the line-up speeds; it is kept
         (by its two vehicles) while it stays longer than ``line_up_keep``. Once the ego
-        has committed to the main lane a new target is chosen among the gaps behind it
-        only (the open road behind the last vehicle always is): slowing to let a car
+        has committed to the main lane, abandoned a gap or found the road ahead of the
+        first car out of reach before the stop line, a new target is chosen among the
+        gaps behind it only (the open road behind the last vehicle always is): slowing to let a car
         pass is sure, racing a car to get ahead of it is not. The speed is the gap's
         speed plus the offset to its middle over ``line_up_time``."""
         c = self.config
