@@ -18,7 +18,7 @@ from pcpg_sim.core.study import study_scenario
 
 @pytest.mark.parametrize(("method", "run", "norm"), [
     ("pcca-clipped", 2, 3.0 * math.sqrt(2.0)),  # a corner of the box: (3, 3)
-    ("pcpg", 7, 3.4529),  # (-3, -1.71): beyond a 3 m/s^2 disc
+    ("pcpg", 7, 3.1237),  # (-3, -0.87): beyond a 3 m/s^2 disc (reach_set jerk)
 ])
 def test_commands_stay_in_the_box_and_their_norm_leaves_the_disc(method, run, norm):
     sc = study_scenario("oncoming")
