@@ -216,18 +216,6 @@ class CorrectorNode(PlannerNode):
             self.pub_cmd = advertise(self, AccelStamped, CMD)
             self.get_logger().info("Prediction source matched: ego/cmd_accel advertised.")
 
-    def apply_live(self, name: str, value: object) -> None:
-        """Apply a live parameter (:data:`~pcpg_planner.nodes.live_params.LIVE`), used
-        from the next decision on."""
-        if name == "max_age":
-            self.max_age = float(value)
-            if self.input is not None:
-                self.input.max_age = self.max_age
-        elif name == "publish_markers":
-            self.markers = bool(value)
-        elif name == "planner.time_budget":
-            self.time_budget = float(value)
-
     def on_snapshot(self, snapshot: Snapshot) -> None:
         if not self.active:
             return

@@ -139,7 +139,18 @@ class PlannerNode(LifecycleNode):
         """Forget the stage and the references to destroyed entities (cleanup)."""
 
     def apply_live(self, name: str, value: object) -> None:
-        """Apply a live parameter on a configured node (:data:`LIVE`)."""
+        """Apply a live parameter (:data:`LIVE`) on a configured node, used from the next
+        decision on. Both stages' nodes keep these values under the same names, set at
+        configure: ``max_age`` (also their lockstep input's), ``markers`` and
+        ``time_budget``."""
+        if name == "max_age":
+            self.max_age = float(value)
+            if self.input is not None:
+                self.input.max_age = self.max_age
+        elif name == "publish_markers":
+            self.markers = bool(value)
+        elif name == "planner.time_budget":
+            self.time_budget = float(value)
 
     # -- transitions ----------------------------------------------------------------
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:

@@ -133,18 +133,6 @@ class PredictorNode(PlannerNode):
                      "pub_markers"):
             self.__dict__.pop(name, None)
 
-    def apply_live(self, name: str, value: object) -> None:
-        """Apply a live parameter (:data:`~pcpg_planner.nodes.live_params.LIVE`), used
-        from the next decision on."""
-        if name == "max_age":
-            self.max_age = float(value)
-            if self.input is not None:
-                self.input.max_age = self.max_age
-        elif name == "publish_markers":
-            self.markers = bool(value)
-        elif name == "planner.time_budget":
-            self.time_budget = float(value)
-
     def reset(self) -> None:
         """Forget the stage's memories and lanes and the inputs (a clock jump)."""
         if not self.configured:
