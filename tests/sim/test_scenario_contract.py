@@ -72,7 +72,9 @@ def test_each_config_file_is_what_the_registry_renders(name):
 
 def test_the_registry_holds_every_scenario_module():
     modules = {p.stem for p in (ROOT / "src/pcpg_sim/pcpg_sim/core/scenarios").glob("*.py")}
-    assert set(SCENARIOS) == modules - {"__init__", "base"}
+    assert set(SCENARIOS) == {m for m in modules - {"__init__", "base"}
+                              if not m.startswith("_")}  # _name: a scenario's helpers
     assert {n: s.kind for n, s in SCENARIOS.items()} == {
-        "highway_merge": Kind.SAMPLED, "intersection": Kind.SAMPLED, "merge": Kind.RECORDED,
+        "highway_merge": Kind.SAMPLED, "intersection": Kind.SAMPLED,
+        "intersection_turns": Kind.SAMPLED, "merge": Kind.RECORDED,
         "oncoming": Kind.SAMPLED, "oncoming_arc": Kind.SAMPLED}
