@@ -29,6 +29,7 @@ from ..game import AgentState, CostParams, FloatArray, Game, Model
 from ..nlp import ProblemCache
 from ..options import SolverOptions
 from .potential import self_quad
+from .response import respond
 from .safe import EgoArrays, screen, sqp_polish
 
 __all__ = ["ego_arrays", "kernel_safe_best_response"]
@@ -104,11 +105,15 @@ def kernel_safe_best_response(
     axes: FloatArray | None = None,
     substeps: int = 1,
     options: SolverOptions | None = None,
+    fused: bool = True,
 ) -> SafeResponse:
     """:func:`~pcpg_planner.core.corrector.safe_best_response` on the kernel (same
     arguments and result). The SQP iterations of one polish are capped by the cache's
     ``max_iter``, as the reference's problems are; of ``options`` it reads the fast path,
-    its skip rule and the minimum-loss weight."""
+    its skip rule and the minimum-loss weight. ``fused`` (the default) runs the response
+    in one compiled call (:func:`~.response.respond`) unless a polish needs the reference
+    problem; False runs the flow below, compiled call by compiled call (the same answer
+    bit for bit: the tests' check of the fused call)."""
     t0 = time.perf_counter()
     opts = options if options is not None else SolverOptions()
     steps = game_like.horizon_steps
@@ -142,6 +147,17 @@ def kernel_safe_best_response(
     others_positions = np.asarray(others_positions, float).reshape(m, steps, 2)
     e = ego_arrays(solo, others_positions, radii, half_lengths, axes, safe_distance,
                    substeps)
+    cell = 2.0 * amax / max(grid_points - 1, 1)
+    if fused and grid_points > 1 and local_solves >= 1:  # the whole response, compiled
+        status, x, f, mg, its = respond(
+            cand, lo, lo_polish, hi, e, use_constraints, cache.max_iter, local_solves,
+            2 * amax / (grid_points - 1) * 2, opts.corrector_fast_path,
+            opts.corrector_skip_factor, opts.corrector_skip_abs, opts.violation_weight,
+            2.0 * float(e.cpos[-1]) * 0.5 * cell * math.sqrt(dim))
+        if status == 0:  # else a polish needs the reference problem: the flow below
+            return SafeResponse(action=x, cost=f, safe=bool(mg >= -1e-7) if m else True,
+                                margin=mg, iterations=its, fallback_used=False,
+                                solve_time=time.perf_counter() - t0)
 
     def judge(x: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Cost ``(B,)`` and each other's margin ``(B, M)`` of a batch of actions."""
@@ -208,7 +224,6 @@ def kernel_safe_best_response(
     # grid point misses by more than the margin can change between grid points
     loss = cost + opts.violation_weight * np.minimum(margin, 0.0) ** 2
     best_x = cand[int(np.argmin(loss))].copy()
-    cell = 2.0 * amax / max(grid_points - 1, 1)
     gate = 2.0 * float(cpos[-1]) * 0.5 * cell * math.sqrt(dim)
     hopeless = opts.corrector_fast_path and use_constraints and float(margin.max()) < -gate
     if m > 0 and not hopeless:

@@ -1,0 +1,159 @@
+"""The corrector's whole safe best response in one compiled call: the grid screen, the
+choice of starts, the polishes, the skip rule and the minimum-loss rule of
+:func:`~.corrector.kernel_safe_best_response`, step for step, without a return to Python
+between them (each call from Python into numba costs a few microseconds of argument
+unboxing, and the response made six or more of them, besides the NumPy glue between).
+
+:func:`respond` returns ``status`` 0 with the answer, or 1 when a polish did not converge:
+the caller then runs the Python flow (:func:`~.corrector.kernel_safe_best_response`'s),
+which hands that polish to the reference's CasADi problem. Both flows evaluate the same
+compiled functions in the same order on the same arrays, so their answers are the same
+bit for bit (tests/core/test_kernel_response.py).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..game import FloatArray
+from .jit import njit
+from .safe import EgoArrays, screen, sqp_polish
+
+__all__ = ["respond"]
+
+
+@njit
+def _min_row(row: FloatArray) -> float:
+    """``row.min()`` as NumPy computes it (a NaN anywhere gives NaN)."""
+    out = row[0]
+    for v in row[1:]:
+        if v < out or math.isnan(v):
+            out = v
+            if math.isnan(v):
+                break
+    return float(out)
+
+
+@njit
+def _evaluate(x: FloatArray, e: EgoArrays) -> tuple[float, float]:
+    """Cost and least margin of one action (the Python flow's ``evaluate``)."""
+    f, mg = screen(x.reshape(1, x.size), e)
+    return float(f[0]), (_min_row(mg[0]) if mg.shape[1] else math.inf)
+
+
+@njit
+def _polish(x0: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatArray,
+            e: EgoArrays, constrained: bool, max_iter: int
+            ) -> tuple[FloatArray, bool, int, float, float]:
+    """The Python flow's ``polish`` when the kernel SQP converges: ``(x, ok, iterations,
+    cost, margin)`` (``ok`` False: the reference problem is needed)."""
+    start = np.empty(x0.size)
+    for c in range(x0.size):
+        start[c] = max(x0[c], lo_polish[c])
+    x, ok, its = sqp_polish(start, lo_polish, hi, e, constrained, max_iter)
+    if not ok:
+        return x, False, its, 0.0, 0.0
+    for c in range(x.size):
+        x[c] = min(max(x[c], lo[c]), hi[c])
+    f, mg = _evaluate(x, e)
+    return x, True, its, f, mg
+
+
+@njit
+def respond(cand: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatArray,
+            e: EgoArrays, use_constraints: bool, max_iter: int, local_solves: int,
+            far_cells: float, fast_path: bool, skip_factor: float, skip_abs: float,
+            violation_weight: float, gate: float
+            ) -> tuple[int, FloatArray, float, float, int]:
+    """The safe best response over the screened grid ``cand`` (clipped to the box):
+    ``(status, action, cost, margin, iterations)``; ``status`` 1: a polish needs the
+    reference problem (the rest is then meaningless). ``far_cells`` is the distance
+    (inf norm) beyond which a second start counts as another basin; ``gate`` the miss
+    beyond which the minimum-loss strategy is not polished."""
+    m = e.rel0.shape[0]
+    b_n = cand.shape[0]
+    cost, margin_each = screen(cand, e)
+    margin = np.empty(b_n)
+    for b in range(b_n):
+        margin[b] = _min_row(margin_each[b]) if m else math.inf
+    iters = 0
+    n_feas = 0
+    for b in range(b_n):
+        if (not use_constraints) or margin[b] >= 0.0:
+            n_feas += 1
+    if n_feas:
+        idx = np.empty(n_feas, dtype=np.int64)
+        q = 0
+        for b in range(b_n):
+            if (not use_constraints) or margin[b] >= 0.0:
+                idx[q] = b
+                q += 1
+        sub = np.empty(n_feas)
+        for q in range(n_feas):
+            sub[q] = cost[idx[q]]
+        order = idx[np.argsort(sub, kind="mergesort")]
+        first = order[0]
+        best_x = cand[first].copy()
+        best_f = float(cost[first])
+        starts = np.empty((local_solves, cand.shape[1]))
+        starts[0] = cand[first]
+        n_starts = 1
+        for q in range(1, n_feas):
+            if n_starts >= local_solves:
+                break
+            k = order[q]
+            dmax = 0.0
+            for c in range(cand.shape[1]):
+                dmax = max(dmax, abs(cand[k, c] - cand[first, c]))
+            if dmax > far_cells:
+                starts[n_starts] = cand[k]
+                n_starts += 1
+        if m > 0:
+            have_gain = False
+            gain = 0.0
+            for s in range(n_starts):
+                x0 = starts[s]
+                if fast_path and have_gain:
+                    f0, _ = _evaluate(x0, e)
+                    if f0 - best_f > (skip_factor * gain
+                                      + skip_abs * max(1.0, abs(best_f))):
+                        continue
+                x, ok, it, f, mg = _polish(x0, lo, lo_polish, hi, e, use_constraints,
+                                           max_iter)
+                if not ok:
+                    return 1, best_x, 0.0, 0.0, iters
+                iters += it
+                ok_x = (mg >= -1e-7) if use_constraints else True
+                if not have_gain:
+                    gain = max(0.0, best_f - f) if ok_x else math.inf
+                    have_gain = True
+                if ok_x and f < best_f:
+                    best_x, best_f = x, f
+        f, mg = _evaluate(best_x, e)
+        return 0, best_x, f, mg, iters
+    best = 0
+    best_loss = 0.0
+    for b in range(b_n):
+        low = min(margin[b], 0.0)
+        loss = cost[b] + violation_weight * (low * low)
+        if b == 0 or loss < best_loss or (math.isnan(loss) and not math.isnan(best_loss)):
+            best, best_loss = b, loss
+    best_x = cand[best].copy()
+    top = margin[0]
+    for b in range(1, b_n):
+        if margin[b] > top or math.isnan(margin[b]):
+            top = margin[b]
+            if math.isnan(top):
+                break
+    hopeless = fast_path and use_constraints and top < -gate
+    if m > 0 and not hopeless:
+        x, ok, it, _, mg = _polish(best_x, lo, lo_polish, hi, e, use_constraints, max_iter)
+        if not ok:
+            return 1, best_x, 0.0, 0.0, iters
+        iters += it
+        if mg >= -1e-7:
+            best_x = x
+    f, mg = _evaluate(best_x, e)
+    return 0, best_x, f, mg, iters

@@ -1,0 +1,92 @@
+"""The corrector's fused compiled response (:func:`pcpg_planner.core.kernel.response.respond`)
+against the kernel's step-by-step flow: the same answer bit for bit (action, cost, margin,
+verdict, iterations) on the planner's own corrector calls and on random ones (feasible and
+infeasible grids, capsules, substeps, a slow path ego, constraints off)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pcpg_planner.core import paths
+from pcpg_planner.core.config import PlannerConfig
+from pcpg_planner.core.game import Game, Model
+from pcpg_planner.core.kernel import response
+from pcpg_planner.core.kernel.corrector import kernel_safe_best_response
+from pcpg_planner.core.nlp import ProblemCache
+
+from .test_kernel import random_game
+
+CFG = PlannerConfig()
+
+
+def _same(a, b) -> None:
+    assert np.array_equal(np.asarray(a.action).view(np.uint64),
+                          np.asarray(b.action).view(np.uint64)), (a.action, b.action)
+    assert np.float64(a.cost).view(np.uint64) == np.float64(b.cost).view(np.uint64)
+    assert np.float64(a.margin).view(np.uint64) == np.float64(b.margin).view(np.uint64)
+    assert (a.safe, a.iterations, a.fallback_used) == (b.safe, b.iterations,
+                                                       b.fallback_used)
+
+
+@pytest.mark.parametrize("model", [Model.PLANAR, Model.PATH])
+def test_fused_response_is_the_step_by_step_response_on_planner_inputs(model, monkeypatch):
+    """80 closed-loop corrector calls of the bench (N = 2 and 5): bit for bit."""
+    from pcpg_sim import bench
+
+    calls = []
+
+    def record(*args, **kwargs):
+        calls.append((args, kwargs))
+        return kernel_safe_best_response(*args, **kwargs)
+
+    monkeypatch.setattr(paths, "safe_response", lambda options, config=None: record)
+    for n in (2, 5):
+        bench._decisions(n, model, 40, warmup=0, seed=3, episode_ticks=20,
+                         config=bench.bench_config(), keep_games=False)
+    assert len(calls) == 80
+    for args, kwargs in calls:
+        _same(kernel_safe_best_response(*args, **kwargs),
+              kernel_safe_best_response(*args, **kwargs, fused=False))
+
+
+@pytest.mark.parametrize("seed", range(24))
+def test_fused_response_is_the_step_by_step_response_on_random_calls(seed, monkeypatch):
+    """Random others (some on top of the ego: infeasible grids), radii, capsules, substeps,
+    a slow path ego (standstill screen), constraints on and off: bit for bit, and the
+    fused call answers (status 0) unless a polish needs the reference problem."""
+    rng = np.random.default_rng(seed)
+    model = Model.PLANAR if seed % 2 else Model.PATH
+    game = random_game(rng, 2 + seed % 4, model)
+    ego = game.agents[0]
+    if model is Model.PATH and seed % 4 == 0:
+        ego = dataclasses.replace(ego, velocity=ego.heading * rng.uniform(0.2, 3.0))
+    game = Game.build([ego, *game.agents[1:]], game.costs, CFG)
+    steps, m = CFG.horizon_steps, game.n_agents - 1
+    pos, _ = game.rollout(rng.uniform(-2.0, 2.0, game.n_actions))
+    others = np.transpose(pos[0, :, 1:, :], (1, 0, 2)).copy()
+    if seed % 3 == 0:  # one other right beside the ego: nothing on the grid is safe
+        others[0] = pos[0, :, 0, :] + rng.normal(0.0, 0.5, 2)
+    radii = rng.uniform(0.0, 2.0, (m, steps))
+    halves = rng.uniform(0.0, 3.0, (m, steps)) if seed % 2 == 0 else None
+    axes = np.array([a.heading for a in game.agents[1:]])
+    statuses = []
+    real = response.respond
+
+    def spy(*args):
+        out = real(*args)
+        statuses.append(out[0])
+        return out
+
+    monkeypatch.setattr("pcpg_planner.core.kernel.corrector.respond", spy)
+    cache = ProblemCache(CFG.max_iter)
+    for use in (True, False):
+        kw = {"game_like": game, "cache": cache, "safe_distance": CFG.safe_distance,
+              "use_constraints": use, "half_lengths": halves, "axes": axes,
+              "substeps": 1 + 3 * (seed % 2)}
+        _same(kernel_safe_best_response(ego, game.costs[0], others, radii, **kw),
+              kernel_safe_best_response(ego, game.costs[0], others, radii, **kw,
+                                        fused=False))
+    assert len(statuses) == 2 and set(statuses) <= {0, 1}
