@@ -90,3 +90,35 @@ def test_fused_response_is_the_step_by_step_response_on_random_calls(seed, monke
               kernel_safe_best_response(ego, game.costs[0], others, radii, **kw,
                                         fused=False))
     assert len(statuses) == 2 and set(statuses) <= {0, 1}
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_grid_screen_is_the_per_action_screen_bit_for_bit(seed):
+    """The SIMD-ordered grid screen (actions innermost) gives :func:`~.safe.screen`'s
+    costs and margins bit for bit: planar and path egos (a slow one: standstill actions),
+    with and without capsules and substeps, 0 to 4 others."""
+    from pcpg_planner.core.corrector import _ego_grid
+    from pcpg_planner.core.kernel.corrector import ego_arrays
+    from pcpg_planner.core.kernel.safe import screen
+
+    rng = np.random.default_rng(100 + seed)
+    model = Model.PLANAR if seed % 2 else Model.PATH
+    game = random_game(rng, 1 + seed % 5, model)
+    ego = game.agents[0]
+    if model is Model.PATH:
+        ego = dataclasses.replace(ego, velocity=ego.heading * rng.uniform(0.2, 3.0))
+    game = Game.build([ego, *game.agents[1:]], game.costs, CFG)
+    steps, m = CFG.horizon_steps, game.n_agents - 1
+    pos, _ = game.rollout(rng.uniform(-2.0, 2.0, game.n_actions))
+    others = np.transpose(pos[0, :, 1:, :], (1, 0, 2)).copy()
+    radii = rng.uniform(0.0, 2.0, (m, steps))
+    halves = rng.uniform(0.0, 3.0, (m, steps)) * (seed % 3 != 0)
+    axes = np.array([a.heading for a in game.agents[1:]]).reshape(m, 2)
+    grid = np.clip(_ego_grid(model, CFG.accel_max, 25), -CFG.accel_max, CFG.accel_max)
+    for n_sub in (1, 4):
+        e = ego_arrays(game, others, radii, halves, axes, CFG.safe_distance, n_sub)
+        f, mg = response.screen_grid(grid, e)
+        f_ref, mg_ref = screen(grid, e)
+        assert np.array_equal(f.view(np.uint64), f_ref.view(np.uint64))
+        assert mg.shape == mg_ref.shape == (grid.shape[0], m)
+        assert np.array_equal(mg.view(np.uint64), mg_ref.view(np.uint64))

@@ -19,9 +19,89 @@ import numpy as np
 
 from ..game import FloatArray
 from .jit import njit
-from .safe import EgoArrays, screen, sqp_polish
+from .safe import EgoArrays, _acc, _cost, _margins, _standstill, screen, sqp_polish
 
-__all__ = ["respond"]
+__all__ = ["respond", "screen_grid"]
+
+
+@njit
+def screen_grid(actions: FloatArray, e: EgoArrays) -> tuple[FloatArray, FloatArray]:
+    """:func:`~.safe.screen` of a batch, the actions in the innermost loop: every action's
+    sums run in :func:`~.safe.screen`'s order (over the others, then the steps or the
+    points), so its values are the same bit for bit, while the loop over the actions
+    runs in SIMD lanes. A path ego's actions that would back it up take
+    :func:`~.safe.screen`'s own per-action code."""
+    b_n = actions.shape[0]
+    m, steps = e.rel0.shape[0], e.cpos.size
+    n_pts = e.pk.size
+    cost = np.empty(b_n)
+    margin = np.empty((b_n, m))
+    ax = np.empty(b_n)
+    ay = np.empty(b_n)
+    moved = np.zeros(b_n, dtype=np.bool_)
+    q = e.quad
+    for b in range(b_n):
+        ax[b], ay[b] = _acc(actions[b], e)
+        moved[b] = e.standstill and e.v0 + steps * e.dt * actions[b, 0] < 0.0
+        s = ax[b] * e.u[0] + ay[b] * e.u[1]
+        lat = ax[b] * e.nrm[0] + ay[b] * e.nrm[1]
+        cost[b] = e.theta * ((q[0] * s + q[1]) * s + (q[2] * lat + q[3]) * lat + q[4])
+    for j in range(m):
+        for k in range(steps):
+            r0, r1, c = e.rel0[j, k, 0], e.rel0[j, k, 1], e.cpos[k]
+            for b in range(b_n):
+                dx = r0 + c * ax[b]
+                dy = r1 + c * ay[b]
+                cost[b] += e.dd2 / (dx * dx + dy * dy + e.delta)
+    dxs = np.zeros((steps + 1, b_n))  # (row T: weight 0, as in _margins)
+    dys = np.zeros((steps + 1, b_n))
+    out = np.empty(b_n)
+    px_prev = np.empty(b_n)
+    py_prev = np.empty(b_n)
+    for j in range(m):
+        out[:] = np.inf
+        if n_pts >= 2:
+            for k in range(steps):
+                r0, r1, c = e.rel0[j, k, 0], e.rel0[j, k, 1], e.cpos[k]
+                for b in range(b_n):
+                    dxs[k, b] = r0 + c * ax[b]
+                    dys[k, b] = r1 + c * ay[b]
+            ux, uy = e.axes[j, 0], e.axes[j, 1]
+            for t in range(n_pts):
+                k, w = e.pk[t], e.pw[t]
+                w1 = 1.0 - w
+                need = e.need[j, t - 1]
+                h = e.half[j, t - 1] if e.capsules else 0.0
+                for b in range(b_n):
+                    px = dxs[k, b] * w1 + dxs[k + 1, b] * w
+                    py = dys[k, b] * w1 + dys[k + 1, b] * w
+                    if t > 0:
+                        dip = 0.0
+                        if e.chord:
+                            dip = 0.25 * ((px - px_prev[b]) ** 2 + (py - py_prev[b]) ** 2)
+                        dx, dy = px, py
+                        if e.capsules:
+                            sc = min(max(dx * ux + dy * uy, -h), h)
+                            dx = dx - sc * ux
+                            dy = dy - sc * uy
+                        clear = np.sqrt(max(dx * dx + dy * dy - dip, 0.0))
+                        out[b] = min(out[b], clear - need)
+                    px_prev[b] = px
+                    py_prev[b] = py
+        for b in range(b_n):
+            margin[b, j] = out[b]
+    if e.standstill:  # the actions that would back the ego up: screen's own code
+        off = np.zeros(steps)
+        row = np.empty(m)
+        sx = np.empty(steps + 1)
+        sy = np.empty(steps + 1)
+        for b in range(b_n):
+            if moved[b]:
+                change = _standstill(e, actions[b, 0], off)
+                cost[b] = _cost(e, ax[b], ay[b], off, True) + change
+                _margins(e, ax[b], ay[b], row, sx, sy, off, True)
+                margin[b, :] = row
+    return cost, margin
 
 
 @njit
@@ -74,7 +154,7 @@ def respond(cand: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatAr
     beyond which the minimum-loss strategy is not polished."""
     m = e.rel0.shape[0]
     b_n = cand.shape[0]
-    cost, margin_each = screen(cand, e)
+    cost, margin_each = screen_grid(cand, e)
     margin = np.empty(b_n)
     for b in range(b_n):
         margin[b] = _min_row(margin_each[b]) if m else math.inf
