@@ -157,6 +157,14 @@
       # (core/safety.py). 6 m/s^2 is a hard emergency stop on dry asphalt. Unit:
       # m/s^2; range [0, 15].
       hard_brake: 0.0
+      # the world's cars brake to a standstill and do not back up
+      # (scenario.standstill), and the corrector predicts them, and the ego, on that
+      # motion. Unit: -; range true/false.
+      standstill: true
+      # issue 16: never off the road. With the paper's reachable sets the road has no
+      # safe strategy at the encounter on some ticks (docs/results.md), and the
+      # minimum-loss one left the road in 200/200 runs. Unit: -; range true/false.
+      stop_in_lane: true
     scenario:
       # Run length (paper: 15 s). Unit: s; range [0.5, 600].
       duration: 15.0
@@ -204,3 +212,8 @@
       car_length: 5.0
       # Width of both cars. Unit: m; range [0.5, 5].
       car_width: 2.0
+      # Both cars brake to a standstill and do not back up (pcpg_sim
+      # SimAgent.standstill: the speed along the lane's direction floored at 0);
+      # false: eq. 33, a car brakes through zero and reverses. Unit: -; range
+      # true/false.
+      standstill: true

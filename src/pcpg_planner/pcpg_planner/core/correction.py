@@ -60,6 +60,7 @@ from .nlp import ProblemCache
 from .options import SolverOptions
 from .safety import BoundMonitor, braking_capsules, jerk_reach, max_box_error, reach_radii
 from .stage import Stage
+from .standstill import floor_motion
 
 __all__ = ["Corrector", "CorrectorMemory"]
 
@@ -286,12 +287,17 @@ class Corrector(Stage):
         # each other's direction along its lane at each step (a curved game's turn)
         along = (np.transpose(game.frames.tan[:, 1:], (1, 0, 2)) if game.curved
                  else np.array([s.heading for s in states[1:]]).reshape(-1, 1, 2))
-        # a car on a path brakes to a standstill; it does not back up
+        # a car on a path brakes to a standstill; it does not back up (nor, with
+        # `standstill`, does a planar one along its lane: core/standstill.py)
         for j, s in enumerate(states[1:]):
             if s.model is Model.PATH:
                 off = standstill_offsets(max(s.speed_along, 0.0), a_hat[s.id], cfg.dt,
                                          cfg.horizon_steps)[0]
                 others_pos[j] += off[:, None] * along[j]
+            elif cfg.standstill:
+                tangents = np.broadcast_to(along[j], (cfg.horizon_steps, 2))
+                others_pos[j] += floor_motion(s.velocity, a_hat[s.id][None], tangents,
+                                              cfg.dt)[0][0]
         use = self.method.correction.safe
         reach = np.zeros((len(states) - 1, cfg.horizon_steps))
         if use:
@@ -337,6 +343,10 @@ class Corrector(Stage):
             extra["pair_weights"] = weights
         if stop is not None:
             extra["stop"] = stop
+        if cfg.standstill:
+            extra["standstill"] = True
+        if cfg.stop_in_lane:
+            extra["stop_in_lane"] = True
         # `game` has the ego's full box (no rate limit) and this instant's constants
         respond = paths.safe_response_for(self.safe_response, game)  # curved: reference
         return respond(states[0], costs[0], others_pos, radii, game_like=game,

@@ -48,6 +48,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import frenet
+from . import standstill as ss
 from .game import AgentState, CostParams, FloatArray, Game, Model
 from .nlp import ProblemCache
 from .options import SolverOptions
@@ -156,7 +157,8 @@ class EgoScreen:
     The ego's positions are affine in its action, ``p_k(a) = p0_k + c_k (a @ amap)``,
     except that a path ego brakes to a standstill and does not back up (the world's
     dynamics): an action whose rollout would reverse is judged, and costed, on the
-    standstill motion (:func:`standstill_offsets`)."""
+    standstill motion (:func:`standstill_offsets`). With ``standstill`` a planar ego
+    does the same along its lane (:func:`.standstill.floor_motion`)."""
 
     ego: AgentState
     ego_cost: CostParams
@@ -169,13 +171,14 @@ class EgoScreen:
     n_sub: int
     weights: FloatArray | None = None  #: (M,) weights of the J_ij terms (None: all 1)
     stop: StopRule | None = None  #: room to stop behind the cars ahead (None: none)
+    standstill: bool = False  #: a planar ego brakes to a standstill (see above)
 
     @classmethod
     def build(cls, ego: AgentState, ego_cost: CostParams, solo: Game,
               others_positions: FloatArray, radii: FloatArray, half_lengths: FloatArray,
               axes: FloatArray, safe_distance: float | FloatArray, n_sub: int,
-              weights: FloatArray | None = None, stop: StopRule | None = None
-              ) -> EgoScreen:
+              weights: FloatArray | None = None, stop: StopRule | None = None,
+              standstill: bool = False) -> EgoScreen:
         steps = solo.horizon_steps
         m = others_positions.shape[0]
         pos0 = solo.frames.pos0 if solo.curved else solo._roll.pos0
@@ -197,18 +200,47 @@ class EgoScreen:
         if axes.ndim == 3:  # per step: a point between steps k - 1 and k takes step k's
             axes = axes[:, k_of[1:]]
         return cls(ego, ego_cost, solo, rel0, need_s, half_s, axes, interp, n_sub, weights,
-                   stop)
+                   stop, standstill)
 
     @property
     def cpos(self) -> FloatArray:
         return self.solo._roll.cpos
 
+    @functools.cached_property
+    def tangents(self) -> FloatArray:
+        """The ego's lane direction ``(T, 2)`` at steps 1..T (what it stops along)."""
+        if self.solo.curved:
+            return np.asarray(self.solo.frames.tan[:, 0], float)
+        return np.tile(self.ego.heading, (self.solo.horizon_steps, 1))
+
+    def floored(self, actions: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """A planar ego's standstill motion: its position and velocity shifts ``(B, T,
+        2)`` from eq. 33's rollout (:func:`.standstill.floor_motion`)."""
+        acc = actions @ self.solo._roll.amap  # (B, 2)
+        return ss.floor_motion(self.ego.velocity, acc, self.tangents, self.solo.dt)
+
     def reverses(self, actions: FloatArray) -> NDArray[np.bool_]:
-        """Which actions' affine rollout would back a path ego up within the horizon."""
+        """Which actions' affine rollout would back the ego up within the horizon (a
+        path ego, or a planar one with ``standstill``: along its lane)."""
         if self.ego.model is not Model.PATH:
-            return np.zeros(actions.shape[0], dtype=bool)
+            if not self.standstill:
+                return np.zeros(actions.shape[0], dtype=bool)
+            out: NDArray[np.bool_] = np.abs(self.floored(actions)[1]).sum(axis=(1, 2)) > 0.0
+            return out
         v0 = max(self.ego.speed_along, 0.0)
-        return v0 + self.solo.horizon_steps * self.solo.dt * actions[:, 0] < 0.0
+        back: NDArray[np.bool_] = v0 + self.solo.horizon_steps * self.solo.dt * actions[:, 0] < 0.0
+        return back
+
+    def shifts(self, actions: FloatArray) -> FloatArray | None:
+        """How far from the affine rollout the standstill motion puts the ego, ``(B, T,
+        2)`` (None: no action reverses)."""
+        if not self.reverses(actions).any():
+            return None
+        if self.ego.model is not Model.PATH:
+            return self.floored(actions)[0]
+        off = standstill_offsets(max(self.ego.speed_along, 0.0), actions[:, 0], self.solo.dt,
+                                 self.solo.horizon_steps)
+        return off[:, :, None] * self.tangents[None]
 
     def evaluate(self, actions: FloatArray, each: bool = False
                  ) -> tuple[FloatArray, FloatArray]:
@@ -217,14 +249,22 @@ class EgoScreen:
         steps, m = solo.horizon_steps, self.rel0.shape[0]
         cpos = self.cpos
         cost = c.theta * solo._self_costs_from(actions)[:, 0]
-        off = None
+        shift = None
         fr = solo.frames if solo.curved else None
         along = ego.heading if fr is None else fr.tan[:, 0]  # (2,) or (T, 2)
-        if self.reverses(actions).any():
+        if ego.model is not Model.PATH and self.standstill and self.reverses(actions).any():
+            rows = np.flatnonzero(self.reverses(actions))
+            shift, dv = self.floored(actions)
+            cost = cost.copy()
+            cost[rows] += c.theta * (
+                ss.planar_self(solo, actions[rows], shift[rows], dv[rows])
+                - ss.planar_self(solo, actions[rows], 0.0, 0.0))
+        elif ego.model is Model.PATH and self.reverses(actions).any():
             v0 = max(ego.speed_along, 0.0)
             a1 = actions[:, 0]
             vk = v0 + np.arange(1, steps + 1)[None, :] * solo.dt * a1[:, None]  # (B, T)
             off = standstill_offsets(v0, a1, solo.dt, steps)  # (B, T)
+            shift = off[:, :, None] * self.tangents[None]
             if fr is None:
                 lane_point = solo.params[0, 6:8]  # the self cost's reference point p_d
                 lon = ((solo._roll.pos0[:, 0, :] - lane_point) @ ego.heading)[None] \
@@ -236,7 +276,7 @@ class EgoScreen:
                 c.r_lon * ((np.maximum(vk, 0.0) - c.desired_speed) ** 2
                            - (vk - c.desired_speed) ** 2).sum(axis=1)
                 + c.q_lon * ((lon + off) ** 2 - lon ** 2).sum(axis=1))
-        edge = self.edge_margin(actions, off)
+        edge = self.edge_margin(actions, shift)
         if m == 0:
             return cost, edge
         if fr is None:
@@ -246,8 +286,8 @@ class EgoScreen:
             acc = actions @ solo._roll.amap  # (the stop rule rolls the frames out itself)
             gp = np.einsum("ba,tam->btm", actions, fr.gpos)  # (B, T, 2)
             d = self.rel0[None] + gp[:, None]
-        if off is not None:
-            d = d + off[:, None, :, None] * along
+        if shift is not None:
+            d = d + shift[:, None]
         d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
         pair = solo.comfort_distance**2 / (d2 + solo.delta)  # (B, M, T)
         if self.weights is not None:  # circle pairs of a cover: J_ij is their mean
@@ -271,7 +311,7 @@ class EgoScreen:
         else:
             margin = np.full((actions.shape[0], m), np.inf)
         if self.stop is not None and self.stop.rows.size:
-            margin = self._stop_margins(actions, acc, off, margin)
+            margin = self._stop_margins(actions, acc, shift, margin)
         return cost, (margin if each else np.minimum(margin.min(axis=1), edge))
 
     @functools.cached_property
@@ -279,21 +319,22 @@ class EgoScreen:
         """Whether the ego's lane has a road edge (a corridor to keep)."""
         return self.ego.lane is not None and self.ego.lane.has_edges
 
-    def edge_margin(self, actions: FloatArray, off: FloatArray | None = None) -> FloatArray:
+    def edge_margin(self, actions: FloatArray, shift: FloatArray | None = None
+                    ) -> FloatArray:
         """The least distance ``(B,)`` inside the ego's corridor at steps 2..T (inf
-        without edges); ``off`` the standstill offsets along the lane, if any."""
+        without edges); ``shift`` ``(B, T, 2)`` the standstill motion's, if any."""
         if not self.edges or self.solo.horizon_steps < 2:
             return np.full(actions.shape[0], np.inf)
         fr = self.solo.frames
         pos, _ = frenet.rollout(fr, actions)
-        if off is not None:
-            pos = pos + off[:, :, None, None] * fr.tan[None]
+        if shift is not None:
+            pos = pos + shift[:, :, None, :]
         lat = frenet.lateral(fr, pos)[:, 1:, 0]  # (B, T - 1)
         inside = np.minimum(fr.hi[None, 1:, 0] - lat, lat - fr.lo[None, 1:, 0])
         out: FloatArray = inside.min(axis=1)
         return out
 
-    def _stop_margins(self, actions: FloatArray, acc: FloatArray, off: FloatArray | None,
+    def _stop_margins(self, actions: FloatArray, acc: FloatArray, shift: FloatArray | None,
                       margin: FloatArray) -> FloatArray:
         """``margin`` ``(B, M)`` with each stop rule's margin folded into its car's row:
         the ego's stopping point is its step-1 position (fixed) plus an upper bound of its
@@ -303,7 +344,7 @@ class EgoScreen:
         rule, solo = self.stop, self.solo
         assert rule is not None
         r = solo._roll
-        del off  # the first step moves dt v0 whatever the action: no standstill yet
+        del shift  # the first step moves dt v0 whatever the action: no standstill yet
         along_t = self.ego.heading
         if solo.curved:  # the per-step rollout (core/frenet.py)
             pos, vel = frenet.rollout(solo.frames, actions)
@@ -313,6 +354,9 @@ class EgoScreen:
             vel_t = r.vel0[0, 0][None] + r.cvel[0] * acc
         if self.ego.model is Model.PATH:  # a path ego stops; it does not back up
             vel_t = np.where((vel_t @ along_t < 0.0)[:, None], 0.0, vel_t)
+        elif self.standstill:  # nor does a planar one along its lane
+            u = self.tangents[0]
+            vel_t = vel_t - np.minimum(vel_t @ u, 0.0)[:, None] * u
         along = vel_t @ rule.axis
         x_stop = pos_t @ rule.axis + stopping_distance(along, rule.brake, solo.dt)  # (B,)
         room = rule.stops[None, :] - x_stop[:, None] - rule.need[None, :]  # (B, J)
@@ -339,6 +383,8 @@ def safe_best_response(
     options: SolverOptions | None = None,
     pair_weights: FloatArray | None = None,
     stop: StopRule | None = None,
+    standstill: bool = False,
+    stop_in_lane: bool = False,
 ) -> SafeResponse:
     """Ego best response to others' predicted positions ``(M, T, 2)``.
 
@@ -358,7 +404,12 @@ def safe_best_response(
     per other ``(M,)`` and ``pair_weights`` ``(M,)`` weigh the others' ``J_ij`` terms:
     the circle pairs of a footprint cover (:func:`cover_others`). ``stop`` adds the
     room-to-stop rule of ``hard_brake`` (:class:`StopRule`; the local polish does not
-    know it, and an answer that breaks it is not taken).
+    know it, and an answer that breaks it is not taken). ``standstill``: a planar ego
+    brakes to a standstill along its lane and does not back up (:class:`EgoScreen`;
+    the local polish works on eq. 33's rollout, every answer is judged on the standstill
+    motion). ``stop_in_lane``: with no safe strategy on the grid, the ego stops in its
+    corridor (:func:`.standstill.stop_in_lane`) instead of taking the minimum-loss
+    strategy, which may leave the road.
     """
     t0 = time.perf_counter()
     opts = options if options is not None else SolverOptions()
@@ -395,7 +446,8 @@ def safe_best_response(
         weights_each = np.asarray(pair_weights, float).reshape(m)
         need_each = np.broadcast_to(np.asarray(safe_distance, float), (m,))
     scr = EgoScreen.build(ego, ego_cost, solo, others_positions, radii, half_lengths, axes,
-                          safe_distance, n_sub, weights_each if covered else None, stop)
+                          safe_distance, n_sub, weights_each if covered else None, stop,
+                          standstill)
     evaluate = scr.evaluate
     cpos = scr.cpos
     # the local polish works on the affine rollout, so it stays where that one is exact
@@ -511,6 +563,12 @@ def safe_best_response(
                             solve_time=time.perf_counter() - t0)
     # no safe strategy on the grid: minimum-loss strategy (soft constraints)
     loss = cost + opts.violation_weight * np.minimum(margin, 0.0) ** 2
+    if stop_in_lane and scr.edges:  # or the slowest at step T inside the corridor
+        k = ss.stop_in_lane(scr, cand, loss)
+        f, mg = evaluate(cand[k][None])
+        return SafeResponse(action=cand[k].copy(), cost=float(f[0]), safe=bool(mg[0] >= -1e-7),
+                            margin=float(mg[0]), iterations=0, fallback_used=True,
+                            solve_time=time.perf_counter() - t0)
     k = int(np.argmin(loss))
     best_x = cand[k].copy()
     # the grid may have missed a thin feasible region: try the constrained SQP, unless

@@ -8,7 +8,8 @@
   algorithms over flat per-game arrays, compiled once and cached on disk. The kernel has
   the point model's costs and the paper's reachable sets only: a configuration with a
   footprint cover (``footprint_circles`` > 1) runs the reference path whatever ``path``
-  says, and one with ``hard_brake`` > 0 the reference corrector.
+  says, and one with ``hard_brake`` > 0, ``standstill`` or ``stop_in_lane`` the reference
+  corrector.
 
 Both take the same arguments and return the same result types, so a planner asks this
 module once, at construction, and calls what it gets. The kernel computes straight lanes
@@ -67,7 +68,9 @@ def _covered(config: PlannerConfig | None) -> bool:
 
 
 def _reference_corrector(config: PlannerConfig | None) -> bool:
-    return _covered(config) or (config is not None and config.hard_brake > 0.0)
+    return _covered(config) or (config is not None and (config.hard_brake > 0.0
+                                                        or config.standstill
+                                                        or config.stop_in_lane))
 
 
 def safe_response(options: SolverOptions, config: PlannerConfig | None = None

@@ -12,6 +12,7 @@ import numpy as np
 
 from pcpg_planner.core.footprint import body_axis
 from pcpg_planner.core.game import FloatArray, Model
+from pcpg_planner.core.lanes import LanePath
 from pcpg_planner.core.metrics import (
     heading_deviation_deg,
     pairwise_min_distance,
@@ -37,6 +38,19 @@ class SimAgent:
     policy: PCPGPlanner | None = None  #: None: constant velocity (or externally driven)
     length: float = 4.4
     width: float = 1.8
+    #: a planar car that brakes to a standstill and does not back up (:meth:`World.step`)
+    standstill: bool = False
+    #: the car's lane centreline, if curved (its direction where the car is; None:
+    #: ``heading`` everywhere)
+    lane: LanePath | None = None
+
+    def direction(self) -> FloatArray:
+        """The car's lane direction where it is (``heading`` without a ``lane``)."""
+        if self.lane is None:
+            return self.heading
+        s, _ = self.lane.project(self.position)
+        out: FloatArray = self.lane.sample([s])[1][0]
+        return out
 
     def observation(self) -> Observation:
         return Observation(id=self.id, position=self.position.copy(),
@@ -82,7 +96,11 @@ class World:
 
         A path agent is a car on its lane: only the along-path component acts, and braking
         stops it rather than backing it up (its speed along the path never goes below 0:
-        the deceleration is cut at ``v / dt``)."""
+        the deceleration is cut at ``v / dt``). A planar agent with ``standstill`` does
+        the same along its lane direction ``u`` where it is (:meth:`SimAgent.direction`):
+        the new velocity's component along ``u`` is floored at 0, its lateral component
+        kept (core/standstill.py in pcpg_planner: along the lane, not the velocity, which
+        a crawling point mass turns any way in one step)."""
         for agent in self.agents:
             acc = np.asarray(ego_command if agent is self.ego else others[agent.id], float)
             if agent.model is Model.PATH:
@@ -92,8 +110,12 @@ class World:
                 acc = max(along, -speed / self.dt) * agent.heading
             else:
                 acc = np.clip(acc, -self.accel_max, self.accel_max)
+            velocity = agent.velocity + acc * self.dt
+            if agent.model is Model.PLANAR and agent.standstill:
+                u = agent.direction()
+                velocity = velocity - min(float(velocity @ u), 0.0) * u
             agent.position = agent.position + agent.velocity * self.dt
-            agent.velocity = agent.velocity + acc * self.dt
+            agent.velocity = velocity
         self.tick += 1
 
 
@@ -109,6 +131,9 @@ class RunTrace:
     decisions: list[Decision]
     sizes: FloatArray | None = None  #: (N, 2) each car's length and width [m]
     headings: FloatArray | None = None  #: (N, 2) each car's lane direction
+    #: (n+1, N, 2) each car's lane direction where it is at each sample, a car's body
+    #: axis at rest (recorded where a car has a curved ``lane``; None: ``headings``)
+    orientations: FloatArray | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -142,9 +167,9 @@ def footprint_gaps(trace: RunTrace, j: int, steps: FloatArray | None = None,
 
     Over a step every car moves on a straight line (eq. 33, ``X(t+1) = X(t) + v(t) dt``)
     with its body axis at the step's start (core/footprint.py's rule: its velocity's
-    direction above 0.5 m/s, else its lane's), so the ego's rectangle sweeps a convex
-    polygon relative to ``j``'s and the gap is that polygon's distance to ``j``'s
-    rectangle (:func:`~.geometry.swept_gap`), exact."""
+    direction above 0.5 m/s, else its lane's, ``orientations`` where recorded), so the
+    ego's rectangle sweeps a convex polygon relative to ``j``'s and the gap is that
+    polygon's distance to ``j``'s rectangle (:func:`~.geometry.swept_gap`), exact."""
     sizes = trace.sizes if trace.sizes is not None else np.tile([4.4, 1.8],
                                                                (trace.positions.shape[1], 1))
     lanes = trace.headings if trace.headings is not None else np.tile(
@@ -155,8 +180,9 @@ def footprint_gaps(trace: RunTrace, j: int, steps: FloatArray | None = None,
     for k in todo:
         p0, v0 = trace.positions[k], trace.velocities[k]
         rel = (trace.positions[k + 1, 0] - p0[0]) - (trace.positions[k + 1, j] - p0[j])
-        a = car_corners(p0[0], body_axis(v0[0], lanes[0]), *sizes[0])
-        b = car_corners(p0[j], body_axis(v0[j], lanes[j]), *sizes[j])
+        rest = lanes if trace.orientations is None else trace.orientations[k]
+        a = car_corners(p0[0], body_axis(v0[0], rest[0]), *sizes[0])
+        b = car_corners(p0[j], body_axis(v0[j], rest[j]), *sizes[j])
         out[k] = swept_gap(a, rel, b)
     return out
 

@@ -88,6 +88,10 @@ class OncomingArcConfig(OncomingConfig):
     car_length: float = param(5.0, unit="m", lo=1.0, hi=20.0,
                               doc="Length of both cars (issue 16: 5 m x 2 m cars).")
     car_width: float = param(2.0, unit="m", lo=0.5, hi=5.0, doc="Width of both cars.")
+    standstill: bool = param(
+        True, doc="Both cars brake to a standstill and do not back up (pcpg_sim "
+                  "SimAgent.standstill: the speed along the lane's direction floored at "
+                  "0); false: eq. 33, a car brakes through zero and reverses.")
 
 
 def arc_centreline(cfg: OncomingArcConfig) -> FloatArray:
@@ -178,11 +182,13 @@ class OncomingArcScenario(OncomingScenario):
         heading2 = np.array([math.sin(phi), -math.cos(phi)])
         ego = SimAgent(id="ego", position=np.array([0.0, 0.0]),
                        velocity=np.array([0.0, c.speed]), heading=np.array([0.0, 1.0]),
-                       policy=policy, length=c.car_length, width=c.car_width)
+                       policy=policy, length=c.car_length, width=c.car_width,
+                       standstill=c.standstill, lane=lanes["ego"])
         other = SimAgent(
             id="v2", position=np.array([-c.radius + r2 * math.cos(phi), r2 * math.sin(phi)]),
             velocity=c.speed * heading2, heading=heading2, policy=other_policy,
-            length=c.car_length, width=c.car_width)
+            length=c.car_length, width=c.car_width, standstill=c.standstill,
+            lane=lanes["v2"])
         return World([ego, other], pc.dt, world_accel_limit(pc, method))
 
     def _ego_lane_samples(self, trace: RunTrace) -> tuple[FloatArray, FloatArray]:
@@ -255,4 +261,12 @@ SPEC = ScenarioSpec(
             1.3, "the cover circles' radius: a centre this far inside an edge keeps the "
                  "2 m wide car's corners on the road at a heading error up to 7 deg "
                  "(1.0 + 2.5 sin 7 deg = 1.30 m)"),
+        "standstill": PlannerValue(
+            True, "the world's cars brake to a standstill and do not back up "
+                  "(scenario.standstill), and the corrector predicts them, and the ego, "
+                  "on that motion."),
+        "stop_in_lane": PlannerValue(
+            True, "issue 16: never off the road. With the paper's reachable sets the road "
+                  "has no safe strategy at the encounter on some ticks (docs/results.md), "
+                  "and the minimum-loss one left the road in 200/200 runs."),
     })
