@@ -245,3 +245,10 @@
       # Std of the Gaussian noise on every velocity the ego observes of the others
       # (each axis, each tick; 0 = exact). Unit: m/s; range [0, 10].
       obs_noise_vel: 0.0
+      # Give every lane its road's edges (two-lane roads 4 lane_offset wide, issue
+      # 16); false: the paper's lanes without edges. Unit: -; range true/false.
+      road_edges: false
+      # Length of every car (the sim's default car). Unit: m; range [1, 20].
+      car_length: 4.4
+      # Width of every car. Unit: m; range [0.5, 5].
+      car_width: 1.8

@@ -205,3 +205,15 @@
       # Std of the Gaussian noise on every velocity the ego observes of the others
       # (each axis, each tick; 0 = exact). Unit: m/s; range [0, 10].
       obs_noise_vel: 0.0
+      # Give the road its two edges, road_width apart, midway about the two drivers'
+      # lines (issue 16); false: the paper's road without edges. Unit: -; range
+      # true/false.
+      road_edges: false
+      # Width between the road's edges: 7 m, two 3.5 m rural lanes, as the arc world's
+      # road; each driver has (7 - offset) / 2 = 2.5-3.4 m to its outer edge. Unit: m;
+      # range [2, 30].
+      road_width: 7.0
+      # Length of both cars (the sim's default car). Unit: m; range [1, 20].
+      car_length: 4.4
+      # Width of both cars. Unit: m; range [0.5, 5].
+      car_width: 1.8

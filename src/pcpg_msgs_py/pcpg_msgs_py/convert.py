@@ -38,7 +38,16 @@
     one-point publisher is unchanged), a standard message that carries a named pose per
     agent at each point and a Twist beside each, one message for the whole scene with its
     stamp and frame, and no custom message to build; ``nav_msgs/Path`` would carry one
-    unnamed path with neither speed nor corridor.
+    unnamed path with neither speed nor corridor. **Per agent** (optional; a message
+    without them is as before): ``points[0].accelerations[i]``, one Twist per joint,
+    tells the planner what agent i is: ``linear.x`` and ``linear.y`` its footprint
+    length and width [m], ``linear.z`` its aggressiveness theta (eq. 34), ``angular.x``
+    its model (1 planar, 2 path); NaN (and 0 for the model) keeps what is in force. The
+    same Twist-beside-each-pose channel as the corridor: the message already names each
+    agent and is the behaviour layer's one latched picture of the scene, and the
+    properties of a car are what a behaviour layer or tracker knows of it; Odometry has
+    no field for a size, and the standard messages that do (vision_msgs detections)
+    are not part of the stack's wheels.
 ``geometry_msgs/AccelStamped`` <-> :class:`EgoCommand`
     ``accel.linear`` x, y in the world frame; ``header.stamp`` = the tick it answers.
 ``rosgraph_msgs/Clock`` <-> float seconds.
@@ -48,6 +57,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -256,6 +266,12 @@ def to_lane_references(refs: LaneReferences) -> MultiDOFJointTrajectory:
                 velocity.angular.x = ref.left[at] if ref.left else 0.0
                 velocity.angular.y = ref.right[at] if ref.right else 0.0
             point.velocities.append(velocity)
+    if any(r.has_properties for r in refs.references):
+        for ref in refs.references:
+            told = Twist()
+            told.linear.x, told.linear.y, told.linear.z = ref.length, ref.width, ref.theta
+            told.angular.x = float(MODEL_CODES.get(ref.model, math.nan))
+            msg.points[0].accelerations.append(told)
     return msg
 
 
@@ -293,6 +309,12 @@ def from_lane_references(msg: MultiDOFJointTrajectory) -> LaneReferences:
             raise MsgsError(text)
     first = msg.points[0]
     twists0 = list(first.velocities)
+    told = list(first.accelerations)
+    if told and len(told) != len(ids):
+        text = (f"The lane references have {len(told)} accelerations (each agent's "
+                f"properties) for {len(ids)} joint names {ids} (point 0; give one per "
+                "joint, or none).")
+        raise MsgsError(text)
     refs = []
     for i, agent_id in enumerate(ids):
         t, r = first.transforms[i].translation, first.transforms[i].rotation
@@ -314,8 +336,25 @@ def from_lane_references(msg: MultiDOFJointTrajectory) -> LaneReferences:
             agent_id, (t.x, t.y), (r.x, r.y, r.z, r.w), speed,
             polyline=tuple(verts) if poly else (),
             offset=twists0[i].linear.y if poly and twists0 else 0.0,
-            left=_edge(left) if poly else (), right=_edge(right) if poly else ()))
+            left=_edge(left) if poly else (), right=_edge(right) if poly else (),
+            **(_properties(told[i]) if told else {})))
     return LaneReferences(from_time(msg.header.stamp), tuple(refs), msg.header.frame_id)
+
+
+#: ``angular.x`` of an agent's properties Twist: its model (0 or NaN: keep the one in force)
+MODEL_CODES = {"planar": 1, "path": 2}
+
+
+def _properties(told: Twist) -> dict[str, Any]:
+    """One agent's properties from its Twist; a model code that is neither 0, NaN nor
+    one of :data:`MODEL_CODES` is kept as ``"code <value>"`` for the check to refuse."""
+    code = told.angular.x
+    names = {v: k for k, v in MODEL_CODES.items()}
+    model = ("" if math.isnan(code) or code == 0.0
+             else names.get(int(code), "") if code == int(code) and int(code) in names
+             else f"code {code!r}")
+    return {"length": told.linear.x, "width": told.linear.y, "theta": told.linear.z,
+            "model": model}
 
 
 def _edge(side: list[float]) -> tuple[float, ...]:

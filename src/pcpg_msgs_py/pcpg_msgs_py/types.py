@@ -182,7 +182,11 @@ class LaneReference:
     polyline (``point`` its first vertex), the ``offset`` of the line it keeps (to the
     left) and its corridor's road edges, ``left`` and ``right``, the distances from the
     centreline at each vertex (empty, or a value <= 0 or NaN at the first vertex: no
-    edge on that side). Values are not checked here (see
+    edge on that side). What the planner is told of the agent besides its lane (each
+    NaN or empty: keep what is in force): its footprint ``length`` and ``width`` [m] (in
+    place of the observation's), its aggressiveness ``theta`` (eq. 34) and its ``model``
+    (``"planar"`` or ``"path"``), as :meth:`pcpg_planner.PCPGPlanner.set_agent` takes
+    them. Values are not checked here (see
     :func:`pcpg_msgs_py.validate.check_lane_references`)."""
 
     agent_id: str
@@ -193,6 +197,16 @@ class LaneReference:
     offset: float = 0.0  #: [m] of the kept line from the centreline, to the left
     left: tuple[float, ...] = ()  #: [m] per vertex, left edge from the centreline
     right: tuple[float, ...] = ()  #: [m] per vertex, right edge from the centreline
+    length: float = math.nan  #: [m] the agent's footprint length; NaN: keep
+    width: float = math.nan  #: [m] the agent's footprint width; NaN: keep
+    theta: float = math.nan  #: its aggressiveness (eq. 34); NaN: keep
+    model: str = ""  #: "planar" or "path"; "": keep (anything else is refused)
+
+    @property
+    def has_properties(self) -> bool:
+        """Whether it tells the planner anything of the agent besides lane and speed."""
+        return bool(self.model) or not all(
+            math.isnan(v) for v in (self.length, self.width, self.theta))
 
     @classmethod
     def along(cls, agent_id: str, point: Sequence[float], direction: Sequence[float],

@@ -159,7 +159,9 @@ def check_lane_references(
     ``non_finite``, ``absurd_position`` (a vertex or the offset), ``bad_polyline`` (two
     consecutive vertices closer than :data:`MIN_SEGMENT`, or edge lists of another
     length), ``bad_corridor`` (an edge given at the first vertex that is not positive at
-    every vertex).
+    every vertex), then of what the message tells of the agent: ``bad_agent`` (a
+    footprint length or width not in (0, :data:`MAX_FOOTPRINT`] m, a theta not in
+    [:data:`THETA_RANGE`], or a model code that is none of the contract's).
     """
     if not (_finite(refs.stamp) and 0.0 <= refs.stamp <= MAX_STAMP):
         return "absurd_stamp", ""
@@ -186,7 +188,25 @@ def check_lane_references(
         bad = _check_polyline(ref, max_abs_position)
         if bad is not None:
             return bad, ref.agent_id
+        if not _agent_ok(ref):
+            return "bad_agent", ref.agent_id
     return None
+
+
+#: [m] the largest footprint length or width a lane reference may tell of an agent
+MAX_FOOTPRINT = 50.0
+#: the theta a lane reference may tell of an agent (``assumed_theta``'s range)
+THETA_RANGE = (1e-3, 1e3)
+
+
+def _agent_ok(ref: LaneReference) -> bool:
+    """Whether what ``ref`` tells of its agent (NaN: nothing) is usable."""
+    sizes = [v for v in (ref.length, ref.width) if not math.isnan(v)]
+    if not all(0.0 < v <= MAX_FOOTPRINT for v in sizes):
+        return False
+    if not math.isnan(ref.theta) and not THETA_RANGE[0] <= ref.theta <= THETA_RANGE[1]:
+        return False
+    return ref.model in ("", "planar", "path")
 
 
 def _check_polyline(ref: LaneReference, max_abs_position: float) -> str | None:

@@ -176,19 +176,27 @@ class LaneTaker(Protocol):
 
     def set_desired_speed(self, speed: float) -> None: ...
 
-    def set_agent(self, agent_id: str, *, desired_speed: float | None = None) -> None: ...
+    def set_agent(self, agent_id: str, *, desired_speed: float | None = None,
+                  theta: float | None = None, length: float | None = None,
+                  width: float | None = None, model: str | None = None) -> None: ...
 
 
 class LaneLine(NamedTuple):
     """One agent's lane reference: a point on its lane centre and the lane's direction,
     and a desired speed [m/s] (NaN: none given). ``path``, if given, is the agent's lane
-    as a polyline with its corridor instead (``point`` and ``direction`` then unused)."""
+    as a polyline with its corridor instead (``point`` and ``direction`` then unused).
+    ``theta``, ``length``, ``width`` and ``model``, if given, are what the planner is
+    told of the agent (:meth:`PCPGPlanner.set_agent`; None: keep what is in force)."""
 
     agent_id: str
     point: Sequence[float]
     direction: Sequence[float]
     speed: float = math.nan
     path: LanePath | None = None
+    theta: float | None = None
+    length: float | None = None
+    width: float | None = None
+    model: str | None = None
 
 
 def apply_lanes(planner: LaneTaker, lines: Iterable[LaneLine], ego_id: str) -> None:
@@ -196,12 +204,16 @@ def apply_lanes(planner: LaneTaker, lines: Iterable[LaneLine], ego_id: str) -> N
     speed, if given, as the agent's desired speed: the ego's as the planner's own
     (:meth:`PCPGPlanner.set_desired_speed`), another's as what the planner is told of it
     in place of the assumed one (:meth:`PCPGPlanner.set_agent`). A NaN speed keeps the
-    speed in force; agents without a line keep their lanes and speeds."""
+    speed in force; agents without a line keep their lanes and speeds. A line's
+    ``theta``, footprint and ``model`` (the ego's too) go to ``set_agent`` as given."""
     for line in lines:
         if line.path is not None:
             planner.set_lane(line.agent_id, line.path)
         else:
             planner.set_lane(line.agent_id, line.point, line.direction)
+        if any(v is not None for v in (line.theta, line.length, line.width, line.model)):
+            planner.set_agent(line.agent_id, theta=line.theta, length=line.length,
+                              width=line.width, model=line.model)
         if math.isnan(line.speed):
             continue
         if line.agent_id == ego_id:

@@ -97,10 +97,18 @@ def apply_lane_references(beliefs: Beliefs, refs: LaneReferences, ego_id: str) -
     """Give ``beliefs`` (a stage's, or a planner with the same setters) the lane
     references of ``refs`` (:func:`pcpg_planner.core.lanes.apply_lanes`), each line's
     direction from its yaw, as :func:`to_core` takes an odometry's, and each polyline as
-    a :class:`~pcpg_planner.core.lanes.LanePath` with its offset and corridor."""
+    a :class:`~pcpg_planner.core.lanes.LanePath` with its offset and corridor; what a
+    reference tells of its agent (footprint, theta, model) goes to ``set_agent``."""
     apply_lanes(beliefs, (LaneLine(r.agent_id, r.point, heading_of(r.yaw), r.speed,
-                                   path=lane_path_of(r))
+                                   path=lane_path_of(r), theta=_told(r.theta),
+                                   length=_told(r.length), width=_told(r.width),
+                                   model=r.model or None)
                           for r in refs.references), ego_id)
+
+
+def _told(value: float) -> float | None:
+    """A property of a lane reference as ``set_agent`` takes it (NaN: not told)."""
+    return None if math.isnan(value) else value
 
 
 def lane_path_of(ref: LaneReference) -> LanePath | None:

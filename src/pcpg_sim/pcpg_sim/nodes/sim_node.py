@@ -10,11 +10,12 @@ newest command. The first tick waits until ``subscribers`` odometry subscribers 
 command publisher are matched (a planner node has its odometry subscriptions only while
 active, so an inactive one is not counted) and every condition in ``start_conditions``
 holds (``pcpg run``: every reader of the graph has matched every writer of its topic). A
-scenario that knows its lanes as polylines (``lane_paths(sample)``, e.g. ``oncoming_arc``)
-publishes them once on ``pcpg/lane_references`` (latched, stamped 0) just before the first
-tick, so the planner nodes are given the lanes and road edges the ROS-free runs set
-directly. After the scenario's duration it stops and reports the run's metrics
-(``summary``, printed as JSON by ``pcpg-sim``).
+scenario that knows its lanes as polylines (``lane_paths(sample)``, e.g. ``oncoming_arc``,
+or ``oncoming`` with road edges; an empty answer: none) publishes them once on
+``pcpg/lane_references`` (latched, stamped 0) just before the first tick, so the planner
+nodes are given the lanes and road edges the ROS-free runs set directly. After the
+scenario's duration it stops and reports the run's metrics (``summary``, printed as
+JSON by ``pcpg-sim``).
 """
 
 from __future__ import annotations
@@ -133,8 +134,8 @@ class SimNode(Node):
         self.pub_ego = self.create_publisher(Odometry, EGO_ODOM, qos_profile(EGO_ODOM))
         self.pub_agents = self.create_publisher(Odometry, AGENTS_ODOM, qos_profile(AGENTS_ODOM))
         paths = getattr(self.scenario, "lane_paths", None)
-        self.lanes_msg = (to_lane_references(lane_references(paths(self.sample)))
-                          if paths is not None else None)
+        lanes = paths(self.sample) if paths is not None else {}  # none: lines latched
+        self.lanes_msg = to_lane_references(lane_references(lanes)) if lanes else None
         self.pub_lanes = (self.create_publisher(MultiDOFJointTrajectory, LANE_REFERENCES,
                                                 qos_profile(LANE_REFERENCES))
                           if self.lanes_msg is not None else None)

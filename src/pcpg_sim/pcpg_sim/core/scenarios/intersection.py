@@ -1,4 +1,15 @@
-"""Section VI-B: five vehicles on fixed straight paths cross a four-way intersection."""
+"""Section VI-B: five vehicles on fixed straight paths cross a four-way intersection.
+
+``scenario.road_edges`` (off by default, the paper's Table I) gives every vehicle's lane
+its road's edges (issue 16): each road is two lanes ``2 lane_offset`` wide, so a lane's
+corridor reaches ``lane_offset`` to its right and ``3 lane_offset`` to its left (across
+the opposing lane); every planner is given every lane as a
+:class:`~pcpg_planner.core.lanes.LanePath` with that corridor, and
+:meth:`IntersectionScenario.extra_metrics` adds the time the ego's rectangle is off its
+road. Every vehicle here follows its path (the path model), so the edges bound nothing a
+car can do; they are there so that the same study runs with every issue-16 input on.
+``car_length`` and ``car_width`` are every car's footprint.
+"""
 
 from __future__ import annotations
 
@@ -9,11 +20,13 @@ import numpy as np
 
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.game import CostParams, FloatArray, Model
+from pcpg_planner.core.lanes import LanePath
 from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.params import param
 from pcpg_planner.core.planner import PCPGPlanner
 
-from ..world import SimAgent, World
+from ..roads import off_road
+from ..world import RunTrace, SimAgent, World
 from .base import (
     EgoNorthbound,
     Kind,
@@ -91,6 +104,12 @@ class IntersectionConfig:
             "in the oncoming scenario.")
     obs_noise_pos: float = noise_params("other vehicles")[0]
     obs_noise_vel: float = noise_params("other vehicles")[1]
+    road_edges: bool = param(
+        False, doc="Give every lane its road's edges (two-lane roads 4 lane_offset wide, "
+                   "issue 16); false: the paper's lanes without edges.")
+    car_length: float = param(4.4, unit="m", lo=1.0, hi=20.0,
+                              doc="Length of every car (the sim's default car).")
+    car_width: float = param(1.8, unit="m", lo=0.5, hi=5.0, doc="Width of every car.")
 
     def check(self) -> None:
         ordered(self, "theta")
@@ -125,6 +144,29 @@ class IntersectionScenario(EgoNorthbound):
             out[aid] = (-dist[aid] * u + off * n, u)
         return out
 
+    def lane_paths(self, sample: dict[str, float] | None = None) -> dict[str, LanePath]:
+        """Every vehicle's lane with its road's edges when ``road_edges`` is on (what
+        the sim node publishes on ``pcpg/lane_references``); off: none, the planners
+        latch each path at first sight."""
+        c = self.config
+        if not c.road_edges:
+            return {}
+        out = {}
+        for aid, (start, u) in self.paths().items():
+            out[aid] = LanePath(np.stack([start - 100.0 * u, start + 200.0 * u]), 0.0,
+                                left=3.0 * c.lane_offset, right=c.lane_offset)
+        return out
+
+    def extra_metrics(self, trace: RunTrace) -> dict[str, float]:
+        """With road edges: the ego's time off its road (:func:`..roads.off_road`);
+        without: nothing (the paper's runs and their goldens keep their columns)."""
+        c = self.config
+        if not c.road_edges:
+            return {}
+        return off_road(trace, 0, self.lane_paths()["ego"], 3.0 * c.lane_offset,
+                        c.lane_offset, length=c.car_length, width=c.car_width,
+                        edge_margin=self.planner_config.edge_margin)
+
     def sample(self, rng: np.random.Generator) -> dict[str, float]:
         c = self.config
         out: dict[str, float] = {}
@@ -139,6 +181,7 @@ class IntersectionScenario(EgoNorthbound):
                                               desired_speed=sample[f"vd_{aid}"])
                       for aid, _ in INTERSECTION_OTHERS}
         agents = []
+        lanes = self.lane_paths()
         for aid, (start, u) in self.paths().items():
             if aid == "ego":
                 policy: Any = ego_policy(pc, method, Model.PATH, cache, known=true_costs)
@@ -146,9 +189,13 @@ class IntersectionScenario(EgoNorthbound):
                 policy = PCPGPlanner(pc, method="pg", model=Model.PATH,
                                      self_cost=true_costs[aid],
                                      self_rate_limit=c.jerk_limit, cache=cache)
+            if isinstance(policy, PCPGPlanner):
+                for lane_id, lane in lanes.items():
+                    policy.set_lane(lane_id, lane)
             agents.append(SimAgent(id=aid, position=start.copy(),
                                    velocity=c.initial_speed * u, heading=u.copy(),
-                                   model=Model.PATH, policy=policy))
+                                   model=Model.PATH, policy=policy,
+                                   length=c.car_length, width=c.car_width))
         return World(agents, pc.dt, world_accel_limit(pc, method))
 
 

@@ -1,4 +1,15 @@
-"""Section VI-A: two vehicles meet on a narrow road; the other driver's theta is hidden."""
+"""Section VI-A: two vehicles meet on a narrow road; the other driver's theta is hidden.
+
+The paper's road has no edges (the study's default, Table I). ``scenario.road_edges``
+gives it a pair (issue 16): a straight road ``road_width`` wide whose centre line lies
+midway between the two drivers' lines (``offset / 2`` to the ego's right), so each driver
+has ``(road_width - offset) / 2`` to the edge on its own left, the side it swerves to.
+Both planners are given both lanes as :class:`~pcpg_planner.core.lanes.LanePath` lines
+with that corridor (the ego's and the other's cost carry the edge barrier, the ego's
+corrector the edge as a hard constraint), and :meth:`OncomingScenario.extra_metrics`
+adds the time the ego's rectangle is off the road. ``car_length`` and ``car_width`` are
+both cars' footprint (the cover's rectangles when ``planner.footprint_circles`` > 1).
+"""
 
 from __future__ import annotations
 
@@ -9,11 +20,13 @@ import numpy as np
 
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.game import CostParams, Model
+from pcpg_planner.core.lanes import LanePath
 from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.params import param
 from pcpg_planner.core.planner import PCPGPlanner
 
-from ..world import SimAgent, World
+from ..roads import off_road
+from ..world import RunTrace, SimAgent, World
 from .base import (
     EgoNorthbound,
     Kind,
@@ -25,7 +38,7 @@ from .base import (
     world_accel_limit,
 )
 
-__all__ = ["SPEC", "OncomingConfig", "OncomingScenario"]
+__all__ = ["SPEC", "OncomingConfig", "OncomingRoadConfig", "OncomingScenario"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -57,6 +70,23 @@ class OncomingConfig:
         ordered(self, "theta")
 
 
+@dataclasses.dataclass(frozen=True)
+class OncomingRoadConfig(OncomingConfig):
+    """The straight oncoming road's file section: the paper's values, and the road's
+    edges and the cars' size (off by default: the paper's edgeless road, Table I)."""
+
+    road_edges: bool = param(
+        False, doc="Give the road its two edges, road_width apart, midway about the two "
+                   "drivers' lines (issue 16); false: the paper's road without edges.")
+    road_width: float = param(
+        7.0, unit="m", lo=2.0, hi=30.0,
+        doc="Width between the road's edges: 7 m, two 3.5 m rural lanes, as the arc "
+            "world's road; each driver has (7 - offset) / 2 = 2.5-3.4 m to its outer edge.")
+    car_length: float = param(4.4, unit="m", lo=1.0, hi=20.0,
+                              doc="Length of both cars (the sim's default car).")
+    car_width: float = param(1.8, unit="m", lo=0.5, hi=5.0, doc="Width of both cars.")
+
+
 @dataclasses.dataclass
 class OncomingScenario(EgoNorthbound):
     """Ego heads +y from (0, 0); vehicle 2 heads -y from (offset, gap), theta2 unknown."""
@@ -72,24 +102,79 @@ class OncomingScenario(EgoNorthbound):
         return {"offset": float(rng.uniform(c.offset_min, c.offset_max)),
                 "theta2": float(rng.uniform(c.theta_min, c.theta_max))}
 
+    def _road(self) -> OncomingRoadConfig | None:
+        """The road's edges and the cars' size, if the file has them (the arc world's
+        config is an :class:`OncomingConfig` of its own)."""
+        c = self.config
+        return c if isinstance(c, OncomingRoadConfig) else None
+
+    def road_lanes(self, offset: float) -> dict[str, LanePath]:
+        """Both lanes as the drivers keep them, the ego's line ``x = 0`` heading +y and
+        the other's ``x = offset`` heading -y, each with the road's edges (the road
+        ``road_width`` wide about ``x = offset / 2``) when ``road_edges`` is on."""
+        road = self._road()
+        span = (-100.0, self.config.initial_gap + 100.0)
+        ego_pts = np.array([[0.0, span[0]], [0.0, span[1]]])
+        other_pts = np.array([[offset, span[1]], [offset, span[0]]])
+        if road is None or not road.road_edges:
+            return {"ego": LanePath(ego_pts), "v2": LanePath(other_pts)}
+        near = 0.5 * (road.road_width - offset)  # to each driver's left edge
+        far = 0.5 * (road.road_width + offset)
+        return {"ego": LanePath(ego_pts, 0.0, left=near, right=far),
+                "v2": LanePath(other_pts, 0.0, left=near, right=far)}
+
     def build(self, sample: dict[str, float], method: str, cache: ProblemCache) -> World:
         c, pc = self.config, self.planner_config
+        road = self._road()
         true_cost = CostParams.typical(pc, theta=sample["theta2"], desired_speed=c.speed)
+        policy = ego_policy(pc, method, Model.PLANAR, cache, known={"v2": true_cost})
+        other_policy = PCPGPlanner(pc, method="pg", self_cost=true_cost,
+                                   self_rate_limit=c.jerk_limit, cache=cache)
+        length, width = SimAgent.length, SimAgent.width  # the sim's default car
+        if road is not None:
+            length, width = road.car_length, road.car_width
+            lanes = self.road_lanes(sample["offset"]) if road.road_edges else {}
+            for planner in (policy, other_policy):
+                if isinstance(planner, PCPGPlanner):
+                    for agent_id, lane in lanes.items():
+                        planner.set_lane(agent_id, lane)
         ego = SimAgent(id="ego", position=np.array([0.0, 0.0]),
                        velocity=np.array([0.0, c.speed]), heading=np.array([0.0, 1.0]),
-                       policy=ego_policy(pc, method, Model.PLANAR, cache,  # type: ignore[arg-type]
-                                         known={"v2": true_cost}))
+                       policy=policy, length=length, width=width)  # type: ignore[arg-type]
         other = SimAgent(
             id="v2", position=np.array([sample["offset"], c.initial_gap]),
             velocity=np.array([0.0, -c.speed]), heading=np.array([0.0, -1.0]),
-            policy=PCPGPlanner(pc, method="pg", self_cost=true_cost,
-                               self_rate_limit=c.jerk_limit, cache=cache))
+            policy=other_policy, length=length, width=width)
         return World([ego, other], pc.dt, world_accel_limit(pc, method))
+
+    def lane_paths(self, sample: dict[str, float]) -> dict[str, LanePath]:
+        """Both lanes of a run with the road's edges (what the sim node publishes on
+        ``pcpg/lane_references``); without edges, none: the planners latch the lines."""
+        road = self._road()
+        return self.road_lanes(sample["offset"]) if road and road.road_edges else {}
+
+    def extra_metrics(self, trace: RunTrace) -> dict[str, float]:
+        """With road edges: the ego's time off the road (:func:`..roads.off_road`), and
+        the same figures for the other car (``v2_`` prefix); without: nothing (the
+        paper's runs and their goldens keep their columns)."""
+        road = self._road()
+        if road is None or not road.road_edges:
+            return {}
+        offset = float(trace.positions[0, 1, 0])
+        lanes = self.road_lanes(offset)
+        near, far = 0.5 * (road.road_width - offset), 0.5 * (road.road_width + offset)
+        out = {}
+        for index, (agent_id, prefix) in enumerate((("ego", ""), ("v2", "v2_"))):
+            figures = off_road(trace, index, lanes[agent_id], near, far,
+                               length=road.car_length, width=road.car_width,
+                               edge_margin=self.planner_config.edge_margin)
+            out.update({prefix + k: v for k, v in figures.items()})
+        return out
 
 
 SPEC = ScenarioSpec(
     name="oncoming", title="Oncoming-traffic scenario (paper section VI-A)",
-    kind=Kind.SAMPLED, config=OncomingConfig, scenario=OncomingScenario,
+    kind=Kind.SAMPLED, config=OncomingRoadConfig, scenario=OncomingScenario,
     planner={"reach_set": PlannerValue("jerk", (
         "Oncoming: 'jerk', not the paper's C ball. The other car's action stays within K1 "
         "(tau - t + 1) dt of its last observed one (eq. 19; the simulated driver's rate "
