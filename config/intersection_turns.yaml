@@ -159,6 +159,20 @@
       # (core/safety.py). 6 m/s^2 is a hard emergency stop on dry asphalt. Unit:
       # m/s^2; range [0, 15].
       hard_brake: 0.0
+      # A planar car brakes to a standstill and does not back up: in the corrector's
+      # rollout of the ego and of every planar other, the speed along the car's lane
+      # direction at each step is floored at 0, as a path car's is (the lateral speed
+      # is kept; core/standstill.py). False: eq. 33 as the paper has it, a planar car
+      # brakes through zero and reverses. Set it where the world's cars do not reverse
+      # (pcpg_sim SimAgent.standstill). Unit: -; range true/false.
+      standstill: false
+      # What the corrector does when no strategy keeps the Theorem 3 constraints and
+      # the ego's lane has road edges: true, it stops in its lane (of the grid actions
+      # that keep it inside its corridor, the one slowest at the horizon's end,
+      # core/standstill.py); false, the paper's minimum-loss strategy, which weighs
+      # leaving the road like coming too close and may leave it. Unit: -; range
+      # true/false.
+      stop_in_lane: false
     scenario:
       # Run length: 12 s carries the ego at 5 m/s from its start through the 19 m
       # quarter arc (6.7 s in) and 26 m into its exit lane. Unit: s; range [0.5, 600].
