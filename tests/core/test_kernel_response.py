@@ -122,3 +122,29 @@ def test_grid_screen_is_the_per_action_screen_bit_for_bit(seed):
         assert np.array_equal(f.view(np.uint64), f_ref.view(np.uint64))
         assert mg.shape == mg_ref.shape == (grid.shape[0], m)
         assert np.array_equal(mg.view(np.uint64), mg_ref.view(np.uint64))
+
+
+@pytest.mark.parametrize("model", [Model.PLANAR, Model.PATH])
+def test_fused_minimiser_is_the_step_by_step_minimiser(model):
+    """The predictor's fused compiled call (candidate values, starts, Newton solves, Nash
+    rounds, skip rule) against the step-by-step loop on 40 random and close games each of
+    N = 2..5, warm-started and K2-boxed: the same result bit for bit."""
+    from pcpg_planner.core.kernel.predictor import KernelPotentialSolver
+
+    from .test_kernel import close_game
+
+    rng = np.random.default_rng(7 if model is Model.PLANAR else 8)
+    solver = KernelPotentialSolver(CFG, ProblemCache(CFG.max_iter))
+    for case in range(40):
+        n = 2 + case % 4
+        game = (close_game(rng, n, model) if case % 2 else
+                random_game(rng, n, model, boxed=case % 4 == 0))
+        warm = rng.uniform(-3.0, 3.0, game.n_actions) if case % 3 else None
+        solver.fused = True
+        a = solver.solve(game, warm)
+        solver.fused = False
+        b = solver.solve(game, warm)
+        assert np.array_equal(a.actions.view(np.uint64), b.actions.view(np.uint64))
+        assert np.float64(a.value).view(np.uint64) == np.float64(b.value).view(np.uint64)
+        assert (a.success, a.iterations, a.local_solves, a.fallback_used) == (
+            b.success, b.iterations, b.local_solves, b.fallback_used)

@@ -144,6 +144,82 @@ def _starts(cand: FloatArray, order: np.ndarray, count: int, spread: float) -> n
     return chosen[:n]
 
 
+@njit
+def _nash(g: GameArrays, x: FloatArray, fx: float, lo: FloatArray, hi: FloatArray,
+          points: int) -> tuple[bool, FloatArray]:
+    """:meth:`KernelPotentialSolver._unilateral` compiled: ``(found, start)``."""
+    if points < 2:
+        return False, x
+    val, agent, o0, o1 = unilateral_best(x, fx, g, lo, hi, points)
+    if agent >= 0 and val < fx - 1e-9 * max(1.0, abs(fx)):
+        out = x.copy()
+        s = g.start[agent]
+        out[s] = o0
+        if not g.path[agent]:
+            out[s + 1] = o1
+        return True, out
+    return False, x
+
+
+@njit
+def _minimise(cand: FloatArray, g: GameArrays, lo: FloatArray, hi: FloatArray,
+              local_solves: int, max_iter: int, points: int, fast_path: bool,
+              skip_factor: float, skip_abs: float
+              ) -> tuple[int, FloatArray, float, bool, int, int]:
+    """Algorithm 2 after the candidate screen in one compiled call, step for step
+    :meth:`KernelPotentialSolver.solve`'s loop: ``(status, x, F, success, iterations,
+    local solves)``; ``status`` 1: a Newton solve did not converge (the caller then runs
+    the Python loop, which hands it to the reference's CasADi problem)."""
+    values = potential_batch(cand, g)
+    order = np.argsort(values, kind="mergesort")
+    spread = 0.0
+    for k in range(lo.size):
+        spread = max(spread, hi[k] - lo[k])
+    chosen = _starts(cand, order, local_solves, 0.25 * spread)
+    best_x = cand[order[0]].copy()
+    best_f = float(values[order[0]])
+    f_first = best_f
+    iters = solves = rounds = 0
+    success = False
+    have_gain = False
+    first_gain = 0.0
+    n_queue = chosen.size
+    q = 0
+    nash_x = best_x
+    while q < n_queue or (rounds < 2 and solves):
+        if q >= n_queue:
+            rounds += 1
+            found, nash_x = _nash(g, best_x, best_f, lo, hi, points)
+            if not found:
+                break
+            x0 = nash_x
+            f0 = np.nan
+            optional = False
+            n_queue += 1
+        else:
+            x0 = cand[chosen[q]]
+            f0 = float(values[chosen[q]])
+            optional = q > 0
+        q += 1
+        if fast_path and have_gain and success and optional \
+                and f0 - best_f > (skip_factor * first_gain
+                                   + skip_abs * max(1.0, abs(best_f))):
+            continue
+        x, f, ok, it = box_newton(x0, lo, hi, g, max_iter, NEWTON_TOL)
+        solves += 1
+        iters += it
+        if not ok:
+            return 1, best_x, best_f, success, iters, solves
+        if not have_gain:
+            first_gain = max(0.0, f_first - f)
+            have_gain = True
+        if f <= best_f + 1e-12:
+            best_x, best_f, success = x, float(f), True
+        elif not success:
+            success = f <= best_f + 1e-9
+    return 0, best_x, best_f, success, iters, solves
+
+
 class KernelPotentialSolver:
     """Algorithm 2 with the compiled kernel; the interface of :class:`PotentialSolver`
     (``solve(game, warm_start)`` returns a :class:`SolveResult`). Of ``options`` it reads
@@ -156,6 +232,8 @@ class KernelPotentialSolver:
         self.options = options if options is not None else SolverOptions()
         self.cache = cache if cache is not None else ProblemCache(config.max_iter,
                                                                    self.options)
+        #: run the minimisation after the candidate screen in one compiled call
+        self.fused = True
 
     def candidates(self, game: Game, warm_start: FloatArray | None,
                    g: GameArrays | None = None) -> FloatArray:
@@ -172,7 +250,11 @@ class KernelPotentialSolver:
 
     def solve(self, game: Game, warm_start: FloatArray | None = None,
               deadline: float | None = None) -> SolveResult:
-        """Minimise the potential of ``game`` (``deadline`` is ignored: fixed work)."""
+        """Minimise the potential of ``game`` (``deadline`` is ignored: fixed work).
+        With :attr:`fused` (the default) everything after the candidate screen runs in
+        one compiled call (:func:`_minimise`) unless a Newton solve fails; without, the
+        loop below runs compiled call by compiled call (the same answer bit for bit:
+        the tests' check of the fused call)."""
         del deadline
         t0 = time.perf_counter()
         cfg, opts = self.config, self.options
@@ -180,6 +262,16 @@ class KernelPotentialSolver:
         lo = np.ascontiguousarray(game.lower, dtype=float)
         hi = np.ascontiguousarray(game.upper, dtype=float)
         cand = self.candidates(game, warm_start, g)
+        if self.fused:  # the rest in one compiled call, unless a Newton solve fails
+            status, x, f, success, iters, solves = _minimise(
+                cand, g, lo, hi, cfg.local_solves, cfg.max_iter,
+                cfg.nash_screen_points, opts.potential_fast_path,
+                opts.potential_skip_factor, opts.potential_skip_abs)
+            if status == 0:
+                return SolveResult(actions=x, value=f, success=success, iterations=iters,
+                                   local_solves=solves, fallback_used=False,
+                                   budget_exceeded=False,
+                                   solve_time=time.perf_counter() - t0)
         values = potential_batch(cand, g)
         order = np.argsort(values, kind="stable")
         spread = 0.25 * float(np.max(hi - lo))
