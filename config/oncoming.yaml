@@ -217,3 +217,8 @@
       car_length: 4.4
       # Width of both cars. Unit: m; range [0.5, 5].
       car_width: 1.8
+      # Both cars brake to a standstill and do not back up (pcpg_sim
+      # SimAgent.standstill; with road edges, pair it with planner.standstill and
+      # planner.stop_in_lane); false: eq. 33, a car brakes through zero and reverses,
+      # as in the paper. Unit: -; range true/false.
+      standstill: false

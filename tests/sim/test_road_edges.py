@@ -72,6 +72,10 @@ def test_oncoming_road_edges_are_off_by_default_and_give_both_lanes_the_road():
     for agent in world.agents:  # both planners are given both lanes with the road
         assert set(agent.policy.beliefs.lanes) == {"ego", "v2"}
         assert (agent.length, agent.width) == (4.4, 1.8)
+        assert agent.standstill is False  # the paper's cars: braking through zero
+    still = apply_overrides(sc, {"scenario.standstill": True}).build(
+        {"offset": 1.0, "theta2": 1.0}, "pcpg", ProblemCache(sc.planner_config.max_iter))
+    assert [a.standstill for a in still.agents] == [True, True]
 
 
 def test_intersection_road_edges_give_each_lane_its_two_lane_road():

@@ -8,7 +8,9 @@ Both planners are given both lanes as :class:`~pcpg_planner.core.lanes.LanePath`
 with that corridor (the ego's and the other's cost carry the edge barrier, the ego's
 corrector the edge as a hard constraint), and :meth:`OncomingScenario.extra_metrics`
 adds the time the ego's rectangle is off the road. ``car_length`` and ``car_width`` are
-both cars' footprint (the cover's rectangles when ``planner.footprint_circles`` > 1).
+both cars' footprint (the cover's rectangles when ``planner.footprint_circles`` > 1);
+``standstill`` makes both cars brake to a standstill instead of backing up (as
+``oncoming_arc``'s; the planner's own ``standstill`` and ``stop_in_lane`` are set apart).
 """
 
 from __future__ import annotations
@@ -85,6 +87,11 @@ class OncomingRoadConfig(OncomingConfig):
     car_length: float = param(4.4, unit="m", lo=1.0, hi=20.0,
                               doc="Length of both cars (the sim's default car).")
     car_width: float = param(1.8, unit="m", lo=0.5, hi=5.0, doc="Width of both cars.")
+    standstill: bool = param(
+        False, doc="Both cars brake to a standstill and do not back up (pcpg_sim "
+                   "SimAgent.standstill; with road edges, pair it with planner.standstill "
+                   "and planner.stop_in_lane); false: eq. 33, a car brakes through zero "
+                   "and reverses, as in the paper.")
 
 
 @dataclasses.dataclass
@@ -131,8 +138,9 @@ class OncomingScenario(EgoNorthbound):
         other_policy = PCPGPlanner(pc, method="pg", self_cost=true_cost,
                                    self_rate_limit=c.jerk_limit, cache=cache)
         length, width = SimAgent.length, SimAgent.width  # the sim's default car
+        standstill = False
         if road is not None:
-            length, width = road.car_length, road.car_width
+            length, width, standstill = road.car_length, road.car_width, road.standstill
             lanes = self.road_lanes(sample["offset"]) if road.road_edges else {}
             for planner in (policy, other_policy):
                 if isinstance(planner, PCPGPlanner):
@@ -140,11 +148,12 @@ class OncomingScenario(EgoNorthbound):
                         planner.set_lane(agent_id, lane)
         ego = SimAgent(id="ego", position=np.array([0.0, 0.0]),
                        velocity=np.array([0.0, c.speed]), heading=np.array([0.0, 1.0]),
-                       policy=policy, length=length, width=width)  # type: ignore[arg-type]
+                       policy=policy, length=length, width=width,  # type: ignore[arg-type]
+                       standstill=standstill)
         other = SimAgent(
             id="v2", position=np.array([sample["offset"], c.initial_gap]),
             velocity=np.array([0.0, -c.speed]), heading=np.array([0.0, -1.0]),
-            policy=other_policy, length=length, width=width)
+            policy=other_policy, length=length, width=width, standstill=standstill)
         return World([ego, other], pc.dt, world_accel_limit(pc, method))
 
     def lane_paths(self, sample: dict[str, float]) -> dict[str, LanePath]:
