@@ -196,13 +196,17 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
             config: str | Path | None = None, free_run: bool = False, speed: float = 1.0,
             timeout: float = 2.0, record: str | Path | None = None,
             markers: bool = True, executor: str = "single",
-            live_view: LiveViewOptions | None = None) -> RosRun:
+            live_view: LiveViewOptions | None = None,
+            prediction_timeout: float | None = None) -> RosRun:
     """Run ``scenario`` through the three nodes in this process; return its outcome.
 
     ``executor`` is ``"single"`` (one SingleThreadedExecutor, the default) or ``"multi"``
     (rclpy's MultiThreadedExecutor, one thread per node and one spare); see the module
     notes for why the default is single. ``live_view`` serves the contract topics on a
     Foxglove WebSocket (:mod:`pcpg_planner.nodes.live_view`) from before the first tick.
+    ``prediction_timeout`` [s] overrides the corrector's wait for the predictor (None: the
+    node's default): the golden runs wait as long as the lockstep tick does, so a first
+    tick slowed by a busy machine is never answered by the braking fallback.
     """
     if executor not in EXECUTORS:
         raise ConfigError(f"Unknown executor {executor!r}; use one of {', '.join(EXECUTORS)}.")
@@ -235,8 +239,9 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
         nodes: list[Node] = []
         stack.callback(lambda: [node.destroy_node() for node in nodes])
         nodes.append(PredictorNode(context=context, parameter_overrides=_overrides(planning)))
+        waits = {} if prediction_timeout is None else {"prediction_timeout": prediction_timeout}
         nodes.append(CorrectorNode(context=context, parameter_overrides=_overrides(
-            {**planning, "method": method})))
+            {**planning, "method": method, **waits})))
         recorder = None
         if writer is not None:
             recorder = Recorder(writer, parameters, use_sim_time=True, context=context)

@@ -52,6 +52,8 @@ class TraceRecorder:
         self.dt = world.dt
         self.positions = [np.stack([a.position for a in world.agents])]
         self.velocities = [np.stack([a.velocity for a in world.agents])]
+        self.sizes = np.array([[a.length, a.width] for a in world.agents])
+        self.headings = np.stack([a.heading for a in world.agents])
         self.ticks: list[TickRecord] = []
         self.predictions: dict[int, PredictionData] = {}
         self.corrected: dict[int, PredictionData] = {}
@@ -63,6 +65,7 @@ class TraceRecorder:
         self.ticks.append(record)
         self.positions.append(np.stack([a.position for a in world.agents]))
         self.velocities.append(np.stack([a.velocity for a in world.agents]))
+        self.headings = np.stack([a.heading for a in world.agents])
 
     def add_prediction(self, data: PredictionData, *, corrected: bool) -> None:
         table = self.corrected if corrected else self.predictions
@@ -100,12 +103,20 @@ class TraceRecorder:
         return RunTrace(ids=self.ids, dt=self.dt, positions=np.stack(self.positions),
                         velocities=np.stack(self.velocities),
                         commands=np.stack([t.command for t in self.ticks]),
-                        decisions=[self._decision(t) for t in self.ticks])
+                        decisions=[self._decision(t) for t in self.ticks],
+                        sizes=self.sizes, headings=self.headings)
 
     def metrics(self, trace: RunTrace, scenario: Any) -> RunMetrics:
+        """The run's metrics as the ROS-free runner judges them (the scenario's own
+        ``run_metrics`` if it has one: a ROS run and a study row of one seed agree)."""
         pc = scenario.planner_config
+        own = getattr(scenario, "run_metrics", None)
+        if own is not None:
+            judged: RunMetrics = own(trace)
+            return judged
         return run_metrics(trace, heading=scenario.ego_heading,
-                           desired_speed=pc.ego_desired_speed, safe_distance=pc.safe_distance)
+                           desired_speed=pc.ego_desired_speed, safe_distance=pc.safe_distance,
+                           footprint=pc.footprint_circles > 1)
 
     def timing(self) -> dict[str, Any]:
         """Wall-time figures of the ticks [ms] and how many went unanswered.

@@ -71,6 +71,10 @@ GOLDEN = (
            "PCPG on the oncoming road on a 60 m arc (5 m x 2 m cars, the cover, road edges, "
            "the lanes as polylines on pcpg/lane_references): the first 6 ticks, steering "
            "round the curve", duration=3.0),
+    Golden("intersection_turns_pcpg", "intersection_turns", 0, 0, "pcpg",
+           "PCPG turning left on a 12 m arc across an oncoming car, with an oncoming right "
+           "turner into its exit lane and a crossing car (path cars on polylines with road "
+           "edges, 5 m x 2 m cars, the cover): the whole 12 s run"),
 )
 """The golden runs (each recorded by ``run_ros``, the function behind ``pcpg run``)."""
 
@@ -131,7 +135,8 @@ def regenerate_golden(directory: str | Path = BAGS_DIR, names: Sequence[str] | N
         with tempfile.TemporaryDirectory(prefix=f".{g.name}.", dir=directory) as tmp:
             new = Path(tmp) / g.name  # the .mcap inside is named after its folder
             ran = run_ros(g.scenario, seed=g.seed, run=g.run, method=g.method,
-                          config=_shown(config), record=new, markers=False, timeout=60.0)
+                          config=_shown(config), record=new, markers=False, timeout=60.0,
+                          prediction_timeout=60.0)
             if ran.summary["unanswered_ticks"]:
                 raise ReplayError(f"{g.name}: {ran.summary['unanswered_ticks']} tick(s) went "
                                   "unanswered; not a golden run.")
