@@ -1,0 +1,66 @@
+# Written by python -m pcpg_sim.replay --regenerate-golden: config/intersection_turns.yaml with planner.time_budget 10.0 s.
+/**:
+  ros__parameters:
+    planner:
+      dt: 0.5
+      horizon_steps: 6
+      accel_max: 3.0
+      comfort_distance: 50.0
+      delta: 1.0
+      q_lat: 0.1
+      q_lon: 0.0
+      r_lon: 1.0
+      r_lat: 0.05
+      edge_weight: 20.0
+      edge_margin: 1.0
+      theta_ego: 1.0
+      ego_desired_speed: 5.0
+      assumed_theta: 1.0
+      assumed_speed_mode: fixed
+      assumed_desired_speed: 5.0
+      safe_distance: 4.0
+      k1: 2.94
+      k2: 2.94
+      reach_set: ball
+      reach_scale: 1.0
+      enforce_k2: true
+      safety_substeps: 4
+      seeds: 24
+      local_solves: 2
+      nash_screen_points: 7
+      max_iter: 40
+      time_budget: 10.0
+      omega_filter_tau: 1.0
+      pcca_l0: 1.0
+      pcca_l1: 2.0
+      pcca_q_pos: 0.1
+      pcca_q_speed: 1.0
+      pcca_r_accel: 1.0
+      pcca_qp_solver: qrqp
+      footprint_circles: 3
+      footprint_margin: 0.5
+      hard_brake: 0.0
+    scenario:
+      duration: 12.0
+      lane_width: 3.5
+      left_radius: 12.0
+      right_radius: 10.0
+      spacing: 1.0
+      exit_length: 80.0
+      initial_speed: 5.0
+      ego_distance: 25.0
+      v2_distance: 22.0
+      v3_distance: 31.0
+      v4_distance: 26.5
+      theta_min: 1.0
+      theta_max: 100.0
+      speed_min: 5.0
+      speed_max: 15.0
+      turn_speed_min: 3.0
+      turn_speed_max: 6.0
+      jerk_limit: 2.94
+      road_edges: true
+      car_length: 5.0
+      car_width: 2.0
+      obs_noise_pos: 0.0
+      obs_noise_vel: 0.0
