@@ -41,7 +41,7 @@ def _record(name: str, bag: Path, tmp_path: Path) -> int:
 
         ran = run_ros(name, seed=0, run=0, method="pcpg",
                       config=_few_ticks_config(name, tmp_path), record=bag, markers=False,
-                      timeout=60.0)
+                      timeout=60.0, prediction_timeout=60.0)  # as the golden runs wait
         assert ran.summary["unanswered_ticks"] == 0
         return int(ran.summary["ticks"])
     episodes = sorted(p.parent for p in (BAGS_DIR / str(entry.episodes)).glob("*/metadata.yaml"))
