@@ -13,6 +13,7 @@ tests/core/test_kernel.py holds the two to the same numbers.
 
 from __future__ import annotations
 
+import itertools
 import time
 
 from .jit import CACHE_ENV, KernelUnavailableError, cache_dir, require
@@ -43,24 +44,31 @@ def warm_up() -> float:
     from ..game import AgentState, CostParams, Game, Model
     from ..nlp import ProblemCache
     from .corrector import kernel_safe_best_response
+    from .potential import arrays_of, potential_one
     from .predictor import KernelPotentialSolver
 
     t0 = time.perf_counter()
     cfg = PlannerConfig()
     cache = ProblemCache(cfg.max_iter)  # built only if a polish needed the reference
-    for model in (Model.PLANAR, Model.PATH):
+    # the fused calls, and the step-by-step ones that run when a local solve needs the
+    # reference problem (compiled now, not at the first such tick)
+    for model, fused in itertools.product((Model.PLANAR, Model.PATH), (True, False)):
         agents = [AgentState("ego", np.zeros(2), np.array([0.0, 5.0]), model=model),
                   AgentState("other", np.array([0.5, 12.0]), np.array([0.0, -5.0]),
                              heading=np.array([0.0, -1.0]), model=model)]
         costs = [CostParams.typical(cfg, theta=1.0, desired_speed=5.0)] * 2
         game = Game.build(agents, costs, cfg)
-        res = KernelPotentialSolver(cfg, cache).solve(game)
+        solver = KernelPotentialSolver(cfg, cache)
+        solver.fused = fused
+        res = solver.solve(game)
         pos, _ = game.rollout(res.actions)
         others = np.transpose(pos[0, :, 1:, :], (1, 0, 2))
         ones = np.ones((1, cfg.horizon_steps))
-        for halves, radii in ((None, ones), (ones, 0.0 * ones)):
+        potential_one(res.actions, arrays_of(game))  # (after a reference solve)
+        for halves, radii, use in ((None, ones, True), (ones, 0.0 * ones, True),
+                                   (None, ones, False)):
             kernel_safe_best_response(agents[0], costs[0], others, radii, game_like=game,
                                       cache=cache, safe_distance=cfg.safe_distance,
-                                      use_constraints=True, half_lengths=halves,
-                                      substeps=cfg.safety_substeps)
+                                      use_constraints=use, half_lengths=halves,
+                                      substeps=cfg.safety_substeps, fused=fused)
     return time.perf_counter() - t0
