@@ -25,12 +25,13 @@ What differs from the reference path, and why:
 
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
 
 from ..config import PlannerConfig
-from ..game import FloatArray, Game
+from ..game import FloatArray, Game, Model
 from ..nlp import ProblemCache
 from ..options import SolverOptions
 from ..solver import SolveResult, _glob, _seed_table
@@ -41,6 +42,7 @@ from .potential import (
     box_newton,
     potential_batch,
     potential_one,
+    self_quad,
     unilateral_best,
 )
 
@@ -220,6 +222,41 @@ def _minimise(cand: FloatArray, g: GameArrays, lo: FloatArray, hi: FloatArray,
     return 0, best_x, best_f, success, iters, solves
 
 
+@njit
+def _solve_fused(par: FloatArray, cpos: FloatArray, cvel: FloatArray, pos0: FloatArray,
+                 start: np.ndarray, path: np.ndarray, dd2: float, delta: float,
+                 amax: float, warm: FloatArray, use_warm: bool, table: FloatArray,
+                 lo: FloatArray, hi: FloatArray, local_solves: int, max_iter: int,
+                 points: int, fast_path: bool, skip_factor: float, skip_abs: float
+                 ) -> tuple[int, FloatArray, float, bool, int, int]:
+    """:func:`arrays_of`, :func:`_candidates` and :func:`_minimise` in one compiled call,
+    from the game's parameter rows and rollout constants (the same values as the three
+    calls from Python: the same functions on the same numbers)."""
+    n = par.shape[0]
+    u = np.ascontiguousarray(par[:, 4:6])
+    nrm = np.empty((n, 2))
+    for i in range(n):
+        nrm[i, 0] = -u[i, 1]
+        nrm[i, 1] = u[i, 0]
+    g = GameArrays(start, path, u, nrm, np.ascontiguousarray(par[:, 9]),
+                   self_quad(par, cpos, cvel, pos0), cpos, pos0, dd2, delta)
+    cand = _candidates(np.ascontiguousarray(par[:, 0:2]), u, start, path, amax, warm,
+                       use_warm, table, lo, hi)
+    return _minimise(cand, g, lo, hi, local_solves, max_iter, points, fast_path,
+                     skip_factor, skip_abs)
+
+
+@functools.lru_cache(maxsize=64)
+def _structure(models: tuple[Model, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Each agent's first action component and whether it moves on its path, per game
+    structure (read-only), as :func:`arrays_of` computes them."""
+    start = np.cumsum((0, *(m.dim for m in models[:-1]))).astype(np.int64)
+    path = np.array([m is Model.PATH for m in models], dtype=np.bool_)
+    for arr in (start, path):
+        arr.setflags(write=False)
+    return start, path
+
+
 class KernelPotentialSolver:
     """Algorithm 2 with the compiled kernel; the interface of :class:`PotentialSolver`
     (``solve(game, warm_start)`` returns a :class:`SolveResult`). Of ``options`` it reads
@@ -258,20 +295,28 @@ class KernelPotentialSolver:
         del deadline
         t0 = time.perf_counter()
         cfg, opts = self.config, self.options
-        g = arrays_of(game)
         lo = np.ascontiguousarray(game.lower, dtype=float)
         hi = np.ascontiguousarray(game.upper, dtype=float)
-        cand = self.candidates(game, warm_start, g)
-        if self.fused:  # the rest in one compiled call, unless a Newton solve fails
-            status, x, f, success, iters, solves = _minimise(
-                cand, g, lo, hi, cfg.local_solves, cfg.max_iter,
-                cfg.nash_screen_points, opts.potential_fast_path,
-                opts.potential_skip_factor, opts.potential_skip_abs)
+        if self.fused:  # all of it in one compiled call, unless a Newton solve fails
+            roll = game._roll
+            use_warm = warm_start is not None and np.shape(warm_start) == (game.n_actions,)
+            warm = (np.asarray(warm_start, float) if use_warm
+                    else np.zeros(game.n_actions))
+            start, path = _structure(game.models)
+            status, x, f, success, iters, solves = _solve_fused(
+                game.params, roll.cpos, roll.cvel, roll.pos0, start, path,
+                float(game.comfort_distance**2), float(game.delta), float(cfg.accel_max),
+                warm, use_warm, _seed_table(game.n_actions, cfg.seeds), lo, hi,
+                cfg.local_solves, cfg.max_iter, cfg.nash_screen_points,
+                opts.potential_fast_path, opts.potential_skip_factor,
+                opts.potential_skip_abs)
             if status == 0:
                 return SolveResult(actions=x, value=f, success=success, iterations=iters,
                                    local_solves=solves, fallback_used=False,
                                    budget_exceeded=False,
                                    solve_time=time.perf_counter() - t0)
+        g = arrays_of(game)
+        cand = self.candidates(game, warm_start, g)
         values = potential_batch(cand, g)
         order = np.argsort(values, kind="stable")
         spread = 0.25 * float(np.max(hi - lo))
