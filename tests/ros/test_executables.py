@@ -6,7 +6,11 @@ import json
 import signal
 import subprocess
 
+import numpy as np
 import pytest
+
+from pcpg_sim.core.loader import load_scenario
+from pcpg_sim.core.runner import simulate
 
 from .conftest import CONFIG, executable
 
@@ -26,6 +30,23 @@ def test_help_exits_0_and_lists_the_parameters(name, own, ros_env):
     for key in ("planner.dt", "planner.horizon_steps", "planner.safe_distance", own):
         assert f"  {key} (" in out.stdout
     assert "unit s, [0.01, 2]" in out.stdout  # planner.dt's unit and range
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--executor", "multi"], "--executor takes one of single, events, not 'multi'"),
+    (["--executor"], "--executor takes one of single, events, not ''"),
+    (["--executor=events", "--foxglove", "0"], "--foxglove needs --executor single")])
+def test_a_bad_executor_is_refused(args, message, ros_env):
+    out = subprocess.run([executable("pcpg-predictor"), *args], env=ros_env, check=False,
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2
+    assert message in out.stderr
+
+
+def test_help_lists_the_executors(ros_env):
+    out = subprocess.run([executable("pcpg-corrector"), "--help"], env=ros_env, check=False,
+                         capture_output=True, text=True, timeout=60)
+    assert "--executor events" in out.stdout and "--executor single" in out.stdout
 
 
 def test_an_unknown_argument_is_refused(ros_env):
@@ -54,9 +75,12 @@ def test_a_bad_params_file_stops_the_node_naming_the_key(name, section, text, me
     assert "Traceback" not in out.stderr
 
 
-def test_three_processes_run_oncoming_in_lockstep_to_the_end(ros_env, processes):
-    """predictor, corrector and sim as three processes, in a namespace, on sim time."""
-    common = ["--ros-args", "--params-file", str(CONFIG), "-r", "__ns:=/pcpg_test"]
+@pytest.mark.parametrize("executor", ["single", "events"])
+def test_three_processes_run_oncoming_in_lockstep_to_the_end(executor, ros_env, processes):
+    """predictor, corrector and sim as three processes, in a namespace, on sim time, on
+    either executor (``--executor``), with the ROS-free run's outcome."""
+    common = ["--executor", executor, "--ros-args", "--params-file", str(CONFIG), "-r",
+              f"__ns:=/pcpg_test_{executor}"]
     for name in NAMES[:2]:
         processes.append(subprocess.Popen(
             [executable(name), *common, "-p", "use_sim_time:=true", "-p", "trigger:=lockstep"],
@@ -74,6 +98,9 @@ def test_three_processes_run_oncoming_in_lockstep_to_the_end(ros_env, processes)
     assert summary["unanswered_ticks"] == 0, err
     assert summary["metrics"]["collision"] is False
     assert summary["metrics"]["bound_ticks"] > 0  # the corrector's diagnostics came through
+    scenario = load_scenario("oncoming", CONFIG)
+    _, metrics = simulate(scenario, scenario.sample(np.random.default_rng([0, 1])), "pcpg")
+    assert summary["metrics"]["min_distance"] == pytest.approx(metrics.min_distance, abs=1e-9)
     assert "Traceback" not in err
     for proc in processes[:2]:  # Ctrl-C ends a node quietly
         proc.send_signal(signal.SIGINT)

@@ -34,9 +34,12 @@ pytestmark = pytest.mark.ros
 LOCKSTEP_TIMEOUT = 60.0
 
 
-@pytest.mark.parametrize(("method", "seed"), [("pcpg", 0), ("pg", 1)])
-def test_ros_run_equals_the_ros_free_simulation(method, seed):
-    ros = run_ros("oncoming", seed=seed, method=method, timeout=LOCKSTEP_TIMEOUT)
+@pytest.mark.parametrize(("method", "seed", "executor"), [("pcpg", 0, "single"),
+                                                        ("pg", 1, "single"),
+                                                        ("pcpg", 0, "events")])
+def test_ros_run_equals_the_ros_free_simulation(method, seed, executor):
+    ros = run_ros("oncoming", seed=seed, method=method, timeout=LOCKSTEP_TIMEOUT,
+                  executor=executor)
     scenario = load_scenario("oncoming")
     sample = scenario.sample(np.random.default_rng([seed, 0]))
     trace, metrics = simulate(scenario, sample, method)

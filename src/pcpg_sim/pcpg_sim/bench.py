@@ -531,6 +531,7 @@ def run_bench(agents: Sequence[int] = (2, 3, 5, 10, 20), *, decisions: int = 200
                                                                         Model.PATH),
               br_decisions: int = 50, memory_decisions: int | None = None,
               use_tracemalloc: bool = False, ros: bool = False, ros_runs: int = 3,
+              ros_executors: Sequence[str] = ("single",),
               progress: Callable[[str], None] | None = None,
               path: str = "kernel") -> dict[str, Any]:
     """The whole benchmark as a JSON-ready dict.
@@ -586,7 +587,7 @@ def run_bench(agents: Sequence[int] = (2, 3, 5, 10, 20), *, decisions: int = 200
             progress("ros")
         from .bench_ros import run_ros_bench
 
-        out["ros"] = run_ros_bench(runs=ros_runs)
+        out["ros"] = run_ros_bench(runs=ros_runs, executors=ros_executors)
     out["machine"]["load_1min_end"] = machine()["load_1min"]
     out["ended_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     return out

@@ -65,7 +65,8 @@ def overhead_figures(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 
 def run_ros_bench(*, seed: int = 0, runs: int = 3, processes: bool = True,
-                  timeout: float = 120.0) -> dict[str, Any]:
+                  timeout: float = 120.0, executors: Sequence[str] = ("single",)
+                  ) -> dict[str, Any]:
     """The ROS graph's per-tick overhead, in one process and as three, in one run.
 
     ``in_process``: :func:`pcpg_sim.ros_run.run_ros` (the three nodes on one executor in
@@ -77,35 +78,59 @@ def run_ros_bench(*, seed: int = 0, runs: int = 3, processes: bool = True,
     average before and after. CPU time: in one process that of the process over the
     ticks; as three, the sim's over its ticks plus the planners' over the same interval
     (read from /proc, 10 ms resolution). The run uses this process's ``ROS_DOMAIN_ID``.
+
+    ``executors``: the rclpy executors measured (:mod:`pcpg_planner.nodes.executors`),
+    each run index going through all of them in turn, so they too see the same load. The
+    top-level figures are the first one's (``executor``); with more than one,
+    ``by_executor`` has each one's and ``over_first`` each one's median overheads over
+    the first's (one process and three).
     """
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
         from .ros_run import run_ros
     load_start = os.getloadavg()[0]
-    one: list[dict[str, Any]] = []
-    three: list[dict[str, Any]] = []
-    errors: list[str] = []
+    one: dict[str, list[dict[str, Any]]] = {e: [] for e in executors}
+    three: dict[str, list[dict[str, Any]]] = {e: [] for e in executors}
+    errors: dict[str, list[str]] = {e: [] for e in executors}
     for run in range(runs):
-        one.append(run_ros("oncoming", seed=seed, run=run, markers=True).summary)
+        for name in executors:
+            one[name].append(run_ros("oncoming", seed=seed, run=run, markers=True,
+                                     executor=name).summary)
+            if processes:
+                summary = _three_processes(seed=seed, run=run, timeout=timeout,
+                                           executor=name)
+                if "error" in summary:
+                    errors[name].append(summary["error"])
+                else:
+                    three[name].append(summary)
+    by: dict[str, dict[str, Any]] = {}
+    for name in executors:
+        fig: dict[str, Any] = {"in_process": overhead_figures(one[name])}
         if processes:
-            summary = _three_processes(seed=seed, run=run, timeout=timeout)
-            if "error" in summary:
-                errors.append(summary["error"])
-            else:
-                three.append(summary)
+            fig["processes"] = overhead_figures(three[name]) if three[name] else {}
+            if errors[name]:
+                fig["processes"]["errors"] = errors[name]
+            fig["one_over_three"] = _ratio(fig["in_process"], fig["processes"])
+        by[name] = fig
+    first = executors[0]
     out: dict[str, Any] = {"domain_id": os.environ.get("ROS_DOMAIN_ID", "0"), "seed": seed,
                            "scenario": "oncoming", "load_1min": [load_start,
                                                                  os.getloadavg()[0]],
-                           "in_process": overhead_figures(one)}
-    if processes:
-        out["processes"] = overhead_figures(three) if three else {}
-        if errors:
-            out["processes"]["errors"] = errors
-        a, b = out["in_process"]["overhead"]["median_ms"], out["processes"].get(
-            "overhead", {}).get("median_ms")
-        out["one_over_three"] = a / b if a is not None and b else None
+                           "executor": first, **by[first]}
+    if len(executors) > 1:
+        out["by_executor"] = by
+        out["over_first"] = {name: {key: _ratio(by[name].get(key, {}), by[first].get(key, {}))
+                                    for key in ("in_process", "processes")}
+                             for name in executors[1:]}
     return out
+
+
+def _ratio(a: dict[str, Any], b: dict[str, Any]) -> float | None:
+    """The median overhead of figures ``a`` over that of ``b`` (None: either unknown)."""
+    x = a.get("overhead", {}).get("median_ms")
+    y = b.get("overhead", {}).get("median_ms")
+    return x / y if x is not None and y else None
 
 
 def _exe(name: str) -> str:
@@ -141,16 +166,19 @@ def _stopped_at_exit(procs: list[subprocess.Popen[Any]]) -> Iterator[None]:
                 proc.wait(timeout=10)
 
 
-def _three_processes(*, seed: int, run: int, timeout: float) -> dict[str, Any]:
-    """One lockstep run with the sim and the two planners as three processes: the sim's
-    summary, with ``cpu_time_s`` the three processes' CPU time over the ticks and
-    ``start_to_end_s`` the wall time from starting the processes to the sim's end."""
+def _three_processes(*, seed: int, run: int, timeout: float,
+                     executor: str = "single") -> dict[str, Any]:
+    """One lockstep run with the sim and the two planners as three processes, each on
+    ``executor`` (``--executor``): the sim's summary, with ``cpu_time_s`` the three
+    processes' CPU time over the ticks and ``start_to_end_s`` the wall time from starting
+    the processes to the sim's end."""
     from .core.loader import default_config_path
 
     env = dict(os.environ)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["PYTHONWARNINGS"] = "ignore::DeprecationWarning"
-    common = ["--ros-args", "--params-file", str(default_config_path("oncoming")),
+    common = ["--executor", executor, "--ros-args", "--params-file",
+              str(default_config_path("oncoming")),
               "-r", "__ns:=/pcpg_bench"]
     procs: list[subprocess.Popen[Any]] = []
     t0 = time.perf_counter()

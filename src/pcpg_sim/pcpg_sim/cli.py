@@ -305,9 +305,9 @@ def build_parser() -> argparse.ArgumentParser:
     rr.add_argument("--speed", type=float, default=1.0, help="free-run speed factor (default 1)")
     rr.add_argument("--timeout", type=float, default=2.0,
                     help="lockstep: seconds to wait for a tick's command (default 2)")
-    rr.add_argument("--executor", choices=("single", "multi"), default="single",
-                    help="rclpy executor of the composed nodes (default single; see "
-                    "pcpg_sim.ros_run for why)")
+    rr.add_argument("--executor", choices=("single", "events", "multi"), default="single",
+                    help="rclpy executor of the composed nodes (default single; events: "
+                    "rclpy's EventsExecutor, not with --foxglove; see pcpg_sim.ros_run)")
     rr.add_argument("--plot", default=None, help="PNG path for the Fig. 6-style plot")
     rr.add_argument("--foxglove", type=int, default=None, metavar="PORT",
                     help="serve the contract topics live on a Foxglove WebSocket "

@@ -10,7 +10,9 @@ The executor is a ``SingleThreadedExecutor`` by default, on purpose: with rclpy'
 running is put into the next wait set again and found ready again, so the spinning thread
 loops while holding the GIL and starves the worker threads; measured on oncoming, a 30-tick
 lockstep run took 15-33 s of wall time instead of 0.8 s, with 2-4 ticks timing out. The
-GIL gives threads no parallelism here anyway. ``executor="multi"`` keeps the other one.
+GIL gives threads no parallelism here anyway. ``executor="multi"`` keeps the other one;
+``executor="events"`` is rclpy's EventsExecutor (:mod:`pcpg_planner.nodes.executors`: no
+wait set rebuilt per callback; not with the live view, whose guard condition it refuses).
 
 The parameters come from the scenario's parameter file (``config/<scenario>.yaml`` or
 ``config``), checked by the same schema as ``pcpg sim``; with ``record`` the bag gets every
@@ -38,7 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from rclpy.context import Context
-from rclpy.executors import Executor, MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.executors import Executor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -54,6 +56,7 @@ from pcpg_msgs_py import (
 from pcpg_planner.core.errors import ConfigError, PCPGError
 from pcpg_planner.core.params import load_yaml_sections, to_mapping
 from pcpg_planner.nodes.corrector_node import CorrectorNode
+from pcpg_planner.nodes.executors import EXECUTORS, create_executor
 from pcpg_planner.nodes.live_view import LiveViewOptions, attach_live_view
 from pcpg_planner.nodes.predictor_node import PredictorNode
 
@@ -63,7 +66,6 @@ from .nodes.sim_node import SimNode
 
 __all__ = ["EXECUTORS", "Recorder", "RosRun", "run_ros", "unmatched"]
 
-EXECUTORS = ("single", "multi")
 
 
 @dataclasses.dataclass
@@ -200,16 +202,20 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
             prediction_timeout: float | None = None) -> RosRun:
     """Run ``scenario`` through the three nodes in this process; return its outcome.
 
-    ``executor`` is ``"single"`` (one SingleThreadedExecutor, the default) or ``"multi"``
-    (rclpy's MultiThreadedExecutor, one thread per node and one spare); see the module
-    notes for why the default is single. ``live_view`` serves the contract topics on a
-    Foxglove WebSocket (:mod:`pcpg_planner.nodes.live_view`) from before the first tick.
+    ``executor`` is ``"single"`` (one SingleThreadedExecutor, the default), ``"events"``
+    (rclpy's EventsExecutor) or ``"multi"`` (rclpy's MultiThreadedExecutor, one thread
+    per node and one spare); see the module notes for why the default is single.
+    ``live_view`` serves the contract topics on a Foxglove WebSocket
+    (:mod:`pcpg_planner.nodes.live_view`) from before the first tick.
     ``prediction_timeout`` [s] overrides the corrector's wait for the predictor (None: the
     node's default): the golden runs wait as long as the lockstep tick does, so a first
     tick slowed by a busy machine is never answered by the braking fallback.
     """
     if executor not in EXECUTORS:
         raise ConfigError(f"Unknown executor {executor!r}; use one of {', '.join(EXECUTORS)}.")
+    if executor == "events" and live_view is not None:
+        raise ConfigError("The live view needs the single or multi executor (the events "
+                          "executor does not support its guard condition).")
     path = Path(config) if config is not None else default_config_path(scenario)
     checked = load_scenario(scenario, path)  # refuse bad parameters before any node starts
     sections = load_yaml_sections(path)
@@ -252,8 +258,7 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
         nodes.append(sim)
         graph = list(nodes)
         sim.start_conditions.append(lambda: unmatched(graph))
-        spinner = (SingleThreadedExecutor(context=context) if executor == "single"
-                   else MultiThreadedExecutor(num_threads=len(nodes) + 1, context=context))
+        spinner = create_executor(executor, context=context, threads=len(nodes) + 1)
         stack.callback(spinner.shutdown)
         for node in nodes:
             spinner.add_node(node)

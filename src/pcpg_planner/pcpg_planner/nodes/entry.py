@@ -9,6 +9,9 @@ executables install none of rclpy's handlers: SIGINT and SIGTERM only set a flag
 (:class:`StopSignals`), the executor spins one callback at a time while it is unset (a
 steady timer of :data:`STOP_POLL` s makes sure it looks at least that often), and then
 the node is destroyed and the context shut down in order, on the main thread.
+
+``--executor single|events`` chooses the executor (:mod:`.executors`; the events
+executor is given the :data:`STOP_POLL` timeout on each spin instead of the timer).
 """
 
 from __future__ import annotations
@@ -78,6 +81,7 @@ def run_node(prog: str, usage: str, factory: Callable[..., Node], args: list[str
     the node's ``finished`` future (if any) is done, then returns ``after(node)`` (or 0)."""
     from rclpy._rclpy_pybind11 import RCLInvalidROSArgsError
 
+    from .executors import EXECUTOR_HELP, parse_executor_args
     from .live_view import LIVE_VIEW_HELP, parse_live_view_args
     from .ros_args import check_params_files, ros_arg_error
 
@@ -92,10 +96,15 @@ def run_node(prog: str, usage: str, factory: Callable[..., Node], args: list[str
         print(f"{prog}: error: {ros_arg_error(exc)}", file=sys.stderr)
         return 2
     if "-h" in extra or "--help" in extra:
-        print(usage + LIVE_VIEW_HELP + SIGNALS_HELP)
+        print(usage + LIVE_VIEW_HELP + EXECUTOR_HELP + SIGNALS_HELP)
         return 0
     try:
         live, extra = parse_live_view_args(extra)
+        executor, extra = parse_executor_args(extra)
+        if live is not None and executor == "events":
+            raise PCPGError("--foxglove needs --executor single (the live view wakes the "
+                            "executor with a guard condition, which the events executor "
+                            "does not support).")
     except PCPGError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
@@ -104,15 +113,17 @@ def run_node(prog: str, usage: str, factory: Callable[..., Node], args: list[str
               file=sys.stderr)
         return 2
     with StopSignals() as stop:
-        return _spin(prog, argv, factory, after, live, stop)
+        return _spin(prog, argv, factory, after, live, stop, executor)
 
 
 def _spin(prog: str, argv: list[str], factory: Callable[..., Node],
-          after: Callable[[Any], int] | None, live: Any, stop: StopSignals) -> int:
+          after: Callable[[Any], int] | None, live: Any, stop: StopSignals,
+          kind: str) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 
+    from .executors import create_executor, spin_timeout
     from .inputs import steady_clock
     from .live_view import attach_live_view
     from .ros_args import cli_overrides
@@ -122,15 +133,17 @@ def _spin(prog: str, argv: list[str], factory: Callable[..., Node],
     try:
         overrides = cli_overrides(argv)  # -p on top of the params files, checked alike
         node = factory(parameter_overrides=overrides) if overrides else factory()
-        executor = SingleThreadedExecutor()
+        executor = create_executor(kind)
         executor.add_node(node)
         if live is not None:  # --foxglove PORT
             view = attach_live_view(node, live)
             executor.add_node(view)
-        node.create_timer(STOP_POLL, _idle, clock=steady_clock())
+        poll = spin_timeout(kind, None, STOP_POLL)
+        if poll is None:  # a wait set without a deadline: a timer makes it look at the flag
+            node.create_timer(STOP_POLL, _idle, clock=steady_clock())
         finished = getattr(node, "finished", None)
         while stop.requested is None and (finished is None or not finished.done()):
-            executor.spin_once()
+            executor.spin_once(timeout_sec=poll)
         if stop.requested is not None:
             return 0
         _linger(executor, getattr(node, "LINGER", 0.0))

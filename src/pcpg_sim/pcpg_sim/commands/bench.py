@@ -22,6 +22,17 @@ def _sizes(text: str) -> list[int]:
     return sizes
 
 
+def _executors(text: str) -> tuple[str, ...]:
+    from pcpg_planner.nodes.executors import NODE_EXECUTORS
+
+    names = tuple(v.strip() for v in text.split(",") if v.strip())
+    if not names or any(n not in NODE_EXECUTORS for n in names) or len(set(names)) < len(names):
+        raise argparse.ArgumentTypeError(
+            f"--ros-executors takes distinct names of {', '.join(NODE_EXECUTORS)}, "
+            f"got {text!r}.")
+    return names
+
+
 def _positive(text: str) -> int:
     try:
         value = int(text)
@@ -74,30 +85,42 @@ def _table(result: dict[str, Any]) -> str:
 
 
 def ros_table(ros: dict[str, Any]) -> str:
-    """The ``--ros`` figures: per-tick overhead over the solves, one process and three."""
+    """The ``--ros`` figures: per-tick overhead over the solves, one process and three,
+    per executor measured."""
     def num(v: Any) -> str:
         return "-" if v is None else f"{v:.2f}"
 
     lines = [f"ROS graph, lockstep oncoming, load {ros['load_1min'][0]:.2f} -> "
              f"{ros['load_1min'][1]:.2f}: per-tick overhead over the solves (ms)", "",
-             "| transport | runs x ticks | overhead med/p90/p99/max (ms) | decision med (ms) |"
-             " CPU per tick (ms) | unanswered | collisions |",
-             "|---|---|---|---|---|---|---|"]
-    for key, label in (("processes", "three processes"), ("in_process", "one process")):
-        fig = ros.get(key)
-        if not fig or "overhead" not in fig:
-            if fig and fig.get("errors"):
-                lines.append(f"| {label} | {'; '.join(fig['errors'])} | | | | | |")
-            continue
-        o = fig["overhead"]
-        lines.append(f"| {label} | {fig['runs']} x {fig['ticks'] // max(fig['runs'], 1)} | "
-                     f"{num(o['median_ms'])}/{num(o['p90_ms'])}/{num(o['p99_ms'])}/"
-                     f"{num(o['max_ms'])} | {num(fig['decision_ms_median'])} | "
-                     f"{num(fig['cpu_ms_per_tick'])} | {fig['unanswered_ticks']} | "
-                     f"{fig['collisions']} |")
-    if ros.get("one_over_three") is not None:
-        lines.append(f"\none process / three processes (median overhead): "
-                     f"{ros['one_over_three']:.2f}")
+             "| executor | transport | runs x ticks | overhead med/p90/p99/max (ms) | "
+             "decision med (ms) | CPU per tick (ms) | unanswered | collisions |",
+             "|---|---|---|---|---|---|---|---|"]
+    by = ros.get("by_executor") or {ros.get("executor", "single"): ros}
+    for name, figs in by.items():
+        for key, label in (("processes", "three processes"), ("in_process", "one process")):
+            fig = figs.get(key)
+            if not fig or "overhead" not in fig:
+                if fig and fig.get("errors"):
+                    lines.append(f"| {name} | {label} | {'; '.join(fig['errors'])} "
+                                 "| | | | | |")
+                continue
+            o = fig["overhead"]
+            lines.append(f"| {name} | {label} | {fig['runs']} x "
+                         f"{fig['ticks'] // max(fig['runs'], 1)} | "
+                         f"{num(o['median_ms'])}/{num(o['p90_ms'])}/{num(o['p99_ms'])}/"
+                         f"{num(o['max_ms'])} | {num(fig['decision_ms_median'])} | "
+                         f"{num(fig['cpu_ms_per_tick'])} | {fig['unanswered_ticks']} | "
+                         f"{fig['collisions']} |")
+    lines.append("")
+    for name, figs in by.items():
+        if figs.get("one_over_three") is not None:
+            lines.append(f"{name}: one process / three processes (median overhead): "
+                         f"{figs['one_over_three']:.2f}")
+    first = ros.get("executor", "single")
+    for name, ratios in (ros.get("over_first") or {}).items():
+        lines.append(f"{name} / {first} (median overhead): three processes "
+                     f"{num(ratios.get('processes'))}, one process "
+                     f"{num(ratios.get('in_process'))}")
     return "\n".join(lines)
 
 
@@ -146,14 +169,16 @@ def _run(args: argparse.Namespace) -> int:
         from pcpg_sim.bench import machine
         from pcpg_sim.bench_ros import run_ros_bench
 
-        progress(f"ros ({args.ros_runs} runs per transport)")
-        result = {"machine": machine(), "ros": run_ros_bench(runs=args.ros_runs)}
+        progress(f"ros ({args.ros_runs} runs per transport and executor)")
+        result = {"machine": machine(), "ros": run_ros_bench(
+            runs=args.ros_runs, executors=args.ros_executors)}
         print(json.dumps(result, default=float) if args.json else ros_table(result["ros"]))
         return 0
     result = run_bench(args.agents, decisions=args.decisions, warmup=args.warmup,
                        seed=args.seed, br_decisions=args.br_decisions,
                        memory_decisions=args.memory, use_tracemalloc=args.tracemalloc,
-                       ros=args.ros, ros_runs=args.ros_runs, progress=progress,
+                       ros=args.ros, ros_runs=args.ros_runs,
+                       ros_executors=args.ros_executors, progress=progress,
                        path=args.path)
     if args.json:
         print(json.dumps(result, default=float))
@@ -190,6 +215,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
                    help="only the ROS graph's per-tick overhead (no decision benchmark)")
     p.add_argument("--ros-runs", type=_positive, default=3,
                    help="lockstep oncoming runs per transport for --ros (default 3)")
+    p.add_argument("--ros-executors", type=_executors, default=("single",),
+                   help="comma-separated rclpy executors for --ros, measured in turn on "
+                        "each run (single, events; default single; the first one's "
+                        "figures are the top-level ones)")
     p.add_argument("--profile", choices=("planar", "path"), default=None,
                    help="instead of the benchmark, profile --decisions decisions of the first "
                         "--agents size with this model (cProfile, CPU time)")

@@ -1,0 +1,87 @@
+"""The rclpy executors a node executable (``--executor``) or ``pcpg run`` spins on.
+
+- ``single`` (the default): rclpy's ``SingleThreadedExecutor``. It rebuilds its wait set
+  in Python from every entity of its nodes (subscriptions, timers, the parameter and
+  lifecycle services, QoS event handlers) before each callback.
+- ``events``: rclpy's ``EventsExecutor`` (``rclpy.experimental``, backported to Jazzy in
+  rclpy 7.1.4): rmw's "new data" callbacks feed an event queue in C++, so a callback costs
+  no wait set. Measured on the three-process lockstep oncoming graph: a lower per-tick
+  overhead and CPU time (docs/performance.md, "ROS graph"). Two limits of rclpy 7.1.6,
+  the version pinned here: its ``spin_once()`` *without* a timeout never returns, even
+  with a 0.1 s timer due (a node with that one timer: 20 calls in 2 s with
+  ``timeout_sec=0.5``, none and no return in 20 s without; under gdb the main thread
+  loops in C++ on ``steady_clock::now()`` with the GIL released, so no callback and no
+  Python signal handler runs: that is how the three-process run hung until killed), so
+  every spin here passes a finite timeout (:func:`spin_timeout`); and it refuses nodes
+  with guard conditions (``RuntimeError: Guard conditions not supported``): the planner
+  and sim nodes have none, the live view (``--foxglove``) has one, so the two are
+  refused together.
+- ``multi``: rclpy's ``MultiThreadedExecutor`` (``pcpg run`` only; see
+  :mod:`pcpg_sim.ros_run` for why it is not the default there).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pcpg_planner.core.errors import ConfigError
+
+__all__ = ["EXECUTORS", "EXECUTOR_HELP", "NODE_EXECUTORS", "create_executor",
+           "parse_executor_args", "spin_timeout"]
+
+EXECUTORS = ("single", "events", "multi")
+"""Every executor name :func:`create_executor` knows."""
+
+NODE_EXECUTORS = ("single", "events")
+"""The executors of the node executables (one node each: threads would buy nothing)."""
+
+EXECUTOR_HELP = """
+executor:
+  --executor single   rclpy's SingleThreadedExecutor (default)
+  --executor events   rclpy's EventsExecutor (rclpy.experimental): no wait set rebuilt
+                      per callback, a lower per-tick overhead (docs/performance.md)
+"""
+
+
+def create_executor(name: str, *, context: Any = None, threads: int | None = None) -> Any:
+    """The executor called ``name`` (one of :data:`EXECUTORS`) on ``context`` (None: the
+    default context); ``threads`` is the ``multi`` executor's thread count."""
+    if name == "single":
+        from rclpy.executors import SingleThreadedExecutor
+
+        return SingleThreadedExecutor(context=context)
+    if name == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor(context=context)
+    if name == "multi":
+        from rclpy.executors import MultiThreadedExecutor
+
+        return MultiThreadedExecutor(num_threads=threads, context=context)
+    raise ConfigError(f"Unknown executor {name!r}; use one of {', '.join(EXECUTORS)}.")
+
+
+def spin_timeout(name: str, wanted: float | None, poll: float) -> float | None:
+    """The ``timeout_sec`` to pass to ``spin_once``: ``wanted`` (None: block until a
+    callback), except that the ``events`` executor never blocks without a deadline
+    (module notes): it waits at most ``poll`` s."""
+    if name == "events" and wanted is None:
+        return poll
+    return wanted
+
+
+def parse_executor_args(args: list[str]) -> tuple[str, list[str]]:
+    """``--executor NAME`` (or ``--executor=NAME``) taken out of ``args``: the name
+    (``single`` when absent) and the other arguments."""
+    name, rest = "single", []
+    it = iter(args)
+    for arg in it:
+        if arg == "--executor" or arg.startswith("--executor="):
+            value = arg.partition("=")[2] if "=" in arg else next(it, "")
+            if value not in NODE_EXECUTORS:
+                raise ConfigError(f"--executor takes one of {', '.join(NODE_EXECUTORS)}, "
+                                  f"not {value!r}.")
+            name = value
+        else:
+            rest.append(arg)
+    return name, rest
