@@ -245,3 +245,23 @@ def test_ros_run_of_the_arc_gets_the_lanes_and_equals_the_ros_free_run(tmp_path)
     np.testing.assert_allclose(ros.trace.positions, trace.positions, rtol=0, atol=1e-4)
     # on the arc the ego steers left (-x) from the first tick: a straight lane would not
     assert ros.trace.commands[0, 0] < -0.2
+
+
+def test_ros_run_of_the_turns_follows_the_polylines_as_the_ros_free_run(tmp_path):
+    """intersection_turns through the nodes: the sim node moves every car along its
+    polyline (the path world) and publishes the polylines with their edges, so the whole
+    12 s run is the ROS-free run, judged on the rectangles as the study judges it."""
+    from pcpg_sim.replay import golden_config
+
+    config = golden_config("intersection_turns", tmp_path)  # the golden run's file
+    ros = run_ros("intersection_turns", seed=0, method="pcpg", config=config,
+                  timeout=LOCKSTEP_TIMEOUT, prediction_timeout=60.0)
+    scenario = load_scenario("intersection_turns", config)
+    sample = scenario.sample(np.random.default_rng([0, 0]))
+    trace, metrics = simulate(scenario, sample, "pcpg")
+    assert ros.summary["unanswered_ticks"] == 0 and ros.summary["ticks"] == 24
+    np.testing.assert_allclose(ros.trace.positions, trace.positions, rtol=0, atol=1e-4)
+    # the rectangles' verdict, not the point model's (centre distance 3.50 m < 4 m)
+    assert not ros.metrics.collision and not metrics.collision
+    assert ros.metrics.min_gap == pytest.approx(metrics.min_gap, abs=1e-4)
+    assert ros.metrics.min_gap > 1.0 and ros.metrics.min_distance < 4.0

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 import time
 from typing import Any
 
@@ -98,17 +99,22 @@ NODE_PARAMS = (
 )
 
 
-def lane_references(paths: dict[str, Any]) -> LaneReferences:
+def lane_references(paths: dict[str, Any],
+                    sizes: dict[str, tuple[float, float]] | None = None) -> LaneReferences:
     """Each agent's :class:`~pcpg_planner.core.lanes.LanePath` as the reference of
-    ``pcpg/lane_references`` that applies from the first tick (stamp 0), speeds kept."""
+    ``pcpg/lane_references`` that applies from the first tick (stamp 0), speeds kept,
+    with its car's footprint from ``sizes`` (id -> (length, width) [m]): odometry does
+    not carry it, and without it the nodes would plan with the default 4.4 m x 1.8 m."""
     refs = []
     for agent_id, path in paths.items():
         pts = [(float(x), float(y)) for x, y in path.points]
         d = path.points[1] - path.points[0]
+        length, width = (sizes or {}).get(agent_id, (math.nan, math.nan))
         refs.append(dataclasses.replace(
             LaneReference.along(agent_id, pts[0], d), polyline=tuple(pts),
             offset=float(path.offset), left=tuple(float(v) for v in path.left),
-            right=tuple(float(v) for v in path.right)))
+            right=tuple(float(v) for v in path.right), length=float(length),
+            width=float(width)))
     return LaneReferences(stamp=0.0, references=tuple(refs))
 
 
@@ -135,7 +141,8 @@ class SimNode(Node):
         self.pub_agents = self.create_publisher(Odometry, AGENTS_ODOM, qos_profile(AGENTS_ODOM))
         paths = getattr(self.scenario, "lane_paths", None)
         lanes = paths(self.sample) if paths is not None else {}  # none: lines latched
-        self.lanes_msg = to_lane_references(lane_references(lanes)) if lanes else None
+        sizes = {a.id: (a.length, a.width) for a in self.loop.world.agents}
+        self.lanes_msg = to_lane_references(lane_references(lanes, sizes)) if lanes else None
         self.pub_lanes = (self.create_publisher(MultiDOFJointTrajectory, LANE_REFERENCES,
                                                 qos_profile(LANE_REFERENCES))
                           if self.lanes_msg is not None else None)
