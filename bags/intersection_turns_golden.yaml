@@ -40,6 +40,8 @@
       footprint_circles: 3
       footprint_margin: 0.5
       hard_brake: 0.0
+      standstill: false
+      stop_in_lane: false
     scenario:
       duration: 12.0
       lane_width: 3.5

@@ -11,7 +11,8 @@ rosbag2_bagfile_information:
       1.0\n  pcca_l1: 2.0\n  pcca_q_pos: 0.1\n  pcca_q_speed: 1.0\n  pcca_qp_solver:
       qrqp\n  pcca_r_accel: 1.0\n  q_lat: 0.1\n  q_lon: 0.0\n  r_lat: 0.05\n  r_lon:
       1.0\n  reach_scale: 1.0\n  reach_set: ball\n  safe_distance: 4.0\n  safety_substeps:
-      4\n  seeds: 24\n  theta_ego: 1.0\n  time_budget: 10.0\nrun:\n  config: bags/intersection_turns_golden.yaml\n\
+      4\n  seeds: 24\n  standstill: false\n  stop_in_lane: false\n  theta_ego: 1.0\n\
+      \  time_budget: 10.0\nrun:\n  config: bags/intersection_turns_golden.yaml\n\
       \  lockstep: true\n  method: pcpg\n  model: path\n  run: 0\n  scenario_name:
       intersection_turns\n  seed: 0\n  speed: 1.0\n  timeout: 60.0\nscenario:\n  car_length:
       5.0\n  car_width: 2.0\n  duration: 12.0\n  ego_distance: 25.0\n  exit_length:
