@@ -1,7 +1,8 @@
 """A sampled study that keeps each finished run, so a long one on a loaded machine can be
 stopped, read part way and resumed: the runs are ``pcpg study``'s own (``run_one``, the
 same seeds, overrides and rows), each written to ``OUT/rows/<method>_<run>.pkl`` when it
-ends; runs already there are skipped. ``--report`` writes ``runs.csv`` and ``table.md``
+ends; runs already there are skipped (and ``--first`` lets a second process take a
+study's tail). ``--report`` writes ``runs.csv`` and ``table.md``
 (``pcpg study``'s table, Wilson intervals included) of the rows there, however many.
 
     .venv/bin/python tools/study_chunks.py oncoming --runs 500 --seed 0 --methods pcpg \
@@ -35,6 +36,8 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("scenario")
     p.add_argument("--runs", type=int, default=100)
+    p.add_argument("--first", type=int, default=0,
+                   help="first run index (a second process can take the study's tail)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--methods", default="pg,pcpg")
     p.add_argument("--workers", type=int, default=2)
@@ -48,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     (out / "rows").mkdir(parents=True, exist_ok=True)
     if not args.report:
         over = dict(args.set)
-        jobs = [(m, r) for m in methods for r in range(args.runs)
+        jobs = [(m, r) for m in methods for r in range(args.first, args.runs)
                 if not (out / "rows" / f"{m}_{r:04d}.pkl").exists()]
         with ProcessPoolExecutor(max_workers=args.workers) as pool:
             futures = [pool.submit(run_one, args.scenario, args.config, m, args.seed, r, over)
