@@ -80,7 +80,7 @@ def ego_arrays(game: Game, others_positions: FloatArray, radii: FloatArray,
         rel0=np.ascontiguousarray(roll.pos0[None, :, 0, :] - others_positions),
         interp=interp, pk=pk, pw=pw, need=np.ascontiguousarray(need),
         half=np.ascontiguousarray(half), axes=np.ascontiguousarray(axes, dtype=float),
-        capsules=bool(np.any(half_lengths > 0.0)), chord=n_sub > 1,
+        capsules=bool((half_lengths > 0.0).any()), chord=n_sub > 1,
         dd2=float(game.comfort_distance**2), delta=float(game.delta),
         standstill=game.agents[0].model is Model.PATH,
         v0=max(float(game.agents[0].speed_along), 0.0),
@@ -135,8 +135,8 @@ def kernel_safe_best_response(
                     comfort_distance=game_like.comfort_distance, delta=game_like.delta,
                     lower=lo, upper=hi)
     m = others_positions.shape[0]
-    amax = float(np.max(np.abs(np.concatenate([lo, hi]))))
-    cand = np.clip(_ego_grid(ego.model, amax, grid_points), lo, hi)
+    amax = max(abs(v) for v in (*lo.tolist(), *hi.tolist()))  # np.max(np.abs(...))
+    grid = _ego_grid(ego.model, amax, grid_points)
     if half_lengths is None:
         half_lengths = np.zeros((m, steps))
     if axes is None:
@@ -150,7 +150,7 @@ def kernel_safe_best_response(
     cell = 2.0 * amax / max(grid_points - 1, 1)
     if fused and grid_points > 1 and local_solves >= 1:  # the whole response, compiled
         status, x, f, mg, its = respond(
-            cand, lo, lo_polish, hi, e, use_constraints, cache.max_iter, local_solves,
+            grid, lo, lo_polish, hi, e, use_constraints, cache.max_iter, local_solves,
             2 * amax / (grid_points - 1) * 2, opts.corrector_fast_path,
             opts.corrector_skip_factor, opts.corrector_skip_abs, opts.violation_weight,
             2.0 * float(e.cpos[-1]) * 0.5 * cell * math.sqrt(dim))
@@ -164,6 +164,7 @@ def kernel_safe_best_response(
         out: tuple[FloatArray, FloatArray] = screen(x, e)
         return out
 
+    cand = np.clip(grid, lo, hi)
     cost, margin_each = judge(cand)
     margin = margin_each.min(axis=1) if m else np.full(cand.shape[0], np.inf)
     feasible = margin >= 0.0 if use_constraints else np.ones_like(cost, dtype=bool)

@@ -142,18 +142,24 @@ def _polish(x0: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatArra
 
 
 @njit
-def respond(cand: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatArray,
+def respond(grid: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatArray,
             e: EgoArrays, use_constraints: bool, max_iter: int, local_solves: int,
             far_cells: float, fast_path: bool, skip_factor: float, skip_abs: float,
             violation_weight: float, gate: float
             ) -> tuple[int, FloatArray, float, float, int]:
-    """The safe best response over the screened grid ``cand`` (clipped to the box):
+    """The safe best response over the screened ``grid`` (clipped here to the box,
+    as ``np.clip``):
     ``(status, action, cost, margin, iterations)``; ``status`` 1: a polish needs the
     reference problem (the rest is then meaningless). ``far_cells`` is the distance
     (inf norm) beyond which a second start counts as another basin; ``gate`` the miss
     beyond which the minimum-loss strategy is not polished."""
     m = e.rel0.shape[0]
-    b_n = cand.shape[0]
+    b_n = grid.shape[0]
+    dim = grid.shape[1]
+    cand = np.empty((b_n, dim))
+    for b in range(b_n):
+        for c in range(dim):
+            cand[b, c] = min(max(grid[b, c], lo[c]), hi[c])
     cost, margin_each = screen_grid(cand, e)
     margin = np.empty(b_n)
     for b in range(b_n):
@@ -177,7 +183,7 @@ def respond(cand: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatAr
         first = order[0]
         best_x = cand[first].copy()
         best_f = float(cost[first])
-        starts = np.empty((local_solves, cand.shape[1]))
+        starts = np.empty((local_solves, dim))
         starts[0] = cand[first]
         n_starts = 1
         for q in range(1, n_feas):
@@ -185,7 +191,7 @@ def respond(cand: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatAr
                 break
             k = order[q]
             dmax = 0.0
-            for c in range(cand.shape[1]):
+            for c in range(dim):
                 dmax = max(dmax, abs(cand[k, c] - cand[first, c]))
             if dmax > far_cells:
                 starts[n_starts] = cand[k]
