@@ -208,6 +208,13 @@
       # diagnostic (the metrics still judge against the road's edges). Unit: -; range
       # true/false.
       road_edges: true
+      # The ego's corridor is its own lane (its left bound lane_width / 2 from its
+      # centreline, the right one the road's edge): it never swerves into the oncoming
+      # lane, so where it finds no safe strategy it stops in its own lane, not in the
+      # other's way (seed 100, run 5, with the whole road: it swerved left, stopped
+      # there and was hit). False: the whole road. The metrics judge against the
+      # road's edges either way. Unit: -; range true/false.
+      ego_keeps_lane: true
       # Length of both cars (issue 16: 5 m x 2 m cars). Unit: m; range [1, 20].
       car_length: 5.0
       # Width of both cars. Unit: m; range [0.5, 5].

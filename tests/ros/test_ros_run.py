@@ -265,3 +265,27 @@ def test_ros_run_of_the_turns_follows_the_polylines_as_the_ros_free_run(tmp_path
     assert not ros.metrics.collision and not metrics.collision
     assert ros.metrics.min_gap == pytest.approx(metrics.min_gap, abs=1e-4)
     assert ros.metrics.min_gap > 1.0 and ros.metrics.min_distance < 4.0
+
+
+def test_ros_run_of_the_arc_stops_in_lane_as_the_ros_free_run_does(tmp_path):
+    """Through the encounter: the nodes' ego finds no safe strategy, stops in its lane
+    (planner.stop_in_lane) and stands (planner.standstill, the sim's scenario.standstill)
+    as the ROS-free one does, to 1e-4 m (the lanes pass through the messages' floats)."""
+    from pcpg_sim.replay import golden_config
+
+    config = golden_config("oncoming_arc", tmp_path, duration=6.0)  # 12 ticks
+    ros = run_ros("oncoming_arc", seed=100, method="pcpg", config=config,
+                  timeout=LOCKSTEP_TIMEOUT)
+    scenario = load_scenario("oncoming_arc", config)
+    sample = scenario.sample(np.random.default_rng([100, 0]))
+    trace, _ = simulate(scenario, sample, "pcpg")
+    assert ros.summary["unanswered_ticks"] == 0 and ros.summary["ticks"] == 12
+    np.testing.assert_allclose(ros.trace.positions, trace.positions, rtol=0, atol=1e-4)
+    np.testing.assert_allclose(ros.trace.velocities, trace.velocities, rtol=0, atol=1e-4)
+    unsafe = [k for k, d in enumerate(trace.decisions) if not d.diagnostics.safe]
+    assert unsafe and [not ros.trace.decisions[k].diagnostics.safe for k in unsafe] == \
+        [True] * len(unsafe)
+    # it stands still by the end, in its lane (within 0.45 m of its centreline)
+    assert float(np.hypot(*trace.velocities[-1, 0])) < 1e-6
+    _, lat = scenario.lanes(0.0)["ego"].project(trace.positions[-1, 0])
+    assert abs(lat) <= 0.45 + 1e-9

@@ -37,7 +37,11 @@ def test_the_lanes_are_the_arc_and_the_other_starts_on_its_line():
     ego, other = lanes["ego"], lanes["v2"]
     radius = np.hypot(ego.points[:, 0] + 60.0, ego.points[:, 1])
     assert np.allclose(radius, 60.0)
-    assert (ego.left[0], ego.right[0]) == (5.25, 1.75)
+    # the ego keeps to its own lane (scenario.ego_keeps_lane), the other has the road
+    assert (ego.left[0], ego.right[0]) == (1.75, 1.75)
+    road = dataclasses.replace(sc, config=dataclasses.replace(sc.config,
+                                                              ego_keeps_lane=False))
+    assert (road.lanes(1.5)["ego"].left[0], road.lanes(1.5)["ego"].right[0]) == (5.25, 1.75)
     assert (other.left[0], other.right[0], other.offset) == (1.75, 5.25, -1.5)
     world = sc.build({"offset": 1.5, "theta2": 3.0}, "pg", cache=None)
     s0, _ = ego.project(world.agents[0].position)  # the polyline starts 40 m behind

@@ -9,7 +9,8 @@ the ego's right and ``1.5 lane_width`` to its left. The other driver, as in the 
 keeps a line only ``offset ~ U[offset_min, offset_max]`` left of the ego's centreline
 (an arc of radius ``radius - offset``), cutting across the centre of the road: the
 interaction of section VI-A on a curve. Every lane is given to every planner as a
-:class:`~pcpg_planner.core.lanes.LanePath` with its corridor, the ego's too; the other
+:class:`~pcpg_planner.core.lanes.LanePath` with its corridor, the ego's too (its own
+lane, ``ego_keeps_lane``; the other's the whole road); the other
 drives its own curved lane in the sim (its planar game tracks the arc in the lane's
 Frenet frame). PCCA, whose nominal controller tracks a straight line, is given each
 tick every lane's chord from that agent's place on it to one horizon ahead.
@@ -31,7 +32,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from pcpg_planner.core.config import PlannerConfig
-from pcpg_planner.core.footprint import body_axis
+from pcpg_planner.core.footprint import BODY_MIN_SPEED, body_axis
 from pcpg_planner.core.game import CostParams, FloatArray, Model
 from pcpg_planner.core.lanes import LanePath
 from pcpg_planner.core.metrics import paper_average
@@ -52,6 +53,9 @@ from .base import (
 from .oncoming import OncomingConfig, OncomingScenario
 
 __all__ = ["SPEC", "OncomingArcConfig", "OncomingArcScenario", "TangentLanes"]
+
+#: [m/s] a speed along the lane tangent below minus this is backing up (``backing_s``)
+BACKING_SPEED = 0.05
 
 #: points per step at which the ego's rectangle is checked against the road edges
 #: (the motion is linear within a step, eq. 33; 0 and every quarter step)
@@ -85,6 +89,13 @@ class OncomingArcConfig(OncomingConfig):
     road_edges: bool = param(
         True, doc="Give every lane its corridor (the road's edges); false: lanes without "
                   "edges, a diagnostic (the metrics still judge against the road's edges).")
+    ego_keeps_lane: bool = param(
+        True, doc="The ego's corridor is its own lane (its left bound lane_width / 2 "
+                  "from its centreline, the right one the road's edge): it never swerves "
+                  "into the oncoming lane, so where it finds no safe strategy it stops in "
+                  "its own lane, not in the other's way (seed 100, run 5, with the whole "
+                  "road: it swerved left, stopped there and was hit). False: the whole "
+                  "road. The metrics judge against the road's edges either way.")
     car_length: float = param(5.0, unit="m", lo=1.0, hi=20.0,
                               doc="Length of both cars (issue 16: 5 m x 2 m cars).")
     car_width: float = param(2.0, unit="m", lo=0.5, hi=5.0, doc="Width of both cars.")
@@ -155,7 +166,8 @@ class OncomingArcScenario(OncomingScenario):
         near, far = 0.5 * c.lane_width, 1.5 * c.lane_width
         if not c.road_edges:
             return {"ego": LanePath(pts), "v2": LanePath(pts[::-1].copy(), -offset)}
-        return {"ego": LanePath(pts, 0.0, left=far, right=near),
+        left = near if c.ego_keeps_lane else far
+        return {"ego": LanePath(pts, 0.0, left=left, right=near),
                 "v2": LanePath(pts[::-1].copy(), -offset, left=near, right=far)}
 
     def lane_paths(self, sample: dict[str, float]) -> dict[str, LanePath]:
@@ -204,7 +216,9 @@ class OncomingArcScenario(OncomingScenario):
 
     def run_metrics(self, trace: RunTrace) -> RunMetrics:
         """The runner's metrics on the rectangles, with the speed and heading deviations
-        against the lane tangent at the ego's place (not a fixed axis)."""
+        against the lane tangent at the ego's place (not a fixed axis); the heading
+        deviation counts 0 at a standstill (speed under ``BODY_MIN_SPEED``): a stopped
+        car has no heading."""
         pc = self.planner_config
         base = run_metrics(trace, heading=self.ego_heading,
                            desired_speed=pc.ego_desired_speed,
@@ -214,6 +228,9 @@ class OncomingArcScenario(OncomingScenario):
         sv = np.abs(np.einsum("ij,ij->i", v, tangents) - pc.ego_desired_speed)
         cross = tangents[:, 0] * v[:, 1] - tangents[:, 1] * v[:, 0]
         hd = np.degrees(np.abs(np.arctan2(cross, np.einsum("ij,ij->i", v, tangents))))
+        # a car standing still has no heading: the direction of a residual mm/s velocity
+        # (a stopped car's lateral speed is kept by the standstill floor) counts 0
+        hd = np.where(np.hypot(v[:, 0], v[:, 1]) >= BODY_MIN_SPEED, hd, 0.0)
         return dataclasses.replace(
             base, speed_dev_avg=paper_average(sv), speed_dev_max=float(sv.max()),
             heading_dev_avg_deg=paper_average(hd), heading_dev_max_deg=float(hd.max()))
@@ -224,7 +241,9 @@ class OncomingArcScenario(OncomingScenario):
         step's body axis (each checked point stands for ``dt / EDGE_SUBSTEPS``);
         ``edge_excess_m``: the largest distance a corner got past an edge (0: none);
         ``off_road_centre_s``: the same time for the ego's centre outside the corridor the
-        planner keeps it in (the edges less ``edge_margin``)."""
+        planner keeps it in (the edges less ``edge_margin``); ``backing_s``: the time the
+        ego moves backwards along its lane (its speed along the tangent below
+        ``-BACKING_SPEED``)."""
         c, pc = self.config, self.planner_config
         lane = self.lanes(0.0)["ego"]  # its centreline; the edges are the road's
         left, right = 1.5 * c.lane_width, 0.5 * c.lane_width
@@ -245,8 +264,10 @@ class OncomingArcScenario(OncomingScenario):
                 centre_out += (lat > left - pc.edge_margin + 1e-9
                                or lat < -(right - pc.edge_margin) - 1e-9)
         step = trace.dt / EDGE_SUBSTEPS
+        back = np.einsum("ij,ij->i", vel, tangents) < -BACKING_SPEED
         return {"off_road_s": outside * step, "edge_excess_m": max(worst, 0.0),
-                "off_road_centre_s": centre_out * step}
+                "off_road_centre_s": centre_out * step,
+                "backing_s": float(np.count_nonzero(back[:-1])) * trace.dt}
 
 
 SPEC = ScenarioSpec(
