@@ -37,6 +37,7 @@ from .core.runner import simulate
 from .core.scenarios import METHODS as STUDY_METHODS
 from .core.scenarios import SCENARIOS, Kind, sampled, spec
 from .core.study import run_study, summarize, write_csv
+from .lockstep import LOCKSTEP_TIMEOUT
 
 #: methods of the ROS graph (``pcpg run``) and of the merge study
 METHODS = POTENTIAL_METHODS
@@ -227,7 +228,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if bag.is_dir() and ((bag / "metadata.yaml").exists() or any(bag.glob("*.mcap"))):
         shutil.rmtree(bag)  # the demo's own bag of an earlier demo
     ns = argparse.Namespace(scenario="oncoming", config=None, seed=0, run=0, method="pcpg",
-                            free_run=False, speed=1.0, timeout=2.0, executor="single",
+                            free_run=False, speed=1.0, timeout=LOCKSTEP_TIMEOUT, executor="single",
                             record=str(bag),
                             plot=str(out / "demo.png"), json=False)
     return cmd_run(ns)
@@ -303,8 +304,10 @@ def build_parser() -> argparse.ArgumentParser:
     rr.add_argument("--free-run", action="store_true",
                     help="step on a wall timer (dt / --speed) instead of lockstep")
     rr.add_argument("--speed", type=float, default=1.0, help="free-run speed factor (default 1)")
-    rr.add_argument("--timeout", type=float, default=2.0,
-                    help="lockstep: seconds to wait for a tick's command (default 2)")
+    rr.add_argument("--timeout", type=float, default=LOCKSTEP_TIMEOUT,
+                    help="lockstep: wall seconds to wait for a tick's command before holding "
+                    "the last one (a liveness watchdog; the planners' prediction_timeout and "
+                    f"ego_timeout are a half and a quarter of it; default {LOCKSTEP_TIMEOUT:g})")
     rr.add_argument("--executor", choices=("single", "events", "multi"), default="single",
                     help="rclpy executor of the composed nodes (default single; events: "
                     "rclpy's EventsExecutor, not with --foxglove; see pcpg_sim.ros_run)")

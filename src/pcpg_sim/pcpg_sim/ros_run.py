@@ -62,6 +62,7 @@ from pcpg_planner.nodes.predictor_node import PredictorNode
 
 from .core.loader import default_config_path, load_scenario
 from .core.world import RunMetrics, RunTrace
+from .lockstep import LOCKSTEP_TIMEOUT, lockstep_watchdogs
 from .nodes.sim_node import SimNode
 
 __all__ = ["EXECUTORS", "Recorder", "RosRun", "run_ros", "unmatched"]
@@ -196,7 +197,7 @@ def _overrides(values: Mapping[str, Any]) -> list[Parameter]:
 
 def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: str = "pcpg",
             config: str | Path | None = None, free_run: bool = False, speed: float = 1.0,
-            timeout: float = 2.0, record: str | Path | None = None,
+            timeout: float = LOCKSTEP_TIMEOUT, record: str | Path | None = None,
             markers: bool = True, executor: str = "single",
             live_view: LiveViewOptions | None = None,
             prediction_timeout: float | None = None) -> RosRun:
@@ -207,8 +208,9 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
     per node and one spare); see the module notes for why the default is single.
     ``live_view`` serves the contract topics on a Foxglove WebSocket
     (:mod:`pcpg_planner.nodes.live_view`) from before the first tick.
-    ``prediction_timeout`` [s] overrides the corrector's wait for the predictor (None: the
-    node's default): the golden runs wait as long as the lockstep tick does, so a first
+    ``prediction_timeout`` [s] overrides the corrector's wait for the predictor (None: in
+    lockstep, half of ``timeout``, :func:`pcpg_sim.lockstep.lockstep_watchdogs`; free-run,
+    the node's default): the golden runs wait as long as the lockstep tick does, so a first
     tick slowed by a busy machine is never answered by the braking fallback.
     """
     if executor not in EXECUTORS:
@@ -225,6 +227,9 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
                 "use_sim_time": True, "publish_markers": markers, "trigger": "lockstep",
                 "model": checked.model.value,
                 **(LOCKSTEP_INPUT_QOS if not free_run else {})}
+    watchdogs = lockstep_watchdogs(timeout) if not free_run else {}
+    if watchdogs:
+        planning["ego_timeout"] = watchdogs["ego_timeout"]
     sim_params = {**schema, "scenario_name": scenario, "seed": seed, "run": run,
                   "lockstep": not free_run, "speed": speed, "timeout": timeout,
                   "subscribers": 3 if record else 2}
@@ -245,7 +250,8 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
         nodes: list[Node] = []
         stack.callback(lambda: [node.destroy_node() for node in nodes])
         nodes.append(PredictorNode(context=context, parameter_overrides=_overrides(planning)))
-        waits = {} if prediction_timeout is None else {"prediction_timeout": prediction_timeout}
+        waits = ({"prediction_timeout": watchdogs["prediction_timeout"]} if watchdogs else {}) \
+            if prediction_timeout is None else {"prediction_timeout": prediction_timeout}
         nodes.append(CorrectorNode(context=context, parameter_overrides=_overrides(
             {**planning, "method": method, **waits})))
         recorder = None

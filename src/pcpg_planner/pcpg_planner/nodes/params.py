@@ -141,7 +141,7 @@ INPUT_PARAMS = (
               "came without its ego/odom is dropped as 'missing_ego'; the corrector then "
               "answers it with the braking fallback on the ego state dead-reckoned from "
               "its last tick. The ego comes milliseconds after its agents; 0.5 s is half "
-              "the prediction_timeout and a quarter of the sim's lockstep timeout (2 s), "
+              "the prediction_timeout and far below the sim's lockstep timeout (30 s), "
               "so the brake reaches the sim before it holds the last command.",
               unit="s", lo=0.01, hi=60.0),
     NodeParam("max_players", 0, "Cap on the other agents in the game: the nearest to the "
@@ -192,7 +192,7 @@ PREDICTION_TIMEOUT = NodeParam(
     "prediction_timeout", 1.0,
     "trigger 'lockstep': wall time a complete snapshot waits for its pcpg/prediction "
     "before its tick is answered with the braking fallback (predictor down or late). "
-    "Five times the default time_budget, and below the sim's lockstep timeout (2 s), so the "
+    "Five times the default time_budget, and below the sim's lockstep timeout (30 s), so the "
     "brake reaches the sim before it holds the last command. (trigger 'rate': the "
     "corrector brakes when no prediction came for 1.5 periods.)",
     unit="s", lo=0.01, hi=60.0)

@@ -74,6 +74,7 @@ from pcpg_planner.nodes.params import NodeParam, declare_node_params, declare_se
 from .. import jsonout
 from ..core.scenarios import SCENARIOS, sampled
 from ..core.world import RunTrace
+from ..lockstep import LOCKSTEP_TIMEOUT
 from .loop import SimLoop
 
 __all__ = ["NODE_PARAMS", "SimNode", "main"]
@@ -87,8 +88,10 @@ NODE_PARAMS = (
     NodeParam("run", 0, "Run index within the seed (as pcpg sim --run).", lo=0, hi=2**31 - 1),
     NodeParam("lockstep", True, "Step when the command of the tick arrives (true) or on a "
               "wall timer every dt/speed (false, free-run)."),
-    NodeParam("timeout", 2.0, "Lockstep: wall time to wait for a tick's command before "
-              "stepping with the last command (and a warning).", unit="s", lo=1e-3, hi=3600.0),
+    NodeParam("timeout", LOCKSTEP_TIMEOUT, "Lockstep: wall time to wait for a tick's "
+              "command before stepping with the last command (and a warning): a liveness "
+              "watchdog, far above a decision on a loaded machine, since holding changes "
+              "the run (pcpg_sim.lockstep).", unit="s", lo=1e-3, hi=3600.0),
     NodeParam("speed", 1.0, "Free-run: sim seconds per wall second.", lo=0.01, hi=1000.0),
     NodeParam("subscribers", 2, "Odometry subscribers (predictor, corrector, recorders) "
               "to wait for before the first tick.", lo=0, hi=64),
