@@ -40,19 +40,24 @@
       footprint_circles: 3
       footprint_margin: 0.5
       hard_brake: 0.0
+      standstill: true
+      stop_in_lane: true
     scenario:
       duration: 3.0
       speed: 5.0
-      radius: 60.0
-      lane_width: 3.5
-      spacing: 2.0
       initial_gap: 60.0
       offset_min: 0.2
       offset_max: 2.0
       theta_min: 1.0
       theta_max: 10.0
-      car_length: 5.0
-      car_width: 2.0
       jerk_limit: 2.94
       obs_noise_pos: 0.0
       obs_noise_vel: 0.0
+      radius: 60.0
+      lane_width: 3.5
+      spacing: 2.0
+      road_edges: true
+      ego_keeps_lane: true
+      car_length: 5.0
+      car_width: 2.0
+      standstill: true

@@ -11,13 +11,14 @@ rosbag2_bagfile_information:
       1.0\n  pcca_l1: 2.0\n  pcca_q_pos: 0.1\n  pcca_q_speed: 1.0\n  pcca_qp_solver:
       qrqp\n  pcca_r_accel: 1.0\n  q_lat: 0.1\n  q_lon: 0.0\n  r_lat: 0.05\n  r_lon:
       1.0\n  reach_scale: 1.0\n  reach_set: ball\n  safe_distance: 4.0\n  safety_substeps:
-      4\n  seeds: 24\n  theta_ego: 1.0\n  time_budget: 10.0\nrun:\n  config: bags/oncoming_arc_golden.yaml\n\
-      \  lockstep: true\n  method: pcpg\n  model: planar\n  run: 0\n  scenario_name:
-      oncoming_arc\n  seed: 0\n  speed: 1.0\n  timeout: 60.0\nscenario:\n  car_length:
-      5.0\n  car_width: 2.0\n  duration: 3.0\n  initial_gap: 60.0\n  jerk_limit: 2.94\n\
-      \  lane_width: 3.5\n  obs_noise_pos: 0.0\n  obs_noise_vel: 0.0\n  offset_max:
-      2.0\n  offset_min: 0.2\n  radius: 60.0\n  spacing: 2.0\n  speed: 5.0\n  theta_max:
-      10.0\n  theta_min: 1.0\n"
+      4\n  seeds: 24\n  standstill: true\n  stop_in_lane: true\n  theta_ego: 1.0\n\
+      \  time_budget: 10.0\nrun:\n  config: bags/oncoming_arc_golden.yaml\n  lockstep:
+      true\n  method: pcpg\n  model: planar\n  run: 0\n  scenario_name: oncoming_arc\n\
+      \  seed: 0\n  speed: 1.0\n  timeout: 60.0\nscenario:\n  car_length: 5.0\n  car_width:
+      2.0\n  duration: 3.0\n  ego_keeps_lane: true\n  initial_gap: 60.0\n  jerk_limit:
+      2.94\n  lane_width: 3.5\n  obs_noise_pos: 0.0\n  obs_noise_vel: 0.0\n  offset_max:
+      2.0\n  offset_min: 0.2\n  radius: 60.0\n  road_edges: true\n  spacing: 2.0\n\
+      \  speed: 5.0\n  standstill: true\n  theta_max: 10.0\n  theta_min: 1.0\n"
   duration:
     nanoseconds: 2500000000
   files:
