@@ -4,6 +4,7 @@ records bit for bit, and count the kernel's hand-offs to the reference problems.
     .venv/bin/python tools/kernel_decisions.py record out/a.npz --agents 2,5,20
     .venv/bin/python tools/kernel_decisions.py compare out/a.npz out/b.npz
     .venv/bin/python tools/kernel_decisions.py handoffs --agents 2,5,20
+    .venv/bin/python tools/kernel_decisions.py timing --agents 2,5,20
 
 ``record`` drives a kernel-path ``PCPGPlanner`` through ``--decisions`` ticks per size and
 model (the bench's scenes, episodes of 20 ticks, seed ``--seed``) and stores per tick the
@@ -17,6 +18,12 @@ is deterministic: the same code gives the same file on any load.
 Newton solve the kernel handed to the reference's CasADi problem (``kernel/corrector.py``
 ``_reference_polish``; the predictor's fused call returning status 1), how many of those
 the reference solved, and the CPU time they took: the kernel's tail (docs/performance.md).
+
+``timing`` records the kernel's own calls of those ticks (the predictor's potential
+solve, the corrector's safe response) and times each, in the same run, fused (one compiled
+call per stage, the default) and step by step (the Python flow between compiled calls,
+``fused`` off: the flow before the fused calls): each call's least CPU time over the
+repeats, the median over the calls (a call handed to CasADi costs the same both ways).
 """
 
 from __future__ import annotations
@@ -132,6 +139,55 @@ def handoffs(sizes: list[int], decisions: int, seed: int) -> None:
                   f"{1e3 * cpu.max():.2f} |")
 
 
+def timing(sizes: list[int], decisions: int, seed: int, repeats: int) -> None:
+    warm_up()
+    from pcpg_planner.core import paths
+
+    solves: list[tuple[Any, Any, Any]] = []
+    responses: list[tuple[Any, Any]] = []
+    solve = kernel_predictor.KernelPotentialSolver.solve
+    respond = kernel_corrector.kernel_safe_best_response
+
+    def rec_solve(self: Any, game: Any, warm: Any = None, deadline: Any = None) -> Any:
+        solves.append((self, game, warm))
+        return solve(self, game, warm, deadline)
+
+    def rec_respond(*args: Any, **kwargs: Any) -> Any:
+        responses.append((args, kwargs))
+        return respond(*args, **kwargs)
+
+    kernel_predictor.KernelPotentialSolver.solve = rec_solve  # type: ignore[method-assign]
+    paths.safe_response = lambda options, config=None: rec_respond  # type: ignore[assignment]
+    print("| N | model | calls | predictor solve us (median), step by step / fused (ratio) | "
+          "corrector response us (median), step by step / fused (ratio) |")
+    print("|---|---|---|---|---|")
+    for n in sizes:
+        for model in MODELS:
+            solves.clear()
+            responses.clear()
+            bench._decisions(n, model, decisions, warmup=0, seed=seed, episode_ticks=20,
+                             config=bench.bench_config(), keep_games=False,
+                             options=SolverOptions(path="kernel"))
+            out = []
+            for fused in (False, True):
+                pred = np.full(len(solves), np.inf)
+                corr = np.full(len(responses), np.inf)
+                for _ in range(repeats):  # each call's least CPU time over the repeats
+                    for k, (solver, game, warm) in enumerate(solves):
+                        solver.fused = fused
+                        t0 = time.process_time()
+                        solve(solver, game, warm)
+                        pred[k] = min(pred[k], time.process_time() - t0)
+                    for k, (args, kwargs) in enumerate(responses):
+                        t0 = time.process_time()
+                        respond(*args, **kwargs, fused=fused)
+                        corr[k] = min(corr[k], time.process_time() - t0)
+                out.append((1e6 * float(np.median(pred)), 1e6 * float(np.median(corr))))
+            (p0, c0), (p1, c1) = out
+            print(f"| {n} | {model.value} | {len(solves)} | {p0:.0f} / {p1:.0f} "
+                  f"({p0 / p1:.1f}x) | {c0:.0f} / {c1:.0f} ({c0 / c1:.1f}x) |")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -141,6 +197,11 @@ def main(argv: list[str] | None = None) -> int:
     cmp_.add_argument("a")
     cmp_.add_argument("b")
     hand = sub.add_parser("handoffs")
+    tim = sub.add_parser("timing")
+    tim.add_argument("--agents", type=_sizes, default=[2, 5, 20])
+    tim.add_argument("--decisions", type=int, default=60)
+    tim.add_argument("--seed", type=int, default=0)
+    tim.add_argument("--repeats", type=int, default=5)
     for p, count in ((rec, 120), (hand, 200)):
         p.add_argument("--agents", type=_sizes, default=[2, 5, 20])
         p.add_argument("--decisions", type=int, default=count)
@@ -151,6 +212,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.cmd == "compare":
         return compare(args.a, args.b)
+    if args.cmd == "timing":
+        timing(args.agents, args.decisions, args.seed, args.repeats)
+        return 0
     handoffs(args.agents, args.decisions, args.seed)
     return 0
 

@@ -6,6 +6,7 @@ infeasible grids, capsules, substeps, a slow path ego, constraints off)."""
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 import numpy as np
 import pytest
@@ -16,6 +17,7 @@ from pcpg_planner.core.game import Game, Model
 from pcpg_planner.core.kernel import response
 from pcpg_planner.core.kernel.corrector import kernel_safe_best_response
 from pcpg_planner.core.nlp import ProblemCache
+from pcpg_planner.core.options import SolverOptions
 
 from .test_kernel import random_game
 
@@ -82,14 +84,16 @@ def test_fused_response_is_the_step_by_step_response_on_random_calls(seed, monke
 
     monkeypatch.setattr("pcpg_planner.core.kernel.corrector.respond", spy)
     cache = ProblemCache(CFG.max_iter)
-    for use in (True, False):
+    for use, hand_off in itertools.product((True, False), (True, False)):
         kw = {"game_like": game, "cache": cache, "safe_distance": CFG.safe_distance,
               "use_constraints": use, "half_lengths": halves, "axes": axes,
-              "substeps": 1 + 3 * (seed % 2)}
+              "substeps": 1 + 3 * (seed % 2),
+              "options": SolverOptions(path="kernel", kernel_reference_polish=hand_off)}
         _same(kernel_safe_best_response(ego, game.costs[0], others, radii, **kw),
               kernel_safe_best_response(ego, game.costs[0], others, radii, **kw,
                                         fused=False))
-    assert len(statuses) == 2 and set(statuses) <= {0, 1}
+    assert len(statuses) == 4 and set(statuses) <= {0, 1}
+    assert statuses[1] == statuses[3] == 0  # without the hand-off the fused call answers
 
 
 @pytest.mark.parametrize("seed", range(12))
@@ -148,3 +152,42 @@ def test_fused_minimiser_is_the_step_by_step_minimiser(model):
         assert np.float64(a.value).view(np.uint64) == np.float64(b.value).view(np.uint64)
         assert (a.success, a.iterations, a.local_solves, a.fallback_used) == (
             b.success, b.iterations, b.local_solves, b.fallback_used)
+
+
+def test_without_the_reference_polish_the_decisions_stay_and_no_casadi_problem_is_built():
+    """N = 2 path, 200 bench ticks (5 of them hand a polish to the reference by default,
+    tools/kernel_decisions.py handoffs): with ``kernel_reference_polish`` off the
+    commands and the ego actions are the same bit for bit (the reference solved none of
+    those polishes) and the kernel builds no CasADi problem for the corrector."""
+    from pcpg_sim import bench
+
+    out = {}
+    for hand_off in (True, False):
+        opts = SolverOptions(path="kernel", kernel_reference_polish=hand_off)
+        cache = ProblemCache(CFG.max_iter, opts)
+        calls = []
+        get = cache.get
+
+        def counted(key, *args, _get=get, _calls=calls, **kwargs):
+            _calls.append(key[0])
+            return _get(key, *args, **kwargs)
+
+        cache.get = counted  # type: ignore[method-assign]
+        samples = []
+        real = bench._sample
+
+        def keep(dec, *args, _s=samples, _real=real, **kwargs):
+            _s.append(np.concatenate([dec.command, dec.ego_action]))
+            return _real(dec, *args, **kwargs)
+
+        bench._sample = keep
+        try:
+            bench._decisions(2, Model.PATH, 200, warmup=20, seed=0, episode_ticks=20,
+                             config=bench.bench_config(), keep_games=False, cache=cache,
+                             options=opts)
+        finally:
+            bench._sample = real
+        out[hand_off] = (np.array(samples), calls.count("safe"))
+    assert out[True][1] >= 1  # the default hands polishes over (and builds the problem)
+    assert out[False][1] == 0
+    assert np.array_equal(out[True][0].view(np.uint64), out[False][0].view(np.uint64))

@@ -102,6 +102,12 @@ class SolverOptions:
     #: Sizes of the constrained subset (problems are built once per size; the smallest
     #: that holds the near others is used, padded with the next nearest).
     subset_sizes: tuple[int, ...] = (1, 2, 4, 8)
+    #: Kernel path only: hand a polish the kernel's SQP does not converge on to the
+    #: reference's CasADi problem (SQP, then IPOPT). False keeps the kernel's own result
+    #: (not converged: the grid start stands). In 1200 bench ticks (N = 2, 5, 20) the
+    #: reference solved none of the 36 it was handed, at 11-190 ms of CPU each, the
+    #: kernel's p99 (tools/kernel_decisions.py handoffs, docs/performance.md).
+    kernel_reference_polish: bool = True
 
     # -- process and memory -------------------------------------------------------------
     #: BLAS threads for the planner's process (core/blas.py; 0 leaves the library's).

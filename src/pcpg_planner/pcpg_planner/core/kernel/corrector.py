@@ -153,7 +153,8 @@ def kernel_safe_best_response(
             grid, lo, lo_polish, hi, e, use_constraints, cache.max_iter, local_solves,
             2 * amax / (grid_points - 1) * 2, opts.corrector_fast_path,
             opts.corrector_skip_factor, opts.corrector_skip_abs, opts.violation_weight,
-            2.0 * float(e.cpos[-1]) * 0.5 * cell * math.sqrt(dim))
+            2.0 * float(e.cpos[-1]) * 0.5 * cell * math.sqrt(dim),
+            opts.kernel_reference_polish)
         if status == 0:  # else a polish needs the reference problem: the flow below
             return SafeResponse(action=x, cost=f, safe=bool(mg >= -1e-7) if m else True,
                                 margin=mg, iterations=its, fallback_used=False,
@@ -182,7 +183,7 @@ def kernel_safe_best_response(
         x0 = np.maximum(np.asarray(x0, float), lo_polish)
         x, ok, its = sqp_polish(x0, lo_polish, hi, e, use_constraints, cache.max_iter)
         fb = False
-        if not ok:
+        if not ok and opts.kernel_reference_polish:
             x, ok, it_r, fb = _reference_polish(x0, ego, solo, others_positions, radii,
                                                 half_lengths, axes, safe_distance,
                                                 use_constraints, substeps, cache,

@@ -127,30 +127,30 @@ def _evaluate(x: FloatArray, e: EgoArrays) -> tuple[float, float]:
 def _polish(x0: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatArray,
             e: EgoArrays, constrained: bool, max_iter: int
             ) -> tuple[FloatArray, bool, int, float, float]:
-    """The Python flow's ``polish`` when the kernel SQP converges: ``(x, ok, iterations,
-    cost, margin)`` (``ok`` False: the reference problem is needed)."""
+    """The Python flow's ``polish`` without the reference problem: ``(x, ok, iterations,
+    cost, margin)`` (``ok`` False: the kernel SQP did not converge)."""
     start = np.empty(x0.size)
     for c in range(x0.size):
         start[c] = max(x0[c], lo_polish[c])
     x, ok, its = sqp_polish(start, lo_polish, hi, e, constrained, max_iter)
-    if not ok:
-        return x, False, its, 0.0, 0.0
     for c in range(x.size):
         x[c] = min(max(x[c], lo[c]), hi[c])
     f, mg = _evaluate(x, e)
-    return x, True, its, f, mg
+    return x, ok, its, f, mg
 
 
 @njit
 def respond(grid: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatArray,
             e: EgoArrays, use_constraints: bool, max_iter: int, local_solves: int,
             far_cells: float, fast_path: bool, skip_factor: float, skip_abs: float,
-            violation_weight: float, gate: float
+            violation_weight: float, gate: float, hand_off: bool
             ) -> tuple[int, FloatArray, float, float, int]:
     """The safe best response over the screened ``grid`` (clipped here to the box,
     as ``np.clip``):
     ``(status, action, cost, margin, iterations)``; ``status`` 1: a polish needs the
-    reference problem (the rest is then meaningless). ``far_cells`` is the distance
+    reference problem (with ``hand_off``; the rest is then meaningless; without, a
+    polish that does not converge is not used, as the Python flow with
+    ``SolverOptions.kernel_reference_polish`` off). ``far_cells`` is the distance
     (inf norm) beyond which a second start counts as another basin; ``gate`` the miss
     beyond which the minimum-loss strategy is not polished."""
     m = e.rel0.shape[0]
@@ -208,14 +208,14 @@ def respond(grid: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatAr
                         continue
                 x, ok, it, f, mg = _polish(x0, lo, lo_polish, hi, e, use_constraints,
                                            max_iter)
-                if not ok:
+                if not ok and hand_off:
                     return 1, best_x, 0.0, 0.0, iters
                 iters += it
                 ok_x = (mg >= -1e-7) if use_constraints else True
                 if not have_gain:
-                    gain = max(0.0, best_f - f) if ok_x else math.inf
+                    gain = max(0.0, best_f - f) if ok and ok_x else math.inf
                     have_gain = True
-                if ok_x and f < best_f:
+                if ok and ok_x and f < best_f:
                     best_x, best_f = x, f
         f, mg = _evaluate(best_x, e)
         return 0, best_x, f, mg, iters
@@ -236,10 +236,10 @@ def respond(grid: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatAr
     hopeless = fast_path and use_constraints and top < -gate
     if m > 0 and not hopeless:
         x, ok, it, _, mg = _polish(best_x, lo, lo_polish, hi, e, use_constraints, max_iter)
-        if not ok:
+        if not ok and hand_off:
             return 1, best_x, 0.0, 0.0, iters
         iters += it
-        if mg >= -1e-7:
+        if ok and mg >= -1e-7:
             best_x = x
     f, mg = _evaluate(best_x, e)
     return 0, best_x, f, mg, iters
