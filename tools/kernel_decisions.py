@@ -3,7 +3,7 @@ records bit for bit, and count the kernel's hand-offs to the reference problems.
 
     .venv/bin/python tools/kernel_decisions.py record out/a.npz --agents 2,5,20
     .venv/bin/python tools/kernel_decisions.py compare out/a.npz out/b.npz
-    .venv/bin/python tools/kernel_decisions.py handoffs --agents 2,5,20
+    .venv/bin/python tools/kernel_decisions.py handoffs --agents 2,5,20 [--no-reference-polish]
     .venv/bin/python tools/kernel_decisions.py timing --agents 2,5,20
 
 ``record`` drives a kernel-path ``PCPGPlanner`` through ``--decisions`` ticks per size and
@@ -103,7 +103,8 @@ def compare(a_path: str, b_path: str) -> int:
     return 0 if same_all else 1
 
 
-def handoffs(sizes: list[int], decisions: int, seed: int) -> None:
+def handoffs(sizes: list[int], decisions: int, seed: int, reference_polish: bool = True
+             ) -> None:
     warm_up()
     ev: collections.Counter[str] = collections.Counter()
     polish, fused = kernel_corrector._reference_polish, kernel_predictor._solve_fused
@@ -131,7 +132,9 @@ def handoffs(sizes: list[int], decisions: int, seed: int) -> None:
             ev.clear()
             s = bench._decisions(n, model, decisions, warmup=20, seed=seed,
                                  episode_ticks=20, config=bench.bench_config(),
-                                 keep_games=False, options=SolverOptions(path="kernel"))
+                                 keep_games=False, options=SolverOptions(
+                                     path="kernel",
+                                     kernel_reference_polish=reference_polish))
             cpu = np.array([x.cpu for x in s])
             mean = 1e3 * ev["polish_cpu"] / max(ev["polish"], 1)
             print(f"| {n} | {model.value} | {len(s)} | {ev['polish']} ({ev['polish_ok']}) | "
@@ -197,6 +200,9 @@ def main(argv: list[str] | None = None) -> int:
     cmp_.add_argument("a")
     cmp_.add_argument("b")
     hand = sub.add_parser("handoffs")
+    hand.add_argument("--no-reference-polish", dest="reference_polish",
+                      action="store_false",
+                      help="SolverOptions.kernel_reference_polish off")
     tim = sub.add_parser("timing")
     tim.add_argument("--agents", type=_sizes, default=[2, 5, 20])
     tim.add_argument("--decisions", type=int, default=60)
@@ -215,7 +221,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.cmd == "timing":
         timing(args.agents, args.decisions, args.seed, args.repeats)
         return 0
-    handoffs(args.agents, args.decisions, args.seed)
+    handoffs(args.agents, args.decisions, args.seed, args.reference_polish)
     return 0
 
 
