@@ -65,6 +65,9 @@ def main() -> int:
         import dataclasses
         kernel_cfg = dataclasses.replace(cfg, max_iter=args.kernel_newton_max_iter)
     kernel = KernelPotentialSolver(kernel_cfg, cache, options)
+    # a traced run takes the kernel's step-by-step flow (the same answers bit for bit,
+    # tests/core/test_kernel_response.py), whose Newton calls the trace can wrap
+    kernel.fused = not trace_ticks
     reference = PotentialSolver(cfg, cache,
                                 SolverOptions().for_solver_path(args.reference_solver_path))
     rng = np.random.default_rng([args.seed, n, 0 if model is Model.PLANAR else 1])
