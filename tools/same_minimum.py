@@ -12,17 +12,21 @@ document: the games with the same minimum (within 1e-6 relative, ``pcpg bench``'
 CPU time of either solve. ``--kernel-newton-max-iter`` caps the kernel's Newton solves
 at that many iterations before the reference's CasADi problem (as the reference caps its
 own above 12 variables; default: the configuration's ``max_iter``, the kernel's rule).
-``--reference-solver-path newton`` runs every reference local solve by its projected
-Newton method (IPOPT when it fails), as the kernel does. ``--trace TICK,...`` adds, for
-those ticks, every local solve of either solver: the potential at its start and at its
-end, whether it converged, and its iterations.
+``--reference-solver-path sqp`` runs the reference's local solves of up to 12 variables
+by CasADi's SQP (``newton_min_vars`` = 12, the default before it became 0); ``newton``
+every one by its projected Newton method (IPOPT when it fails), as the kernel does and
+as the default does now. ``--dump FILE`` pickles the timed ticks' games. ``--trace
+TICK,...`` adds, for those ticks, every local solve of either solver: the potential at its
+start and at its end, whether it converged, and its iterations.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
+import pickle
 import time
 
 import numpy as np
@@ -45,9 +49,13 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--kernel-newton-max-iter", type=int, default=None)
     ap.add_argument("--trace", default="", help="ticks whose local solves are listed")
-    ap.add_argument("--reference-solver-path", choices=("sqp", "newton", "ipopt"),
-                    default="sqp", help="the reference's local solves "
-                    "(SolverOptions.for_solver_path; sqp: as in operation)")
+    ap.add_argument("--dump", default=None, metavar="FILE",
+                    help="pickle every timed tick's (tick, game, warm start) to FILE, for "
+                    "re-running the two solvers on the same games without the planner")
+    ap.add_argument("--reference-solver-path", choices=("default", "sqp", "newton", "ipopt"),
+                    default="default", help="the reference's local solves "
+                    "(SolverOptions.for_solver_path; default: as in operation; sqp: SQP "
+                    "first up to 12 variables, the default before newton_min_vars = 0)")
     args = ap.parse_args()
     trace_ticks = {int(v) for v in args.trace.split(",") if v.strip()}
     log: list[dict[str, object]] = []
@@ -62,18 +70,20 @@ def main() -> int:
     planner.solver = recorder
     kernel_cfg = cfg
     if args.kernel_newton_max_iter is not None:
-        import dataclasses
         kernel_cfg = dataclasses.replace(cfg, max_iter=args.kernel_newton_max_iter)
     kernel = KernelPotentialSolver(kernel_cfg, cache, options)
     # a traced run takes the kernel's step-by-step flow (the same answers bit for bit,
     # tests/core/test_kernel_response.py), whose Newton calls the trace can wrap
     kernel.fused = not trace_ticks
-    reference = PotentialSolver(cfg, cache,
-                                SolverOptions().for_solver_path(args.reference_solver_path))
+    reference_options = SolverOptions()
+    if args.reference_solver_path != "default":
+        reference_options = reference_options.for_solver_path(args.reference_solver_path)
+    reference = PotentialSolver(cfg, cache, reference_options)
     rng = np.random.default_rng([args.seed, n, 0 if model is Model.PLANAR else 1])
     done, tick, agents = 0, 20, []
     same, differ, t_k, t_r = 0, [], [], []
     traced: list[dict[str, object]] = []
+    dumped: list[tuple[int, object, object]] = []
     while done < args.warmup + args.decisions:
         if tick >= 20:  # bench's episodes of 20 ticks
             agents, tick = scene(rng, n, model), 0
@@ -82,6 +92,8 @@ def main() -> int:
         dec = planner.step(tick * cfg.dt, obs[0], obs[1:])
         if done >= args.warmup and not math.isnan(dec.diagnostics.potential):
             game, warm = recorder.last_game, recorder.last_warm_start
+            if args.dump:
+                dumped.append((done, dataclasses.replace(game, constants=None), warm))
             log.clear()
             c0 = time.process_time()
             fk = kernel.solve(game, warm).value
@@ -101,6 +113,9 @@ def main() -> int:
         done += 1
         _advance(agents, dec.command, rng, model, cfg.dt, cfg.accel_max)
         tick += 1
+    if args.dump:
+        with open(args.dump, "wb") as fh:
+            pickle.dump(dumped, fh)
     games = same + len(differ)
     print(json.dumps({
         "agents": n, "model": model.value, "games": games, "same": same,

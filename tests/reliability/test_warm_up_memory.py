@@ -51,10 +51,17 @@ class _Used:
 @pytest.mark.parametrize("role", ["predictor", "corrector"])
 def test_soak_traffic_after_warm_up_builds_and_first_uses_nothing(monkeypatch, role):
     """Each node warms the stage it runs: the predictor its potential problems (one per
-    game size, 1-5 players), the corrector only its safe best responses' problems."""
+    game size, 1-5 players), the corrector only its safe best responses' problems. The
+    predictor's potential solves go to the Newton method, which converges on every tick
+    of this traffic; its SQP and IPOPT paths (taken when a Newton solve fails) are
+    exercised by running it SQP first, as before ``newton_min_vars`` became 0."""
     used = _Used(monkeypatch)
-    stage = (Predictor if role == "predictor" else Corrector)(PlannerConfig(),
-                                                              model=Model.PLANAR)
+    if role == "predictor":
+        stage: Predictor | Corrector = Predictor(
+            PlannerConfig(), model=Model.PLANAR,
+            options=SolverOptions().for_solver_path("sqp"))
+    else:
+        stage = Corrector(PlannerConfig(), model=Model.PLANAR)
     warm_up(stage, MAX_OTHERS)
     built = set(stage.cache._items)
     problems = {id(p) for p in stage.cache._items.values()}
@@ -106,11 +113,14 @@ def test_warm_up_changes_no_decision():
 
 def test_solver_paths_are_options_of_a_copy():
     base = SolverOptions()
-    assert base.for_solver_path("sqp") is base
-    assert base.for_solver_path("ipopt").sqp_max_vars == 0
+    sqp = base.for_solver_path("sqp")  # potential solves up to 12 variables by SQP first
+    assert sqp.newton_min_vars == base.sqp_max_vars and sqp.sqp_max_vars == base.sqp_max_vars
+    assert sqp.for_solver_path("sqp") is sqp
+    ipopt = base.for_solver_path("ipopt")
+    assert ipopt.sqp_max_vars == 0 and ipopt.newton_min_vars == base.sqp_max_vars
     newton = base.for_solver_path("newton")
     assert newton.newton_min_vars == 0 and newton.sqp_max_vars == base.sqp_max_vars
-    assert base.sqp_max_vars == 12 and base.newton_min_vars == 12  # unchanged
+    assert base.sqp_max_vars == 12 and base.newton_min_vars == 0  # unchanged
     with pytest.raises(ValueError, match="'bfgs'"):
         base.for_solver_path("bfgs")
     planner = PCPGPlanner(PlannerConfig())

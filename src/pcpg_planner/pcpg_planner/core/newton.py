@@ -1,7 +1,8 @@
 """A projected Newton method for the potential on its action box (large games).
 
-Above ``SolverOptions.newton_min_vars`` decision variables the local solves of
-Algorithm 2 were IPOPT's (about 22 ms of CPU for 40 variables, 22 iterations, half of it
+Above ``SolverOptions.newton_min_vars`` decision variables (by default 0: every game
+that is not curved) the local solves of Algorithm 2 are this module's. Above 12 they were
+IPOPT's (about 22 ms of CPU for 40 variables, 22 iterations, half of it
 IPOPT's own per-iteration work and half the SX virtual machine evaluating the dense
 Hessian). ``F`` has closed-form derivatives in the game's constants, so this module
 evaluates ``F``, its gradient and its exact Hessian with a few vectorised NumPy

@@ -49,8 +49,12 @@ class SolverOptions:
     #: Newton method of core/newton.py (IPOPT when it fails); False: IPOPT directly.
     newton: bool = True
     #: Variables above which a potential local solve goes to the projected Newton method
-    #: instead of SQP (0: every potential local solve, as the node warm-up's "newton" path).
-    newton_min_vars: int = 12
+    #: instead of SQP. 0 (every potential local solve by Newton, the kernel's local solver
+    #: at every size): with 12, SQP on the indefinite Hessian below 12 variables ended in
+    #: another (higher) local minimum than the kernel's Newton in 4 of 200 bench games at
+    #: N = 5 planar, from the same start; with 0 in none (docs/performance.md, "Same
+    #: minimum"). A curved game (core/frenet.py) is refined by SQP at every size.
+    newton_min_vars: int = 0
     #: Iteration cap of a Newton local solve before IPOPT takes over: converged solves took
     #: 5-15 iterations at N = 10-20 (`pcpg bench` scenes); one that has not converged by
     #: 20 is creeping along the box (40 iterations, 84 ms at N = 10) where IPOPT needs
@@ -139,15 +143,20 @@ class SolverOptions:
         object.__setattr__(self, "subset_sizes", tuple(sorted(sizes)))
 
     def for_solver_path(self, path: str) -> SolverOptions:
-        """These options with every local solve routed to one solver path: ``"sqp"`` (as
-        in operation: unchanged), ``"ipopt"`` (every :meth:`~.nlp.LocalProblem.solve` by
-        IPOPT) or ``"newton"`` (every potential local solve by the projected Newton
-        method, IPOPT when it fails). For a start-up warm-up of the paths a tick takes
-        only when SQP fails."""
+        """These options with every local solve routed to one solver path: ``"sqp"``
+        (every potential local solve of up to ``sqp_max_vars`` variables by SQP first, as
+        with ``newton_min_vars`` = 12 before it became 0: the path a tick takes when a
+        Newton solve fails; the corrector's solves are unchanged), ``"ipopt"`` (every
+        :meth:`~.nlp.LocalProblem.solve` by IPOPT, and the potential local solves of up
+        to that size too, as with ``newton_min_vars`` = 12) or ``"newton"`` (every
+        potential local solve by the projected Newton method, IPOPT when it fails). For
+        a start-up warm-up of the paths a tick takes only when another fails."""
+        small = max(self.newton_min_vars, self.sqp_max_vars)
         if path == "sqp":
-            return self
+            return self if small == self.newton_min_vars else dataclasses.replace(
+                self, newton_min_vars=small)
         if path == "ipopt":
-            return dataclasses.replace(self, sqp_max_vars=0)
+            return dataclasses.replace(self, sqp_max_vars=0, newton_min_vars=small)
         if path == "newton":
             return dataclasses.replace(self, newton_min_vars=0)
         raise ValueError(f"solver path {path!r} is not one of 'sqp', 'ipopt', 'newton'")

@@ -7,10 +7,11 @@ solver alone is not enough for the minimiser over the whole box the theory relie
 1. screen a fixed set of candidate joint actions with one vectorised NumPy evaluation of
    ``F``: the warm start (last tick's answer), zero, lateral-split seeds (each pair passing
    on either side) and deterministic pseudo-random points of the box;
-2. refine the best ``local_solves`` distinct candidates: CasADi SQP (qrqp) up to
-   ``SolverOptions.newton_min_vars`` variables (the projected Newton method of
-   :mod:`.newton` rescues a start the SQP fails on or ends above), the projected Newton
-   method above (IPOPT when it does not converge);
+2. refine the best ``local_solves`` distinct candidates: the projected Newton method of
+   :mod:`.newton` above ``SolverOptions.newton_min_vars`` variables (by default 0: every
+   game that is not curved), IPOPT when it does not converge; CasADi SQP (qrqp) up to
+   that size and for curved games (with ``newton_min_vars`` > 0 the Newton method
+   rescues a start the SQP fails on or ends above);
 3. a unilateral (Nash) screen of the best point, evaluated incrementally, and a refine
    from any improving deviation;
 4. return the best.

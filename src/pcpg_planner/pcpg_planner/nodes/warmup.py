@@ -30,17 +30,18 @@ def warm_up(stage: Stage, max_others: int) -> None:
     stops growing after start. Nothing to do without a cap.
 
     Each size gets dummy ticks through every solver path a tick of the stage can take
-    (``SolverOptions.for_solver_path``): SQP, then every local solve by IPOPT (the path
-    taken when SQP fails), and for the predictor every potential local solve by the
-    projected Newton method. Their first use pages in code and sizes the heap once (IPOPT
-    and MUMPS, LAPACK's ``eigh``); left to the first SQP failure, that shows as RSS steps
-    of several MB minutes into a run (docs/reliability.md, "Memory";
-    ``tools/rss_probe.py``). The corrector's ticks run once per count of others alongside
-    the ego (0..n), so each of its constraint-subset problems is solved, not only built
-    (a problem's first solve allocates its workspace); their ``a+`` comes from a scratch
-    predictor with a problem cache of its own, dropped afterwards, so the corrector's
-    cache holds only its own problems. The answers are dropped, so no decision depends
-    on them."""
+    (``SolverOptions.for_solver_path``): SQP (for the predictor its potential solves by
+    SQP first, the path a failed Newton solve takes), then every local solve by IPOPT
+    (the path taken when SQP fails), and for the predictor every potential local solve
+    by the projected Newton method (its operating path). Their first use pages in code
+    and sizes the heap once (IPOPT and MUMPS, LAPACK's ``eigh``); left to the first SQP
+    failure, that shows as RSS steps of several MB minutes into a run
+    (docs/reliability.md, "Memory"; ``tools/rss_probe.py``). The corrector's ticks run
+    once per count of others alongside the ego (0..n), so each of its constraint-subset
+    problems is solved, not only built (a problem's first solve allocates its
+    workspace); their ``a+`` comes from a scratch predictor with a problem cache of its
+    own, dropped afterwards, so the corrector's cache holds only its own problems. The
+    answers are dropped, so no decision depends on them."""
     if max_others <= 0:
         return
     ego = Observation(id="ego", position=np.zeros(2), velocity=np.array([0.0, 5.0]))

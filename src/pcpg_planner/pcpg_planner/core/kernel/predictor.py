@@ -4,10 +4,12 @@ with every local solve by the compiled projected Newton method.
 
 What differs from the reference path, and why:
 
-* The local solver. The reference refines up to ``SolverOptions.newton_min_vars``
-  variables with CasADi's SQP (the Newton method rescuing a start SQP fails on) and above
-  with Newton capped at ``SolverOptions.newton_max_iter`` iterations; the kernel uses the
-  compiled Newton method (the configuration's ``max_iter`` iterations) at every size.
+* The local solver's cap. Both refine by the projected Newton method at every size (the
+  reference above ``SolverOptions.newton_min_vars`` variables, by default 0; with 12 it
+  used CasADi's SQP below, which ended in other minima than this Newton method in 2% of
+  the bench's 5-agent planar games); the reference caps it at
+  ``SolverOptions.newton_max_iter`` iterations, the kernel at the configuration's
+  ``max_iter``.
   The reference's cap of 20 was tried in the kernel and aligns nothing
   (`tools/same_minimum.py --agents 50 [--kernel-newton-max-iter 20]`, the same 60 bench
   games: the reference's minimum in 56 planar and 58 path games with 20, 55 and 59 with
