@@ -109,7 +109,7 @@ class SolverOptions:
     #: Kernel path only: hand a polish the kernel's SQP does not converge on to the
     #: reference's CasADi problem (SQP, then IPOPT). False keeps the kernel's own result
     #: (not converged: the grid start stands). In 1200 bench ticks (N = 2, 5, 20) the
-    #: reference solved none of the 36 it was handed, at 11-190 ms of CPU each, the
+    #: reference solved none of the 36 it was handed, at 11-194 ms of CPU each (means), the
     #: kernel's p99 (tools/kernel_decisions.py handoffs, docs/performance.md).
     kernel_reference_polish: bool = True
 
