@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from pcpg_sim.core.geometry import car_corners, convex_gap, rect_distance, swept_gap
 from pcpg_sim.core.world import RunTrace, footprint_gaps, run_metrics
@@ -83,3 +84,20 @@ def test_run_metrics_min_gap_of_cars_passing_side_by_side():
     assert math.isclose(m.min_gap, 0.5, abs_tol=1e-12)
     assert not m.collision and not m.footprint_collision
     assert math.isclose(m.min_distance, 2.5, abs_tol=1e-12)
+
+
+def test_a_standing_car_is_drawn_along_its_lane_where_it_stands():
+    # two 5 m x 2 m cars at rest, centres 2.6 m apart across, both parked along a lane
+    # that has turned 30 deg since the start: drawn along the lane where they stand
+    # (RunTrace.orientations) they are side by side, 0.6 m apart; drawn along the start
+    # heading (north), skewed 30 deg to the line between them, 0.25 m
+    u = np.array([-math.sin(math.pi / 6), math.cos(math.pi / 6)])
+    n = np.array([-u[1], u[0]])
+    pos = np.tile(np.stack([np.zeros(2), 2.6 * n]), (2, 1, 1))  # (2 samples, 2 cars, 2)
+    base = {"ids": ("ego", "v2"), "dt": 0.5, "positions": pos, "velocities": np.zeros_like(pos),
+                "commands": np.zeros((1, 2)), "decisions": [], "sizes": np.array([[5.0, 2.0]] * 2),
+                "headings": np.array([[0.0, 1.0], [0.0, 1.0]])}
+    start = footprint_gaps(RunTrace(**base), 1)
+    here = footprint_gaps(RunTrace(**base, orientations=np.tile(u, (2, 2, 1))), 1)
+    assert float(here[0]) == pytest.approx(0.6, abs=1e-9)
+    assert float(start[0]) == pytest.approx(0.2517, abs=1e-4)
