@@ -303,3 +303,26 @@ def test_ros_run_of_the_arc_stops_in_lane_as_the_ros_free_run_does(tmp_path):
         assert float(np.einsum("ij,ij->i", run.velocities[:, 0], tangents).min()) > -1e-9
         lats = [lane.project(p)[1] for p in run.positions[:, 0]]
         assert max(abs(v) for v in lats) <= 0.45 + 0.01  # in its lane's corridor
+
+
+def test_ros_run_of_highway4_changes_lanes_as_the_ros_free_run(tmp_path):
+    """The highway's lane choice is the sim's behaviour layer: the sim node publishes the
+    ego's chosen lane and desired speed on pcpg/lane_references every tick, and the nodes
+    play with the scenario's others_model (path) and max_players (4 nearest), so the ROS
+    graph's ego changes lanes exactly as the ROS-free one (seed 0, run 17: its leader is
+    slow and the lane to its right free at t = 0)."""
+    from pcpg_sim.replay import golden_config
+
+    config = golden_config("highway4", tmp_path, duration=2.0)  # 4 ticks
+    ros = run_ros("highway4", seed=0, run=17, method="pcpg", config=config,
+                  timeout=LOCKSTEP_TIMEOUT)
+    scenario = load_scenario("highway4", config)
+    sample = scenario.sample(np.random.default_rng([0, 17]))
+    trace, _ = simulate(scenario, sample, "pcpg")
+    assert ros.summary["unanswered_ticks"] == 0 and ros.summary["ticks"] == 4
+    assert ros.parameters["run"]["others_model"] == "path"
+    assert ros.parameters["run"]["max_players"] == 4
+    np.testing.assert_allclose(ros.trace.positions, trace.positions, rtol=0, atol=1e-6)
+    # heading for lane 0 (y = 0) from lane 1 (y = 3.7): the reference the sim published
+    assert ros.trace.positions[-1, 0, 1] < 3.7 - 0.5
+    assert all(len(d.prediction.ids) == 5 for d in ros.trace.decisions)

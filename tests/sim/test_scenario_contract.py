@@ -75,6 +75,7 @@ def test_the_registry_holds_every_scenario_module():
     assert set(SCENARIOS) == {m for m in modules - {"__init__", "base"}
                               if not m.startswith("_")}  # _name: a scenario's helpers
     assert {n: s.kind for n, s in SCENARIOS.items()} == {
-        "highway_merge": Kind.SAMPLED, "intersection": Kind.SAMPLED,
-        "intersection_turns": Kind.SAMPLED, "merge": Kind.RECORDED,
+        "highway4": Kind.SAMPLED, "highway_merge": Kind.SAMPLED,
+        "intersection": Kind.SAMPLED, "intersection_turns": Kind.SAMPLED,
+        "merge": Kind.RECORDED,
         "oncoming": Kind.SAMPLED, "oncoming_arc": Kind.SAMPLED}

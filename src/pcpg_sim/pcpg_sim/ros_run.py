@@ -226,6 +226,9 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
     planning = {**{f"planner.{k}": v for k, v in sections.get("planner", {}).items()},
                 "use_sim_time": True, "publish_markers": markers, "trigger": "lockstep",
                 "model": checked.model.value,
+                # what the scenario tells the planner nodes beyond the file (highway4:
+                # the others are path agents, the player cap)
+                **getattr(checked, "node_params", {}),
                 **(LOCKSTEP_INPUT_QOS if not free_run else {})}
     watchdogs = lockstep_watchdogs(timeout) if not free_run else {}
     if watchdogs:
@@ -236,7 +239,7 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
     parameters = {
         "planner": to_mapping(checked.planner_config), "scenario": to_mapping(checked.config),
         "run": {"scenario_name": scenario, "seed": seed, "run": run, "method": method,
-                "model": checked.model.value,
+                "model": checked.model.value, **getattr(checked, "node_params", {}),
                 "lockstep": not free_run, "speed": speed, "timeout": timeout,
                 "config": str(path)}}
     if record is not None and Path(record).exists():

@@ -13,9 +13,12 @@ holds (``pcpg run``: every reader of the graph has matched every writer of its t
 scenario that knows its lanes as polylines (``lane_paths(sample)``, e.g. ``oncoming_arc``,
 or ``oncoming`` with road edges; an empty answer: none) publishes them once on
 ``pcpg/lane_references`` (latched, stamped 0) just before the first tick, so the planner
-nodes are given the lanes and road edges the ROS-free runs set directly. After the
-scenario's duration it stops and reports the run's metrics (``summary``, printed as
-JSON by ``pcpg-sim``).
+nodes are given the lanes and road edges the ROS-free runs set directly. An ego whose
+lane and desired speed a behaviour layer of the scenario chooses each tick (its policy's
+``references(stamp, ego, others)``, e.g. ``highway4``'s lane changes) has them published
+every tick instead, stamped with the tick, before its odometry: every lane, the ego's as
+chosen with its desired speed. After the scenario's duration it stops and reports the
+run's metrics (``summary``, printed as JSON by ``pcpg-sim``).
 """
 
 from __future__ import annotations
@@ -103,22 +106,29 @@ NODE_PARAMS = (
 
 
 def lane_references(paths: dict[str, Any],
-                    sizes: dict[str, tuple[float, float]] | None = None) -> LaneReferences:
+                    sizes: dict[str, tuple[float, float]] | None = None, stamp: float = 0.0,
+                    speeds: dict[str, float] | None = None) -> LaneReferences:
     """Each agent's :class:`~pcpg_planner.core.lanes.LanePath` as the reference of
-    ``pcpg/lane_references`` that applies from the first tick (stamp 0), speeds kept,
+    ``pcpg/lane_references`` that applies from the tick ``stamp`` (default the first),
     with its car's footprint from ``sizes`` (id -> (length, width) [m]): odometry does
-    not carry it, and without it the nodes would plan with the default 4.4 m x 1.8 m."""
+    not carry it, and without it the nodes would plan with the default 4.4 m x 1.8 m;
+    and the desired speed of ``speeds`` (speeds kept for the agents not in it). A side
+    without an edge (infinite in the LanePath) is sent empty, as the message says it."""
+    def edge(side: Any) -> tuple[float, ...]:
+        values = tuple(float(v) for v in side)
+        return values if all(math.isfinite(v) for v in values) else ()
+
     refs = []
     for agent_id, path in paths.items():
         pts = [(float(x), float(y)) for x, y in path.points]
         d = path.points[1] - path.points[0]
         length, width = (sizes or {}).get(agent_id, (math.nan, math.nan))
+        speed = float((speeds or {}).get(agent_id, math.nan))
         refs.append(dataclasses.replace(
-            LaneReference.along(agent_id, pts[0], d), polyline=tuple(pts),
-            offset=float(path.offset), left=tuple(float(v) for v in path.left),
-            right=tuple(float(v) for v in path.right), length=float(length),
-            width=float(width)))
-    return LaneReferences(stamp=0.0, references=tuple(refs))
+            LaneReference.along(agent_id, pts[0], d, speed), polyline=tuple(pts),
+            offset=float(path.offset), left=edge(path.left), right=edge(path.right),
+            length=float(length), width=float(width)))
+    return LaneReferences(stamp=float(stamp), references=tuple(refs))
 
 
 class SimNode(Node):
@@ -146,6 +156,10 @@ class SimNode(Node):
         lanes = paths(self.sample) if paths is not None else {}  # none: lines latched
         sizes = {a.id: (a.length, a.width) for a in self.loop.world.agents}
         self.lanes_msg = to_lane_references(lane_references(lanes, sizes)) if lanes else None
+        self.lanes, self.sizes = lanes, sizes
+        #: the ego's behaviour layer (None: its lanes are the scenario's, sent once)
+        self.behaviour = getattr(self.loop.world.agents[0].policy, "references", None) \
+            if lanes else None
         self.pub_lanes = (self.create_publisher(MultiDOFJointTrajectory, LANE_REFERENCES,
                                                 qos_profile(LANE_REFERENCES))
                           if self.lanes_msg is not None else None)
@@ -195,7 +209,7 @@ class SimNode(Node):
                                    f"{'lockstep' if self.opts['lockstep'] else 'free-run'}, "
                                    f"sample {self.sample}.")
             self._running, self._t0, self._cpu = True, time.perf_counter(), time.process_time()
-            if self.pub_lanes is not None:
+            if self.pub_lanes is not None and self.behaviour is None:
                 self.pub_lanes.publish(self.lanes_msg)
             self.publish_tick()
             if not self.opts["lockstep"]:
@@ -216,6 +230,10 @@ class SimNode(Node):
         t = self.loop.stamp
         self._latest = None
         obs = self.loop.observations()
+        if self.behaviour is not None and self.pub_lanes is not None:
+            path, speed = self.behaviour(t, obs[0], obs[1:])
+            self.pub_lanes.publish(to_lane_references(lane_references(
+                {**self.lanes, obs[0].id: path}, self.sizes, t, {obs[0].id: speed})))
         clock = clock_cdr(t)
         agents = [odometry_cdr(message_observation(o, t)) for o in obs[1:]]
         ego = odometry_cdr(message_observation(obs[0], t))

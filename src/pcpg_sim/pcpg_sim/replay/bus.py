@@ -133,10 +133,13 @@ def node_parameters(params: Mapping[str, Any], markers: bool) -> list[Any]:
     """The nodes' parameter overrides for a replay with ``params`` (a bag's parameters)."""
     from rclpy.parameter import Parameter
 
-    # a bag whose run parameters name no model is a planar run
+    # a bag whose run parameters name no model is a planar run; others_model and
+    # max_players as the run was told them (a scenario's node_params, e.g. highway4's)
+    run = params.get("run", {})
     values = {**{f"planner.{k}": v for k, v in params["planner"].items()},
               "use_sim_time": True, "publish_markers": markers, "trigger": "lockstep",
-              "model": str(params.get("run", {}).get("model", "planar"))}
+              "model": str(run.get("model", "planar")),
+              **{k: run[k] for k in ("others_model", "max_players") if k in run}}
     return [Parameter(k, value=v) for k, v in values.items()]
 
 
