@@ -30,9 +30,10 @@ def test_golden_bag_replays_to_its_recording(bag):
         pytest.fail(result.report(), pytrace=False)
     assert result.status == "match"
     # the scenario's whole run: 15 s oncoming, 12 s intersection, at dt = 0.5 s; the arc's
-    # golden is cut to its first 3 s (GOLDEN's duration), the turns' is whole (12 s)
-    n = {"oncoming_arc_pcpg": 6, "intersection_turns_pcpg": 24}.get(bag.name) or {
-        "oncoming": 30, "intersection": 24}[bag.name.split("_")[0]]
+    # golden is cut to its first 3 s and the highway's to its first 5 s (GOLDEN's
+    # duration), the turns' is whole (12 s)
+    n = {"oncoming_arc_pcpg": 6, "intersection_turns_pcpg": 24, "highway4_pcpg": 10}.get(
+        bag.name) or {"oncoming": 30, "intersection": 24}[bag.name.split("_")[0]]
     assert len(result.ticks) == n
     # every output the bag recorded was compared: n ticks x (prediction, corrected,
     # command) and one diagnostics array per node per tick

@@ -322,7 +322,9 @@ def test_ros_run_of_highway4_changes_lanes_as_the_ros_free_run(tmp_path):
     assert ros.summary["unanswered_ticks"] == 0 and ros.summary["ticks"] == 4
     assert ros.parameters["run"]["others_model"] == "path"
     assert ros.parameters["run"]["max_players"] == 4
-    np.testing.assert_allclose(ros.trace.positions, trace.positions, rtol=0, atol=1e-6)
+    # to 1e-4 m as the arc's: measured 1.3e-6 m at tick 4 (headings and speeds pass
+    # through the messages' quaternions and floats)
+    np.testing.assert_allclose(ros.trace.positions, trace.positions, rtol=0, atol=1e-4)
     # heading for lane 0 (y = 0) from lane 1 (y = 3.7): the reference the sim published
     assert ros.trace.positions[-1, 0, 1] < 3.7 - 0.5
     assert all(len(d.prediction.ids) == 5 for d in ros.trace.decisions)

@@ -75,6 +75,11 @@ GOLDEN = (
            "PCPG turning left on a 12 m arc across an oncoming car, with an oncoming right "
            "turner into its exit lane and a crossing car (path cars on polylines with road "
            "edges, 5 m x 2 m cars, the cover): the whole 12 s run"),
+    Golden("highway4_pcpg", "highway4", 0, 17, "pcpg",
+           "PCPG on the four-lane highway (6 IDM drivers, 5 m x 2 m cars, the cover, road "
+           "edges): its leader is slow, the lane choice sends it to the free lane on its "
+           "right, the sim publishing its lane and desired speed on pcpg/lane_references "
+           "every tick; the first 5 s", duration=5.0),
 )
 """The golden runs (each recorded by ``run_ros``, the function behind ``pcpg run``)."""
 
