@@ -17,7 +17,9 @@ is deterministic: the same code gives the same file on any load.
 ``handoffs`` counts, per size and model, the ticks whose corrector polish or predictor
 Newton solve the kernel handed to the reference's CasADi problem (``kernel/corrector.py``
 ``_reference_polish``; the predictor's fused call returning status 1), how many of those
-the reference solved, and the CPU time they took: the kernel's tail (docs/performance.md).
+the reference solved, and the CPU time they took; for the predictor's, how often the
+reference's answer ended lower or higher than the unconverged Newton point: the kernel's
+tail (docs/performance.md).
 
 ``timing`` records the kernel's own calls of those ticks (the predictor's potential
 solve, the corrector's safe response) and times each, in the same run, fused (one compiled
@@ -122,10 +124,29 @@ def handoffs(sizes: list[int], decisions: int, seed: int, reference_polish: bool
         ev["newton"] += out[0] == 1
         return out
 
+    newton, value = kernel_predictor.box_newton, kernel_predictor.potential_one
+    last: dict[str, Any] = {}
+
+    def kept_newton(*args: Any) -> Any:  # the step-by-step loop's Newton solves
+        last["newton"] = out = newton(*args)
+        return out
+
+    def compared_value(x: Any, g: Any) -> float:  # F of the reference's answer
+        f = float(value(x, g))
+        _, f_newton, ok, _ = last["newton"]
+        if not ok:
+            tol = 1e-9 * max(1.0, abs(f_newton))
+            ev["newton_lower"] += f < f_newton - tol
+            ev["newton_higher"] += f > f_newton + tol
+        return f
+
     kernel_corrector._reference_polish = counted_polish  # type: ignore[assignment]
     kernel_predictor._solve_fused = counted_fused
+    kernel_predictor.box_newton = kept_newton
+    kernel_predictor.potential_one = compared_value
     print("| N | model | ticks | corrector polishes handed over (reference solved) | their "
-          "CPU ms (mean) | predictor Newton hand-offs | step CPU p99 / max ms |")
+          "CPU ms (mean) | predictor ticks with a Newton hand-off (reference lower / "
+          "higher than the Newton point) | step CPU p99 / max ms |")
     print("|---|---|---|---|---|---|---|")
     for n in sizes:
         for model in MODELS:
@@ -138,7 +159,8 @@ def handoffs(sizes: list[int], decisions: int, seed: int, reference_polish: bool
             cpu = np.array([x.cpu for x in s])
             mean = 1e3 * ev["polish_cpu"] / max(ev["polish"], 1)
             print(f"| {n} | {model.value} | {len(s)} | {ev['polish']} ({ev['polish_ok']}) | "
-                  f"{mean:.1f} | {ev['newton']} | {1e3 * np.percentile(cpu, 99):.2f} / "
+                  f"{mean:.1f} | {ev['newton']} ({ev['newton_lower']} / "
+                  f"{ev['newton_higher']}) | {1e3 * np.percentile(cpu, 99):.2f} / "
                   f"{1e3 * cpu.max():.2f} |")
 
 
