@@ -31,10 +31,12 @@ def test_every_sim_core_module_imports_without_ros_messages_or_nodes():
                          check=False)
     assert out.returncode == 0, out.stderr
     count, scenarios = out.stdout.split()
-    # the registry holds every scenario module of core/scenarios/ (not base.py)
+    # the registry holds every scenario module of core/scenarios/ (not base.py, nor a
+    # private helper shared by scenarios, such as _turning.py)
     import pcpg_sim.core.scenarios as registry
     folder = Path(registry.__file__).parent
-    on_disk = sorted(f.stem for f in folder.glob("*.py") if f.stem not in ("__init__", "base"))
+    on_disk = sorted(f.stem for f in folder.glob("*.py")
+                     if f.stem != "base" and not f.stem.startswith("_"))
     assert int(count) >= 12
     assert scenarios.split(",") == on_disk
     assert {"oncoming", "intersection", "merge"} <= set(on_disk)
