@@ -155,10 +155,10 @@ def test_fused_minimiser_is_the_step_by_step_minimiser(model):
 
 
 def test_without_the_reference_polish_the_decisions_stay_and_no_casadi_problem_is_built():
-    """N = 2 path, 200 bench ticks (5 of them hand a polish to the reference by default,
-    tools/kernel_decisions.py handoffs): with ``kernel_reference_polish`` off the
-    commands and the ego actions are the same bit for bit (the reference solved none of
-    those polishes) and the kernel builds no CasADi problem for the corrector."""
+    """N = 2 path, 200 bench ticks (5 of them hand a polish to the reference with the
+    option on, tools/kernel_decisions.py handoffs): with ``kernel_reference_polish`` off
+    (the default) the commands and the ego actions are the same bit for bit (the
+    reference solved none of those polishes) and the kernel builds no CasADi problem for the corrector."""
     from pcpg_sim import bench
 
     out = {}
@@ -188,6 +188,6 @@ def test_without_the_reference_polish_the_decisions_stay_and_no_casadi_problem_i
         finally:
             bench._sample = real
         out[hand_off] = (np.array(samples), calls.count("safe"))
-    assert out[True][1] >= 1  # the default hands polishes over (and builds the problem)
+    assert out[True][1] >= 1  # on, polishes are handed over (and the problem built)
     assert out[False][1] == 0
     assert np.array_equal(out[True][0].view(np.uint64), out[False][0].view(np.uint64))

@@ -107,11 +107,15 @@ class SolverOptions:
     #: that holds the near others is used, padded with the next nearest).
     subset_sizes: tuple[int, ...] = (1, 2, 4, 8)
     #: Kernel path only: hand a polish the kernel's SQP does not converge on to the
-    #: reference's CasADi problem (SQP, then IPOPT). False keeps the kernel's own result
-    #: (not converged: the grid start stands). In 1200 bench ticks (N = 2, 5, 20) the
-    #: reference solved none of the 36 it was handed, at 11-194 ms of CPU each (means), the
-    #: kernel's p99 (tools/kernel_decisions.py handoffs, docs/performance.md).
-    kernel_reference_polish: bool = True
+    #: reference's CasADi problem (SQP, then IPOPT). False (the default) keeps the
+    #: kernel's own result (not converged: the grid start stands). In 1200 bench ticks
+    #: (N = 2, 5, 20) the reference solved none of the 36 it was handed, at 11-194 ms of
+    #: CPU each (means), the kernel's p99 (tools/kernel_decisions.py handoffs); on the 720
+    #: recorded ticks of ``tools/kernel_decisions.py record`` (seed 7, N = 2, 5, 20, both
+    #: models) True and False differ on the 18 ticks handed over (CasADi solved 0) in the
+    #: iteration count only: command, action, potential, margin, verdict and both
+    #: predictions bit-identical (docs/performance.md "The corrector's hand-off").
+    kernel_reference_polish: bool = False
 
     # -- process and memory -------------------------------------------------------------
     #: BLAS threads for the planner's process (core/blas.py; 0 leaves the library's).
