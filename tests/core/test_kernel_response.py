@@ -158,7 +158,8 @@ def test_without_the_reference_polish_the_decisions_stay_and_no_casadi_problem_i
     """N = 2 path, 200 bench ticks (5 of them hand a polish to the reference with the
     option on, tools/kernel_decisions.py handoffs): with ``kernel_reference_polish`` off
     (the default) the commands and the ego actions are the same bit for bit (the
-    reference solved none of those polishes) and the kernel builds no CasADi problem for the corrector."""
+    reference solved none of those polishes) and the kernel builds no CasADi problem
+    for the corrector."""
     from pcpg_sim import bench
 
     out = {}
