@@ -120,10 +120,9 @@ def prediction_of(game: Game, ids: tuple[str, ...],
                   actions: dict[str, FloatArray]) -> Prediction:
     """The :class:`Prediction` of constant ``actions`` (by agent id, in ``ids`` order)."""
     joint = np.concatenate([actions[i] for i in ids])
-    pos, vel = game.rollout(joint)
-    acc = game.world_accel(joint)[0]
+    pos, vel, acc = game.rollout_accel(joint)  # world_accel once, not twice
     return Prediction(ids=ids, actions={k: v.copy() for k, v in actions.items()},
-                      positions=pos[0], velocities=vel[0], accelerations=acc)
+                      positions=pos[0], velocities=vel[0], accelerations=acc[0])
 
 
 def is_fresh(last: float | None, stamp: float, dt: float) -> bool:

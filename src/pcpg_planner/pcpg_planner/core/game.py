@@ -351,11 +351,18 @@ class Game:
         """Predicted positions and velocities ``(B, T, N, 2)`` at steps k = 1..T."""
         if self.curved:
             return frenet.rollout(self.frames, np.atleast_2d(np.asarray(actions, float)))
-        c = self._roll
-        acc = self.world_accel(actions)[:, None]  # (B, 1, N, 2)
-        pos = c.pos0[None] + c.cpos[None, :, None, None] * acc
-        vel = c.vel0[None] + c.cvel[None, :, None, None] * acc
+        pos, vel, _ = self.rollout_accel(actions)
         return pos, vel
+
+    def rollout_accel(self, actions: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`rollout` and :meth:`world_accel` of ``actions``, the latter once."""
+        acc = self.world_accel(actions)
+        if self.curved:  # (rollout's own branch: no recursion)
+            return (*self.rollout(actions), acc)
+        c = self._roll
+        pos = c.pos0[None] + c.cpos[None, :, None, None] * acc[:, None]
+        vel = c.vel0[None] + c.cvel[None, :, None, None] * acc[:, None]
+        return pos, vel, acc
 
     def _self_costs_from(self, x: FloatArray) -> FloatArray:
         """``J_self`` ``(B, N)``: each agent's is an exact quadratic in the projections
