@@ -1,0 +1,107 @@
+"""Where a kernel-path decision's time goes: the median wall time per decision of the
+planner's stages and of the glue around the compiled calls, on the bench's closed-loop
+ticks (each function wrapped with a ``time.perf_counter`` timer; the wrappers add
+about a microsecond per call).
+
+    .venv/bin/python tools/kernel_glue.py --agents 2,5 [--decisions 200]
+
+Indented rows are parts of the row above them (``Game.build`` and ``prediction_of``
+count both stages' calls). A measurement on a loaded machine: compare rows of one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+from pcpg_planner.core import correction, planner, predictor, safety
+from pcpg_planner.core.game import Game, Model
+from pcpg_planner.core.kernel import corrector as kernel_corrector
+from pcpg_planner.core.kernel import predictor as kernel_predictor
+from pcpg_planner.core.kernel import warm_up
+from pcpg_planner.core.options import SolverOptions
+from pcpg_sim import bench
+
+ROWS = ("step", "predictor.predict", " kernel potential solve", "corrector.correct",
+        " corrector._respond", "  kernel_safe_best_response", "   ego_arrays",
+        "   respond (compiled)", " monitor.check", " Game.build (both)",
+        " prediction_of (both)")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--agents", default="2,5")
+    ap.add_argument("--decisions", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    warm_up()
+    acc: collections.defaultdict[str, float] = collections.defaultdict(float)
+    per: collections.defaultdict[str, list[float]] = collections.defaultdict(list)
+
+    def timed(f: Any, label: str) -> Any:
+        def w(*a: Any, **k: Any) -> Any:
+            t0 = time.perf_counter()
+            out = f(*a, **k)
+            acc[label] += time.perf_counter() - t0
+            return out
+        return w
+
+    predictor.Predictor.predict = timed(  # type: ignore[method-assign]
+        predictor.Predictor.predict, "predictor.predict")
+    kp = kernel_predictor.KernelPotentialSolver
+    kp.solve = timed(kp.solve, " kernel potential solve")  # type: ignore[method-assign]
+    cc = correction.Corrector
+    cc.correct = timed(cc.correct, "corrector.correct")  # type: ignore[method-assign]
+    cc._respond = timed(cc._respond, " corrector._respond")  # type: ignore[method-assign]
+    kc = kernel_corrector
+    kc.kernel_safe_best_response = timed(kc.kernel_safe_best_response,
+                                         "  kernel_safe_best_response")
+    kc.ego_arrays = timed(kc.ego_arrays, "   ego_arrays")
+    kc.respond = timed(kc.respond,  # type: ignore[attr-defined]
+                       "   respond (compiled)")
+    bm = safety.BoundMonitor
+    bm.check = timed(bm.check, " monitor.check")  # type: ignore[method-assign]
+    build = Game.build.__func__  # type: ignore[attr-defined]
+    Game.build = classmethod(timed(build, " Game.build (both)"))  # type: ignore[assignment]
+    for mod in (predictor, correction):
+        mod.prediction_of = timed(mod.prediction_of,  # type: ignore[attr-defined]
+                                  " prediction_of (both)")
+    step = planner.PCPGPlanner.step
+
+    def timed_step(self: Any, *a: Any, **k: Any) -> Any:
+        acc.clear()
+        t0 = time.perf_counter()
+        out = step(self, *a, **k)
+        acc["step"] = time.perf_counter() - t0
+        for key in ROWS:
+            per[key].append(acc.get(key, 0.0))
+        return out
+
+    planner.PCPGPlanner.step = timed_step  # type: ignore[method-assign]
+    sizes = [int(v) for v in args.agents.split(",") if v.strip()]
+    models = (Model.PLANAR, Model.PATH)
+    cols = [(n, m) for n in sizes for m in models]
+    table: dict[tuple[int, Model], list[float]] = {}
+    for n, model in cols:
+        per.clear()
+        bench._decisions(n, model, args.decisions, warmup=20, seed=args.seed,
+                         episode_ticks=20, config=bench.bench_config(), keep_games=False,
+                         options=SolverOptions(path="kernel"))
+        table[(n, model)] = [1e6 * float(np.median(per[key])) for key in ROWS]
+    print("| us per decision (median) | " + " | ".join(f"N = {n} {m.value}" for n, m in cols)
+          + " |")
+    print("|---" * (len(cols) + 1) + "|")
+    for r, key in enumerate(ROWS):
+        name = key.strip()
+        indent = "&nbsp;&nbsp;" * (len(key) - len(name))
+        print(f"| {indent}{name} | " + " | ".join(f"{table[c][r]:.0f}" for c in cols) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
