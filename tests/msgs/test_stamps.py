@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -40,6 +42,22 @@ def test_decimal_literals_and_accumulated_floats() -> None:
 def test_ns_round_trip_is_exact(ns: int) -> None:
     assert seconds_to_ns(ns_to_seconds(ns)) == ns
     assert time_to_ns(ns_to_time(ns)) == ns
+
+
+@given(st.one_of(st.floats(allow_nan=False, allow_infinity=False),
+                 st.integers(min_value=-(2**70), max_value=2**70),
+                 st.integers(min_value=-(2**40), max_value=2**40).map(lambda k: (k + 0.5) / 1e9)))
+def test_seconds_to_ns_is_the_exact_nearest_nanosecond_ties_to_even(seconds: float) -> None:
+    """The integer path gives what the exact rational gives, on any float (ties included:
+    half-nanosecond values) and int."""
+    assert seconds_to_ns(seconds) == round(Fraction(seconds) * 1_000_000_000)
+
+
+def test_seconds_to_ns_ties_go_to_even() -> None:
+    # 2**-10 s is exactly 976562.5 ns and 3 * 2**-10 s exactly 2929687.5 ns: both ties
+    assert seconds_to_ns(2.0**-10) == 976_562 and seconds_to_ns(3 * 2.0**-10) == 2_929_688
+    assert seconds_to_ns(-(2.0**-10)) == -976_562
+    assert seconds_to_ns(np.float64(0.1)) == 100_000_000 and seconds_to_ns(7) == 7 * 10**9
 
 
 @given(st.integers(min_value=-(2**60), max_value=2**60))

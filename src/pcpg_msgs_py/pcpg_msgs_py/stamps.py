@@ -41,11 +41,23 @@ _INT32_MAX = 2**31 - 1
 
 
 def seconds_to_ns(seconds: float) -> int:
-    """Return ``seconds`` as the nearest whole number of nanoseconds (exact arithmetic)."""
+    """Return ``seconds`` as the nearest whole number of nanoseconds (exact arithmetic,
+    ties to even, as ``round(Fraction(seconds) * NS_PER_S)``).
+
+    It is rounded from the exact ratio ``n / d`` of ``seconds`` in integers: the same
+    result as the Fraction, about a tenth of its time (every message a node writes or
+    pairs takes a few of these per tick)."""
     if not math.isfinite(seconds):
         msg = f"Cannot convert the non-finite stamp {seconds!r} s to nanoseconds."
         raise MsgsError(msg)
-    return round(Fraction(seconds) * NS_PER_S)
+    try:
+        n, d = seconds.as_integer_ratio()  # exact; d > 0
+    except AttributeError:  # a number type without it (e.g. some NumPy integers)
+        n, d = Fraction(seconds).as_integer_ratio()
+    q, r = divmod(n * NS_PER_S, d)
+    if 2 * r > d or (2 * r == d and q & 1):  # past half a nanosecond, or a tie to even
+        q += 1
+    return q
 
 
 def ns_to_seconds(ns: int) -> float:
