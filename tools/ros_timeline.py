@@ -8,7 +8,7 @@ return of every ``publish``; then prints, per step of the path, the median over 
 (the first and the last left out) [ms]. The steps between the solves are the overhead ``pcpg bench
 --ros`` reports; the probe adds a few microseconds per stamp.
 
-    ROS_DOMAIN_ID=17 .venv/bin/python tools/ros_timeline.py [--run 0]
+    ROS_DOMAIN_ID=17 .venv/bin/python tools/ros_timeline.py [--run 0] [--executor events]
     .venv/bin/python tools/ros_timeline.py --codecs   # per-message write/read cost [us]
 
 ``--codecs`` instead times, per message of the oncoming graph (2 agents, 4 steps), the
@@ -145,6 +145,8 @@ def codecs(number: int = 2000) -> None:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--run", type=int, default=0, help="run index of seed 0 (default 0)")
+    p.add_argument("--executor", choices=("single", "events"), default="single",
+                   help="the nodes' --executor (default single)")
     p.add_argument("--codecs", action="store_true", help="time the message codecs instead")
     args = p.parse_args(argv)
     if args.codecs:
@@ -159,7 +161,8 @@ def main(argv: list[str] | None = None) -> int:
         os.environ["PCPG_PROBE"] = str(logs)
         os.environ["PYTHONPATH"] = os.pathsep.join(
             [tmp, *filter(None, [os.environ.get("PYTHONPATH")])])
-        summary = _three_processes(seed=0, run=args.run, timeout=120.0)
+        summary = _three_processes(seed=0, run=args.run, timeout=120.0,
+                                   executor=args.executor)
         if "error" in summary:
             print(summary["error"], file=sys.stderr)
             return 1

@@ -10,9 +10,13 @@ The executor is a ``SingleThreadedExecutor`` by default, on purpose: with rclpy'
 running is put into the next wait set again and found ready again, so the spinning thread
 loops while holding the GIL and starves the worker threads; measured on oncoming, a 30-tick
 lockstep run took 15-33 s of wall time instead of 0.8 s, with 2-4 ticks timing out. The
-GIL gives threads no parallelism here anyway. ``executor="multi"`` keeps the other one;
-``executor="events"`` is rclpy's EventsExecutor (:mod:`pcpg_planner.nodes.executors`: no
-wait set rebuilt per callback; not with the live view, whose guard condition it refuses).
+GIL gives threads no parallelism here anyway. ``executor="multi"`` keeps the other one.
+``executor="events"`` is rclpy's EventsExecutor (:mod:`pcpg_planner.nodes.executors`:
+no wait set rebuilt per callback, a lower per-tick overhead; not with the live view,
+whose guard condition it refuses). It is spun one callback at a time (``spin_once``):
+its ``spin_until_future_complete`` looks at its timeout only when its event queue is
+empty, which in one process, where every callback queues the next message, it never is
+until the run ends (a SIGINT then waited for the end of a 100 s run).
 
 The parameters come from the scenario's parameter file (``config/<scenario>.yaml`` or
 ``config``), checked by the same schema as ``pcpg sim``; with ``record`` the bag gets every
@@ -203,9 +207,9 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
             prediction_timeout: float | None = None) -> RosRun:
     """Run ``scenario`` through the three nodes in this process; return its outcome.
 
-    ``executor`` is ``"single"`` (one SingleThreadedExecutor, the default), ``"events"``
-    (rclpy's EventsExecutor) or ``"multi"`` (rclpy's MultiThreadedExecutor, one thread
-    per node and one spare); see the module notes for why the default is single.
+    ``executor`` is ``"single"`` (one SingleThreadedExecutor, the default),
+    ``"events"`` (rclpy's EventsExecutor) or ``"multi"`` (rclpy's MultiThreadedExecutor,
+    one thread per node and one spare); see the module notes.
     ``live_view`` serves the contract topics on a Foxglove WebSocket
     (:mod:`pcpg_planner.nodes.live_view`) from before the first tick.
     ``prediction_timeout`` [s] overrides the corrector's wait for the predictor (None: in
@@ -276,7 +280,10 @@ def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: 
         started = time.monotonic()
         while not (sim.finished.done() or interrupt.raised) \
                 and time.monotonic() - started < limit:
-            spinner.spin_until_future_complete(sim.finished, timeout_sec=_POLL)
+            if executor == "events":  # one callback at a time: see the module notes
+                spinner.spin_once(timeout_sec=_POLL)
+            else:
+                spinner.spin_until_future_complete(sim.finished, timeout_sec=_POLL)
         if not (sim.finished.done() or interrupt.raised):
             missing = unmatched(graph)
             raise PCPGError(f"The run did not finish within {limit:.0f} s of wall time"

@@ -10,8 +10,9 @@ executables install none of rclpy's handlers: SIGINT and SIGTERM only set a flag
 steady timer of :data:`STOP_POLL` s makes sure it looks at least that often), and then
 the node is destroyed and the context shut down in order, on the main thread.
 
-``--executor single|events`` chooses the executor (:mod:`.executors`; the events
-executor is given the :data:`STOP_POLL` timeout on each spin instead of the timer).
+``--executor single|events`` chooses the executor (:mod:`.executors`; default single;
+the events executor is given the :data:`STOP_POLL` timeout on each spin instead of the
+timer).
 """
 
 from __future__ import annotations
@@ -81,7 +82,7 @@ def run_node(prog: str, usage: str, factory: Callable[..., Node], args: list[str
     the node's ``finished`` future (if any) is done, then returns ``after(node)`` (or 0)."""
     from rclpy._rclpy_pybind11 import RCLInvalidROSArgsError
 
-    from .executors import EXECUTOR_HELP, parse_executor_args
+    from .executors import EXECUTOR_HELP, default_executor, parse_executor_args
     from .live_view import LIVE_VIEW_HELP, parse_live_view_args
     from .ros_args import check_params_files, ros_arg_error
 
@@ -100,7 +101,8 @@ def run_node(prog: str, usage: str, factory: Callable[..., Node], args: list[str
         return 0
     try:
         live, extra = parse_live_view_args(extra)
-        executor, extra = parse_executor_args(extra)
+        named, extra = parse_executor_args(extra)
+        executor = named or default_executor(live is not None)
         if live is not None and executor == "events":
             raise PCPGError("--foxglove needs --executor single (the live view wakes the "
                             "executor with a guard condition, which the events executor "

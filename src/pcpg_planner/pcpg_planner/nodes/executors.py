@@ -1,14 +1,19 @@
 """The rclpy executors a node executable (``--executor``) or ``pcpg run`` spins on.
 
-- ``single`` (the default): rclpy's ``SingleThreadedExecutor``. It rebuilds its wait set
-  in Python from every entity of its nodes (subscriptions, timers, the parameter and
-  lifecycle services, QoS event handlers) before each callback.
-- ``events``: rclpy's ``EventsExecutor`` (``rclpy.experimental``, backported to Jazzy in
-  rclpy 7.1.4): rmw's "new data" callbacks feed an event queue in C++, so a callback costs
-  no wait set. Measured on the three-process lockstep oncoming graph: a lower per-tick
-  overhead and CPU time (docs/performance.md, "ROS graph"). Two limits of rclpy 7.1.6,
-  the version pinned here: its ``spin_once()`` *without* a timeout never returns, even
-  with a 0.1 s timer due (a node with that one timer: 20 calls in 2 s with
+- ``single``: rclpy's ``SingleThreadedExecutor``. It rebuilds its wait set in Python
+  from every entity of its nodes (subscriptions, timers, the parameter and lifecycle
+  services, QoS event handlers) before each callback. The default
+  (:func:`default_executor`).
+- ``events``: rclpy's ``EventsExecutor``
+  (``rclpy.experimental``, backported to Jazzy in rclpy 7.1.4): rmw's "new data"
+  callbacks feed an event queue in C++, so a callback costs no wait set. On the
+  lockstep oncoming graph it gives a lower per-tick overhead and CPU time than
+  ``single``, in one process and in three (docs/performance.md, "ROS graph"); not the
+  default because under overload (``pcpg soak``: 50 agents at 10 Hz, at load 26) it
+  dropped 32 of 291 snapshots (too old, or skipped) where ``single`` dropped none
+  (both runs, back to back, missed the soak's other checks at that load). Two limits
+  of rclpy 7.1.6, the version pinned here: its ``spin_once()`` *without* a timeout never
+  returns, even with a 0.1 s timer due (a node with that one timer: 20 calls in 2 s with
   ``timeout_sec=0.5``, none and no return in 20 s without; under gdb the main thread
   loops in C++ on ``steady_clock::now()`` with the GIL released, so no callback and no
   Python signal handler runs: that is how the three-process run hung until killed), so
@@ -22,12 +27,14 @@
 
 from __future__ import annotations
 
+import contextlib
+import sys
 from typing import Any
 
 from pcpg_planner.core.errors import ConfigError
 
 __all__ = ["EXECUTORS", "EXECUTOR_HELP", "NODE_EXECUTORS", "create_executor",
-           "parse_executor_args", "spin_timeout"]
+           "default_executor", "parse_executor_args", "spin_timeout"]
 
 EXECUTORS = ("single", "events", "multi")
 """Every executor name :func:`create_executor` knows."""
@@ -37,10 +44,17 @@ NODE_EXECUTORS = ("single", "events")
 
 EXECUTOR_HELP = """
 executor:
-  --executor single   rclpy's SingleThreadedExecutor (default)
+  --executor single   rclpy's SingleThreadedExecutor (the default)
   --executor events   rclpy's EventsExecutor (rclpy.experimental): no wait set rebuilt
-                      per callback, a lower per-tick overhead (docs/performance.md)
+                      per callback, a lower per-tick overhead in lockstep
+                      (docs/performance.md, "ROS graph"); not with --foxglove
 """
+
+
+def default_executor(live_view: bool) -> str:
+    """The executor when none is named: ``single`` (module notes: why not ``events``;
+    with the live view, ``events`` cannot be used at all)."""
+    return "single"
 
 
 def create_executor(name: str, *, context: Any = None, threads: int | None = None) -> Any:
@@ -53,12 +67,23 @@ def create_executor(name: str, *, context: Any = None, threads: int | None = Non
     if name == "events":
         from rclpy.experimental import EventsExecutor
 
-        return EventsExecutor(context=context)
+        # rclpy's factory calls faulthandler.enable(), which needs sys.stderr to have a
+        # file descriptor: not so under pytest's capsys or any stream put in its place
+        with contextlib.redirect_stderr(sys.stderr if _has_fileno(sys.stderr)
+                                        else sys.__stderr__):
+            return EventsExecutor(context=context)
     if name == "multi":
         from rclpy.executors import MultiThreadedExecutor
 
         return MultiThreadedExecutor(num_threads=threads, context=context)
     raise ConfigError(f"Unknown executor {name!r}; use one of {', '.join(EXECUTORS)}.")
+
+
+def _has_fileno(stream: Any) -> bool:
+    try:
+        return int(stream.fileno()) >= 0
+    except (AttributeError, OSError, ValueError):
+        return False
 
 
 def spin_timeout(name: str, wanted: float | None, poll: float) -> float | None:
@@ -70,10 +95,11 @@ def spin_timeout(name: str, wanted: float | None, poll: float) -> float | None:
     return wanted
 
 
-def parse_executor_args(args: list[str]) -> tuple[str, list[str]]:
+def parse_executor_args(args: list[str]) -> tuple[str | None, list[str]]:
     """``--executor NAME`` (or ``--executor=NAME``) taken out of ``args``: the name
-    (``single`` when absent) and the other arguments."""
-    name, rest = "single", []
+    (None when absent: :func:`default_executor`) and the other arguments."""
+    name: str | None = None
+    rest: list[str] = []
     it = iter(args)
     for arg in it:
         if arg == "--executor" or arg.startswith("--executor="):
