@@ -16,10 +16,18 @@
       # clipped on its own, so the norm of a planar command reaches sqrt(2) *
       # accel_max (4.24 m/s^2). Unit: m/s^2; range [0.1, 10].
       accel_max: 3.0
-      # d_d of eq. 36. 15 m: 1.5 s at the 10 m/s closing speed of the oncoming
-      # scenario, so the interaction is felt early enough to swerve at 3 m/s^2. Unit:
-      # m; range [0.1, 100].
-      comfort_distance: 15.0
+      # Oncoming: 16 m, not the schema's 15. J_ij = d_d^2 / (d^2 + delta) per step;
+      # with known costs (pg-known) the game at 15 m chose passes just above 4 m at
+      # the 0.5 s samples that dipped below it between them (3/100 grazes at 3.93 m on
+      # seed 101; 23/500 at 3.89 m on seed 0 before this value). Chosen as the
+      # smallest whole metre with no pg-known collision on the calibration seeds 100
+      # and 101 (100 runs each; never reported): pg-known 0/200 (closest 4.13 m, 4.10
+      # m), pcpg 0/200 with 5.81 and 5.93 deg average heading deviation, while pg with
+      # the assumed costs still collides (29/100 on seed 101). 17 m: pg-known 0/100
+      # (4.28 m) but pcpg 6.01 deg on seed 101; a 1.5 s horizon with 17 m: pg-known
+      # 2/100 and 10 ticks without a safe strategy (docs/results.md). Unit: m; range
+      # [0.1, 100].
+      comfort_distance: 16.0
       # delta of eq. 36; keeps J_ij finite at contact, caps it at d_d^2/delta per
       # step. Unit: m^2; range [1e-06, 100].
       delta: 1.0

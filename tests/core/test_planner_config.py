@@ -102,9 +102,11 @@ def test_config_file_lists_every_key_with_its_default():
     sections = load_yaml_sections(ROOT / "config" / "oncoming.yaml")
     assert set(sections["planner"]) == {i.name for i in describe(PlannerConfig)}
     cfg = load_section(PlannerConfig, sections["planner"], where="planner")
-    # Every value is the schema default except the one the scenario chooses on purpose:
-    # oncoming's reachable sets are the jerk sets (docs/results.md), the default the ball.
-    assert cfg == dataclasses.replace(PlannerConfig(), reach_set="jerk")
+    # Every value is the schema default except the ones the scenario chooses on purpose:
+    # oncoming's reachable sets are the jerk sets (docs/results.md), the default the
+    # ball; its d_d is 16 m (calibrated on seeds 100-101 for pg-known), the default 15.
+    assert cfg == dataclasses.replace(PlannerConfig(), reach_set="jerk",
+                                      comfort_distance=16.0)
 
 
 def test_bad_yaml_file_is_refused(tmp_path):

@@ -184,7 +184,18 @@ class OncomingScenario(EgoNorthbound):
 SPEC = ScenarioSpec(
     name="oncoming", title="Oncoming-traffic scenario (paper section VI-A)",
     kind=Kind.SAMPLED, config=OncomingRoadConfig, scenario=OncomingScenario,
-    planner={"reach_set": PlannerValue("jerk", (
+    planner={"comfort_distance": PlannerValue(16.0, (
+        "Oncoming: 16 m, not the schema's 15. J_ij = d_d^2 / (d^2 + delta) per step; with "
+        "known costs (pg-known) the game at 15 m chose passes just above 4 m at the 0.5 s "
+        "samples that dipped below it between them (3/100 grazes at 3.93 m on seed 101; "
+        "23/500 at 3.89 m on seed 0 before this value). Chosen as the smallest whole "
+        "metre with no pg-known collision on the calibration seeds 100 and 101 (100 runs "
+        "each; never reported): pg-known 0/200 (closest 4.13 m, 4.10 m), pcpg 0/200 with "
+        "5.81 and 5.93 deg average heading deviation, while pg with the assumed costs "
+        "still collides (29/100 on seed 101). 17 m: pg-known 0/100 (4.28 m) but pcpg "
+        "6.01 deg on seed 101; a 1.5 s horizon with 17 m: pg-known 2/100 and 10 ticks "
+        "without a safe strategy (docs/results.md).")),
+        "reach_set": PlannerValue("jerk", (
         "Oncoming: 'jerk', not the paper's C ball. The other car's action stays within K1 "
         "(tau - t + 1) dt of its last observed one (eq. 19; the simulated driver's rate "
         "limit keeps it) and in the action box; its predicted change a+(t) - a+(t-1) is "
