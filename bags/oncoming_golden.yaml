@@ -5,7 +5,7 @@
       dt: 0.5
       horizon_steps: 4
       accel_max: 3.0
-      comfort_distance: 15.0
+      comfort_distance: 16.0
       delta: 1.0
       q_lat: 0.1
       q_lon: 0.0
@@ -40,6 +40,8 @@
       footprint_circles: 1
       footprint_margin: 0.5
       hard_brake: 0.0
+      standstill: false
+      stop_in_lane: false
     scenario:
       duration: 15.0
       speed: 5.0
@@ -51,3 +53,8 @@
       jerk_limit: 2.94
       obs_noise_pos: 0.0
       obs_noise_vel: 0.0
+      road_edges: false
+      road_width: 7.0
+      car_length: 4.4
+      car_width: 1.8
+      standstill: false

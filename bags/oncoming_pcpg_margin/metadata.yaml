@@ -3,7 +3,7 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data:
     pcpg.parameters: "planner:\n  accel_max: 3.0\n  assumed_desired_speed: 5.0\n \
-      \ assumed_speed_mode: fixed\n  assumed_theta: 1.0\n  comfort_distance: 15.0\n\
+      \ assumed_speed_mode: fixed\n  assumed_theta: 1.0\n  comfort_distance: 16.0\n\
       \  delta: 1.0\n  dt: 0.5\n  edge_margin: 1.0\n  edge_weight: 20.0\n  ego_desired_speed:
       5.0\n  enforce_k2: true\n  footprint_circles: 1\n  footprint_margin: 0.5\n \
       \ hard_brake: 0.0\n  horizon_steps: 4\n  k1: 2.94\n  k2: 2.94\n  local_solves:

@@ -3,7 +3,7 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data:
     pcpg.parameters: "planner:\n  accel_max: 3.0\n  assumed_desired_speed: 5.0\n \
-      \ assumed_speed_mode: fixed\n  assumed_theta: 1.0\n  comfort_distance: 15.0\n\
+      \ assumed_speed_mode: fixed\n  assumed_theta: 1.0\n  comfort_distance: 16.0\n\
       \  delta: 1.0\n  dt: 0.5\n  edge_margin: 1.0\n  edge_weight: 20.0\n  ego_desired_speed:
       5.0\n  enforce_k2: true\n  footprint_circles: 1\n  footprint_margin: 0.5\n \
       \ hard_brake: 0.0\n  horizon_steps: 4\n  k1: 2.94\n  k2: 2.94\n  local_solves:
@@ -149,29 +149,6 @@ rosbag2_bagfile_information:
       type: trajectory_msgs/msg/MultiDOFJointTrajectory
       type_description_hash: 
         RIHS01_3a18fd095292a65cfde8833c72985a30af981f3ec44494655c6267262b443a4a
-  - message_count: 60
-    topic_metadata:
-      name: /diagnostics
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 0
-          sec: 0
-        depth: 10
-        durability: volatile
-        history: keep_last
-        lifespan:
-          nsec: 0
-          sec: 0
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 0
-          sec: 0
-        reliability: reliable
-      serialization_format: cdr
-      type: diagnostic_msgs/msg/DiagnosticArray
-      type_description_hash: 
-        RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
   - message_count: 30
     topic_metadata:
       name: /pcpg/corrected_prediction
@@ -218,4 +195,27 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/AccelStamped
       type_description_hash: 
         RIHS01_ef1df9eabae0a708cc049a061ebcddc4e2a5f745730100ba680e086a9698b165
+  - message_count: 60
+    topic_metadata:
+      name: /diagnostics
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 10
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: diagnostic_msgs/msg/DiagnosticArray
+      type_description_hash: 
+        RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
   version: 9

@@ -4,7 +4,6 @@ action set, clipped per component), so its norm reaches sqrt(2) * accel_max; the
 
 from __future__ import annotations
 
-import math
 import subprocess
 import sys
 from pathlib import Path
@@ -17,8 +16,8 @@ from pcpg_sim.core.study import study_scenario
 
 
 @pytest.mark.parametrize(("method", "run", "norm"), [
-    ("pcca-clipped", 2, 3.0 * math.sqrt(2.0)),  # a corner of the box: (3, 3)
-    ("pcpg", 7, 3.1237),  # (-3, -0.87): beyond a 3 m/s^2 disc (reach_set jerk)
+    ("pcca-clipped", 2, 4.1847),  # (2.92, 3): nearly a corner of the box (d_d 16 m)
+    ("pcpg", 7, 3.1309),  # (-3, -0.90): beyond a 3 m/s^2 disc (reach_set jerk, d_d 16 m)
 ])
 def test_commands_stay_in_the_box_and_their_norm_leaves_the_disc(method, run, norm):
     sc = study_scenario("oncoming")
