@@ -342,3 +342,32 @@
       # ego does not weave between two lanes (seed 100, runs 0-49, method pcpg). Unit:
       # -; range [0, 100].
       merge_abort_limit: 2
+      # Gap acceptance of an ego slower than the car behind the gap (gap_rule's
+      # accel): it is taken to speed up at this rate during the lane change, up to
+      # that car's speed, instead of keeping its speed; from rest at the stop line a
+      # gap ahead of a 15 m/s car then needs 43.5 m, not 52 m (which the 8-40 m gaps
+      # never offer, so a stopped ego waited for the whole platoon). 2 m/s^2: the
+      # firm, comfortable rate of stop_decel, well inside the 3.5 m/s^2 of the action
+      # box along the lane; 0 keeps the speed, the NGSIM rule (seed 100, runs 0-99,
+      # method pcpg). Unit: m/s^2; range [0, 10].
+      pull_away_accel: 2.0
+      # A run lasts at least duration, and longer when its platoon is slow: until the
+      # last main-lane car's rear passes the stop line at its sampled speed, plus this
+      # margin, so that an ego that waits for the whole platoon can still merge behind
+      # it: 6 s is the 3 s lane change plus the 0.5 s headway asked behind that car
+      # and room for it to have slowed on the way (HighwayMergeScenario.run_steps); 0:
+      # every run lasts duration (seed 100, runs 0-99, method pcpg). Unit: s; range
+      # [0, 60].
+      pass_margin: 6.0
+      # Car following in the main lane, within this bumper-to-bumper distance: a
+      # merged ego's desired speed is ego_speed, raised to the speed of a faster car
+      # behind it (at most line_up_speed_max) and lowered to that of a slower car
+      # ahead (MergingEgo.flow_speed); a main-lane driver's is its sampled one,
+      # lowered to that of a slower car ahead in its lane, the merged ego included
+      # (Attending). 30 m is 2 s at 15 m/s, about twice a 1 s headway; 0: no
+      # following. Without it a fast main-lane driver with a high theta drove through
+      # the slower car ahead of it, and a merged ego squeezed between a slower leader
+      # and a closing follower swerved right past the lane end, where there is no
+      # road: 5 of seed 100's runs 0-49 without it, 0 of its runs 0-99 with it (method
+      # pcpg). Unit: m; range [0, 500].
+      follow_range: 30.0

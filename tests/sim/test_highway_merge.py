@@ -109,3 +109,129 @@ def test_a_closing_gap_is_abandoned_and_there_is_no_forced_merge(scenario):
     ego._decide(20.0, c.lane_end - c.end_margin, 0.0, 2.2,
                 [("a", c.lane_end - c.end_margin + 10.0, 15.0)], halves)
     assert ego.committed and ego.commit_reason == "gap accepted after waiting"
+
+
+def test_a_stopped_ego_pulls_away_in_the_gap_rule():
+    """gap_rule's accel: an ego at rest speeds up during the lane change, so the gap it
+    needs ahead of a 15 m/s car is 43.5 m at 2 m/s^2 (45 m closed, 9 m travelled, 7.5 m
+    headway), not the 52.5 m of an ego that stays at rest; accel 0 is the NGSIM rule."""
+    from pcpg_sim.core.merge import gap_rule
+
+    def check(gap: float, accel: float):
+        # the ego's rear bumper `gap` ahead of the follower's front bumper, nobody ahead
+        lane = [(-(gap + 4.4), 15.0, 2.2)]
+        return gap_rule(0.0, 0.0, 2.2, lane, lead_headway=0.5, lag_headway=0.5, tau=3.0,
+                        time_left=10.0, accel=accel)
+
+    for accel, need in ((0.0, 52.5), (2.0, 43.5)):
+        assert check(need + 0.05, accel).acceptable
+        assert not check(need - 0.05, accel).acceptable
+    g = check(43.5, 2.0)
+    assert g.lag_gap == pytest.approx(7.5) and g.lag_needed == pytest.approx(7.5)
+    # the speed-up stops at the follower's speed: 14 m/s, 1 s short of it at 2 m/s^2
+    lane = [(-50.0, 15.0, 2.2)]
+    g = gap_rule(0.0, 13.0, 2.2, lane, lead_headway=0.5, lag_headway=0.5, tau=3.0,
+                 time_left=10.0, accel=2.0)
+    travel = 13.0 + 1.0 + 15.0 * 2.0  # 1 s from 13 to 15 m/s, then 2 s at 15
+    assert g.lag_gap == pytest.approx(min(50.0 - 4.4, 50.0 - 4.4 + travel - 45.0))
+    # a car ahead: the ego's faster end speed asks the lead headway at 15 m/s
+    lane = [(30.0, 15.0, 2.2), (-50.0, 15.0, 2.2)]
+    g = gap_rule(0.0, 0.0, 2.2, lane, lead_headway=0.5, lag_headway=0.5, tau=3.0,
+                 time_left=10.0, accel=2.0)
+    assert g.lead_needed == pytest.approx(0.5 * 6.0)
+    assert g.lead_gap == pytest.approx(30.0 - 4.4)
+    # no car behind: the ego keeps its speed (nothing to match)
+    g = gap_rule(0.0, 0.0, 2.2, lane[:1], lead_headway=0.5, lag_headway=0.5, tau=3.0,
+                 time_left=10.0, accel=2.0)
+    assert g.lead_needed == 0.0
+
+
+def test_a_merged_ego_speeds_up_to_a_faster_follower(scenario):
+    c = scenario.config
+    ego = MergingEgo(inner=None, config=c)
+    assert ego.flow_speed(100.0, 2.2, []) == c.ego_speed
+    # a 17 m/s car 20 m behind (bumper to bumper): the ego takes its speed
+    assert ego.flow_speed(100.0, 2.2, [(100.0 - 24.4, 17.0, 2.2)]) == 17.0
+    # beyond follow_range, or slower: ego_speed
+    far = 100.0 - 4.4 - c.follow_range - 1.0
+    assert ego.flow_speed(100.0, 2.2, [(far, 17.0, 2.2)]) == c.ego_speed
+    assert ego.flow_speed(100.0, 2.2, [(80.0, 12.0, 2.2)]) == c.ego_speed
+    # at most line_up_speed_max; a faster car ahead does not count
+    assert ego.flow_speed(100.0, 2.2, [(90.0, 30.0, 2.2)]) == c.line_up_speed_max
+    assert ego.flow_speed(100.0, 2.2, [(120.0, 19.0, 2.2)]) == c.ego_speed
+    # a slower car ahead within follow_range sets the speed, even with a faster
+    # follower (the ego follows rather than passes on the right); beyond it, not
+    assert ego.flow_speed(100.0, 2.2, [(120.0, 12.5, 2.2)]) == 12.5
+    assert ego.flow_speed(100.0, 2.2, [(120.0, 12.5, 2.2), (80.0, 17.0, 2.2)]) == 12.5
+    assert ego.flow_speed(100.0, 2.2, [(100.0 + 4.4 + c.follow_range + 1.0, 12.5, 2.2)]) \
+        == c.ego_speed
+
+
+def test_a_gap_is_abandoned_only_while_the_ego_can_stop_at_the_stop_line(scenario):
+    c = scenario.config
+    stop = c.lane_end - c.end_margin
+    ego = MergingEgo(inner=None, config=c)
+    v = 10.0  # stops in 25 m at 2 m/s^2
+    assert ego.can_stop(stop - 25.0, v) and not ego.can_stop(stop - 24.0, v)
+    assert ego.can_stop(stop, 0.0) and not ego.can_stop(stop + 1.0, 0.5)
+    # a closing follower, as in test_a_closing_gap_is_abandoned...: past the point
+    # where it could stop, the commitment holds (seed 100's run 23 went back to the
+    # merge lane at 194 m, 11 m/s, and ran past the lane end)
+    halves = {"a": 2.2, "b": 2.2}
+    for s_e, kept in ((stop - 25.0, False), (stop - 24.0, True)):
+        ego = MergingEgo(inner=None, config=c)
+        ego.committed = True
+        lane = [("a", s_e + 30.0, 15.0), ("b", s_e - 10.0, 15.0)]
+        ego._decide(11.0, s_e, v, 2.2, lane, halves)
+        assert ego.committed is kept
+
+
+class _Recorder:
+    """A stand-in planner that records the desired speeds it is given."""
+
+    method = "pg"
+
+    def __init__(self):
+        self.speeds = []
+
+    def set_desired_speed(self, v):
+        self.speeds.append(v)
+
+    def step(self, stamp, me, others, **kw):
+        return others
+
+
+def test_a_main_lane_driver_follows_the_slower_car_ahead(scenario):
+    from pcpg_planner.core.planner import Observation
+    from pcpg_sim.core.scenarios.highway_merge import Attending
+
+    c = scenario.config
+    k = c.longitudinal_scale
+
+    def obs(i, s, d, v):  # on the road [m, m/s] -> the planning frame
+        return Observation(id=i, position=np.array([s / k, d]),
+                           velocity=np.array([v / k, 0.0]), length=4.4, width=1.8)
+
+    rec = _Recorder()
+    driver = Attending(rec, c, desired_speed=17.0)
+    me = obs("v2", 0.0, 0.0, 16.0)
+    # a 12 m/s car 20 m ahead (bumper to bumper) in the lane: 12 m/s
+    driver.step(0.0, me, [obs("v1", 24.4, 0.0, 12.0)])
+    # the merged ego counts once its centre is in the lane, not from the merge lane
+    driver.step(0.5, me, [obs("ego", 24.4, -1.0, 11.0)])
+    driver.step(1.0, me, [obs("ego", 24.4, -c.lane_width, 11.0)])
+    # beyond follow_range or faster: its own 17 m/s
+    driver.step(1.5, me, [obs("v1", 4.4 + c.follow_range + 1.0, 0.0, 12.0)])
+    driver.step(2.0, me, [obs("v1", 24.4, 0.0, 19.0)])
+    assert np.allclose(np.array(rec.speeds) * k, [12.0, 11.0, 17.0, 17.0, 17.0])
+
+
+def test_a_slow_platoon_lengthens_the_run(scenario):
+    c, dt = scenario.config, scenario.planner_config.dt
+    sample = {"vehicles": 2.0, "s_v1": 0.0, "speed_v1": 15.0, "s_v2": -30.0, "speed_v2": 15.0}
+    assert scenario.run_steps(sample) == scenario.steps  # it passed long before 22 s
+    # the last car 232 m behind at 12 m/s: its rear passes the stop line at 34.7 s
+    sample.update({"s_v2": -232.0, "speed_v2": 12.0})
+    stop = c.lane_end - c.end_margin
+    want = (stop + 232.0 + 4.4) / 12.0 + c.pass_margin
+    assert scenario.run_steps(sample) == int(np.ceil(want / dt)) > scenario.steps

@@ -324,7 +324,10 @@ def test_every_scenario_runs_every_method(name):
     from pcpg_sim.core.scenarios import METHODS
     from pcpg_sim.core.study import study_scenario
 
-    sc = study_scenario(name, overrides={"scenario.duration": 1.0})
+    short = {"scenario.duration": 1.0}
+    if name == "highway_merge":  # no run longer for a slow platoon
+        short["scenario.pass_margin"] = 0.0
+    sc = study_scenario(name, overrides=short)
     sample = sc.sample(np.random.default_rng([0, 0]))
     for method in METHODS:
         trace, m = simulate(sc, sample, method)

@@ -49,7 +49,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from typing import Protocol
 
 import numpy as np
@@ -62,6 +62,7 @@ from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.planner import Observation, PCPGPlanner
 from pcpg_planner.core.players import Candidate, select_players
 
+from .gaps import GapCheck, gap_rule
 from .geometry import (
     Lane,
     local_frame,
@@ -275,46 +276,6 @@ def _to_lane(x: FloatArray, vel: FloatArray,
     rel = x - near
     return (np.array([rel @ tangent / kappa, rel @ normal]),
             np.array([vel @ tangent / kappa, vel @ normal]))
-
-
-@dataclasses.dataclass(frozen=True)
-class GapCheck:
-    """The lane-5 gap beside the ego at one tick, as the acceptance rule sees it."""
-
-    lead_gap: float  #: bumper-to-bumper gap to the nearest lane-5 vehicle ahead [m] (inf)
-    lag_gap: float  #: to the nearest lane-5 vehicle behind [m] (inf)
-    lead_needed: float  #: what the rule asks for ahead [m]
-    lag_needed: float  #: and behind [m]
-    time_left: float  #: until the merge deadline [s]
-
-    @property
-    def acceptable(self) -> bool:
-        return self.lead_gap >= self.lead_needed and self.lag_gap >= self.lag_needed
-
-
-def gap_rule(s_e: float, v_e: float, half_e: float,
-             lane: Iterable[tuple[float, float, float]], *, lead_headway: float,
-             lag_headway: float, tau: float, time_left: float) -> GapCheck:
-    """The critical-gap rule on a target lane: the ego at arc length ``s_e`` [m] with
-    speed ``v_e`` [m/s] and half-length ``half_e``; ``lane`` the target lane's vehicles
-    as (arc length, speed along the lane, half-length). The bumper-to-bumper gap to the
-    nearest one ahead must be at least ``lead_headway`` times the ego's speed and to
-    the nearest one behind ``lag_headway`` times that vehicle's speed, now and after
-    ``tau`` [s] if everyone keeps their speed."""
-    lead = lag = (math.inf, 0.0)
-    for s_j, v_j, half_j in lane:
-        if s_j >= s_e:
-            gap = s_j - s_e - half_e - half_j
-            if gap < lead[0]:
-                lead = (gap, v_j)
-        else:
-            gap = s_e - s_j - half_e - half_j
-            if gap < lag[0]:
-                lag = (gap, v_j)
-    lead_gap = min(lead[0], lead[0] + (lead[1] - v_e) * tau)
-    lag_gap = min(lag[0], lag[0] + (v_e - lag[1]) * tau)
-    return GapCheck(lead_gap=lead_gap, lag_gap=lag_gap, lead_needed=lead_headway * v_e,
-                    lag_needed=lag_headway * lag[1], time_left=time_left)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -56,7 +56,9 @@ def simulate(scenario: Scenario, sample: dict[str, float], method: str,
     cmds, decisions = [], []
     ego_policy = world.ego.policy
     assert ego_policy is not None
-    for _ in range(scenario.steps):
+    # a scenario may give a run the length its sample needs (highway_merge)
+    run_steps = getattr(scenario, "run_steps", None)
+    for _ in range(run_steps(sample) if run_steps is not None else scenario.steps):
         obs = world.observations()
         seen = [noisy(o, noise_rng, pos_std, vel_std) for o in obs[1:]]
         decision = ego_policy.step(world.time, obs[0], seen)

@@ -28,25 +28,22 @@ to metres (:meth:`HighwayMergeScenario.run_metrics`).
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
-from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.errors import ConfigError
 from pcpg_planner.core.game import CostParams, FloatArray, Model
-from pcpg_planner.core.lanes import LanePath
 from pcpg_planner.core.metrics import heading_deviation_deg, paper_average, speed_deviation
 from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.params import param
-from pcpg_planner.core.planner import Decision, Observation, PCPGPlanner
-from pcpg_planner.core.players import Candidate, select_players
+from pcpg_planner.core.planner import PCPGPlanner
 
 from ..geometry import longitudinal_gap, rect_corners, rects_overlap
 from ..world import RunMetrics, RunTrace, SimAgent, World, run_metrics
+from ._highway_merge_policy import Attending, MergingEgo, to_road
 from .base import Kind, PlannerValue, ScenarioSpec, ego_policy, ordered, world_accel_limit
 from .merge import MERGE_PLANNER
 
@@ -225,6 +222,37 @@ class HighwayMergeConfig:
         2, lo=0, hi=100,
         doc="Most times one run's ego abandons a gap; after that a commitment holds, so "
             f"the ego does not weave between two lanes ({CALIBRATION}).")
+    pull_away_accel: float = param(
+        2.0, unit="m/s^2", lo=0.0, hi=10.0,
+        doc="Gap acceptance of an ego slower than the car behind the gap (gap_rule's "
+            "accel): it is taken to speed up at this rate during the lane change, up to "
+            "that car's speed, instead of keeping its speed; from rest at the stop line "
+            "a gap ahead of a 15 m/s car then needs 43.5 m, not 52 m (which the 8-40 m "
+            "gaps never offer, so a stopped ego waited for the whole platoon). 2 m/s^2: "
+            "the firm, comfortable rate of stop_decel, well inside the 3.5 m/s^2 of the "
+            "action box along the lane; 0 keeps the speed, the NGSIM rule (seed 100, "
+            "runs 0-99, method pcpg).")
+    pass_margin: float = param(
+        6.0, unit="s", lo=0.0, hi=60.0,
+        doc="A run lasts at least duration, and longer when its platoon is slow: until "
+            "the last main-lane car's rear passes the stop line at its sampled speed, plus "
+            "this margin, so that an ego that waits for the whole platoon can still merge "
+            "behind it: 6 s is the 3 s lane change plus the 0.5 s headway asked behind "
+            "that car and room for it to have slowed on the way (HighwayMergeScenario."
+            "run_steps); 0: every run lasts duration (seed 100, runs 0-99, method pcpg).")
+    follow_range: float = param(
+        30.0, unit="m", lo=0.0, hi=500.0,
+        doc="Car following in the main lane, within this bumper-to-bumper distance: a "
+            "merged ego's desired speed is ego_speed, raised to the speed of a faster car "
+            "behind it (at most line_up_speed_max) and lowered to that of a slower car "
+            "ahead (MergingEgo.flow_speed); a main-lane driver's is its sampled one, "
+            "lowered to that of a slower car ahead in its lane, the merged ego included "
+            "(Attending). 30 m is 2 s at 15 m/s, about twice a 1 s headway; 0: no "
+            "following. Without it a fast main-lane driver with a high theta drove "
+            "through the slower car ahead of it, and a merged ego squeezed between a "
+            "slower leader and a closing follower swerved right past the lane end, "
+            "where there is no road: 5 of seed 100's runs 0-49 without it, 0 of its "
+            "runs 0-99 with it (method pcpg).")
 
     def check(self) -> None:
         ordered(self, "lead")
@@ -235,223 +263,6 @@ class HighwayMergeConfig:
         if self.min_vehicles > self.max_vehicles:
             raise ConfigError(f"scenario.min_vehicles {self.min_vehicles} exceeds "
                               f"max_vehicles {self.max_vehicles}.")
-
-
-def _real(x: FloatArray, kappa: float) -> FloatArray:
-    """Planning-frame vectors ``(..., 2)`` in metres (or m/s) on the road."""
-    out = np.array(x, float)
-    out[..., 0] *= kappa
-    return out
-
-
-class MergingEgo:
-    """The ego's merge decision around its decision maker (a planner or PCCA).
-
-    Each tick: the players by the TTC rule (on the road, in metres); the gap rule moves
-    the lateral reference from the merge lane to the main lane, and a gap that closes
-    before the ego is in the main lane moves it back (:meth:`_decide`); the desired speed
-    lines the ego up with a gap, capped so that it stops at the stop line without a gap
-    (:meth:`speed_cap`), until its centre is in the main lane, which is then its lane for
-    good; the decision maker plans with that lane reference and speed."""
-
-    def __init__(self, inner: Any, config: HighwayMergeConfig) -> None:
-        from ..merge import gap_rule
-
-        self.inner, self.config, self._gap_rule = inner, config, gap_rule
-        self.committed = False
-        self.commit_time = math.nan
-        self.commit_reason = ""
-        self.target: tuple[str, str] | None = None  #: the gap lined up with (ids)
-        self.aborts = 0  #: gaps abandoned so far
-        self.behind = False  #: only gaps behind the ego are targets from now on
-        self.entered = False  #: the ego's centre has been inside the main lane
-
-    @property
-    def method(self) -> Any:
-        return self.inner.method
-
-    def _set_lane(self, agent_id: str, d: float, s: float, road: bool = False) -> None:
-        point, axis = np.array([s, d]), np.array([1.0, 0.0])
-        if road and hasattr(self.inner, "set_lane"):
-            self.inner.set_lane(agent_id, self.main_lane())
-        elif hasattr(self.inner, "set_lane"):
-            self.inner.set_lane(agent_id, point, axis)
-        else:  # PCCA keeps its lanes in a dict (and has no corridor)
-            self.inner.lanes[agent_id] = (point, axis)
-
-    def main_lane(self) -> LanePath:
-        """The main lane with its road edges, in the planning frame, for an ego that has
-        entered it: the left edge half a lane width from its centre; the right edge the
-        merge lane's outer edge until ``edge_taper`` before the lane end (room to give
-        way sideways), then narrowing linearly to half a lane width at the lane end."""
-        c = self.config
-        k, half = c.longitudinal_scale, 0.5 * c.lane_width
-        xs = [-1e4, (c.lane_end - c.edge_taper) / k, c.lane_end / k, 1e4]
-        return LanePath(np.array([[x, 0.0] for x in xs]), left=half,
-                        right=[c.lane_width + half, c.lane_width + half, half, half])
-
-    def _set_speed(self, speed: float) -> None:
-        if hasattr(self.inner, "set_desired_speed"):
-            self.inner.set_desired_speed(speed)
-        else:  # PCCA's nominal controller reads its config's desired speed
-            self.inner.config = dataclasses.replace(self.inner.config,
-                                                    ego_desired_speed=speed)
-
-    def _targets(self, cars: Sequence[tuple[str, float, float]], need: float
-                 ) -> dict[tuple[str, str], tuple[float, float]]:
-        """The gaps (leader id, follower id; "" for open road) at least ``need`` long
-        bumper to bumper: their middle [m] and speed [m/s]."""
-        half = 0.5 * (self.config.line_up_gap + 4.4)  # open road: its middle to the car
-        out = {("", cars[0][0]): (cars[0][1] + half, cars[0][2]),
-               (cars[-1][0], ""): (cars[-1][1] - half, cars[-1][2])}
-        for (i_l, s_l, v_l), (i_f, s_f, v_f) in itertools.pairwise(cars):
-            if s_l - s_f - 4.4 >= need:
-                out[(i_l, i_f)] = (0.5 * (s_l + s_f), 0.5 * (v_l + v_f))
-        return out
-
-    def line_up(self, s_e: float, lane: Sequence[tuple[str, float, float]]) -> float:
-        """The desired speed [m/s] that lines the ego up with a main-lane gap.
-
-        ``lane``: the main-lane vehicles as (id, s, speed). The target is a gap at least
-        ``line_up_gap`` long bumper to bumper (or the open road ahead of the first
-        vehicle or behind the last, its middle ``line_up_gap / 2`` beyond the car), the
-        one whose middle the ego reaches first within the line-up speeds; it is kept
-        (by its two vehicles) while it stays longer than ``line_up_keep``. Once the ego
-        has committed to the main lane, abandoned a gap or found the road ahead of the
-        first car out of reach before the stop line, a new target is chosen among the
-        gaps behind it only (the open road behind the last vehicle always is): slowing to let a car
-        pass is sure, racing a car to get ahead of it is not. The speed is the gap's
-        speed plus the offset to its middle over ``line_up_time``."""
-        c = self.config
-        if not lane:
-            return c.ego_speed
-        cars = sorted(lane, key=lambda t: -t[1])  # front first
-        kept = self._targets(cars, c.line_up_keep).get(self.target) if self.target else None
-        if kept is None:
-            fresh = self._targets(cars, c.line_up_gap)
-            if self.committed or self.aborts or self.behind:  # drop back, never race
-                fresh = {k: t for k, t in fresh.items() if t[0] <= s_e} or fresh
-
-            def reach(item: tuple[tuple[str, str], tuple[float, float]]) -> float:
-                s_t, v_t = item[1]
-                rate = c.line_up_speed_max - v_t if s_t > s_e else v_t - c.line_up_speed_min
-                return abs(s_t - s_e) / max(rate, 0.1)
-
-            self.target, kept = min(fresh.items(), key=reach)
-        s_t, v_t = kept
-        return float(np.clip(v_t + (s_t - s_e) / c.line_up_time, c.line_up_speed_min,
-                             c.line_up_speed_max))
-
-    def _decide(self, stamp: float, s_e: float, v_e: float, half_e: float,
-                lane: Sequence[tuple[str, float, float]], halves: dict[str, float]) -> None:
-        """The merge decision of an ego not yet in the main lane: commit when the gap
-        beside it passes the acceptance rule (there is no forced merge: short of a gap
-        the speed cap stops it at the stop line to wait); once committed, abandon the
-        gap (back to the merge lane, a gap behind next) when the car ahead of or behind
-        it would come within ``abort_gap`` in ``abort_horizon`` at the present speeds,
-        at most ``merge_abort_limit`` times a run."""
-        c = self.config
-        cars = [(s, max(0.0, w), halves[i]) for i, s, w in lane]
-        if not self.committed:
-            left = (c.lane_end - c.end_margin - s_e) / max(v_e, 1.0)
-            gap = self._gap_rule(s_e, v_e, half_e, cars, lead_headway=c.accept_lead_headway,
-                                 lag_headway=c.accept_lag_headway,
-                                 tau=c.lane_change_time, time_left=left)
-            if gap.acceptable:
-                self.committed, self.commit_time = True, stamp
-                self.commit_reason = "gap accepted" if v_e >= 1.0 else \
-                    "gap accepted after waiting"
-        elif self.aborts < c.merge_abort_limit:
-            soon = self._gap_rule(s_e, v_e, half_e, cars, lead_headway=0.0,
-                                  lag_headway=0.0, tau=c.abort_horizon, time_left=0.0)
-            if min(soon.lead_gap, soon.lag_gap) < c.abort_gap:
-                self.committed, self.target = False, None
-                self.aborts += 1
-                self.commit_reason = "gap abandoned"
-
-    def speed_cap(self, s_e: float, half_e: float) -> float:
-        """The fastest desired speed [m/s] of an ego not yet in the main lane: the speed
-        from which ``stop_decel`` stops it at the stop line (``end_margin`` before the
-        lane end) or, once committed, with its front at the lane end."""
-        c = self.config
-        stop = c.lane_end - (half_e if self.committed else c.end_margin)
-        return math.sqrt(2.0 * c.stop_decel * max(0.0, stop - s_e))
-
-    def step(self, stamp: float, ego: Observation, others: Sequence[Observation],
-             **kw: Any) -> Decision:
-        c = self.config
-        kappa = c.longitudinal_scale
-        p, v = _real(ego.position, kappa), _real(ego.velocity, kappa)
-        road = [(o, _real(o.position, kappa), _real(o.velocity, kappa)) for o in others]
-        lane = [(o.id, float(q[0]), float(w[0])) for o, q, w in road
-                if abs(q[1]) <= 0.5 * c.lane_width]
-        self.entered = self.entered or abs(p[1]) <= 0.5 * c.lane_width
-        merged = self.entered  # once in the main lane, the ego's lane for good
-        if not merged:
-            self._decide(stamp, float(p[0]), max(0.0, float(v[0])), 0.5 * ego.length,
-                         lane, {o.id: 0.5 * o.length for o in others})
-        elif not self.committed:
-            self.committed, self.commit_reason = True, "already in the main lane"
-            self.commit_time = stamp
-        d_ref = 0.0 if self.committed else -c.lane_width
-        self._set_lane(ego.id, d_ref, float(ego.position[0]),
-                       road=merged and c.road_edges)
-        if merged:
-            speed = c.ego_speed
-        else:
-            want = self.line_up(float(p[0]), lane)
-            cap = self.speed_cap(float(p[0]), 0.5 * ego.length)
-            if cap < want and self.target is not None and self.target[0] == "":
-                # the open road ahead of the first car is out of reach before the stop
-                # line: give it up for a gap behind
-                self.behind, self.target = True, None
-                want = self.line_up(float(p[0]), lane)
-            speed = min(want, cap)
-        self._set_speed(speed / kappa)
-        near = np.array([p[0], 0.0])
-        picks = select_players([(p, v), (near, np.array([v[0], 0.0]))],
-                               [Candidate(o.id, q, w) for o, q, w in road],
-                               delta_t=c.delta_t, max_players=c.max_players,
-                               lateral_threshold=2.5)
-        chosen = {pk.id for pk in picks}
-        return self.inner.step(stamp, ego, [o for o in others if o.id in chosen], **kw)
-
-
-class Attending:
-    """A main-lane driver's planner given the vehicles it attends to: the ego (within
-    ``attend_range``) and the nearest ones directly ahead of and behind it in its lane."""
-
-    def __init__(self, inner: PCPGPlanner, config: HighwayMergeConfig,
-                 ego_id: str = "ego") -> None:
-        self.inner, self.config, self.ego_id = inner, config, ego_id
-
-    @property
-    def method(self) -> Any:
-        return self.inner.method
-
-    def step(self, stamp: float, me: Observation, others: Sequence[Observation],
-             **kw: Any) -> Decision:
-        c = self.config
-        kappa = c.longitudinal_scale
-        x = float(me.position[0]) * kappa
-        ahead: tuple[float, Observation] | None = None
-        behind: tuple[float, Observation] | None = None
-        chosen = []
-        for o in others:
-            q = _real(o.position, kappa)
-            if o.id == self.ego_id:
-                if math.hypot(q[0] - x, q[1] - me.position[1]) <= c.attend_range:
-                    chosen.append(o)
-                continue
-            if abs(q[1] - me.position[1]) > 0.5 * c.lane_width:
-                continue
-            if q[0] >= x and (ahead is None or q[0] < ahead[0]):
-                ahead = (float(q[0]), o)
-            elif q[0] < x and (behind is None or q[0] > behind[0]):
-                behind = (float(q[0]), o)
-        chosen += [pair[1] for pair in (ahead, behind) if pair is not None]
-        chosen.sort(key=lambda o: o.id)
-        return self.inner.step(stamp, me, chosen, **kw)
 
 
 @dataclasses.dataclass
@@ -466,6 +277,20 @@ class HighwayMergeScenario:
     @property
     def steps(self) -> int:
         return int(round(self.config.duration / self.planner_config.dt))
+
+    def run_steps(self, sample: dict[str, float]) -> int:
+        """The steps of the run of ``sample``: :attr:`steps`, or more when its last
+        main-lane car's rear passes the stop line (``end_margin`` before the lane end)
+        later than ``duration - pass_margin`` at its sampled speed (``pass_margin``
+        0: always :attr:`steps`)."""
+        c = self.config
+        if c.pass_margin <= 0.0:
+            return self.steps
+        n = int(sample["vehicles"])
+        s_last, v_last = sample[f"s_v{n}"], sample[f"speed_v{n}"]
+        stop = c.lane_end - c.end_margin
+        passed = (stop - s_last + 4.4) / max(v_last, 0.1) + c.pass_margin
+        return max(self.steps, int(math.ceil(passed / self.planner_config.dt)))
 
     @property
     def ego_heading(self) -> FloatArray:
@@ -506,7 +331,8 @@ class HighwayMergeScenario:
             agents.append(SimAgent(id=f"v{j}", position=np.array([sample[f"s_v{j}"] / k, 0.0]),
                                    velocity=np.array([speed, 0.0]), heading=axis.copy(),
                                    model=Model.PATH,
-                                   policy=Attending(planner, c)))  # type: ignore[arg-type]
+                                   policy=Attending(  # type: ignore[arg-type]
+                                       planner, c, desired_speed=sample[f"speed_v{j}"])))
         return World(agents, pc.dt, world_accel_limit(pc, method))
 
     # -- metrics, in metres on the road --------------------------------------------------
@@ -521,7 +347,7 @@ class HighwayMergeScenario:
         base = run_metrics(trace, heading=self.ego_heading,
                            desired_speed=pc.ego_desired_speed,
                            safe_distance=pc.safe_distance)
-        vel = _real(trace.velocities[:, 0], self.config.longitudinal_scale)
+        vel = to_road(trace.velocities[:, 0], self.config.longitudinal_scale)
         sv = speed_deviation(vel, self.ego_heading, self.config.ego_speed)
         hd = heading_deviation_deg(vel, self.ego_heading)
         return dataclasses.replace(
@@ -536,8 +362,8 @@ class HighwayMergeScenario:
         sample, 5 per step, positions linear in between) and ``off_road_steps`` (steps
         with the ego's centre past the lane end and right of the main lane: no road)."""
         c = self.config
-        pos = _real(trace.positions, c.longitudinal_scale)
-        vel = _real(trace.velocities, c.longitudinal_scale)
+        pos = to_road(trace.positions, c.longitudinal_scale)
+        vel = to_road(trace.velocities, c.longitudinal_scale)
         ego = pos[:, 0]
         inside = np.flatnonzero((np.abs(ego[:, 1]) <= 0.5 * c.lane_width)
                                 & (ego[:, 0] <= c.lane_end))
