@@ -4,6 +4,12 @@ ticks (each function wrapped with a ``time.perf_counter`` timer; the wrappers ad
 about a microsecond per call).
 
     .venv/bin/python tools/kernel_glue.py --agents 2,5 [--decisions 200]
+    .venv/bin/python tools/kernel_glue.py --micro --agents 2,5,20
+
+``--micro`` times single glue calls on one bench tick per size and model instead (least
+CPU time of 15 x 500 calls): ``prediction_of`` against the rollout plus a second
+``world_accel`` it replaced, ``ego_arrays``, the dispatch of a compiled call given an
+``EgoArrays`` argument, and the whole ``kernel_safe_best_response``.
 
 Indented rows are parts of the row above them (``Game.build`` and ``prediction_of``
 count both stages' calls). A measurement on a loaded machine: compare rows of one run.
@@ -13,6 +19,8 @@ from __future__ import annotations
 
 import argparse
 import collections
+import functools
+import math
 import sys
 import time
 from typing import Any
@@ -33,13 +41,81 @@ ROWS = ("step", "predictor.predict", " kernel potential solve", "corrector.corre
         " prediction_of (both)")
 
 
+def _least_cpu(f: Any) -> float:
+    """The least CPU time [us] of one call of ``f`` over 15 rounds of 500 calls."""
+    best = math.inf
+    for _ in range(15):
+        t0 = time.process_time()
+        for _ in range(500):
+            f()
+        best = min(best, (time.process_time() - t0) / 500)
+    return 1e6 * best
+
+
+def micro(sizes: list[int], seed: int) -> None:
+    from numba import njit
+
+    from pcpg_planner.core import paths
+    from pcpg_planner.core.decision import Prediction, prediction_of
+
+    @njit
+    def touch(e: Any) -> float:  # a compiled call given one EgoArrays
+        return float(e.dt)
+
+    def two_products(game: Game, ids: tuple[str, ...], actions: dict[str, Any]) -> Any:
+        joint = np.concatenate([actions[i] for i in ids])  # prediction_of before 4bd7237
+        pos, vel = game.rollout(joint)
+        acc = game.world_accel(joint)[0]
+        return Prediction(ids=ids, actions={k: v.copy() for k, v in actions.items()},
+                          positions=pos[0], velocities=vel[0], accelerations=acc)
+
+    calls: list[tuple[Any, Any]] = []
+    respond = kernel_corrector.kernel_safe_best_response
+
+    def keep(*a: Any, **k: Any) -> Any:
+        calls.append((a, k))
+        return respond(*a, **k)
+
+    paths.safe_response = lambda options, config=None: keep
+    print("| N | model | prediction_of us, two products / one | ego_arrays us | dispatch "
+          "with EgoArrays us | kernel_safe_best_response us |")
+    print("|---|---|---|---|---|---|")
+    for n in sizes:
+        for model in (Model.PLANAR, Model.PATH):
+            calls.clear()
+            bench._decisions(n, model, 4, warmup=0, seed=seed, episode_ticks=20,
+                             config=bench.bench_config(), keep_games=False,
+                             options=SolverOptions(path="kernel"))
+            a, k = calls[-1]
+            g = k["game_like"]
+            m, steps = a[2].shape[0], g.horizon_steps
+            args = (g, a[2].reshape(m, steps, 2), np.asarray(a[3]).reshape(m, steps),
+                    np.asarray(k["half_lengths"]).reshape(m, steps),
+                    np.asarray(k["axes"]).reshape(m, 2), k["safe_distance"], k["substeps"])
+            e = kernel_corrector.ego_arrays(*args)
+            touch(e)
+            ids = tuple(s.id for s in g.agents)
+            rng = np.random.default_rng(seed)
+            acts = {s.id: rng.uniform(-1.0, 1.0, s.model.dim) for s in g.agents}
+            old = _least_cpu(functools.partial(two_products, g, ids, acts))
+            new = _least_cpu(functools.partial(prediction_of, g, ids, acts))
+            print(f"| {n} | {model.value} | {old:.1f} / {new:.1f} | "
+                  f"{_least_cpu(functools.partial(kernel_corrector.ego_arrays, *args)):.1f} | "
+                  f"{_least_cpu(functools.partial(touch, e)):.1f} | "
+                  f"{_least_cpu(functools.partial(respond, *a, **k)):.1f} |")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--agents", default="2,5")
     ap.add_argument("--decisions", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--micro", action="store_true", help="single glue calls, CPU time")
     args = ap.parse_args(argv)
     warm_up()
+    if args.micro:
+        micro([int(v) for v in args.agents.split(",") if v.strip()], args.seed)
+        return 0
     acc: collections.defaultdict[str, float] = collections.defaultdict(float)
     per: collections.defaultdict[str, list[float]] = collections.defaultdict(list)
 
