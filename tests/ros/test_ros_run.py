@@ -240,9 +240,11 @@ def test_ros_run_of_the_arc_gets_the_lanes_and_equals_the_ros_free_run(tmp_path)
     sample = scenario.sample(np.random.default_rng([0, 0]))
     trace, _ = simulate(scenario, sample, "pcpg")
     assert ros.summary["unanswered_ticks"] == 0 and ros.summary["ticks"] == 4
-    # to 1e-4 m, not the 1e-9 of the straight roads: measured 2.4e-5 m at tick 4 (the
-    # lanes and the other's curved heading pass through the messages' floats)
-    np.testing.assert_allclose(ros.trace.positions, trace.positions, rtol=0, atol=1e-4)
+    # to 1e-9 m, as the straight roads: the lanes, edges and footprints on
+    # pcpg/lane_references are the ROS-free planner's (measured 0.0 m at every tick; the
+    # 2.4e-5 m at tick 4 once written here was the footprints the references did not carry
+    # before 5a8a028, the nodes' cars the default 4.4 m x 1.8 m)
+    np.testing.assert_allclose(ros.trace.positions, trace.positions, rtol=0, atol=1e-9)
     # on the arc the ego steers left (-x) from the first tick: a straight lane would not
     assert ros.trace.commands[0, 0] < -0.2
 
@@ -268,41 +270,50 @@ def test_ros_run_of_the_turns_follows_the_polylines_as_the_ros_free_run(tmp_path
 
 
 def test_ros_run_of_the_arc_stops_in_lane_as_the_ros_free_run_does(tmp_path):
-    """Through the encounter: the nodes' ego finds no safe strategy on the same ticks as
-    the ROS-free one, stops in its lane (planner.stop_in_lane) and stands
-    (planner.standstill, the sim's scenario.standstill) as it does.
+    """The whole 15 s run through the encounter (seed 100, run 0, 30 ticks): the nodes'
+    ego is the ROS-free one to 1e-9 m at every tick (measured 0.0: the same commands bit
+    for bit). It finds no safe strategy on ticks 7-14, stops in its lane
+    (planner.stop_in_lane) and stands (planner.standstill, the sim's
+    scenario.standstill) without backing up, then drives on once the other has passed.
 
-    The two agree to 1e-4 m up to the tick before the encounter (measured on seed 100,
-    run 0: 3e-6 m at tick 2 growing to 5.9e-5 m at tick 5, as the first test of the arc
-    finds); from tick 6, where the safe response's polish lands on a different point of
-    a flat optimum (lateral 0.18 vs 0.36 m/s^2), they part by up to 0.86 m and are
-    compared on what the stop is: the same unsafe ticks, both braking to a near
-    standstill without backing up, both in the ego's lane."""
+    Before 5a8a028 the nodes planned with the default 4.4 m x 1.8 m cars (odometry
+    carries no size; pcpg/lane_references then did not either) while the ROS-free
+    planner was told 5 m x 2 m: the first command differed by 1.2e-5 m/s^2, the positions
+    by 2.9e-6 m at tick 2, 5.9e-5 m at tick 5 and 0.86 m at tick 12 (the safe response
+    at tick 6 lateral 0.18 vs 0.36 m/s^2); with only that commit's sim_node.py on its
+    parent, 0.0 m at every tick."""
     from pcpg_sim.replay import golden_config
 
-    config = golden_config("oncoming_arc", tmp_path, duration=6.0)  # 12 ticks
+    config = golden_config("oncoming_arc", tmp_path)  # the whole run: 15 s, 30 ticks
     ros = run_ros("oncoming_arc", seed=100, method="pcpg", config=config,
                   timeout=LOCKSTEP_TIMEOUT)
     scenario = load_scenario("oncoming_arc", config)
     sample = scenario.sample(np.random.default_rng([100, 0]))
-    trace, _ = simulate(scenario, sample, "pcpg")
-    assert ros.summary["unanswered_ticks"] == 0 and ros.summary["ticks"] == 12
-    np.testing.assert_allclose(ros.trace.positions[:6], trace.positions[:6], rtol=0,
-                               atol=1e-4)
+    trace, metrics = simulate(scenario, sample, "pcpg")
+    assert ros.summary["unanswered_ticks"] == 0 and ros.summary["ticks"] == 30
+    np.testing.assert_allclose(ros.trace.positions, trace.positions, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ros.trace.velocities, trace.velocities, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ros.trace.commands, trace.commands, rtol=0, atol=1e-9)
     unsafe = [k for k, d in enumerate(trace.decisions) if not d.diagnostics.safe]
-    assert unsafe == [7, 8, 9, 10, 11]
+    assert unsafe == list(range(7, 15))
     assert [k for k, d in enumerate(ros.trace.decisions) if not d.diagnostics.safe] == unsafe
+    assert not ros.metrics.collision and not metrics.collision
+    assert ros.metrics.min_gap == pytest.approx(metrics.min_gap, abs=1e-9)
+    assert metrics.min_gap > 1.5  # measured 1.51 m between the rectangles
+    assert scenario.extra_metrics(ros.trace) == pytest.approx(scenario.extra_metrics(trace),
+                                                              abs=1e-9)
+    assert scenario.extra_metrics(trace)["off_road_s"] == 0.0
     lane = scenario.lanes(0.0)["ego"]
     tangents = np.stack([lane.sample([lane.project(p)[0]])[1][0]
                          for p in trace.positions[:, 0]])
-    for run in (ros.trace, trace):
-        speeds = np.hypot(run.velocities[:, 0, 0], run.velocities[:, 0, 1])
-        # it brakes on every unsafe tick, to under 0.2 m/s (measured: 0.15 m/s on the
-        # nodes, 0.005 m/s ROS-free), and never backs up along its lane
-        assert np.all(np.diff(speeds[7:]) <= 1e-12) and float(speeds[-1]) < 0.2
-        assert float(np.einsum("ij,ij->i", run.velocities[:, 0], tangents).min()) > -1e-9
-        lats = [lane.project(p)[1] for p in run.positions[:, 0]]
-        assert max(abs(v) for v in lats) <= 0.45 + 0.01  # in its lane's corridor
+    speeds = np.hypot(trace.velocities[:, 0, 0], trace.velocities[:, 0, 1])
+    # it brakes on every unsafe tick, to under 0.01 m/s (measured 0.0045 m/s), never
+    # backs up along its lane, and is back to 4.96 m/s at the end
+    assert np.all(np.diff(speeds[7:16]) <= 1e-12) and float(speeds[7:16].min()) < 0.01
+    assert float(np.einsum("ij,ij->i", trace.velocities[:, 0], tangents).min()) > -1e-9
+    assert float(speeds[-1]) > 4.9
+    lats = [lane.project(p)[1] for p in trace.positions[:, 0]]
+    assert max(abs(v) for v in lats) <= 0.45 + 0.01  # in its lane's corridor
 
 
 def test_ros_run_of_highway4_changes_lanes_as_the_ros_free_run(tmp_path):

@@ -11,7 +11,7 @@ from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.planner import Observation
 
 from .scenarios import Scenario
-from .world import RunMetrics, RunTrace, run_metrics
+from .world import RunMetrics, RunTrace, run_metrics, stacked
 
 __all__ = ["noisy", "prediction_errors", "simulate"]
 
@@ -47,12 +47,7 @@ def simulate(scenario: Scenario, sample: dict[str, float], method: str,
     pos = [np.stack([a.position for a in world.agents])]
     vel = [np.stack([a.velocity for a in world.agents])]
     # each car's lane direction where it is, where a lane curves (its body axis at rest)
-    standing = any(a.lane is not None for a in world.agents)
-
-    def pointing() -> FloatArray:
-        return np.stack([a.direction() for a in world.agents])
-
-    rest = [pointing()] if standing else []
+    rest = [world.orientations()]
     cmds, decisions = [], []
     ego_policy = world.ego.policy
     assert ego_policy is not None
@@ -68,13 +63,12 @@ def simulate(scenario: Scenario, sample: dict[str, float], method: str,
         decisions.append(decision)
         pos.append(np.stack([a.position for a in world.agents]))
         vel.append(np.stack([a.velocity for a in world.agents]))
-        if standing:
-            rest.append(pointing())
+        rest.append(world.orientations())
     trace = RunTrace(ids=ids, dt=world.dt, positions=np.stack(pos), velocities=np.stack(vel),
                      commands=np.stack(cmds), decisions=decisions,
                      sizes=np.array([[a.length, a.width] for a in world.agents]),
                      headings=np.stack([a.heading for a in world.agents]),
-                     orientations=np.stack(rest) if standing else None)
+                     orientations=stacked(rest))
     pc = scenario.planner_config
     own = getattr(scenario, "run_metrics", None)  # a scenario that judges in its own units
     metrics = own(trace) if own is not None else run_metrics(

@@ -23,7 +23,8 @@ from pcpg_planner.core.planner import Decision, Observation, PCPGPlanner
 
 from .geometry import car_corners, swept_gap
 
-__all__ = ["RunMetrics", "RunTrace", "SimAgent", "World", "footprint_gaps", "run_metrics"]
+__all__ = ["RunMetrics", "RunTrace", "SimAgent", "World", "footprint_gaps", "run_metrics",
+           "stacked"]
 
 
 @dataclasses.dataclass
@@ -77,6 +78,15 @@ class World:
 
     def observations(self) -> list[Observation]:
         return [a.observation() for a in self.agents]
+
+    def orientations(self) -> FloatArray | None:
+        """Each car's lane direction where it is ``(N, 2)``, its body axis at rest
+        (:attr:`RunTrace.orientations`' sample), where a car has a curved ``lane``; None
+        when none has (``headings`` everywhere). The runner and the sim node both record
+        it, so a ROS run is judged as the ROS-free one."""
+        if all(a.lane is None for a in self.agents):
+            return None
+        return np.stack([a.direction() for a in self.agents])
 
     def others_commands(self) -> dict[str, FloatArray]:
         """Each non-ego agent's own decision at the current state."""
@@ -158,6 +168,14 @@ class RunMetrics:
     min_gap: float = math.nan
     #: the rectangles touched or overlapped at some point of the motion
     footprint_collision: bool = False
+
+
+def stacked(samples: list[FloatArray | None]) -> FloatArray | None:
+    """:attr:`RunTrace.orientations` from each sample's :meth:`World.orientations`
+    (None when the world has no curved lane)."""
+    if not samples or any(o is None for o in samples):
+        return None
+    return np.stack([o for o in samples if o is not None])
 
 
 def footprint_gaps(trace: RunTrace, j: int, steps: FloatArray | None = None,

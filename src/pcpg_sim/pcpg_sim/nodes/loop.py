@@ -28,7 +28,7 @@ from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.planner import Decision, Observation, Prediction
 from pcpg_planner.nodes.adapters import core_prediction, decision_diagnostics
 
-from ..core.world import RunMetrics, RunTrace, World, run_metrics
+from ..core.world import RunMetrics, RunTrace, World, run_metrics, stacked
 
 __all__ = ["SimLoop", "TickRecord", "TraceRecorder"]
 
@@ -54,6 +54,9 @@ class TraceRecorder:
         self.velocities = [np.stack([a.velocity for a in world.agents])]
         self.sizes = np.array([[a.length, a.width] for a in world.agents])
         self.headings = np.stack([a.heading for a in world.agents])
+        #: each car's lane direction at each sample (None: no curved lane), as the runner
+        #: records it: a standing car's rectangle is judged along its lane where it stands
+        self.orientations = [world.orientations()]
         self.ticks: list[TickRecord] = []
         self.predictions: dict[int, PredictionData] = {}
         self.corrected: dict[int, PredictionData] = {}
@@ -66,6 +69,7 @@ class TraceRecorder:
         self.positions.append(np.stack([a.position for a in world.agents]))
         self.velocities.append(np.stack([a.velocity for a in world.agents]))
         self.headings = np.stack([a.heading for a in world.agents])
+        self.orientations.append(world.orientations())
 
     def add_prediction(self, data: PredictionData, *, corrected: bool) -> None:
         table = self.corrected if corrected else self.predictions
@@ -104,7 +108,8 @@ class TraceRecorder:
                         velocities=np.stack(self.velocities),
                         commands=np.stack([t.command for t in self.ticks]),
                         decisions=[self._decision(t) for t in self.ticks],
-                        sizes=self.sizes, headings=self.headings)
+                        sizes=self.sizes, headings=self.headings,
+                        orientations=stacked(self.orientations))
 
     def metrics(self, trace: RunTrace, scenario: Any) -> RunMetrics:
         """The run's metrics as the ROS-free runner judges them (the scenario's own
