@@ -15,7 +15,8 @@ own above 12 variables; default: the configuration's ``max_iter``, the kernel's 
 ``--reference-solver-path sqp`` runs the reference's local solves of up to 12 variables
 by CasADi's SQP (``newton_min_vars`` = 12, the default before it became 0); ``newton``
 every one by its projected Newton method (IPOPT when it fails), as the kernel does and
-as the default does now. ``--dump FILE`` pickles the timed ticks' games. ``--trace
+as the default does now. ``--dump FILE`` pickles the timed ticks' games, ``--load FILE``
+re-runs both solvers on them. ``--trace
 TICK,...`` adds, for those ticks, every local solve of either solver: the potential at its
 start and at its end, whether it converged, and its iterations.
 """
@@ -28,10 +29,11 @@ import json
 import math
 import pickle
 import time
+from collections.abc import Iterator
 
 import numpy as np
 
-from pcpg_planner.core.game import Model
+from pcpg_planner.core.game import FloatArray, Game, Model
 from pcpg_planner.core.kernel.predictor import KernelPotentialSolver
 from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.options import SolverOptions
@@ -49,6 +51,8 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--kernel-newton-max-iter", type=int, default=None)
     ap.add_argument("--trace", default="", help="ticks whose local solves are listed")
+    ap.add_argument("--load", default=None, metavar="FILE",
+                    help="the games of a --dump FILE instead of driving the planner")
     ap.add_argument("--dump", default=None, metavar="FILE",
                     help="pickle every timed tick's (tick, game, warm start) to FILE, for "
                     "re-running the two solvers on the same games without the planner")
@@ -79,40 +83,33 @@ def main() -> int:
     if args.reference_solver_path != "default":
         reference_options = reference_options.for_solver_path(args.reference_solver_path)
     reference = PotentialSolver(cfg, cache, reference_options)
-    rng = np.random.default_rng([args.seed, n, 0 if model is Model.PLANAR else 1])
-    done, tick, agents = 0, 20, []
     same, differ, t_k, t_r = 0, [], [], []
     traced: list[dict[str, object]] = []
     dumped: list[tuple[int, object, object]] = []
-    while done < args.warmup + args.decisions:
-        if tick >= 20:  # bench's episodes of 20 ticks
-            agents, tick = scene(rng, n, model), 0
-            planner.reset()
-        obs = [a.observation() for a in agents]
-        dec = planner.step(tick * cfg.dt, obs[0], obs[1:])
-        if done >= args.warmup and not math.isnan(dec.diagnostics.potential):
-            game, warm = recorder.last_game, recorder.last_warm_start
-            if args.dump:
-                dumped.append((done, dataclasses.replace(game, constants=None), warm))
-            log.clear()
-            c0 = time.process_time()
-            fk = kernel.solve(game, warm).value
-            c1 = time.process_time()
-            fr = reference.solve(game, warm).value
-            c2 = time.process_time()
-            if done in trace_ticks:
-                traced.append({"tick": done, "kernel": fk, "reference": fr,
-                               "local_solves": list(log)})
-            t_k.append(c1 - c0)
-            t_r.append(c2 - c1)
-            if same_minimum(fk, fr):
-                same += 1
-            else:
-                differ.append({"tick": done, "kernel": fk, "reference": fr,
-                               "lower": "kernel" if fk < fr else "reference"})
-        done += 1
-        _advance(agents, dec.command, rng, model, cfg.dt, cfg.accel_max)
-        tick += 1
+    if args.load:
+        with open(args.load, "rb") as fh:
+            ticks = pickle.load(fh)  # a file this tool wrote
+    else:
+        ticks = _planner_ticks(planner, recorder, args, n, model)
+    for done, game, warm in ticks:
+        if args.dump:
+            dumped.append((done, dataclasses.replace(game, constants=None), warm))
+        log.clear()
+        c0 = time.process_time()
+        fk = kernel.solve(game, warm).value
+        c1 = time.process_time()
+        fr = reference.solve(game, warm).value
+        c2 = time.process_time()
+        if done in trace_ticks:
+            traced.append({"tick": done, "kernel": fk, "reference": fr,
+                           "local_solves": list(log)})
+        t_k.append(c1 - c0)
+        t_r.append(c2 - c1)
+        if same_minimum(fk, fr):
+            same += 1
+        else:
+            differ.append({"tick": done, "kernel": fk, "reference": fr,
+                           "lower": "kernel" if fk < fr else "reference"})
     if args.dump:
         with open(args.dump, "wb") as fh:
             pickle.dump(dumped, fh)
@@ -127,6 +124,27 @@ def main() -> int:
         "reference_cpu_median_ms": 1e3 * float(np.median(t_r)) if t_r else math.nan,
         "differ": differ, **({"trace": traced} if trace_ticks else {})}, indent=1))
     return 0
+
+
+def _planner_ticks(planner: PCPGPlanner, recorder: RecordingSolver, args: argparse.Namespace,
+                   n: int, model: Model) -> Iterator[tuple[int, Game, FloatArray | None]]:
+    """``(tick, game, warm start)`` of every timed tick of the kernel planner driven
+    through the bench's seeded scenes (episodes of 20 ticks)."""
+    cfg = planner.config
+    rng = np.random.default_rng([args.seed, n, 0 if model is Model.PLANAR else 1])
+    done, tick, agents = 0, 20, []
+    while done < args.warmup + args.decisions:
+        if tick >= 20:  # bench's episodes of 20 ticks
+            agents, tick = scene(rng, n, model), 0
+            planner.reset()
+        obs = [a.observation() for a in agents]
+        dec = planner.step(tick * cfg.dt, obs[0], obs[1:])
+        if done >= args.warmup and not math.isnan(dec.diagnostics.potential):
+            assert recorder.last_game is not None
+            yield done, recorder.last_game, recorder.last_warm_start
+        done += 1
+        _advance(agents, dec.command, rng, model, cfg.dt, cfg.accel_max)
+        tick += 1
 
 
 def _trace_local_solves(log: list[dict[str, object]]) -> None:

@@ -269,3 +269,25 @@ def test_a_recorded_study_refuses_the_kernel_path():
 
     with pytest.raises(SystemExit, match="--path kernel is for the sampled studies"):
         pcpg_main(["study", "merge", "--path", "kernel"])
+
+
+@pytest.mark.parametrize("model", [Model.PLANAR, Model.PATH])
+def test_newton_at_its_cap_counts_a_rounding_floor_stall_as_converged(model):
+    """Both Newton methods count a solve that reaches its cap as converged exactly when
+    its projected gradient is within 1e-6 of the start's gradient scale (tol = 0 here, so
+    every solve reaches the cap): a stall at the rounding floor of F is not a failure."""
+    rng = np.random.default_rng(7)
+    verdicts = []
+    for _ in range(12):
+        game = close_game(rng, int(rng.integers(2, 6)), model)
+        x0 = game.lower + rng.random(game.n_actions) * (game.upper - game.lower)
+        _, g0, _ = derivatives(np.clip(x0, game.lower, game.upper), arrays_of(game))
+        scale = max(1.0, float(np.max(np.abs(g0))))
+        for cap in (1, 40):
+            ref = reference_newton(game, x0, game.lower, game.upper, max_iter=cap, tol=0.0)
+            x, _, ok, _ = box_newton(x0, game.lower, game.upper, arrays_of(game), cap, 0.0)
+            _, g, _ = derivatives(x, arrays_of(game))
+            err = float(np.max(np.abs(x - np.clip(x - g, game.lower, game.upper))))
+            assert ok == (err <= 1e-6 * scale) == ref.success, (cap, err / scale)
+            verdicts.append((cap, ok))
+    assert (40, True) in verdicts and (1, False) in verdicts  # both verdicts occur

@@ -19,8 +19,14 @@ operations and runs Bertsekas' projected Newton method (1982) on the box:
 
 It reports failure (no convergence within ``max_iter``, a line search that cannot
 descend, a non-finite value) instead of guessing, and the caller then runs IPOPT, the
-robust fallback. tests/core/test_newton.py checks the derivatives against CasADi's and the
-minima against IPOPT's.
+robust fallback; except that a solve whose projected gradient is within 1e-6 of its
+scale when the line search cannot descend, or when it reaches ``max_iter``, has converged
+to the rounding floor of ``F``: near a minimum the full Newton step can raise ``F`` by a
+few ulps, the Armijo test refuses it and rounding-favoured short steps follow (the
+compiled kernel's copy of this method stalled so in 3 of 60 bench games at N = 50, from
+9-13 iterations to its cap, where IPOPT from the start ended in another minimum).
+tests/core/test_newton.py checks the derivatives against CasADi's and the minima against
+IPOPT's.
 """
 
 from __future__ import annotations
@@ -175,4 +181,4 @@ def box_newton(game: Game, x0: FloatArray, lower: FloatArray, upper: FloatArray,
             return NewtonResult(x, f, err <= 1e-6 * scale, it)
         x, f = xn, fn
         _, g, h = potential_derivatives(game, x)
-    return NewtonResult(x, f, False, max_iter)
+    return NewtonResult(x, f, err <= 1e-6 * scale, max_iter)

@@ -423,4 +423,4 @@ def box_newton(x0: FloatArray, lo: FloatArray, hi: FloatArray, g: GameArrays,
             return x, f, err <= 1e-6 * scale, it
         x, f = xn, fn
         _, grad, hess = derivatives(x, g)
-    return x, f, False, max_iter
+    return x, f, err <= 1e-6 * scale, max_iter

@@ -4,20 +4,17 @@ with every local solve by the compiled projected Newton method.
 
 What differs from the reference path, and why:
 
-* The local solver's cap. Both refine by the projected Newton method at every size (the
-  reference above ``SolverOptions.newton_min_vars`` variables, by default 0; with 12 it
-  used CasADi's SQP below, which ended in other minima than this Newton method in 2% of
-  the bench's 5-agent planar games); the reference caps it at
-  ``SolverOptions.newton_max_iter`` iterations, the kernel at the configuration's
-  ``max_iter``.
-  The reference's cap of 20 was tried in the kernel and aligns nothing
-  (`tools/same_minimum.py --agents 50 [--kernel-newton-max-iter 20]`, the same 60 bench
-  games: the reference's minimum in 56 planar and 58 path games with 20, 55 and 59 with
-  40): the two Newton methods sum in other orders, their iterates part by rounding (an
-  active-set choice, a line-search step), and where a slow solve is handed to IPOPT such
-  a small difference becomes another local minimum whatever the cap.
-  Both stop at a first-order point of the box problem from the same start; `pcpg bench`
-  reports how often the two reach the same minimum (``same_minimum_rate``).
+* Nothing in the local solver. Both refine by the projected Newton method at every size
+  (the reference above ``SolverOptions.newton_min_vars`` variables, by default 0; with
+  12 it used CasADi's SQP below, which ended in other minima than this Newton method in
+  2% of the bench's 5-agent planar games), both capped at ``min(max_iter,
+  SolverOptions.newton_max_iter)`` iterations, and both count a solve that reaches the
+  cap as converged when its projected gradient is within 1e-6 of its scale: near a
+  minimum the two F's part in their last bits, so one method's Armijo test can refuse
+  the last Newton step the other takes (a stall at the rounding floor), and a solve
+  handed to CasADi from its start ends in another minimum. With both, the two reach
+  the same minimum in 60 of 60 bench games at N = 50 planar (docs/performance.md,
+  "Same minimum"; `pcpg bench` reports ``same_minimum_rate``).
 * A Newton solve that does not converge is handed to the reference local problem
   (CasADi SQP, then IPOPT), as the reference hands its own failed Newton solves to IPOPT.
 * No wall clock: the work is bounded by the counts of the configuration (seeds, starts,
@@ -309,7 +306,8 @@ class KernelPotentialSolver:
                 game.params, roll.cpos, roll.cvel, roll.pos0, start, path,
                 float(game.comfort_distance**2), float(game.delta), float(cfg.accel_max),
                 warm, use_warm, _seed_table(game.n_actions, cfg.seeds), lo, hi,
-                cfg.local_solves, cfg.max_iter, cfg.nash_screen_points,
+                cfg.local_solves, min(cfg.max_iter, opts.newton_max_iter),
+                cfg.nash_screen_points,
                 opts.potential_fast_path, opts.potential_skip_factor,
                 opts.potential_skip_abs)
             if status == 0:
@@ -342,7 +340,8 @@ class KernelPotentialSolver:
                     and f0 - best_f > (opts.potential_skip_factor * first_gain
                                        + opts.potential_skip_abs * max(1.0, abs(best_f))):
                 continue
-            x, f, ok, it = box_newton(x0, lo, hi, g, cfg.max_iter, NEWTON_TOL)
+            x, f, ok, it = box_newton(x0, lo, hi, g,
+                                      min(cfg.max_iter, opts.newton_max_iter), NEWTON_TOL)
             solves += 1
             iters += it
             if not ok:  # as the reference's failed Newton solves: the CasADi local problem
