@@ -185,8 +185,8 @@ class LaneReference:
     edge on that side). What the planner is told of the agent besides its lane (each
     NaN or empty: keep what is in force): its footprint ``length`` and ``width`` [m] (in
     place of the observation's), its aggressiveness ``theta`` (eq. 34) and its ``model``
-    (``"planar"`` or ``"path"``), as :meth:`pcpg_planner.PCPGPlanner.set_agent` takes
-    them. Values are not checked here (see
+    (``"planar"`` or ``"path"``), as the planner library's ``PCPGPlanner.set_agent``
+    takes them (this package names no other pcpg package). Values are not checked here (see
     :func:`pcpg_msgs_py.validate.check_lane_references`)."""
 
     agent_id: str
