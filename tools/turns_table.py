@@ -10,41 +10,20 @@ the scenario's own columns, which ``summary.json`` does not carry).
 from __future__ import annotations
 
 import argparse
-import csv
 from pathlib import Path
 
-import numpy as np
-
 from pcpg_sim.core.loader import load_scenario
-from pcpg_sim.core.stats import wilson_interval
+from pcpg_sim.core.stats import RunsTable
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path, help="the study's --out folder")
     args = ap.parse_args()
-    with (args.out / "runs.csv").open() as f:
-        rows = list(csv.DictReader(f))
-    methods = list(dict.fromkeys(r["method"] for r in rows))
+    t = RunsTable.read(args.out)
+    col, coll, off, pair = t.col, t.collisions, t.off_road, t.avg_max
 
-    def col(m: str, k: str) -> np.ndarray:
-        flags = {"True": 1.0, "False": 0.0}
-        return np.array([flags[r[k]] if r[k] in flags else float(r[k])
-                         for r in rows if r["method"] == m])
-
-    def coll(m: str) -> str:
-        c = col(m, "collision")
-        lo, hi = wilson_interval(int(c.sum()), c.size)
-        return f"{int(c.sum())}/{c.size} [{100 * lo:.1f}%, {100 * hi:.1f}%]"
-
-    def off(m: str) -> str:
-        t = col(m, "off_road_s")
-        return f"{int((t > 0).sum())}/{t.size}; {t.mean():.2f}/{t.max():.2f}"
-
-    def pair(m: str, avg: str, top: str) -> str:
-        return f"{col(m, avg).mean():.2f}/{col(m, top).max():.2f}"
-
-    runs = {m: sum(1 for r in rows if r["method"] == m) for m in methods}
+    runs = {m: t.runs(m) for m in t.methods}
     steps = load_scenario("intersection_turns").steps  # ticks per run
     table = {
         "Collisions (rectangles overlap) [95% Wilson interval]": coll,
@@ -64,10 +43,7 @@ def main() -> None:
         "Ticks with no safe strategy":
             lambda m: f"{int(col(m, 'unsafe_ticks').sum())}/{runs[m] * steps}",
     }
-    print("| | " + " | ".join(methods) + " |")
-    print("|---|" + "---|" * len(methods))
-    for name, f in table.items():
-        print(f"| {name} | " + " | ".join(f(m) for m in methods) + " |")
+    print(t.markdown(table))
 
 
 if __name__ == "__main__":

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from pcpg_sim.cli import markdown_table
@@ -55,3 +57,25 @@ def test_summary_and_table_carry_the_interval():
     table = markdown_table(s, ["pg", "pcpg"])
     assert "| Collisions [95% Wilson interval of the rate] | 3/10 [10.8%, 60.3%] | " \
            "0/10 [0.0%, 27.8%] |" in table
+
+
+def test_runs_table_summarises_a_runs_csv_per_method(tmp_path):
+    from pcpg_sim.core.stats import RunsTable
+
+    (tmp_path / "runs.csv").write_text(
+        "method,run,collision,off_road_s,speed_dev_avg,speed_dev_max,min_gap\n"
+        "pg,0,True,0.0,1.0,3.0,0.0\n"
+        "pg,1,False,1.5,2.0,4.0,\n"
+        "pcpg,0,False,0.0,0.5,1.0,1.25\n")
+    t = RunsTable.read(tmp_path)
+    assert t.methods == ["pg", "pcpg"] and t.runs("pg") == 2
+    assert t.col("pg", "collision").tolist() == [1.0, 0.0]
+    assert math.isnan(t.col("pg", "min_gap")[1])  # an empty cell
+    lo, hi = wilson_interval(1, 2)
+    assert t.collisions("pg") == f"1/2 [{100 * lo:.1f}%, {100 * hi:.1f}%]"
+    assert t.collisions("pcpg") == "0/1 [0.0%, 79.3%]"
+    assert t.off_road("pg") == "1/2; 0.75/1.50"
+    assert t.avg_max("pg", "speed_dev_avg", "speed_dev_max") == "1.50/4.00"
+    assert t.markdown({"Collisions": t.collisions}).splitlines() == [
+        "| | pg | pcpg |", "|---|---|---|",
+        f"| Collisions | {t.collisions('pg')} | 0/1 [0.0%, 79.3%] |"]
