@@ -9,7 +9,8 @@ records bit for bit, and count the kernel's hand-offs to the reference problems.
 ``record`` drives a kernel-path ``PCPGPlanner`` through ``--decisions`` ticks per size and
 model (the bench's scenes, episodes of 20 ticks, seed ``--seed``) and stores per tick the
 command, the ego action, the potential, the margin, the iteration and local-solve counts,
-the verdicts and both predicted position sets. ``compare`` says, per size and model,
+the verdicts, the Theorem 2 monitor's figures (the tick's verdict, the broken and
+monitored ticks so far, the empirical C) and both predicted position sets. ``compare`` says, per size and model,
 whether two records are identical bit for bit (a change meant to speed the kernel up
 without changing its answers records before and after, ``git stash`` between). A record
 is deterministic: the same code gives the same file on any load.
@@ -74,7 +75,8 @@ def record(out: str, sizes: list[int], decisions: int, seed: int) -> None:
                 rows.append(np.concatenate([
                     dec.command, dec.ego_action,
                     [d.potential, d.margin, d.iterations, d.local_solves, float(d.safe),
-                     float(d.converged)],
+                     float(d.converged), float(d.bound_held), d.bound_violations,
+                     d.bound_ticks, d.empirical_c],
                     dec.prediction.positions.ravel(), dec.corrected.positions.ravel()]))
                 bench._advance(agents, dec.command, rng, model, cfg.dt, cfg.accel_max)
                 tick += 1

@@ -103,6 +103,9 @@ class Corrector(Stage):
                          others_model=others_model)
         #: the safe best response of ``options.path`` (core/paths.py)
         self.safe_response = paths.safe_response(self.options, config)
+        #: the kernel path's slim set-up of the response (None on the reference path)
+        self._glue = paths.kernel_glue(self.options, config)
+        self._stage = paths.kernel_stage(self.options)  #: the kernel's slim games
         self.monitor = self._new_monitor()
         self.memory = CorrectorMemory()
 
@@ -184,8 +187,9 @@ class Corrector(Stage):
             omega[s.id] = w
         bound_held = self.monitor.check(mem.tick, actual) if actual else True
 
-        game = Game.build(states, costs, cfg,  # rollouts, and the ego's full box
-                          constants=self.constants)
+        build = Game.build if self._stage is None else self._stage.kernel_game
+        game = build(states, costs, cfg,  # rollouts, and the ego's full box
+                     constants=self.constants)
         if predicted.prediction is None:
             return self._fallback(stamp, states, game, predicted.fallback, t_start,
                                   bound_held, deadline)
@@ -232,7 +236,8 @@ class Corrector(Stage):
 
         prediction = (predicted.prediction if predicted.solve is not None
                       else prediction_of(game, ids, a_plus))
-        corrected = prediction_of(game, ids, a_hat)
+        corrected = (prediction_of(game, ids, a_hat) if self._stage is None or game.curved
+                     else self._stage.kernel_prediction(game, ids, a_hat))
         command = corrected.accelerations[0].copy()
         over = bool(result and result.budget_exceeded) or time.perf_counter() > deadline
         self.overruns += over
@@ -281,6 +286,13 @@ class Corrector(Stage):
         """The ego's safe best response to ``a_hat``; ``observed`` maps each other whose
         omega(t-1) is known to its observed ``a*(t-1)``."""
         cfg = self.config
+        glue = self._glue
+        if glue is not None and self.safe_response is glue.kernel_safe_best_response \
+                and glue.takes(cfg, game):  # the kernel's own set-up: the same, slimmer
+            out: SafeResponse = glue.kernel_respond(cfg, game, states, costs, a_hat,
+                                                    observed, self.method.correction.safe,
+                                                    self.cache, self.options)
+            return out
         joint = np.concatenate([a_hat[s.id] for s in states])
         pos, _ = game.rollout(joint)
         others_pos = np.transpose(pos[0, :, 1:, :], (1, 0, 2))  # (M, T, 2)

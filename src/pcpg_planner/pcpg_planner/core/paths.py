@@ -30,7 +30,7 @@ from .nlp import ProblemCache
 from .options import SolverOptions
 from .solver import PotentialMinimiser, PotentialSolver, SolveResult
 
-__all__ = ["potential_solver", "safe_response", "safe_response_for"]
+__all__ = ["kernel_glue", "kernel_stage", "potential_solver", "safe_response", "safe_response_for"]
 
 
 def potential_solver(config: PlannerConfig, cache: ProblemCache,
@@ -82,6 +82,25 @@ def safe_response(options: SolverOptions, config: PlannerConfig | None = None
         from .kernel.corrector import kernel_safe_best_response
         return kernel_safe_best_response
     return safe_best_response
+
+
+def kernel_glue(options: SolverOptions, config: PlannerConfig | None = None) -> Any:
+    """The kernel corrector's slim set-up (:mod:`.kernel.glue`) when ``options.path`` is
+    the kernel and the kernel corrector takes ``config`` (else None): the corrector then
+    hands each game :func:`.kernel.glue.takes` to :func:`.kernel.glue.kernel_respond`."""
+    if options.path == "kernel" and not _reference_corrector(config):
+        from .kernel import glue
+        return glue
+    return None
+
+
+def kernel_stage(options: SolverOptions) -> Any:
+    """The kernel path's slim games and predictor tick (:mod:`.kernel.stage`) when
+    ``options.path`` is the kernel (else None)."""
+    if options.path == "kernel":
+        from .kernel import stage
+        return stage
+    return None
 
 
 def safe_response_for(chosen: Callable[..., SafeResponse], game: Game

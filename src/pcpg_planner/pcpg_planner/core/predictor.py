@@ -73,6 +73,8 @@ class Predictor(Stage):
         self.self_rate_limit = self_rate_limit
         #: the potential solver of ``options.path`` (core/paths.py)
         self.solver = paths.potential_solver(config, self.cache, self.options)
+        #: the kernel path's slim tick (core/kernel/stage.py; None on the reference path)
+        self._glue = paths.kernel_stage(self.options)
         self.memory = PredictorMemory()
 
     def reset(self) -> None:
@@ -92,6 +94,11 @@ class Predictor(Stage):
         ``time_budget`` from now) is the watchdog's: it changes no answer. ``inputs`` are
         ``self.beliefs.game_inputs(ego, others)`` when the caller has them already
         (:meth:`~.planner.PCPGPlanner.step` computes them once for both stages)."""
+        if self._glue is not None and self.inject is None \
+                and self.method.predictor is not PredictorKind.BEST_RESPONSE:
+            out: PredictorResult = self._glue.kernel_predict(self, stamp, ego, others,
+                                                             deadline, inputs)
+            return out  # the same tick, slimmer (core/kernel/stage.py)
         t_start = time.perf_counter()
         cfg = self.config
         if deadline is None:

@@ -1,0 +1,160 @@
+"""The corrector's set-up around the compiled response, slimmed for the kernel path.
+
+:meth:`~pcpg_planner.core.correction.Corrector._respond` builds the others' corrected
+positions, their reachable sets (Theorem 2) and the ego's problem, then calls the safe
+best response; on the kernel path that was the generic flow (per-agent NumPy calls, the
+reference's argument handling, :func:`~.corrector.ego_arrays`), about as long as the
+compiled response itself at N = 2 (docs/performance.md, "Glue around the compiled
+calls"). :func:`kernel_respond` does the same for a straight-lane game with the paper's
+ball sets and no footprint cover, hard braking or standstill rule (the only games the
+kernel corrector takes), in fewer and batched NumPy operations:
+
+* every value is computed by the same floating-point operations on the same operands as
+  the generic flow (the same elementwise expressions, the same NumPy products for the
+  reachable radii, the constraint points and the lane offsets, whose BLAS roundings a
+  compiled loop need not match), so the decisions are the same bit for bit
+  (``tools/kernel_decisions.py compare``; tests/core/test_kernel_glue.py);
+* only work whose result is known is skipped: the capsules' half-lengths of an
+  all-planar game are zeros (``0 @ interp`` is +0.0), the ego is the game's agent 0.
+
+A response the compiled call hands back (status 1: a polish for the reference's CasADi
+problem, with ``SolverOptions.kernel_reference_polish``) is recomputed by the generic
+:func:`~.corrector.kernel_safe_best_response` from the same inputs.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from ..config import PlannerConfig
+from ..corrector import SafeResponse, _ego_grid
+from ..game import AgentState, CostParams, FloatArray, Game, Model
+from ..nlp import ProblemCache
+from ..options import SolverOptions
+from ..safety import reach_radii
+from .corrector import _interp, kernel_safe_best_response
+from .potential import self_quad
+from .response import respond
+from .safe import EgoArrays
+
+__all__ = ["kernel_respond", "takes"]
+
+#: The grid size and the local solves of the corrector's response (the defaults of
+#: :func:`~pcpg_planner.core.corrector.safe_best_response`, which ``_respond`` uses).
+GRID_POINTS = 25
+LOCAL_SOLVES = 2
+
+
+def takes(config: PlannerConfig, game: Game) -> bool:
+    """Whether :func:`kernel_respond` computes this corrector decision (the kernel
+    corrector's games: straight lanes; the ball sets)."""
+    return not game.curved and config.reach_set == "ball"
+
+
+def kernel_respond(config: PlannerConfig, game: Game, states: Sequence[AgentState],
+                   costs: Sequence[CostParams], a_hat: Mapping[str, FloatArray],
+                   observed: Mapping[str, FloatArray], use: bool, cache: ProblemCache,
+                   options: SolverOptions) -> SafeResponse:
+    """``Corrector._respond`` on the kernel path (see the module notes): the ego's safe
+    best response to ``a_hat``, keeping ``d_safe`` from the Theorem 2 balls of the others
+    (``use``; else unconstrained), ``observed`` naming the others whose omega(t-1) is
+    known."""
+    t0 = time.perf_counter()
+    cfg = config
+    steps, dt, amax = cfg.horizon_steps, cfg.dt, cfg.accel_max
+    roll = game._roll
+    n = len(states)
+    m = n - 1
+    others = states[1:]
+    joint = np.concatenate([a_hat[s.id] for s in states])
+    acc = (joint[None] @ roll.amap).reshape(n, 2)  # Game.world_accel
+    # Game.rollout's positions of the others, (M, T, 2)
+    others_pos = np.transpose(roll.pos0[:, 1:] + roll.cpos[:, None, None] * acc[None, 1:],
+                              (1, 0, 2))
+    axes = np.array([s.heading for s in others]).reshape(m, 2)
+    path_rows = [j for j, s in enumerate(others) if s.model is Model.PATH]
+    if path_rows:  # a car on a path brakes to a standstill; it does not back up
+        v0 = np.array([max(others[j].speed_along, 0.0) for j in path_rows])
+        a = np.array([a_hat[others[j].id][0] for j in path_rows])
+        v = v0[:, None] + (np.arange(steps, dtype=float) * dt)[None, :] * a[:, None]
+        off = dt * np.cumsum(np.maximum(-v, 0.0), axis=1)  # standstill_offsets
+        others_pos[path_rows] += off[:, :, None] * axes[path_rows][:, None, :]
+    if use:
+        emax = np.empty(m)
+        planar_rows = [j for j in range(m) if others[j].model is not Model.PATH]
+        if planar_rows:  # max_box_error of each planar other: hypot of the far ends
+            pa = np.array([a_hat[others[j].id] for j in planar_rows])
+            far = np.maximum(np.abs(pa - (-amax)), np.abs(amax - pa))
+            emax[planar_rows] = np.hypot(far[:, 0], far[:, 1])
+        if path_rows:
+            far1 = np.maximum(np.abs(a - (-amax)), np.abs(amax - a))
+            emax[path_rows] = far1
+        bound = np.array([cfg.reach_scale * cfg.error_bound if s.id in observed
+                          else math.inf for s in others])
+        reach = reach_radii(bound, dt, steps, emax)
+    else:
+        reach = np.zeros((m, steps))
+    if path_rows:
+        path = np.zeros((m, 1), bool)
+        path[path_rows] = True
+        radii = np.where(path, 0.0, reach)
+        halves = np.where(path, reach, 0.0)
+    else:
+        radii, halves = reach, None
+
+    ego, cost = states[0], costs[0]
+    dim = ego.model.dim
+    lo = np.array(game.lower[:dim])
+    hi = np.array(game.upper[:dim])
+    path_ego = ego.model is Model.PATH
+    v_ego = max(ego.speed_along, 0.0)
+    if path_ego:  # a car on a path cannot brake below standstill within one step
+        lo = np.minimum(np.maximum(lo, -v_ego / dt), hi)
+    lo_polish = np.minimum(np.maximum(lo, -v_ego / (steps * dt)), hi) if path_ego else lo
+    bound_a = max(abs(v) for v in (*lo.tolist(), *hi.tolist()))
+    grid = _ego_grid(ego.model, bound_a, GRID_POINTS)
+
+    n_sub = max(1, int(cfg.safety_substeps))
+    params = game.params
+    if m and steps > 1:
+        interp, pk, pw = _interp(steps, n_sub)
+        need = ((cfg.safe_distance + radii) @ interp.T)[:, 1:]
+        half = (np.zeros((m, interp.shape[0] - 1)) if halves is None
+                else (halves @ interp.T)[:, 1:])
+    else:
+        interp = np.zeros((1 if steps else 0, steps))
+        pk, pw = np.zeros(interp.shape[0], dtype=np.int64), np.zeros(interp.shape[0])
+        need = half = np.zeros((m, 0))
+    u = params[0, 4:6]
+    quad = self_quad(np.ascontiguousarray(params[:1]), roll.cpos, roll.cvel, roll.pos0)
+    e = EgoArrays(
+        amap=np.array(roll.amap[:dim, 0:2]), u=np.array(u), nrm=np.array([-u[1], u[0]]),
+        quad=quad[:, 0].copy(), theta=float(cost.theta), cpos=roll.cpos,
+        rel0=np.ascontiguousarray(roll.pos0[None, :, 0, :] - others_pos),
+        interp=interp, pk=pk, pw=pw, need=np.ascontiguousarray(need),
+        half=np.ascontiguousarray(half), axes=axes,
+        capsules=bool(halves is not None and (halves > 0.0).any()), chord=n_sub > 1,
+        dd2=float(game.comfort_distance**2), delta=float(game.delta),
+        standstill=path_ego, v0=v_ego, dt=float(dt), vd=float(cost.desired_speed),
+        r_lon=float(cost.r_lon), q_lon=float(cost.q_lon),
+        lon0=np.ascontiguousarray((roll.pos0[:, 0, :] - params[0, 6:8]) @ u))
+    cell = 2.0 * bound_a / (GRID_POINTS - 1)
+    status, x, f, mg, its = respond(
+        grid, lo, lo_polish, hi, e, use, cache.max_iter, LOCAL_SOLVES,
+        2 * bound_a / (GRID_POINTS - 1) * 2, options.corrector_fast_path,
+        options.corrector_skip_factor, options.corrector_skip_abs, options.violation_weight,
+        2.0 * float(e.cpos[-1]) * 0.5 * cell * math.sqrt(dim),
+        options.kernel_reference_polish)
+    if status == 0:
+        return SafeResponse(action=x, cost=f, safe=bool(mg >= -1e-7) if m else True,
+                            margin=mg, iterations=its, fallback_used=False,
+                            solve_time=time.perf_counter() - t0)
+    return kernel_safe_best_response(  # a polish for the reference problem: the flow
+        ego, cost, others_pos, radii, game_like=game, cache=cache,
+        safe_distance=cfg.safe_distance, use_constraints=use,
+        half_lengths=np.zeros((m, steps)) if halves is None else halves, axes=axes,
+        substeps=cfg.safety_substeps, options=options)

@@ -1,0 +1,130 @@
+"""The kernel path's slim set-up around its compiled calls (core/kernel/glue.py and
+core/kernel/stage.py) against the generic flow it replaces: the same decisions bit for
+bit (commands, actions, potentials, margins, counts, the Theorem 2 monitor's figures,
+both predictions) on closed-loop ticks of planar, path and mixed games, with and without
+the reachable sets, a rate-limited decision maker, the corrector's hand-off on, and the
+'jerk' sets (which the slim set-up leaves to the generic flow)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pcpg_planner.core import paths
+from pcpg_planner.core.game import Game, Model
+from pcpg_planner.core.kernel import glue, stage
+from pcpg_planner.core.options import SolverOptions
+from pcpg_planner.core.planner import PCPGPlanner
+from pcpg_sim import bench
+
+from .test_kernel import random_game
+
+
+def _bits(x: object) -> np.ndarray:
+    return np.asarray(x, dtype=float).reshape(-1).view(np.uint64)
+
+
+def _run(n: int, model: Model, ticks: int, *, method: str = "pcpg",
+         others_model: Model | None = None, rate: float | None = None,
+         options: SolverOptions | None = None, reach_set: str = "ball") -> list:
+    cfg = dataclasses.replace(bench.bench_config(), reach_set=reach_set)
+    planner = PCPGPlanner(cfg, method=method, model=model, others_model=others_model,
+                          self_rate_limit=rate,
+                          options=options or SolverOptions(path="kernel"))
+    rng = np.random.default_rng([11, n, 0 if model is Model.PLANAR else 1])
+    scene_model = others_model or model
+    out, tick, agents = [], 10, []
+    for _ in range(ticks):
+        if tick >= 10:
+            agents, tick = bench.scene(rng, n, scene_model), 0
+            planner.reset()
+        obs = [a.observation() for a in agents]
+        dec = planner.step(tick * cfg.dt, obs[0], obs[1:])
+        d = dec.diagnostics
+        out.append(np.concatenate([
+            _bits(dec.command), _bits(dec.ego_action),
+            _bits([d.potential, d.margin, d.iterations, d.local_solves, d.safe,
+                   d.converged, d.bound_held, d.bound_violations, d.bound_ticks,
+                   d.empirical_c, d.players, d.omega_norm, d.solver_fallback]),
+            _bits(dec.prediction.positions), _bits(dec.prediction.velocities),
+            _bits(dec.prediction.accelerations), _bits(dec.corrected.positions),
+            _bits(dec.corrected.velocities)]))
+        bench._advance(agents, dec.command, rng, scene_model, cfg.dt, cfg.accel_max)
+        tick += 1
+    return out
+
+
+def _generic(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(paths, "kernel_glue", lambda options, config=None: None)
+    monkeypatch.setattr(paths, "kernel_stage", lambda options: None)
+
+
+CASES = [
+    {"n": 2, "model": Model.PLANAR}, {"n": 2, "model": Model.PATH},
+    {"n": 5, "model": Model.PLANAR}, {"n": 5, "model": Model.PATH},
+    {"n": 4, "model": Model.PLANAR, "others_model": Model.PATH},
+    {"n": 4, "model": Model.PATH, "others_model": Model.PLANAR},
+    {"n": 3, "model": Model.PLANAR, "method": "pcpg-nominal"},
+    {"n": 3, "model": Model.PATH, "method": "pg"},
+    {"n": 3, "model": Model.PLANAR, "rate": 4.0},
+    {"n": 3, "model": Model.PATH,
+         "options": SolverOptions(path="kernel", kernel_reference_polish=True)},
+    {"n": 3, "model": Model.PLANAR, "reach_set": "jerk"},
+]
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: "-".join(
+    str(v.value if isinstance(v, Model) else v) for k, v in c.items() if k != "options")
+    + ("-handoff" if "options" in c else ""))
+def test_slim_glue_decides_bit_for_bit_as_the_generic_flow(case, monkeypatch):
+    slim = _run(ticks=30, **case)
+    _generic(monkeypatch)
+    generic = _run(ticks=30, **case)
+    assert len(slim) == len(generic) == 30
+    for t, (a, b) in enumerate(zip(slim, generic)):
+        assert np.array_equal(a, b), f"tick {t} differs"
+
+
+def test_slim_glue_runs_on_the_kernel_path_only(monkeypatch):
+    calls = {"respond": 0, "predict": 0}
+    respond, predict = glue.kernel_respond, stage.kernel_predict
+
+    def counted_respond(*a, **k):
+        calls["respond"] += 1
+        return respond(*a, **k)
+
+    def counted_predict(*a, **k):
+        calls["predict"] += 1
+        return predict(*a, **k)
+
+    monkeypatch.setattr(glue, "kernel_respond", counted_respond)
+    monkeypatch.setattr(stage, "kernel_predict", counted_predict)
+    _run(2, Model.PLANAR, 12, options=SolverOptions())  # the reference: none
+    assert calls == {"respond": 0, "predict": 0}
+    _run(2, Model.PLANAR, 12)  # the kernel: every tick (the first has no others' a+)
+    assert calls == {"respond": 12, "predict": 12}
+
+
+@pytest.mark.parametrize("model", [Model.PLANAR, Model.PATH])
+def test_kernel_game_has_the_generic_games_constants(model):
+    rng = np.random.default_rng(5)
+    for n in (1, 2, 5, 9):
+        g = random_game(rng, n, model, boxed=True)
+        agents = list(g.agents)
+        if n > 2:  # mixed structures
+            agents[1] = dataclasses.replace(agents[1], model=Model.PATH
+                                            if model is Model.PLANAR else Model.PLANAR)
+        ref = Game.build(agents, g.costs, bench.bench_config())
+        mine = stage.kernel_game(agents, g.costs, bench.bench_config())
+        assert mine.agents == ref.agents and mine.costs == ref.costs
+        assert np.array_equal(mine.lower, ref.lower) and np.array_equal(mine.upper, ref.upper)
+        assert (mine.models, mine.dims, mine.n_actions, mine.curved) == (
+            ref.models, ref.dims, ref.n_actions, ref.curved)
+        assert np.array_equal(_bits(mine.params), _bits(ref.params))
+        for a, b in zip(mine._roll, ref._roll):
+            assert np.array_equal(_bits(a), _bits(b))
+            assert not a.flags.writeable
+        x = rng.uniform(-3.0, 3.0, ref.n_actions)
+        assert np.array_equal(_bits(mine.potential(x)), _bits(ref.potential(x)))
