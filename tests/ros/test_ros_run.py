@@ -262,10 +262,12 @@ def test_ros_run_of_the_turns_follows_the_polylines_as_the_ros_free_run(tmp_path
     sample = scenario.sample(np.random.default_rng([0, 0]))
     trace, metrics = simulate(scenario, sample, "pcpg")
     assert ros.summary["unanswered_ticks"] == 0 and ros.summary["ticks"] == 24
-    np.testing.assert_allclose(ros.trace.positions, trace.positions, rtol=0, atol=1e-4)
+    # to 1e-9 m as the arc's: measured 0.0 m in positions, 4.4e-16 m/s^2 in commands (3792920)
+    np.testing.assert_allclose(ros.trace.positions, trace.positions, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ros.trace.commands, trace.commands, rtol=0, atol=1e-9)
     # the rectangles' verdict, not the point model's (centre distance 3.50 m < 4 m)
     assert not ros.metrics.collision and not metrics.collision
-    assert ros.metrics.min_gap == pytest.approx(metrics.min_gap, abs=1e-4)
+    assert ros.metrics.min_gap == pytest.approx(metrics.min_gap, abs=1e-9)
     assert ros.metrics.min_gap > 1.0 and ros.metrics.min_distance < 4.0
 
 
