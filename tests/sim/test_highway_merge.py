@@ -69,6 +69,40 @@ def test_lining_up_aims_at_the_gap_reached_first_and_drops_back_once_committed(s
     assert c.line_up_speed_min <= speed < 15.0
 
 
+def test_the_ego_races_only_for_a_gap_ahead_it_reaches_before_the_stop_line(scenario):
+    """ahead_target: a first car 10 m ahead at 15.5 m/s, four more 20 m apart behind it
+    (15.6 m gaps, none to line up with): the open road ahead's point is line_up_gap
+    beyond its front, 38.4 m ahead, which at 20 m/s the ego meets at 170.7 m, past the
+    119.9 m from which it could no longer keep 15.5 m/s and stop at the stop line; so it
+    drops back behind the last car at once. Without it the ego raced for the open road
+    ahead (the 9.8 m point, 24.2 m ahead) and gave it up only at the speed cap."""
+    import dataclasses
+
+    c = scenario.config
+    lane = [("a", 10.0, 15.5)] + [(f"b{j}", -20.0 * j + 10.0, 15.0) for j in range(1, 5)]
+    ego = MergingEgo(inner=None, config=c)
+    assert ego.reachable(0.0, 20.0, 15.5) and ego.reachable(0.0, -5.0, 15.0)
+    assert not ego.reachable(0.0, 38.4, 15.5) and not ego.reachable(0.0, 5.0, 20.0)
+    limit = c.lane_end - c.end_margin - 15.5**2 / (2.0 * c.stop_decel)
+    assert limit == pytest.approx(119.94, abs=0.01)
+    meet = c.line_up_speed_max * 38.4 / (c.line_up_speed_max - 15.5)
+    assert meet == pytest.approx(170.67, abs=0.01)
+    assert meet > limit
+    speed = ego.line_up(0.0, lane)
+    assert ego.target == ("b4", "")
+    assert speed == pytest.approx(c.line_up_speed_min)  # 84.2 m ahead of its point
+    old = MergingEgo(inner=None, config=dataclasses.replace(c, ahead_target=False))
+    speed = old.line_up(0.0, lane)
+    assert old.target == ("", "a")
+    assert speed == pytest.approx(min(15.5 + 24.2 / c.line_up_time, c.line_up_speed_max))
+    # once ahead of the first car the open road ahead is given up only when the ego no
+    # longer meets the point where the gap rule accepts (bumper 0.5 s x 15.5 m/s ahead
+    # of it) before 119.9 m: at 95 m with the car 8 m behind it meets it at 113.4 m
+    ego.target = ("", "a")
+    assert not ego._out_of_reach(95.0, 0.0, 20.0, [("a", 87.0, 15.5)])
+    assert ego._out_of_reach(110.0, 30.0, 0.0, [("a", 102.0, 15.5)])  # at 128.4 m
+
+
 def test_the_command_line_takes_the_hyphenated_name(capsys):
     assert main(["params", "highway-merge"]) == 0
     out = capsys.readouterr().out
@@ -235,3 +269,6 @@ def test_a_slow_platoon_lengthens_the_run(scenario):
     stop = c.lane_end - c.end_margin
     want = (stop + 232.0 + 4.4) / 12.0 + c.pass_margin
     assert scenario.run_steps(sample) == int(np.ceil(want / dt)) > scenario.steps
+    # a faster last car follows the slower one ahead: it passes at 12 m/s, not 16 m/s
+    sample.update({"speed_v1": 12.0, "speed_v2": 16.0})
+    assert scenario.run_steps(sample) == int(np.ceil(want / dt))

@@ -88,8 +88,12 @@ class MergingEgo:
                  ) -> dict[tuple[str, str], tuple[float, float]]:
         """The gaps (leader id, follower id; "" for open road) at least ``need`` long
         bumper to bumper: their middle [m] and speed [m/s]."""
-        half = 0.5 * (self.config.line_up_gap + 4.4)  # open road: its middle to the car
-        out = {("", cars[0][0]): (cars[0][1] + half, cars[0][2]),
+        c = self.config
+        half = 0.5 * (c.line_up_gap + 4.4)  # open road behind: its middle to the car
+        # open road ahead: no far edge to centre in, so a point line_up_gap beyond the
+        # first car's front (ahead_target; 0: the middle as behind)
+        front = c.line_up_gap + 4.4 if c.ahead_target else half
+        out = {("", cars[0][0]): (cars[0][1] + front, cars[0][2]),
                (cars[-1][0], ""): (cars[-1][1] - half, cars[-1][2])}
         for (i_l, s_l, v_l), (i_f, s_f, v_f) in itertools.pairwise(cars):
             if s_l - s_f - 4.4 >= need:
@@ -118,6 +122,9 @@ class MergingEgo:
             fresh = self._targets(cars, c.line_up_gap)
             if self.committed or self.aborts or self.behind:  # drop back, never race
                 fresh = {k: t for k, t in fresh.items() if t[0] <= s_e} or fresh
+            elif c.ahead_target:  # race only for a gap reached before the stop line
+                fresh = {k: t for k, t in fresh.items()
+                         if self.reachable(s_e, *t)} or fresh
 
             def reach(item: tuple[tuple[str, str], tuple[float, float]]) -> float:
                 s_t, v_t = item[1]
@@ -128,6 +135,22 @@ class MergingEgo:
         s_t, v_t = kept
         return float(np.clip(v_t + (s_t - s_e) / c.line_up_time, c.line_up_speed_min,
                              c.line_up_speed_max))
+
+    def reachable(self, s_e: float, s_t: float, v_t: float) -> bool:
+        """Whether an ego at ``s_e`` [m] gets level with the point ``s_t`` [m] that moves
+        at ``v_t`` [m/s] before the point from which ``stop_decel`` no longer lets it go
+        at ``v_t`` and still stop at the stop line: at ``line_up_speed_max`` from now
+        (optimistic), it meets the point at ``s_e + v_max t``, ``t`` the gain over the
+        closing rate. A point behind the ego is reachable (the ego slows)."""
+        c = self.config
+        gain = s_t - s_e
+        if gain <= 0.0:
+            return True
+        rate = c.line_up_speed_max - v_t
+        if rate <= 0.0:
+            return False
+        limit = c.lane_end - c.end_margin - v_t**2 / (2.0 * c.stop_decel)
+        return s_e + c.line_up_speed_max * gain / rate <= limit
 
     def _decide(self, stamp: float, s_e: float, v_e: float, half_e: float,
                 lane: Sequence[tuple[str, float, float]], halves: dict[str, float]) -> None:
@@ -157,6 +180,24 @@ class MergingEgo:
                 self.committed, self.target = False, None
                 self.aborts += 1
                 self.commit_reason = "gap abandoned"
+
+    def _out_of_reach(self, s_e: float, cap: float, want: float,
+                      lane: Sequence[tuple[str, float, float]]) -> bool:
+        """Whether the open road ahead of the first main-lane car is out of reach before
+        the stop line: with ``ahead_target``, when the ego no longer gets level with the
+        point where the gap rule accepts a gap ahead of that car (``accept_lag_headway``
+        at its speed, bumper to bumper; :meth:`reachable`); without, when the speed cap
+        is below the line-up speed."""
+        c = self.config
+        if not c.ahead_target:
+            return cap < want
+        assert self.target is not None
+        first = next((t for t in lane if t[0] == self.target[1]), None)
+        if first is None:
+            return False
+        _, s_f, v_f = first
+        accept = s_f + 4.4 + c.accept_lag_headway * max(v_f, 0.0)
+        return not self.reachable(s_e, accept, max(v_f, 0.0))
 
     def can_stop(self, s_e: float, v_e: float) -> bool:
         """Whether ``stop_decel`` still stops the ego at the stop line (``end_margin``
@@ -222,7 +263,8 @@ class MergingEgo:
         else:
             want = self.line_up(float(p[0]), lane)
             cap = self.speed_cap(float(p[0]), 0.5 * ego.length)
-            if cap < want and self.target is not None and self.target[0] == "":
+            if self.target is not None and self.target[0] == "" and self._out_of_reach(
+                    float(p[0]), cap, want, lane):
                 # the open road ahead of the first car is out of reach before the stop
                 # line: give it up for a gap behind
                 self.behind, self.target = True, None

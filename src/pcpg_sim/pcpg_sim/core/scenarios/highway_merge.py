@@ -235,11 +235,32 @@ class HighwayMergeConfig:
     pass_margin: float = param(
         6.0, unit="s", lo=0.0, hi=60.0,
         doc="A run lasts at least duration, and longer when its platoon is slow: until "
-            "the last main-lane car's rear passes the stop line at its sampled speed, plus "
-            "this margin, so that an ego that waits for the whole platoon can still merge "
-            "behind it: 6 s is the 3 s lane change plus the 0.5 s headway asked behind "
-            "that car and room for it to have slowed on the way (HighwayMergeScenario."
-            "run_steps); 0: every run lasts duration (seed 100, runs 0-99, method pcpg).")
+            "the last main-lane car's rear passes the stop line at the platoon's slowest "
+            "sampled speed, plus this margin, so that an ego that waits for the whole "
+            "platoon can still merge behind it. The slowest speed since the last car "
+            "follows the slower ones ahead (follow_range): at its own sampled speed seed "
+            "0's runs 12 and 319 (looked at for the mechanism only) ended 0.5-1.5 s after "
+            "the waiting ego accepted the road behind. 6 s is the 3 s lane change plus the "
+            "0.5 s headway asked behind that car and room for it to have slowed on the way "
+            "(HighwayMergeScenario.run_steps); 0: every run lasts duration (seed 100, runs "
+            "0-99, method pcpg).")
+    ahead_target: bool = param(
+        True, doc="Lining up with the open road ahead of the first main-lane car: the "
+        "target point is line_up_gap beyond its front (not the middle of a line_up_gap "
+        "gap, 9.8 m beyond), and the ego races for a gap ahead only when, at "
+        "line_up_speed_max, it gets level with it before the point from which "
+        "stop_decel no longer lets it keep that gap's speed and stop at the stop line "
+        "(MergingEgo.reachable); it gives the open road ahead up for a gap behind when "
+        "it no longer gets level so with the point where the gap rule would accept it "
+        "(MergingEgo._out_of_reach). Without it the ego raced for the open road ahead "
+        "of a first car beside it, approached the 9.8 m point ever more slowly "
+        "(line_up_time), gave it up when the speed cap fell below that speed (seed 101's "
+        "run 47: at 110 m, 1.9 m short of the lag headway) and braked for a gap far "
+        "behind: it reached the stop line slow with the platoon still passing, merged "
+        "at the lane end, abandoned the gap and ran past it. Off: the policy as before "
+        "(chosen on seed 101, method pcpg: on its runs 0-149 and 151 without it 150/151 "
+        "merged, 1 off the road; with it 151/151 merged, none off the road, 0 "
+        "collisions, 0 of 7534 Theorem 2 ticks broken).")
     follow_range: float = param(
         30.0, unit="m", lo=0.0, hi=500.0,
         doc="Car following in the main lane, within this bumper-to-bumper distance: a "
@@ -281,13 +302,17 @@ class HighwayMergeScenario:
     def run_steps(self, sample: dict[str, float]) -> int:
         """The steps of the run of ``sample``: :attr:`steps`, or more when its last
         main-lane car's rear passes the stop line (``end_margin`` before the lane end)
-        later than ``duration - pass_margin`` at its sampled speed (``pass_margin``
-        0: always :attr:`steps`)."""
+        later than ``duration - pass_margin`` at the slowest sampled speed of the
+        platoon, which the last car cannot outrun since it follows the car ahead
+        (``pass_margin`` 0: always :attr:`steps`)."""
         c = self.config
         if c.pass_margin <= 0.0:
             return self.steps
         n = int(sample["vehicles"])
-        s_last, v_last = sample[f"s_v{n}"], sample[f"speed_v{n}"]
+        # the last car follows the slower ones ahead of it (Attending): it passes at
+        # the platoon's slowest sampled speed, not sooner
+        s_last = sample[f"s_v{n}"]
+        v_last = min(sample[f"speed_v{j}"] for j in range(1, n + 1))
         stop = c.lane_end - c.end_margin
         passed = (stop - s_last + 4.4) / max(v_last, 0.1) + c.pass_margin
         return max(self.steps, int(math.ceil(passed / self.planner_config.dt)))
