@@ -60,7 +60,7 @@ from .nlp import ProblemCache
 from .options import SolverOptions
 from .safety import BoundMonitor, braking_capsules, jerk_reach, max_box_error, reach_radii
 from .stage import Stage
-from .standstill import floor_motion
+from .standstill import Lines, floor_motion
 
 __all__ = ["Corrector", "CorrectorMemory"]
 
@@ -357,14 +357,29 @@ class Corrector(Stage):
             extra["stop"] = stop
         if cfg.standstill:
             extra["standstill"] = True
-        if cfg.stop_in_lane:
+        if cfg.stop_in_lane:  # and the others' observed lines, the room it keeps
             extra["stop_in_lane"] = True
+            extra["observed_lines"] = self._observed_lines(game, joint)
         # `game` has the ego's full box (no rate limit) and this instant's constants
         respond = paths.safe_response_for(self.safe_response, game)  # curved: reference
         return respond(states[0], costs[0], others_pos, radii, game_like=game,
                        cache=self.cache, safe_distance=safe,
                        use_constraints=use, half_lengths=halves, axes=axes,
                        substeps=cfg.safety_substeps, options=self.options, **extra)
+
+    def _observed_lines(self, game: Game, joint: FloatArray) -> Lines:
+        """The others on their observed lines: the game's zero-action rollout of each
+        (its speed along its lane kept), a cover's circle pairs as rows, and the safe
+        distance(s) of each row (:func:`.standstill.line_clearance`)."""
+        pos, _ = game.rollout(np.zeros_like(joint))
+        lines = np.transpose(pos[0, :, 1:, :], (1, 0, 2))  # (M, T, 2)
+        if not game.covered:
+            return lines, self.config.safe_distance
+        zeros = np.zeros(lines.shape[:2])
+        axes = np.tile([1.0, 0.0], (lines.shape[0], 1))
+        rows, _, _, _, need, _ = cover_others(game, lines, zeros, zeros, axes,
+                                              self.config.footprint_margin)
+        return rows, need
 
     def _hard_braking(self, game: Game, states: list[AgentState], others_pos: FloatArray,
                       radii: FloatArray, halves: FloatArray, axes: FloatArray

@@ -172,13 +172,14 @@ class EgoScreen:
     weights: FloatArray | None = None  #: (M,) weights of the J_ij terms (None: all 1)
     stop: StopRule | None = None  #: room to stop behind the cars ahead (None: none)
     standstill: bool = False  #: a planar ego brakes to a standstill (see above)
+    rectangle: bool = False  #: its rectangle kept on the road (:func:`.standstill.road_margin`)
 
     @classmethod
     def build(cls, ego: AgentState, ego_cost: CostParams, solo: Game,
               others_positions: FloatArray, radii: FloatArray, half_lengths: FloatArray,
               axes: FloatArray, safe_distance: float | FloatArray, n_sub: int,
               weights: FloatArray | None = None, stop: StopRule | None = None,
-              standstill: bool = False) -> EgoScreen:
+              standstill: bool = False, rectangle: bool = False) -> EgoScreen:
         steps = solo.horizon_steps
         m = others_positions.shape[0]
         pos0 = solo.frames.pos0 if solo.curved else solo._roll.pos0
@@ -200,7 +201,7 @@ class EgoScreen:
         if axes.ndim == 3:  # per step: a point between steps k - 1 and k takes step k's
             axes = axes[:, k_of[1:]]
         return cls(ego, ego_cost, solo, rel0, need_s, half_s, axes, interp, n_sub, weights,
-                   stop, standstill)
+                   stop, standstill, rectangle)
 
     @property
     def cpos(self) -> FloatArray:
@@ -322,7 +323,8 @@ class EgoScreen:
     def edge_margin(self, actions: FloatArray, shift: FloatArray | None = None
                     ) -> FloatArray:
         """The least distance ``(B,)`` inside the ego's corridor at steps 2..T (inf
-        without edges); ``shift`` ``(B, T, 2)`` the standstill motion's, if any."""
+        without edges), with ``rectangle`` also its rectangle's inside the road;
+        ``shift`` ``(B, T, 2)`` the standstill motion's, if any."""
         if not self.edges or self.solo.horizon_steps < 2:
             return np.full(actions.shape[0], np.inf)
         fr = self.solo.frames
@@ -332,7 +334,7 @@ class EgoScreen:
         lat = frenet.lateral(fr, pos)[:, 1:, 0]  # (B, T - 1)
         inside = np.minimum(fr.hi[None, 1:, 0] - lat, lat - fr.lo[None, 1:, 0])
         out: FloatArray = inside.min(axis=1)
-        return out
+        return np.minimum(out, ss.road_margin(self, actions)) if self.rectangle else out
 
     def _stop_margins(self, actions: FloatArray, acc: FloatArray, shift: FloatArray | None,
                       margin: FloatArray) -> FloatArray:
@@ -385,6 +387,7 @@ def safe_best_response(
     stop: StopRule | None = None,
     standstill: bool = False,
     stop_in_lane: bool = False,
+    observed_lines: ss.Lines | None = None,
 ) -> SafeResponse:
     """Ego best response to others' predicted positions ``(M, T, 2)``.
 
@@ -409,7 +412,8 @@ def safe_best_response(
     the local polish works on eq. 33's rollout, every answer is judged on the standstill
     motion). ``stop_in_lane``: with no safe strategy on the grid, the ego stops in its
     corridor (:func:`.standstill.stop_in_lane`) instead of taking the minimum-loss
-    strategy, which may leave the road.
+    strategy, which may leave the road; with ``observed_lines`` it keeps the most room
+    from the others on those lines, and every answer keeps the ego's rectangle on the road.
     """
     t0 = time.perf_counter()
     opts = options if options is not None else SolverOptions()
@@ -447,7 +451,7 @@ def safe_best_response(
         need_each = np.broadcast_to(np.asarray(safe_distance, float), (m,))
     scr = EgoScreen.build(ego, ego_cost, solo, others_positions, radii, half_lengths, axes,
                           safe_distance, n_sub, weights_each if covered else None, stop,
-                          standstill)
+                          standstill, observed_lines is not None)
     evaluate = scr.evaluate
     cpos = scr.cpos
     # the local polish works on the affine rollout, so it stays where that one is exact
@@ -564,7 +568,7 @@ def safe_best_response(
     # no safe strategy on the grid: minimum-loss strategy (soft constraints)
     loss = cost + opts.violation_weight * np.minimum(margin, 0.0) ** 2
     if stop_in_lane and scr.edges:  # or the slowest at step T inside the corridor
-        k = ss.stop_in_lane(scr, cand, loss)
+        k = ss.stop_in_lane(scr, cand, loss, observed_lines)
         f, mg = evaluate(cand[k][None])
         return SafeResponse(action=cand[k].copy(), cost=float(f[0]), safe=bool(mg[0] >= -1e-7),
                             margin=float(mg[0]), iterations=0, fallback_used=True,

@@ -14,8 +14,15 @@ When no strategy of the grid keeps the Theorem 3 constraints, the paper's correc
 takes the minimum-loss strategy, which weighs leaving the road like coming too close to
 a car: on a road with edges it can leave the road to gain margin. With ``stop_in_lane``
 :func:`stop_in_lane` takes, of the grid actions that keep the ego inside its corridor
-(steps 2..T, on its standstill motion), the one that leaves it slowest at step T, ties
-by the least loss: the ego stops in its lane and the others, who see it, pass it.
+(steps 2..T, on its standstill motion) and its rectangle on the road
+(:func:`road_margin`), the one that keeps the most room from the others on their
+observed lines (:func:`line_clearance`), ties by the least speed at step T, then by the
+least loss: the ego moves aside and stops in its lane, and the others, who see it, pass
+it. The slowest action alone (the rule before, without the lines) stopped the ego on
+its own line, where an aggressive oncoming driver who swerves little touched it
+(docs/results.md, seed 101 run 25: 1.85 m between the centres of two 1.8 m wide cars,
+with 2.36 m of corridor to spare on the ego's other side). With the lines every answer
+of the corrector, safe or not, also keeps the rectangle on the road.
 """
 
 from __future__ import annotations
@@ -25,15 +32,24 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import frenet
-from .game import FloatArray, Game
+from .footprint import BODY_MIN_SPEED
+from .game import FloatArray, Game, Model
 
 if TYPE_CHECKING:
     from .corrector import EgoScreen
 
-__all__ = ["final_speeds", "floor_motion", "planar_self", "stop_in_lane"]
+#: the others' zero-action positions ``(M, T, 2)`` and safe distance(s) (see
+#: :func:`line_clearance`)
+Lines = tuple[FloatArray, "FloatArray | float"]
+
+__all__ = ["final_speeds", "floor_motion", "line_clearance", "planar_self", "road_margin",
+           "stop_in_lane"]
 
 #: two final speeds closer than this [m/s] are tied (then the least loss decides)
 SPEED_TIE = 1e-6
+#: two clearances closer than this [m] are tied (then the final speed decides): 1 cm,
+#: well under the grid's lateral spacing at the horizon's end (c_T * 0.25 m/s^2 = 0.5 m)
+CLEAR_TIE = 0.01
 
 
 def floor_motion(velocity: FloatArray, acc: FloatArray, tangents: FloatArray, dt: float
@@ -101,15 +117,86 @@ def final_speeds(scr: EgoScreen, actions: FloatArray) -> FloatArray:
     return out
 
 
-def stop_in_lane(scr: EgoScreen, actions: FloatArray, loss: FloatArray) -> int:
+def stop_in_lane(scr: EgoScreen, actions: FloatArray, loss: FloatArray,
+                 lines: Lines | None = None) -> int:
     """The grid action ``actions[k]`` an ego with no safe strategy takes: of those that
-    keep it inside its corridor at steps 2..T on its standstill motion, the one with the
-    least speed at step T, ties (within ``SPEED_TIE``) by the least ``loss``; if none
-    keeps it inside, the one that stays deepest inside (least outside)."""
+    keep it inside its corridor at steps 2..T on its standstill motion (and its
+    rectangle on the road if ``scr.rectangle``, :meth:`~.corrector.EgoScreen.edge_margin`),
+    the one with the most clearance from the others on their observed lines (``lines``:
+    their positions ``(M, T, 2)`` at zero action and the safe distance(s), see
+    :func:`line_clearance`), ties (within ``CLEAR_TIE``) by the least speed at step T
+    (within ``SPEED_TIE``), then by the least ``loss``; without ``lines``, the least
+    speed, then the least loss. If none keeps it inside, the one that stays deepest
+    inside (least outside)."""
     edge = scr.edge_margin(actions, scr.shifts(actions))
     inside = np.flatnonzero(edge >= 0.0)
     if inside.size == 0:
         return int(np.argmax(edge))
+    if lines is not None:
+        clear = line_clearance(scr, lines, actions[inside])
+        inside = inside[clear >= clear.max() - CLEAR_TIE]
     speed = final_speeds(scr, actions[inside])
     tied = inside[speed <= speed.min() + SPEED_TIE]
     return int(tied[np.argmin(loss[tied])])
+
+
+def line_clearance(scr: EgoScreen, lines: Lines, actions: FloatArray) -> FloatArray:
+    """The ego's least clearance ``(B,)`` [m] from the others over the horizon when it
+    takes ``actions`` (on its standstill motion, at ``scr``'s constraint points) and they
+    keep their observed lines: ``lines`` holds their zero-action rollout ``(M, T, 2)``
+    (each at its speed along its lane; a cover's circle pairs as rows) and the safe
+    distance(s) ``(M,)``, so the clearance is the gap between the cover circles less
+    ``footprint_margin`` (the centre distance less ``safe_distance`` for point agents),
+    with no reachable sets. Not the others' predicted strategies: in a head-on meeting
+    the game can settle on either side (both swerve to their left, or both to their
+    right), and an ego that makes room where the prediction expects the other to go
+    meets it where it really goes (docs/results.md, seed 101 run 25)."""
+    positions, need = lines
+    m, steps = positions.shape[0], scr.solo.horizon_steps
+    if m == 0:
+        return np.full(actions.shape[0], np.inf)
+    zeros = np.zeros((m, steps))
+    screen = type(scr).build(scr.ego, scr.ego_cost, scr.solo, positions, zeros, zeros,
+                             np.tile([1.0, 0.0], (m, 1)), need, scr.n_sub,
+                             standstill=scr.standstill)
+    _, each = screen.evaluate(actions, each=True)
+    out: FloatArray = each.min(axis=1)
+    return out
+
+
+def road_margin(scr: EgoScreen, actions: FloatArray) -> FloatArray:
+    """The least distance ``(B,)`` [m] the corners of the ego's rectangle keep inside its
+    road (the corridor widened by ``edge_margin``) at steps 1..T on its standstill
+    motion, the rectangle oriented by the simulator's heading rule
+    (:func:`~.footprint.body_axis`): along the velocity above ``BODY_MIN_SPEED``, else
+    along the lane. The motion from step k to k + 1 is oriented by ``v_k``, so step k's
+    position is judged at the orientations of ``v_{k-1}`` and ``v_k`` (``v_0`` now): at
+    heading ``phi`` to the lane the rectangle reaches ``L / 2 |sin phi| + W / 2 |cos
+    phi|`` to either side of its centre, so a car that slides sideways at a crawl (90
+    degrees, ``L / 2``) needs a wider road than one that drives along it (``W / 2``)."""
+    ego, fr = scr.ego, scr.solo.frames
+    pos, vel = frenet.rollout(fr, actions)
+    pos, vel = pos[:, :, 0], vel[:, :, 0]  # (B, T, 2)
+    shift = scr.shifts(actions)
+    if shift is not None:
+        pos = pos + shift
+        if ego.model is not Model.PATH:
+            vel = vel + scr.floored(actions)[1]
+    lat = frenet.lateral(fr, pos[:, :, None, :])[:, :, 0]  # (B, T)
+    tan = fr.tan[:, 0]
+    nrm = np.stack([-tan[:, 1], tan[:, 0]], axis=1)
+    now = np.broadcast_to(np.asarray(ego.velocity, float), (actions.shape[0], 1, 2))
+    starts = np.concatenate([now, vel], axis=1)  # v_0 .. v_T
+    lon = np.abs((starts[:, :, None] * tan[None, None]).sum(axis=3))  # (B, T + 1, T)
+    side = np.abs((starts[:, :, None] * nrm[None, None]).sum(axis=3))
+    speed = np.hypot(lon, side)
+    moving = speed > BODY_MIN_SPEED
+    safe = np.where(moving, speed, 1.0)
+    reach = np.where(moving, 0.5 * ego.length * side / safe + 0.5 * ego.width * lon / safe,
+                     0.5 * ego.width)  # (B, T + 1, T): v_j against step k's lane
+    k = np.arange(tan.shape[0])
+    ext = np.maximum(reach[:, k, k], reach[:, k + 1, k])  # v_{k-1} and v_k at step k
+    margin = scr.ego_cost.edge_margin
+    hi, lo = fr.hi[:, 0] + margin, fr.lo[:, 0] - margin
+    out: FloatArray = np.minimum(hi[None] - lat - ext, lat - ext - lo[None]).min(axis=1)
+    return out
