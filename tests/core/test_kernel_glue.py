@@ -128,3 +128,67 @@ def test_kernel_game_has_the_generic_games_constants(model):
             assert not a.flags.writeable
         x = rng.uniform(-3.0, 3.0, ref.n_actions)
         assert np.array_equal(_bits(mine.potential(x)), _bits(ref.potential(x)))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_compiled_others_are_the_generic_expressions(seed):
+    """glue._others against the generic flow's NumPy (rollout, standstill_offsets,
+    max_box_error, reach_radii's e_m, the ego's relative positions) on random mixed
+    games, with stopped path cars, zero actions and the box's ends (signed-zero ties)."""
+    from pcpg_planner.core.corrector import standstill_offsets
+    from pcpg_planner.core.kernel.potential import self_quad
+    from pcpg_planner.core.safety import max_box_error
+
+    rng = np.random.default_rng(seed)
+    cfg = bench.bench_config()
+    amax, dt, steps = cfg.accel_max, cfg.dt, cfg.horizon_steps
+    for n in (2, 3, 6):
+        g = random_game(rng, n, Model.PLANAR)
+        agents = [dataclasses.replace(a, model=Model.PATH) if rng.random() < 0.5 else a
+                  for a in g.agents]
+        if rng.random() < 0.5:  # a stopped path car
+            agents[-1] = dataclasses.replace(agents[-1], model=Model.PATH,
+                                             velocity=np.zeros(2))
+        game = stage.kernel_game(agents, g.costs, cfg)
+        x = rng.uniform(-amax, amax, game.n_actions)
+        x[rng.random(x.size) < 0.3] = 0.0
+        x[rng.random(x.size) < 0.2] = amax * rng.choice([-1.0, 1.0])
+        roll = game._roll
+        acc = game.world_accel(x)[0]
+        others = agents[1:]
+        path = np.array([s.model is Model.PATH for s in others])
+        speeds = np.array([max(s.speed_along, 0.0) if s.model is Model.PATH else 0.0
+                           for s in others])
+        axes = np.array([s.heading for s in others])
+        bound = np.where(rng.random(n - 1) < 0.5, cfg.reach_scale * cfg.error_bound,
+                         np.inf)
+        first = np.array([sl.start for sl in game.slices()[1:]], dtype=np.int64)
+        pos, rel0, e_m, quad = glue._others(
+            x, acc, roll.pos0, roll.cpos, roll.cvel, np.ascontiguousarray(game.params[:1]),
+            path, speeds, axes, first, bound, float(amax), float(dt))
+        want = np.transpose(game.rollout(x)[0][0, :, 1:, :], (1, 0, 2)).copy()
+        for j, (s, sl) in enumerate(zip(others, game.slices()[1:])):
+            if s.model is Model.PATH:
+                off = standstill_offsets(speeds[j], x[sl], dt, steps)[0]
+                want[j] += off[:, None] * axes[j]
+            emax = max_box_error(x[sl], np.full(s.model.dim, -amax),
+                                 np.full(s.model.dim, amax))
+            e_want = np.minimum(np.asarray(bound[j])[..., None] * dt
+                                * np.arange(1, steps + 1), np.asarray(emax)[..., None])
+            assert np.array_equal(_bits(e_m[j]), _bits(e_want))
+        assert np.array_equal(_bits(pos), _bits(want))
+        assert np.array_equal(_bits(rel0), _bits(roll.pos0[None, :, 0, :] - want))
+        assert np.array_equal(_bits(quad), _bits(self_quad(
+            np.ascontiguousarray(game.params[:1]), roll.cpos, roll.cvel, roll.pos0)))
+
+
+def test_compiled_minimum_and_maximum_are_numpys():
+    """Ties of signed zeros and NaNs included (NumPy's loops give the second argument
+    on a tie)."""
+    vals = [-0.0, 0.0, 1.0, -1.0, 3.0, -3.0, float("nan")]
+    for a in vals:
+        for b in vals:
+            for mine, theirs in ((glue._maximum(a, b), np.maximum(np.full(4, a), b)[0]),
+                                 (glue._minimum(a, b), np.minimum(np.full(4, a), b)[0])):
+                assert np.float64(mine).tobytes() == np.float64(theirs).tobytes() or (
+                    np.isnan(mine) and np.isnan(theirs)), (a, b, mine, theirs)

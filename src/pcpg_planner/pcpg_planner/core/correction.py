@@ -201,10 +201,12 @@ class Corrector(Stage):
         result = predicted.solve
         t_pred = time.perf_counter()
         fallback = ""
-        a_hat = {s.id: corrected_actions(a_plus[s.id], omega[s.id],
-                                         np.full(s.model.dim, -cfg.accel_max),
-                                         np.full(s.model.dim, cfg.accel_max))
-                 if i > 0 else a_plus[s.id] for i, s in enumerate(states)}
+        a_hat = ({s.id: corrected_actions(a_plus[s.id], omega[s.id],
+                                          np.full(s.model.dim, -cfg.accel_max),
+                                          np.full(s.model.dim, cfg.accel_max))
+                  if i > 0 else a_plus[s.id] for i, s in enumerate(states)}
+                 if self._stage is None
+                 else self._stage.corrected(states, a_plus, omega, cfg.accel_max))
         if not self.method.correction.responds:
             a_hat = {k: (v if k == ids[0] else a_plus[k]) for k, v in a_hat.items()}
         response: SafeResponse | None = None

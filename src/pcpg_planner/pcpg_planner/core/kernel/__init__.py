@@ -43,7 +43,9 @@ def warm_up() -> float:
     from ..config import PlannerConfig
     from ..game import AgentState, CostParams, Game, Model
     from ..nlp import ProblemCache
+    from ..options import SolverOptions
     from .corrector import kernel_safe_best_response
+    from .glue import kernel_respond
     from .potential import arrays_of, potential_one
     from .predictor import KernelPotentialSolver
 
@@ -65,6 +67,10 @@ def warm_up() -> float:
         others = np.transpose(pos[0, :, 1:, :], (1, 0, 2))
         ones = np.ones((1, cfg.horizon_steps))
         potential_one(res.actions, arrays_of(game))  # (after a reference solve)
+        if fused:  # the kernel path's slim corrector set-up (core/kernel/glue.py)
+            a_hat = {a.id: res.actions[sl] for a, sl in zip(agents, game.slices())}
+            kernel_respond(cfg, game, agents, costs, a_hat, {"other": a_hat["other"]},
+                           True, cache, SolverOptions())
         for halves, radii, use in ((None, ones, True), (ones, 0.0 * ones, True),
                                    (None, ones, False)):
             kernel_safe_best_response(agents[0], costs[0], others, radii, game_like=game,

@@ -35,8 +35,9 @@ from ..corrector import SafeResponse, _ego_grid
 from ..game import AgentState, CostParams, FloatArray, Game, Model
 from ..nlp import ProblemCache
 from ..options import SolverOptions
-from ..safety import reach_radii
+from ..safety import _reach_weights
 from .corrector import _interp, kernel_safe_best_response
+from .jit import njit
 from .potential import self_quad
 from .response import respond
 from .safe import EgoArrays
@@ -55,6 +56,65 @@ def takes(config: PlannerConfig, game: Game) -> bool:
     return not game.curved and config.reach_set == "ball"
 
 
+@njit
+def _maximum(a: float, b: float) -> float:
+    """``np.maximum`` of two floats: a if a > b or a is NaN, else b (a tie of signed
+    zeros gives b, as NumPy's loops do)."""
+    return a if (a > b or math.isnan(a)) else b
+
+
+@njit
+def _minimum(a: float, b: float) -> float:
+    """``np.minimum`` of two floats (see :func:`_maximum`)."""
+    return a if (a < b or math.isnan(a)) else b
+
+
+@njit
+def _others(joint: FloatArray, acc: FloatArray, pos0: FloatArray, cpos: FloatArray,
+            cvel: FloatArray, ego_par: FloatArray, path: np.ndarray, speeds: FloatArray,
+            axes: FloatArray, first: np.ndarray, bound: FloatArray, amax: float, dt: float
+            ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The others' corrected positions ``(M, T, 2)`` (``Game.rollout``'s, a path car's
+    floored at its standstill, ``standstill_offsets``), the ego's zero-action position
+    minus them, reach_radii's ``e_m`` ``(M, T)`` (``min(bound dt (m + 1), e_max)``, with
+    ``max_box_error``'s ``e_max``) and the ego's own-cost quadratic (:func:`self_quad`):
+    each the generic flow's elementwise NumPy expression, operation for operation."""
+    m = path.size
+    steps = cpos.size
+    out = np.empty((m, steps, 2))
+    rel0 = np.empty((m, steps, 2))
+    e_m = np.empty((m, steps))
+    off = np.empty(steps)
+    for j in range(m):
+        for k in range(steps):
+            for c in range(2):
+                out[j, k, c] = pos0[k, j + 1, c] + cpos[k] * acc[j + 1, c]
+        a0 = joint[first[j]]
+        if path[j]:  # dt * cumsum(max(-(v0 + (m dt) a), 0)): its first term as it is
+            tot = 0.0
+            for k in range(steps):
+                x = -(speeds[j] + (k * dt) * a0)
+                y = _maximum(x, 0.0)
+                tot = y if k == 0 else tot + y
+                off[k] = dt * tot
+            for k in range(steps):
+                for c in range(2):
+                    out[j, k, c] = out[j, k, c] + off[k] * axes[j, c]
+            lo_d, hi_d = abs(a0 - (-amax)), abs(amax - a0)
+            emax = _maximum(lo_d, hi_d)
+        else:
+            a1 = joint[first[j] + 1]
+            f0a, f0b = abs(a0 - (-amax)), abs(amax - a0)
+            f1a, f1b = abs(a1 - (-amax)), abs(amax - a1)
+            emax = np.hypot(_maximum(f0a, f0b), _maximum(f1a, f1b))
+        for k in range(steps):
+            x = bound[j] * dt * (k + 1)
+            e_m[j, k] = _minimum(x, emax)
+            for c in range(2):
+                rel0[j, k, c] = pos0[k, 0, c] - out[j, k, c]
+    return out, rel0, e_m, self_quad(ego_par, cpos, cvel, pos0)
+
+
 def kernel_respond(config: PlannerConfig, game: Game, states: Sequence[AgentState],
                    costs: Sequence[CostParams], a_hat: Mapping[str, FloatArray],
                    observed: Mapping[str, FloatArray], use: bool, cache: ProblemCache,
@@ -71,42 +131,28 @@ def kernel_respond(config: PlannerConfig, game: Game, states: Sequence[AgentStat
     m = n - 1
     others = states[1:]
     joint = np.concatenate([a_hat[s.id] for s in states])
-    acc = (joint[None] @ roll.amap).reshape(n, 2)  # Game.world_accel
-    # Game.rollout's positions of the others, (M, T, 2)
-    others_pos = np.transpose(roll.pos0[:, 1:] + roll.cpos[:, None, None] * acc[None, 1:],
-                              (1, 0, 2))
+    acc = (joint[None] @ roll.amap).reshape(n, 2)  # Game.world_accel (a NumPy product)
+    path = np.array([s.model is Model.PATH for s in others], dtype=np.bool_)
+    any_path = bool(path.any())
+    speeds = np.array([max(s.speed_along, 0.0) if s.model is Model.PATH else 0.0
+                       for s in others])
     axes = np.array([s.heading for s in others]).reshape(m, 2)
-    path_rows = [j for j, s in enumerate(others) if s.model is Model.PATH]
-    if path_rows:  # a car on a path brakes to a standstill; it does not back up
-        v0 = np.array([max(others[j].speed_along, 0.0) for j in path_rows])
-        a = np.array([a_hat[others[j].id][0] for j in path_rows])
-        v = v0[:, None] + (np.arange(steps, dtype=float) * dt)[None, :] * a[:, None]
-        off = dt * np.cumsum(np.maximum(-v, 0.0), axis=1)  # standstill_offsets
-        others_pos[path_rows] += off[:, :, None] * axes[path_rows][:, None, :]
-    if use:
-        emax = np.empty(m)
-        planar_rows = [j for j in range(m) if others[j].model is not Model.PATH]
-        if planar_rows:  # max_box_error of each planar other: hypot of the far ends
-            pa = np.array([a_hat[others[j].id] for j in planar_rows])
-            far = np.maximum(np.abs(pa - (-amax)), np.abs(amax - pa))
-            emax[planar_rows] = np.hypot(far[:, 0], far[:, 1])
-        if path_rows:
-            far1 = np.maximum(np.abs(a - (-amax)), np.abs(amax - a))
-            emax[path_rows] = far1
-        bound = np.array([cfg.reach_scale * cfg.error_bound if s.id in observed
-                          else math.inf for s in others])
-        reach = reach_radii(bound, dt, steps, emax)
-    else:
-        reach = np.zeros((m, steps))
-    if path_rows:
-        path = np.zeros((m, 1), bool)
-        path[path_rows] = True
-        radii = np.where(path, 0.0, reach)
-        halves = np.where(path, reach, 0.0)
+    bound = np.array([cfg.reach_scale * cfg.error_bound if s.id in observed else math.inf
+                      for s in others])
+    first = np.array([sl.start for sl in game.slices()[1:]], dtype=np.int64)
+    ego, cost = states[0], costs[0]
+    others_pos, rel0, e_m, quad = _others(
+        joint, acc, roll.pos0, roll.cpos, roll.cvel, np.ascontiguousarray(game.params[:1]),
+        path, speeds, axes, first, bound, float(amax), float(dt))
+    # reach_radii: the same NumPy product of the same e_m
+    reach = dt * dt * (e_m @ _reach_weights(steps).T) if use else np.zeros((m, steps))
+    if any_path:
+        col = path[:, None]
+        radii = np.where(col, 0.0, reach)
+        halves = np.where(col, reach, 0.0)
     else:
         radii, halves = reach, None
 
-    ego, cost = states[0], costs[0]
     dim = ego.model.dim
     lo = np.array(game.lower[:dim])
     hi = np.array(game.upper[:dim])
@@ -130,11 +176,10 @@ def kernel_respond(config: PlannerConfig, game: Game, states: Sequence[AgentStat
         pk, pw = np.zeros(interp.shape[0], dtype=np.int64), np.zeros(interp.shape[0])
         need = half = np.zeros((m, 0))
     u = params[0, 4:6]
-    quad = self_quad(np.ascontiguousarray(params[:1]), roll.cpos, roll.cvel, roll.pos0)
     e = EgoArrays(
         amap=np.array(roll.amap[:dim, 0:2]), u=np.array(u), nrm=np.array([-u[1], u[0]]),
         quad=quad[:, 0].copy(), theta=float(cost.theta), cpos=roll.cpos,
-        rel0=np.ascontiguousarray(roll.pos0[None, :, 0, :] - others_pos),
+        rel0=rel0,
         interp=interp, pk=pk, pw=pw, need=np.ascontiguousarray(need),
         half=np.ascontiguousarray(half), axes=axes,
         capsules=bool(halves is not None and (halves > 0.0).any()), chord=n_sub > 1,

@@ -40,7 +40,7 @@ if TYPE_CHECKING:
     from ..beliefs import GameInputs
     from ..predictor import Predictor
 
-__all__ = ["kernel_game", "kernel_predict", "kernel_prediction"]
+__all__ = ["corrected", "kernel_game", "kernel_predict", "kernel_prediction"]
 
 
 @functools.lru_cache(maxsize=64)
@@ -128,6 +128,24 @@ def kernel_game(agents: Sequence[AgentState], costs: Sequence[CostParams],
     return game
 
 
+def corrected(states: Sequence[AgentState], a_plus: dict[str, FloatArray],
+              omega: dict[str, FloatArray], amax: float) -> dict[str, FloatArray]:
+    """Eq. 18 for the others, ``clip(a+ + omega)`` to the action box, the decision
+    maker's ``a+`` as it is (:func:`~pcpg_planner.core.corrector.corrected_actions`
+    agent by agent, here in one sum and one clip of the others' joint action)."""
+    out = {states[0].id: a_plus[states[0].id]}
+    if len(states) > 1:
+        ids = [s.id for s in states[1:]]
+        x = np.clip(np.concatenate([a_plus[k] for k in ids])
+                    + np.concatenate([omega[k] for k in ids]), -amax, amax)
+        start = 0
+        for k in ids:
+            d = a_plus[k].size
+            out[k] = x[start:start + d]
+            start += d
+    return out
+
+
 def kernel_prediction(game: Game, ids: tuple[str, ...], actions: dict[str, FloatArray],
                       joint: FloatArray | None = None) -> Prediction:
     """:func:`~pcpg_planner.core.decision.prediction_of` of a straight-lane game;
@@ -156,15 +174,17 @@ def kernel_predict(stage: Predictor, stamp: float, ego: Observation,
     fresh = is_fresh(pm.stamp, stamp, cfg.dt)
     dims, slices, na, _ = _structure(tuple(s.model for s in states))
     amax = cfg.accel_max
-    lo = np.full(na, -amax)
-    hi = np.full(na, amax)
-    warm = np.zeros(na)
+    # the box and the warm start in Python floats: the same IEEE operations as the
+    # generic code's NumPy ones (np.maximum(a, b) is a if a > b, else b: a tie of signed
+    # zeros gives b; NaN aside, which a converged a+ has not)
+    lo_l, hi_l, warm_l = [-amax] * na, [amax] * na, [0.0] * na
     last = pm.predicted
     for i, (s, sl) in enumerate(zip(states, slices)):
         prev = last.get(s.id)
         if prev is None or prev.shape != (dims[i],):
             continue
-        warm[sl] = prev
+        pv = prev.tolist()
+        warm_l[sl] = pv
         if not fresh:
             continue
         root = math.sqrt(dims[i])
@@ -174,8 +194,14 @@ def kernel_predict(stage: Predictor, stamp: float, ego: Observation,
             limit = stage.self_rate_limit * cfg.dt / root
         else:
             continue
-        lo[sl] = np.maximum(lo[sl], np.minimum(prev - limit, amax))
-        hi[sl] = np.minimum(hi[sl], np.maximum(prev + limit, -amax))
+        for c, p in enumerate(pv, sl.start):
+            low = p - limit
+            low = low if low < amax else amax  # np.minimum(prev - limit, amax)
+            lo_l[c] = lo_l[c] if lo_l[c] > low else low  # np.maximum(lo, .)
+            high = p + limit
+            high = high if high > -amax else -amax
+            hi_l[c] = hi_l[c] if hi_l[c] < high else high
+    lo, hi, warm = np.array(lo_l), np.array(hi_l), np.array(warm_l)
     game = kernel_game(states, costs, cfg, lower=lo, upper=hi, constants=stage.constants)
     pm.stamp = stamp
     try:
