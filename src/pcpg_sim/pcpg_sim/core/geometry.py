@@ -28,7 +28,8 @@ class Lane:
 
     @property
     def centre(self) -> FloatArray:
-        return 0.5 * (np.asarray(self.left, float) + np.asarray(self.right, float))
+        return np.asarray(0.5 * (np.asarray(self.left, float) + np.asarray(self.right, float)),
+                          dtype=np.float64)
 
     @property
     def polygon(self) -> FloatArray:
@@ -85,8 +86,8 @@ def rect_corners(centre: FloatArray, yaw: float, length: float, width: float) ->
     c, s = math.cos(yaw), math.sin(yaw)
     u, n = np.array([c, s]), np.array([-s, c])
     hl, hw = 0.5 * length, 0.5 * width
-    return np.asarray(centre, float) + np.array([hl * u + hw * n, -hl * u + hw * n,
-                                                 -hl * u - hw * n, hl * u - hw * n])
+    corners = np.array([hl * u + hw * n, -hl * u + hw * n, -hl * u - hw * n, hl * u - hw * n])
+    return np.asarray(np.asarray(centre, float) + corners, dtype=np.float64)
 
 
 def rects_overlap(a: FloatArray, b: FloatArray) -> bool:
@@ -137,8 +138,8 @@ def car_corners(centre: FloatArray, axis: FloatArray, length: float,
     u = np.asarray(axis, float).reshape(2)
     n = np.array([-u[1], u[0]])
     hl, hw = 0.5 * float(length), 0.5 * float(width)
-    return np.asarray(centre, float) + np.array([hl * u - hw * n, hl * u + hw * n,
-                                                 -hl * u + hw * n, -hl * u - hw * n])
+    corners = np.array([hl * u - hw * n, hl * u + hw * n, -hl * u + hw * n, -hl * u - hw * n])
+    return np.asarray(np.asarray(centre, float) + corners, dtype=np.float64)
 
 
 def _hull(points: FloatArray) -> FloatArray:

@@ -300,15 +300,15 @@ class TickPlan:
     def lines(self) -> tuple[LaneLine, ...]:
         """The plan's lane references as a behaviour layer gives them: every agent's
         lane line, the ego's with its desired speed."""
-        return tuple(LaneLine(aid, point, axis,
+        return tuple(LaneLine(aid, tuple(point), tuple(axis),
                               self.desired_speed if aid == self.ego.id else math.nan)
                      for aid, (point, axis) in self.lanes.items())
 
-    def to_world(self, command: Sequence[float], accel_max: float) -> FloatArray:
+    def to_world(self, command: Sequence[float] | FloatArray, accel_max: float) -> FloatArray:
         """A lane-frame command (clipped to the action box) as a world acceleration."""
         _, tangent, normal, kappa = self.frame
         a = np.clip(np.asarray(command, float), -accel_max, accel_max)
-        return kappa * a[0] * tangent + a[1] * normal
+        return np.asarray(kappa * a[0] * tangent + a[1] * normal, dtype=np.float64)
 
 
 class MergeSetup:

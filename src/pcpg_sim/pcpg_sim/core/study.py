@@ -74,7 +74,8 @@ def apply_overrides(scenario: Scenario, overrides: Mapping[str, Any] | None) -> 
                            where="planner")
     config = load_section(type(sc.config), {**to_mapping(sc.config), **sections["scenario"]},
                           where="scenario")
-    return dataclasses.replace(sc, planner_config=planner, config=config)
+    replaced: Scenario = dataclasses.replace(sc, planner_config=planner, config=config)
+    return replaced
 
 
 def study_scenario(scenario_name: str, config_path: str | None = None,
@@ -82,9 +83,10 @@ def study_scenario(scenario_name: str, config_path: str | None = None,
     """The scenario as studies run it: its parameter file (and ``overrides``) with the
     study tick budget."""
     scenario: Any = apply_overrides(load_scenario(scenario_name, config_path), overrides)
-    return dataclasses.replace(
+    studied: Scenario = dataclasses.replace(
         scenario, planner_config=dataclasses.replace(scenario.planner_config,
                                                      time_budget=STUDY_TIME_BUDGET))
+    return studied
 
 
 def run_one(scenario_name: str, config_path: str | None, method: str, seed: int,
@@ -129,15 +131,15 @@ def dask_submit(address: str) -> Callable[[list[tuple[Any, ...]]], Iterable[Stud
             raise PCPGError("--scheduler needs dask.distributed; install the project's "
                             "requirements.txt.") from exc
         try:
-            client = Client(address, timeout=30)
+            client = Client(address, timeout=30)  # type: ignore[no-untyped-call]
         except OSError as exc:
             raise PCPGError(f"Cannot reach the Dask scheduler at {address!r}: {exc}") from exc
         try:
             futures = [client.submit(run_one, *job, pure=False) for job in jobs]
-            for fut in as_completed(futures):
+            for fut in as_completed(futures):  # type: ignore[no-untyped-call]
                 yield fut.result()
         finally:
-            client.close()
+            client.close()  # type: ignore[no-untyped-call]
 
     return submit
 

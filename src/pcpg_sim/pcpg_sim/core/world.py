@@ -9,6 +9,7 @@ import math
 from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import NDArray
 
 from pcpg_planner.core.footprint import body_axis
 from pcpg_planner.core.game import FloatArray, Model
@@ -178,7 +179,7 @@ def stacked(samples: list[FloatArray | None]) -> FloatArray | None:
     return np.stack([o for o in samples if o is not None])
 
 
-def footprint_gaps(trace: RunTrace, j: int, steps: FloatArray | None = None,
+def footprint_gaps(trace: RunTrace, j: int, steps: NDArray[np.intp] | None = None,
                    ) -> FloatArray:
     """Least gap ``(n,)`` between the ego's rectangle and agent ``j``'s over each step's
     motion [m] (``steps``: only those steps, the others nan).

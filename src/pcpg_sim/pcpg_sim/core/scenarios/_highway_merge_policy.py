@@ -277,7 +277,9 @@ class MergingEgo:
                                delta_t=c.delta_t, max_players=c.max_players,
                                lateral_threshold=2.5)
         chosen = {pk.id for pk in picks}
-        return self.inner.step(stamp, ego, [o for o in others if o.id in chosen], **kw)
+        decision: Decision = self.inner.step(stamp, ego,
+                                             [o for o in others if o.id in chosen], **kw)
+        return decision
 
 
 class Attending:

@@ -49,7 +49,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, ClassVar
 
 import numpy as np
@@ -490,11 +490,17 @@ class Highway4Scenario:
         seen = front[~np.isnan(front)]
         lanes = [lane_of(float(y), c.lane_width, c.lanes) for y in pos[:, 1]]
         offset = np.abs(pos[:, 1] - c.lane_width * np.array(lanes))
-        stat = (lambda f: float(f(seen))) if seen.size else (lambda f: math.nan)
+
+        def stat(f: Callable[[FloatArray], Any]) -> float:  # of the front gaps seen [m]
+            return float(f(seen)) if seen.size else math.nan
+
+        def p10(gaps: FloatArray) -> Any:
+            return np.percentile(gaps, 10)
+
         return {"off_road_s": outside * trace.dt / EDGE_SUBSTEPS,
                 "edge_excess_m": max(worst, 0.0),
                 "front_gap_min_m": stat(np.min),
-                "front_gap_p10_m": stat(lambda s: np.percentile(s, 10)),
+                "front_gap_p10_m": stat(p10),
                 "front_gap_median_m": stat(np.median),
                 "lane_changes": float(sum(a != b for a, b in itertools.pairwise(lanes))),
                 "lane_offset_avg_m": float(offset.mean()),
