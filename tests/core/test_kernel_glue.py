@@ -163,7 +163,7 @@ def test_compiled_others_are_the_generic_expressions(seed):
         bound = np.where(rng.random(n - 1) < 0.5, cfg.reach_scale * cfg.error_bound,
                          np.inf)
         first = np.array([sl.start for sl in game.slices()[1:]], dtype=np.int64)
-        pos, rel0, e_m, quad = glue._others(
+        pos, rel0, e_m, quad, lon_d = glue._others(
             x, acc, roll.pos0, roll.cpos, roll.cvel, np.ascontiguousarray(game.params[:1]),
             path, speeds, axes, first, bound, float(amax), float(dt))
         want = np.transpose(game.rollout(x)[0][0, :, 1:, :], (1, 0, 2)).copy()
@@ -178,6 +178,7 @@ def test_compiled_others_are_the_generic_expressions(seed):
             assert np.array_equal(_bits(e_m[j]), _bits(e_want))
         assert np.array_equal(_bits(pos), _bits(want))
         assert np.array_equal(_bits(rel0), _bits(roll.pos0[None, :, 0, :] - want))
+        assert np.array_equal(_bits(lon_d), _bits(roll.pos0[:, 0, :] - game.params[0, 6:8]))
         assert np.array_equal(_bits(quad), _bits(self_quad(
             np.ascontiguousarray(game.params[:1]), roll.cpos, roll.cvel, roll.pos0)))
 

@@ -24,6 +24,7 @@ problem, with ``SolverOptions.kernel_reference_polish``) is recomputed by the ge
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -56,6 +57,18 @@ def takes(config: PlannerConfig, game: Game) -> bool:
     return not game.curved and config.reach_set == "ball"
 
 
+@functools.lru_cache(maxsize=64)
+def _layout(models: tuple[Model, ...]) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Per game structure, of the others: whether each moves on its path, its first
+    action component, and whether any does (read-only)."""
+    path = np.array([mo is Model.PATH for mo in models[1:]], dtype=np.bool_)
+    dims = [mo.dim for mo in models]
+    first = np.cumsum([0, *dims[:-1]])[1:].astype(np.int64)
+    for arr in (path, first):
+        arr.setflags(write=False)
+    return path, first, bool(path.any())
+
+
 @njit
 def _maximum(a: float, b: float) -> float:
     """``np.maximum`` of two floats: a if a > b or a is NaN, else b (a tie of signed
@@ -73,11 +86,13 @@ def _minimum(a: float, b: float) -> float:
 def _others(joint: FloatArray, acc: FloatArray, pos0: FloatArray, cpos: FloatArray,
             cvel: FloatArray, ego_par: FloatArray, path: np.ndarray, speeds: FloatArray,
             axes: FloatArray, first: np.ndarray, bound: FloatArray, amax: float, dt: float
-            ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+            ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """The others' corrected positions ``(M, T, 2)`` (``Game.rollout``'s, a path car's
     floored at its standstill, ``standstill_offsets``), the ego's zero-action position
     minus them, reach_radii's ``e_m`` ``(M, T)`` (``min(bound dt (m + 1), e_max)``, with
-    ``max_box_error``'s ``e_max``) and the ego's own-cost quadratic (:func:`self_quad`):
+    ``max_box_error``'s ``e_max``), the ego's own-cost quadratic (:func:`self_quad`) and
+    its zero-action offsets from its lane point ``(T, 2)`` (``ego_arrays``' ``lon0``
+    before its product with the lane direction):
     each the generic flow's elementwise NumPy expression, operation for operation."""
     m = path.size
     steps = cpos.size
@@ -112,7 +127,11 @@ def _others(joint: FloatArray, acc: FloatArray, pos0: FloatArray, cpos: FloatArr
             e_m[j, k] = _minimum(x, emax)
             for c in range(2):
                 rel0[j, k, c] = pos0[k, 0, c] - out[j, k, c]
-    return out, rel0, e_m, self_quad(ego_par, cpos, cvel, pos0)
+    lon_d = np.empty((steps, 2))  # the ego's zero-action offsets from its lane point
+    for k in range(steps):
+        for c in range(2):
+            lon_d[k, c] = pos0[k, 0, c] - ego_par[0, 6 + c]
+    return out, rel0, e_m, self_quad(ego_par, cpos, cvel, pos0), lon_d
 
 
 def kernel_respond(config: PlannerConfig, game: Game, states: Sequence[AgentState],
@@ -132,18 +151,17 @@ def kernel_respond(config: PlannerConfig, game: Game, states: Sequence[AgentStat
     others = states[1:]
     joint = np.concatenate([a_hat[s.id] for s in states])
     acc = (joint[None] @ roll.amap).reshape(n, 2)  # Game.world_accel (a NumPy product)
-    path = np.array([s.model is Model.PATH for s in others], dtype=np.bool_)
-    any_path = bool(path.any())
-    speeds = np.array([max(s.speed_along, 0.0) if s.model is Model.PATH else 0.0
-                       for s in others])
+    path, first, any_path = _layout(game.models)
+    speeds = (np.array([max(s.speed_along, 0.0) if s.model is Model.PATH else 0.0
+                        for s in others]) if any_path else np.zeros(m))
     axes = np.array([s.heading for s in others]).reshape(m, 2)
-    bound = np.array([cfg.reach_scale * cfg.error_bound if s.id in observed else math.inf
-                      for s in others])
-    first = np.array([sl.start for sl in game.slices()[1:]], dtype=np.int64)
+    b_obs = cfg.reach_scale * cfg.error_bound
+    bound = np.array([b_obs if s.id in observed else math.inf for s in others])
     ego, cost = states[0], costs[0]
-    others_pos, rel0, e_m, quad = _others(
-        joint, acc, roll.pos0, roll.cpos, roll.cvel, np.ascontiguousarray(game.params[:1]),
-        path, speeds, axes, first, bound, float(amax), float(dt))
+    params = game.params
+    others_pos, rel0, e_m, quad, lon_d = _others(
+        joint, acc, roll.pos0, roll.cpos, roll.cvel, params[:1], path, speeds, axes,
+        first, bound, float(amax), float(dt))
     # reach_radii: the same NumPy product of the same e_m
     reach = dt * dt * (e_m @ _reach_weights(steps).T) if use else np.zeros((m, steps))
     if any_path:
@@ -165,7 +183,6 @@ def kernel_respond(config: PlannerConfig, game: Game, states: Sequence[AgentStat
     grid = _ego_grid(ego.model, bound_a, GRID_POINTS)
 
     n_sub = max(1, int(cfg.safety_substeps))
-    params = game.params
     if m and steps > 1:
         interp, pk, pw = _interp(steps, n_sub)
         need = ((cfg.safe_distance + radii) @ interp.T)[:, 1:]
@@ -186,7 +203,7 @@ def kernel_respond(config: PlannerConfig, game: Game, states: Sequence[AgentStat
         dd2=float(game.comfort_distance**2), delta=float(game.delta),
         standstill=path_ego, v0=v_ego, dt=float(dt), vd=float(cost.desired_speed),
         r_lon=float(cost.r_lon), q_lon=float(cost.q_lon),
-        lon0=np.ascontiguousarray((roll.pos0[:, 0, :] - params[0, 6:8]) @ u))
+        lon0=np.ascontiguousarray(lon_d @ u))  # the same NumPy product as ego_arrays
     cell = 2.0 * bound_a / (GRID_POINTS - 1)
     status, x, f, mg, its = respond(
         grid, lo, lo_polish, hi, e, use, cache.max_iter, LOCAL_SOLVES,

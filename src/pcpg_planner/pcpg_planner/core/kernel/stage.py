@@ -108,10 +108,11 @@ def kernel_game(agents: Sequence[AgentState], costs: Sequence[CostParams],
     d["models"], d["dims"], d["n_actions"] = models, dims, na
     d["curved"] = curved = any(a.lane is not None for a in game.agents)
     rows = []
-    for a, c in zip(game.agents, game.costs):  # Game.params
+    for a, c in zip(game.agents, game.costs):  # Game.params (tolist: the same doubles)
         lane_point = a.position if a.lane_point is None else a.lane_point
-        rows.append([*a.position, *a.velocity, *a.heading, *lane_point,
-                     c.desired_speed, c.theta, c.q_lon, c.q_lat, c.r_lon, c.r_lat])
+        rows.append(a.position.tolist() + a.velocity.tolist() + a.heading.tolist()
+                    + lane_point.tolist() + [c.desired_speed, c.theta, c.q_lon, c.q_lat,
+                                             c.r_lon, c.r_lat])
     par = np.asarray(rows, dtype=float)
     par.setflags(write=False)
     d["params"] = par
