@@ -145,8 +145,8 @@ def codecs(number: int = 2000) -> None:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--run", type=int, default=0, help="run index of seed 0 (default 0)")
-    p.add_argument("--executor", choices=("single", "events"), default="single",
-                   help="the nodes' --executor (default single)")
+    p.add_argument("--executor", choices=("lean", "single", "events"), default="lean",
+                   help="the nodes' --executor (default lean)")
     p.add_argument("--codecs", action="store_true", help="time the message codecs instead")
     args = p.parse_args(argv)
     if args.codecs:

@@ -29,12 +29,12 @@ def test_executor_arguments_are_taken_out(args, name, rest):
 
 @pytest.mark.parametrize("args", [["--executor", "multi"], ["--executor"], ["--executor="]])
 def test_a_bad_executor_name_is_refused(args):
-    with pytest.raises(ConfigError, match="--executor takes one of single, events"):
+    with pytest.raises(ConfigError, match="--executor takes one of lean, single, events"):
         parse_executor_args(args)
 
 
-def test_the_default_is_single():
-    assert default_executor(False) == default_executor(True) == "single"
+def test_the_default_is_lean():
+    assert default_executor(False) == default_executor(True) == "lean"
     with pytest.raises(ConfigError, match="Unknown executor 'threads'"):
         create_executor("threads")
 

@@ -33,8 +33,8 @@ def test_help_exits_0_and_lists_the_parameters(name, own, ros_env):
 
 
 @pytest.mark.parametrize(("args", "message"), [
-    (["--executor", "multi"], "--executor takes one of single, events, not 'multi'"),
-    (["--executor"], "--executor takes one of single, events, not ''"),
+    (["--executor", "multi"], "--executor takes one of lean, single, events, not 'multi'"),
+    (["--executor"], "--executor takes one of lean, single, events, not ''"),
     (["--executor=events", "--foxglove", "0"], "--foxglove needs --executor single")])
 def test_a_bad_executor_is_refused(args, message, ros_env):
     out = subprocess.run([executable("pcpg-predictor"), *args], env=ros_env, check=False,

@@ -531,7 +531,7 @@ def run_bench(agents: Sequence[int] = (2, 3, 5, 10, 20), *, decisions: int = 200
                                                                         Model.PATH),
               br_decisions: int = 50, memory_decisions: int | None = None,
               use_tracemalloc: bool = False, ros: bool = False, ros_runs: int = 3,
-              ros_executors: Sequence[str] = ("single",),
+              ros_executors: Sequence[str] = ("lean",),
               progress: Callable[[str], None] | None = None,
               path: str = "kernel") -> dict[str, Any]:
     """The whole benchmark as a JSON-ready dict.

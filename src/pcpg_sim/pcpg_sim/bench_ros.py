@@ -65,7 +65,7 @@ def overhead_figures(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 
 def run_ros_bench(*, seed: int = 0, runs: int = 3, processes: bool = True,
-                  timeout: float = 120.0, executors: Sequence[str] = ("single",)
+                  timeout: float = 120.0, executors: Sequence[str] = ("lean",)
                   ) -> dict[str, Any]:
     """The ROS graph's per-tick overhead, in one process and as three, in one run.
 
@@ -167,7 +167,7 @@ def _stopped_at_exit(procs: list[subprocess.Popen[Any]]) -> Iterator[None]:
 
 
 def _three_processes(*, seed: int, run: int, timeout: float,
-                     executor: str = "single") -> dict[str, Any]:
+                     executor: str = "lean") -> dict[str, Any]:
     """One lockstep run with the sim and the two planners as three processes, each on
     ``executor`` (``--executor``): the sim's summary, with ``cpu_time_s`` the three
     processes' CPU time over the ticks and ``start_to_end_s`` the wall time from starting

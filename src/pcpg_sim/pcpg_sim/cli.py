@@ -228,7 +228,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if bag.is_dir() and ((bag / "metadata.yaml").exists() or any(bag.glob("*.mcap"))):
         shutil.rmtree(bag)  # the demo's own bag of an earlier demo
     ns = argparse.Namespace(scenario="oncoming", config=None, seed=0, run=0, method="pcpg",
-                            free_run=False, speed=1.0, timeout=LOCKSTEP_TIMEOUT, executor="single",
+                            free_run=False, speed=1.0, timeout=LOCKSTEP_TIMEOUT, executor="lean",
                             record=str(bag),
                             plot=str(out / "demo.png"), json=False)
     return cmd_run(ns)
@@ -308,9 +308,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help="lockstep: wall seconds to wait for a tick's command before holding "
                     "the last one (a liveness watchdog; the planners' prediction_timeout and "
                     f"ego_timeout are a half and a quarter of it; default {LOCKSTEP_TIMEOUT:g})")
-    rr.add_argument("--executor", choices=("single", "events", "multi"), default="single",
-                    help="rclpy executor of the composed nodes (default single; events: "
-                    "rclpy's EventsExecutor, not with --foxglove; see pcpg_sim.ros_run)")
+    rr.add_argument("--executor", choices=("lean", "single", "events", "multi"), default="lean",
+                    help="rclpy executor of the composed nodes (default lean: the "
+                    "SingleThreadedExecutor waiting on the per-tick entities; single: "
+                    "as rclpy has it; events: rclpy's EventsExecutor, not with --foxglove; "
+                    "see pcpg_sim.ros_run)")
     rr.add_argument("--plot", default=None, help="PNG path for the Fig. 6-style plot")
     rr.add_argument("--foxglove", type=int, default=None, metavar="PORT",
                     help="serve the contract topics live on a Foxglove WebSocket "

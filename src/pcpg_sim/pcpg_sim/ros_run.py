@@ -5,8 +5,10 @@ executor; no launch system. They talk over DDS exactly as three processes would 
 topics, QoS and parameters), so the run is the ROS graph, and its ego trajectory equals
 ``simulate()``'s for the same scenario, parameters and seed.
 
-The executor is a ``SingleThreadedExecutor`` by default, on purpose: with rclpy's
-``MultiThreadedExecutor`` (Jazzy, rclpy 7.1) an entity whose task is queued but not yet
+The executor is single-threaded by default (``lean``: rclpy's ``SingleThreadedExecutor``
+whose waits hold the per-tick entities, every entity at least every 50 ms,
+:mod:`pcpg_planner.nodes.lean_executor`; ``single``: rclpy's as it is), on purpose: with
+rclpy's ``MultiThreadedExecutor`` (Jazzy, rclpy 7.1) an entity whose task is queued but not yet
 running is put into the next wait set again and found ready again, so the spinning thread
 loops while holding the GIL and starves the worker threads; measured on oncoming, a 30-tick
 lockstep run took 15-33 s of wall time instead of 0.8 s, with 2-4 ticks timing out. The
@@ -202,12 +204,14 @@ def _overrides(values: Mapping[str, Any]) -> list[Parameter]:
 def run_ros(scenario: str = "oncoming", *, seed: int = 0, run: int = 0, method: str = "pcpg",
             config: str | Path | None = None, free_run: bool = False, speed: float = 1.0,
             timeout: float = LOCKSTEP_TIMEOUT, record: str | Path | None = None,
-            markers: bool = True, executor: str = "single",
+            markers: bool = True, executor: str = "lean",
             live_view: LiveViewOptions | None = None,
             prediction_timeout: float | None = None) -> RosRun:
     """Run ``scenario`` through the three nodes in this process; return its outcome.
 
-    ``executor`` is ``"single"`` (one SingleThreadedExecutor, the default),
+    ``executor`` is ``"lean"`` (the default: one SingleThreadedExecutor that waits on
+    the per-tick entities, :mod:`pcpg_planner.nodes.lean_executor`), ``"single"`` (one
+    SingleThreadedExecutor as rclpy has it),
     ``"events"`` (rclpy's EventsExecutor) or ``"multi"`` (rclpy's MultiThreadedExecutor,
     one thread per node and one spare); see the module notes.
     ``live_view`` serves the contract topics on a Foxglove WebSocket

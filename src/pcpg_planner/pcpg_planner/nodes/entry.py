@@ -10,7 +10,7 @@ executables install none of rclpy's handlers: SIGINT and SIGTERM only set a flag
 steady timer of :data:`STOP_POLL` s makes sure it looks at least that often), and then
 the node is destroyed and the context shut down in order, on the main thread.
 
-``--executor single|events`` chooses the executor (:mod:`.executors`; default single;
+``--executor lean|single|events`` chooses the executor (:mod:`.executors`; default lean;
 the events executor is given the :data:`STOP_POLL` timeout on each spin instead of the
 timer).
 """
@@ -104,9 +104,9 @@ def run_node(prog: str, usage: str, factory: Callable[..., Node], args: list[str
         named, extra = parse_executor_args(extra)
         executor = named or default_executor(live is not None)
         if live is not None and executor == "events":
-            raise PCPGError("--foxglove needs --executor single (the live view wakes the "
-                            "executor with a guard condition, which the events executor "
-                            "does not support).")
+            raise PCPGError("--foxglove needs --executor single or lean (the live view "
+                            "wakes the executor with a guard condition, which the events "
+                            "executor does not support).")
     except PCPGError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2

@@ -1,9 +1,14 @@
 """The rclpy executors a node executable (``--executor``) or ``pcpg run`` spins on.
 
+- ``lean`` (the default, :func:`default_executor`): rclpy's ``SingleThreadedExecutor``
+  with a two-tier wait (:mod:`.lean_executor`): most waits hold only the entities that
+  carry ticks (subscriptions, timers, the nodes' guard conditions), and at least every
+  50 ms one holds every entity, so the parameter and lifecycle services, the QoS events
+  and ``wake()`` are served within 50 ms. The same callbacks in the same order per wait.
 - ``single``: rclpy's ``SingleThreadedExecutor``. It rebuilds its wait set in Python
   from every entity of its nodes (subscriptions, timers, the parameter and lifecycle
-  services, QoS event handlers) before each callback. The default
-  (:func:`default_executor`).
+  services, QoS event handlers) before each callback, and rmw attaches each of them
+  in every wait (docs/performance.md, "ROS graph").
 - ``events``: rclpy's ``EventsExecutor``
   (``rclpy.experimental``, backported to Jazzy in rclpy 7.1.4): rmw's "new data"
   callbacks feed an event queue in C++, so a callback costs no wait set. On the
@@ -36,15 +41,17 @@ from pcpg_planner.core.errors import ConfigError
 __all__ = ["EXECUTORS", "EXECUTOR_HELP", "NODE_EXECUTORS", "create_executor",
            "default_executor", "parse_executor_args", "spin_timeout"]
 
-EXECUTORS = ("single", "events", "multi")
+EXECUTORS = ("lean", "single", "events", "multi")
 """Every executor name :func:`create_executor` knows."""
 
-NODE_EXECUTORS = ("single", "events")
+NODE_EXECUTORS = ("lean", "single", "events")
 """The executors of the node executables (one node each: threads would buy nothing)."""
 
 EXECUTOR_HELP = """
 executor:
-  --executor single   rclpy's SingleThreadedExecutor (the default)
+  --executor lean     rclpy's SingleThreadedExecutor waiting on the per-tick entities,
+                      every entity at least every 50 ms (the default)
+  --executor single   rclpy's SingleThreadedExecutor as it is
   --executor events   rclpy's EventsExecutor (rclpy.experimental): no wait set rebuilt
                       per callback, a lower per-tick overhead in lockstep
                       (docs/performance.md, "ROS graph"); not with --foxglove
@@ -52,14 +59,18 @@ executor:
 
 
 def default_executor(live_view: bool) -> str:
-    """The executor when none is named: ``single`` (module notes: why not ``events``;
+    """The executor when none is named: ``lean`` (module notes: why not ``events``;
     with the live view, ``events`` cannot be used at all)."""
-    return "single"
+    return "lean"
 
 
 def create_executor(name: str, *, context: Any = None, threads: int | None = None) -> Any:
     """The executor called ``name`` (one of :data:`EXECUTORS`) on ``context`` (None: the
     default context); ``threads`` is the ``multi`` executor's thread count."""
+    if name == "lean":
+        from .lean_executor import LeanExecutor
+
+        return LeanExecutor(context=context)
     if name == "single":
         from rclpy.executors import SingleThreadedExecutor
 

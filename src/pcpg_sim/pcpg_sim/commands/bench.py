@@ -215,10 +215,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
                    help="only the ROS graph's per-tick overhead (no decision benchmark)")
     p.add_argument("--ros-runs", type=_positive, default=3,
                    help="lockstep oncoming runs per transport for --ros (default 3)")
-    p.add_argument("--ros-executors", type=_executors, default=("single",),
+    p.add_argument("--ros-executors", type=_executors, default=("lean",),
                    help="comma-separated rclpy executors for --ros, measured in turn on "
-                        "each run (single, events; default single; the first one's "
-                        "figures are the top-level ones)")
+                        "each run (lean, single, events; default lean, the nodes' default; "
+                        "the first one's figures are the top-level ones)")
     p.add_argument("--profile", choices=("planar", "path"), default=None,
                    help="instead of the benchmark, profile --decisions decisions of the first "
                         "--agents size with this model (cProfile, CPU time)")
