@@ -11,8 +11,11 @@ CPU time of 15 x 500 calls): ``prediction_of`` against the rollout plus a second
 ``world_accel`` it replaced, ``ego_arrays``, the dispatch of a compiled call given an
 ``EgoArrays`` argument, and the whole ``kernel_safe_best_response``.
 
-Indented rows are parts of the row above them (``Game.build`` and ``prediction_of``
-count both stages' calls). A measurement on a loaded machine: compare rows of one run.
+Indented rows are parts of the row above them (``Game.build``, ``kernel_game``,
+``prediction_of`` and ``kernel_prediction`` count both stages' calls; on the kernel path
+the slim set-up, core/kernel/glue.py and stage.py, replaces ``kernel_safe_best_response``
+with its ``ego_arrays`` and ``prediction_of``, which then run only on a hand-off). A
+measurement on a loaded machine: compare rows of one run.
 """
 
 from __future__ import annotations
@@ -30,15 +33,16 @@ import numpy as np
 from pcpg_planner.core import correction, planner, predictor, safety
 from pcpg_planner.core.game import Game, Model
 from pcpg_planner.core.kernel import corrector as kernel_corrector
+from pcpg_planner.core.kernel import glue, stage, warm_up
 from pcpg_planner.core.kernel import predictor as kernel_predictor
-from pcpg_planner.core.kernel import warm_up
 from pcpg_planner.core.options import SolverOptions
 from pcpg_sim import bench
 
 ROWS = ("step", "predictor.predict", " kernel potential solve", "corrector.correct",
-        " corrector._respond", "  kernel_safe_best_response", "   ego_arrays",
-        "   respond (compiled)", " monitor.check", " Game.build (both)",
-        " prediction_of (both)")
+        " corrector._respond", "  kernel_respond (slim set-up)", "   _others (compiled)",
+        "   respond (compiled)", "  kernel_safe_best_response", "   ego_arrays",
+        " monitor.check", " Game.build (both)", " kernel_game (both)",
+        " prediction_of (both)", " kernel_prediction (both)")
 
 
 def _least_cpu(f: Any) -> float:
@@ -140,6 +144,12 @@ def main(argv: list[str] | None = None) -> int:
     kc.ego_arrays = timed(kc.ego_arrays, "   ego_arrays")
     kc.respond = timed(kc.respond,  # type: ignore[attr-defined]
                        "   respond (compiled)")
+    glue.respond = timed(glue.respond,  # type: ignore[attr-defined]
+                         "   respond (compiled)")
+    glue._others = timed(glue._others, "   _others (compiled)")
+    glue.kernel_respond = timed(glue.kernel_respond, "  kernel_respond (slim set-up)")
+    stage.kernel_game = timed(stage.kernel_game, " kernel_game (both)")
+    stage.kernel_prediction = timed(stage.kernel_prediction, " kernel_prediction (both)")
     bm = safety.BoundMonitor
     bm.check = timed(bm.check, " monitor.check")  # type: ignore[method-assign]
     build = Game.build.__func__  # type: ignore[attr-defined]

@@ -9,6 +9,10 @@ the caller then runs the Python flow (:func:`~.corrector.kernel_safe_best_respon
 which hands that polish to the reference's CasADi problem. Both flows evaluate the same
 compiled functions in the same order on the same arrays, so their answers are the same
 bit for bit (tests/core/test_kernel_response.py).
+
+(numba keys a function's cache on its own source file only: a change to a function of
+:mod:`.safe` that these call must come with a change to this file, or the cached
+:func:`respond` keeps the old code.)
 """
 
 from __future__ import annotations

@@ -415,6 +415,10 @@ def sqp_polish(x0: FloatArray, lo: FloatArray, hi: FloatArray, e: EgoArrays,
     x = np.empty(dim)
     for c in range(dim):
         x[c] = min(max(x0[c], lo[c]), hi[c])
+    # buffers reused across iterations (the same values as fresh arrays each time)
+    xn = np.empty(dim)
+    grow = np.empty(dim)
+    mu_nl = np.zeros(max(n_con, 1))
     penalty = 0.0
     for it in range(max_iter):
         ax, ay = _acc(x, e)
@@ -422,8 +426,10 @@ def sqp_polish(x0: FloatArray, lo: FloatArray, hi: FloatArray, e: EgoArrays,
         hl = h_acc.copy()
         if n_con:
             _constraints(e, pr, cp, ax, ay, val, cgrad, chess, True)
-            for r in range(n_con):
-                hl -= lam[r] * chess[r]
+            for r in range(n_con):  # hl -= lam[r] * chess[r], element by element
+                for a in range(2):
+                    for b in range(2):
+                        hl[a, b] -= lam[r] * chess[r, a, b]
         gvec = _to_action(e, g_acc)
         bmat = _pd(_to_action_h(e, hl))
         # the QP's rows: linearised constraints that can bind within the box, then the box
@@ -431,7 +437,8 @@ def sqp_polish(x0: FloatArray, lo: FloatArray, hi: FloatArray, e: EgoArrays,
         viol = 0.0
         for r in range(n_con):
             viol += max(0.0, -val[r])
-            grow = _to_action(e, cgrad[r])
+            for c in range(dim):  # _to_action(e, cgrad[r])
+                grow[c] = e.amap[c, 0] * cgrad[r, 0] + e.amap[c, 1] * cgrad[r, 1]
             least = val[r]
             for c in range(dim):
                 least += min(grow[c] * (lo[c] - x[c]), grow[c] * (hi[c] - x[c]))
@@ -456,7 +463,7 @@ def sqp_polish(x0: FloatArray, lo: FloatArray, hi: FloatArray, e: EgoArrays,
         d, mu, ok = _qp(bmat, gvec, rows, rhs, n_rows)
         if not ok:
             return x, False, it
-        mu_nl = np.zeros(max(n_con, 1))
+        mu_nl[:] = 0.0
         big_mu = 0.0
         for r in range(n_nl):
             mu_nl[kept[r]] = mu[r]
@@ -479,12 +486,10 @@ def sqp_polish(x0: FloatArray, lo: FloatArray, hi: FloatArray, e: EgoArrays,
         slope = float(gvec @ d) - penalty * viol
         alpha = 1.0
         accepted = False
-        xn = x
         # a decrease the merit function cannot resolve (below its rounding) is not
         # searched for: the full step is taken
         tiny = -slope <= 1e-13 * (1.0 + abs(phi))
         for _ in range(40):
-            xn = np.empty(dim)
             for c in range(dim):
                 xn[c] = min(max(x[c] + alpha * d[c], lo[c]), hi[c])
             fn, vn = _merit_terms(e, pr, cp, xn, n_con, val, cgrad, chess)
@@ -497,5 +502,5 @@ def sqp_polish(x0: FloatArray, lo: FloatArray, hi: FloatArray, e: EgoArrays,
             return x, (step <= 1e-7 * size or resid <= KKT_TOL) and viol <= 1e-9, it
         for r in range(n_con):
             lam[r] += alpha * (mu_nl[r] - lam[r])
-        x = xn
+        x, xn = xn, x  # the accepted point; the old one's buffer takes the next trial
     return x, False, max_iter
