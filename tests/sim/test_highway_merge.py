@@ -103,6 +103,30 @@ def test_the_ego_races_only_for_a_gap_ahead_it_reaches_before_the_stop_line(scen
     assert ego._out_of_reach(110.0, 30.0, 0.0, [("a", 102.0, 15.5)])  # at 128.4 m
 
 
+def test_an_ego_beside_the_first_car_drops_back_and_merges_on_calibration_run_47():
+    """Seed 101's run 47 (a calibration run, never reported): the first car 6.4 m ahead
+    at 15.5 m/s, five behind it in 8-40 m gaps. Without ahead_target the ego raced for
+    the open road ahead, gave it up at 110 m, reached the stop line slow with the
+    platoon passing and stopped past the lane end (23 steps off the road, no merge);
+    with it, it drops back at once and merges behind the fourth car at 11.5 s."""
+    import dataclasses
+
+    sc = study_scenario("highway_merge")
+    sample = sc.sample(np.random.default_rng([101, 47]))
+    assert sample["s_v1"] == pytest.approx(6.41, abs=0.01)
+    for ahead, merged, merge_time, off in ((True, True, 11.5, 0), (False, False, None, 23)):
+        run = dataclasses.replace(sc, config=dataclasses.replace(sc.config,
+                                                                 ahead_target=ahead))
+        trace, metrics = simulate(run, sample, "pcpg",
+                                  noise_rng=np.random.default_rng([101, 47, 1]))
+        extra = run.extra_metrics(trace)
+        assert extra["merged"] is merged and extra["off_road_steps"] == off, ahead
+        assert not metrics.collision and not extra["box_collision"]
+        if merge_time is not None:
+            assert extra["merge_time"] == merge_time
+            assert extra["min_gap_m"] > 13.0  # 13.48 m measured
+
+
 def test_the_command_line_takes_the_hyphenated_name(capsys):
     assert main(["params", "highway-merge"]) == 0
     out = capsys.readouterr().out
