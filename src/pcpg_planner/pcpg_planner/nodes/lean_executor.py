@@ -29,6 +29,7 @@ rmw until a wait that holds its entity (at most :data:`SLOW_PERIOD` s later).
 
 from __future__ import annotations
 
+import inspect
 import time
 from collections.abc import Callable, Generator
 from typing import Any
@@ -43,6 +44,7 @@ from rclpy.executors import (
     TimeoutObject,
 )
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.subscription import Subscription
 from rclpy.utilities import timeout_sec_to_nsec
 from rclpy.waitable import NumberOfEntities
 
@@ -55,6 +57,66 @@ the latency a parameter or lifecycle request may get, far below a client's timeo
 per 50 ms of spinning."""
 
 
+class _Call:
+    """What ``spin_once`` runs for a subscription or timer whose callback is a plain
+    function: rclpy's handler (callback group, ``_executor_event``, the work tracker,
+    the take, the callback) without its ``Task`` and coroutines and without the two
+    triggers of the executor's guard condition, which only wake other threads'
+    waits (there are none; the per-tick waits do not hold that guard)."""
+
+    __slots__ = ("_entity", "_executor", "_take")
+
+    def __init__(self, executor: LeanExecutor, entity: Any, take: Callable[[Any], Any]
+                 ) -> None:
+        self._executor, self._entity, self._take = executor, entity, take
+        entity._executor_event = True  # rclpy's mark: not in a wait set until taken
+
+    def __call__(self) -> None:
+        entity, executor = self._entity, self._executor
+        group = entity.callback_group
+        if executor._is_shutdown or not group.beginning_execution(entity):
+            entity._executor_event = False
+            return
+        try:
+            with executor._work_tracker:
+                try:
+                    args = self._take(entity)
+                finally:
+                    entity._executor_event = False
+                if args is not None:
+                    entity.callback(*args)
+        finally:
+            group.ending_execution(entity)
+
+    def exception(self) -> None:  # raised from __call__ itself, as spin_once would
+        return None
+
+    def result(self) -> None:
+        return None
+
+
+def _take_message(sub: Any) -> tuple[Any, ...] | None:
+    """rclpy's take of one message for ``sub``'s callback (None: nothing to take)."""
+    try:
+        with sub.handle:
+            got = sub.handle.take_message(sub.msg_type, sub.raw)
+    except InvalidHandle:  # destroyed meanwhile
+        return None
+    if got is None:
+        return None
+    return (got[0],) if sub._callback_type is Subscription.CallbackType.MessageOnly else got
+
+
+def _call_timer(tmr: Any) -> tuple[Any, ...] | None:
+    """rclpy's take of a timer: mark it called (None: destroyed meanwhile)."""
+    try:
+        with tmr.handle:
+            tmr.handle.call_timer()
+    except InvalidHandle:
+        return None
+    return ()
+
+
 class LeanExecutor(SingleThreadedExecutor):
     """``SingleThreadedExecutor`` with the two-tier wait of the module notes."""
 
@@ -65,6 +127,18 @@ class LeanExecutor(SingleThreadedExecutor):
         self._woke_ns = 0  # when the last wait returned
         #: waits done on every entity and on the per-tick ones only (for the figures)
         self.waits = {"full": 0, "tick": 0}
+
+    def _make_handler(self, entity: Any, node: Any, take_from_wait_list: Callable[..., Any]
+                      ) -> Any:
+        """A plain function's subscription or timer: :class:`_Call`; anything else (a
+        coroutine callback, a service, a client, a waitable): rclpy's ``Task``."""
+        if take_from_wait_list == self._take_subscription \
+                and not inspect.iscoroutinefunction(entity.callback):
+            return _Call(self, entity, _take_message)
+        if take_from_wait_list == self._take_timer \
+                and not inspect.iscoroutinefunction(entity.callback):
+            return _Call(self, entity, _call_timer)
+        return super()._make_handler(entity, node, take_from_wait_list)
 
     def _wait_for_ready_callbacks(
         self, timeout_sec: float | TimeoutObject | None = None, nodes: Any = None,
