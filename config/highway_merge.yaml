@@ -188,14 +188,20 @@
       # (pcpg_sim SimAgent.standstill). Unit: -; range true/false.
       standstill: false
       # What the corrector does when no strategy keeps the Theorem 3 constraints and
-      # the ego's lane has road edges: true, it moves aside and stops in its lane (of
-      # the grid actions that keep it inside its corridor and its rectangle on the
-      # road, the one with the most room from the others on their observed lines, ties
-      # by the least speed at the horizon's end; core/standstill.py), and every answer
-      # keeps its rectangle on the road; false, the paper's minimum-loss strategy,
-      # which weighs leaving the road like coming too close and may leave it. Unit: -;
-      # range true/false.
+      # the ego's lane has road edges: true, it stops in its lane (of the grid actions
+      # that keep it inside its corridor, the one slowest at the horizon's end, or
+      # with stop_aside the one with the most room; core/standstill.py); false, the
+      # paper's minimum-loss strategy, which weighs leaving the road like coming too
+      # close and may leave it. Unit: -; range true/false.
       stop_in_lane: false
+      # With stop_in_lane: of the corridor's grid actions the fallback takes the one
+      # with the most room from the others on their observed lines (their zero-action
+      # rollout), its rectangle on the road, ties by the least speed at the horizon's
+      # end, and every answer of the corrector keeps the ego's rectangle on the road
+      # (core/standstill.py). For a corridor that is the road (Table I's oncoming road
+      # with edges, docs/results.md); false: the slowest action, which stops the ego
+      # on its own line. Unit: -; range true/false.
+      stop_aside: false
     scenario:
       # Run length: long enough for an ego that found no gap to stop at the stop line,
       # let the platoon pass and merge behind it; on seed 100's run 35 that merge came

@@ -165,6 +165,14 @@
       # safe strategy at the encounter on some ticks (docs/results.md), and the
       # minimum-loss one left the road in 200/200 runs. Unit: -; range true/false.
       stop_in_lane: true
+      # With stop_in_lane: of the corridor's grid actions the fallback takes the one
+      # with the most room from the others on their observed lines (their zero-action
+      # rollout), its rectangle on the road, ties by the least speed at the horizon's
+      # end, and every answer of the corrector keeps the ego's rectangle on the road
+      # (core/standstill.py). For a corridor that is the road (Table I's oncoming road
+      # with edges, docs/results.md); false: the slowest action, which stops the ego
+      # on its own line. Unit: -; range true/false.
+      stop_aside: false
     scenario:
       # Run length (paper: 15 s). Unit: s; range [0.5, 600].
       duration: 15.0

@@ -1,7 +1,7 @@
-"""The ``stop_in_lane`` fallback with the others' observed lines: with no safe strategy
-the ego keeps, inside its corridor and with its rectangle on the road, the most room
-from where the others really drive, not from where the prediction expects them
-(core/standstill.py, docs/results.md, seed 101 run 25 of the oncoming road)."""
+"""The ``stop_in_lane`` fallback with the others' observed lines (``stop_aside``): with no
+safe strategy the ego keeps, inside its corridor and with its rectangle on the road, the
+most room from where the others really drive, not from where the prediction expects
+them (core/standstill.py, docs/results.md, seed 101 run 25 of the oncoming road)."""
 
 from __future__ import annotations
 
@@ -93,3 +93,32 @@ def test_road_margin_counts_a_sideways_slide_as_the_car_turned_across_the_road()
     slide = EgoScreen.build(ego, screen.ego_cost, solo, np.zeros((0, STEPS, 2)), none, none,
                             np.zeros((0, 2)), CFG.safe_distance, 4, standstill=True)
     assert float(road_margin(slide, np.array([[0.0, 0.0]]))[0]) == pytest.approx(-1.2)
+
+
+def test_oncoming_road_seed_101_run_25_moves_aside_with_stop_aside_only():
+    """The calibration run of docs/results.md (offset 0.28 m, theta2 9.34): on the 7 m
+    road with the cover, the slowest-action fallback stops the ego on its line and the
+    aggressive driver's rectangle comes within 2 mm of it; with ``stop_aside``
+    the ego moves aside (x = -1.31 m at t = 7.5 s), 0.77 m between the rectangles, its
+    rectangle never off the road."""
+    from pcpg_sim.core.runner import simulate
+    from pcpg_sim.core.study import study_scenario
+
+    base = {"scenario.road_edges": True, "planner.footprint_circles": 3,
+            "scenario.standstill": True, "planner.standstill": True,
+            "planner.stop_in_lane": True}
+    out = {}
+    for aside in (False, True):
+        sc = study_scenario("oncoming", None, {**base, "planner.stop_aside": aside})
+        sample = sc.sample(np.random.default_rng([101, 25]))
+        trace, metrics = simulate(sc, sample, "pcpg", ProblemCache(sc.planner_config.max_iter),
+                                  noise_rng=np.random.default_rng([101, 25, 1]))
+        out[aside] = (trace, metrics, sc.extra_metrics(trace))
+    trace, metrics, extra = out[False]
+    assert metrics.min_gap < 0.005  # measured 0.0019 m (an overlap on the code of 9f2a994)
+    assert float(np.abs(trace.positions[:, 0, 0]).max()) < 0.1  # on its own line
+    trace, metrics, extra = out[True]
+    assert not metrics.collision
+    assert metrics.min_gap == pytest.approx(0.767, abs=0.005)
+    assert extra["off_road_s"] == 0.0
+    assert float(trace.positions[15, 0, 0]) == pytest.approx(-1.31, abs=0.01)

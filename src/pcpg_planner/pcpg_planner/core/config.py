@@ -196,13 +196,20 @@ class PlannerConfig:
     stop_in_lane: bool = param(
         False,
         doc="What the corrector does when no strategy keeps the Theorem 3 constraints and "
-            "the ego's lane has road edges: true, it moves aside and stops in its lane "
-            "(of the grid actions that keep it inside its corridor and its rectangle on "
-            "the road, the one with the most room from the others on their observed "
-            "lines, ties by the least speed at the horizon's end; core/standstill.py), "
-            "and every answer keeps its rectangle on the road; false, the paper's "
-            "minimum-loss strategy, which weighs leaving the road like coming too close "
-            "and may leave it.")
+            "the ego's lane has road edges: true, it stops in its lane (of the grid "
+            "actions that keep it inside its corridor, the one slowest at the horizon's "
+            "end, or with stop_aside the one with the most room; core/standstill.py); "
+            "false, the paper's minimum-loss strategy, which weighs leaving the road like "
+            "coming too close and may leave it.")
+    stop_aside: bool = param(
+        False,
+        doc="With stop_in_lane: of the corridor's grid actions the fallback takes the one "
+            "with the most room from the others on their observed lines (their "
+            "zero-action rollout), its rectangle on the road, ties by the least speed at "
+            "the horizon's end, and every answer of the corrector keeps the ego's "
+            "rectangle on the road (core/standstill.py). For a corridor that is the road "
+            "(Table I's oncoming road with edges, docs/results.md); false: the slowest "
+            "action, which stops the ego on its own line.")
 
     @classmethod
     def from_yaml(cls, path: str | Path,

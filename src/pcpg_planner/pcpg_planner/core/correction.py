@@ -359,9 +359,10 @@ class Corrector(Stage):
             extra["stop"] = stop
         if cfg.standstill:
             extra["standstill"] = True
-        if cfg.stop_in_lane:  # and the others' observed lines, the room it keeps
+        if cfg.stop_in_lane:
             extra["stop_in_lane"] = True
-            extra["observed_lines"] = self._observed_lines(game, joint)
+            if cfg.stop_aside:  # and the others' observed lines, the room it keeps
+                extra["observed_lines"] = self._observed_lines(game, joint)
         # `game` has the ego's full box (no rate limit) and this instant's constants
         respond = paths.safe_response_for(self.safe_response, game)  # curved: reference
         return respond(states[0], costs[0], others_pos, radii, game_like=game,

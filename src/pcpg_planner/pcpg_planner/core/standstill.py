@@ -14,15 +14,16 @@ When no strategy of the grid keeps the Theorem 3 constraints, the paper's correc
 takes the minimum-loss strategy, which weighs leaving the road like coming too close to
 a car: on a road with edges it can leave the road to gain margin. With ``stop_in_lane``
 :func:`stop_in_lane` takes, of the grid actions that keep the ego inside its corridor
-(steps 2..T, on its standstill motion) and its rectangle on the road
-(:func:`road_margin`), the one that keeps the most room from the others on their
-observed lines (:func:`line_clearance`), ties by the least speed at step T, then by the
-least loss: the ego moves aside and stops in its lane, and the others, who see it, pass
-it. The slowest action alone (the rule before, without the lines) stopped the ego on
-its own line, where an aggressive oncoming driver who swerves little touched it
-(docs/results.md, seed 101 run 25: 1.85 m between the centres of two 1.8 m wide cars,
-with 2.36 m of corridor to spare on the ego's other side). With the lines every answer
-of the corrector, safe or not, also keeps the rectangle on the road.
+(steps 2..T, on its standstill motion), the one that leaves it slowest at step T, ties
+by the least loss: the ego stops in its lane and the others, who see it, pass it. That
+stops the ego on its own line, where an aggressive oncoming driver who swerves little
+can touch it (docs/results.md, seed 101 run 25: 1.85 m between the centres of two 1.8 m
+wide cars, with 2.36 m of corridor to spare on the ego's other side). With
+``stop_aside`` (the others' observed lines given) it takes, of those that also keep its
+rectangle on the road (:func:`road_margin`), the one with the most room from the others
+on their observed lines (:func:`line_clearance`), ties by the least speed at step T,
+then by the least loss: the ego moves aside and stops; and every answer of the
+corrector, safe or not, keeps the rectangle on the road.
 """
 
 from __future__ import annotations
