@@ -3,12 +3,13 @@
 rclpy's ``SingleThreadedExecutor`` builds, in Python, a wait set from *every* entity of
 its nodes before each wait, and rmw (Fast DDS) attaches and detaches each one in
 ``rmw_wait``. A planner node has 4-5 subscriptions and 1-2 timers that carry its ticks,
-and beside them 11 services (the 6 parameter and 5 lifecycle services) and two QoS
-event handlers per publisher and subscription (the default incompatible-QoS and
-incompatible-type warnings), 35-40 entities in all, 103 for the three nodes of ``pcpg
-run``. Measured on the three idle nodes of ``pcpg run`` (oncoming; 300 waits with
-timeout 0, 2-core EPYC, load 6): 0.50 ms wall (0.57 ms CPU) a wait with every entity,
-0.14 ms (0.11 ms CPU) with the subscriptions, timers, guard conditions and clients only.
+and beside them 12 services (6 parameter services, ``get_type_description``, 5
+lifecycle services) and two QoS event handlers per publisher and subscription (the
+default incompatible-QoS and incompatible-type warnings), 30-40 entities in all, 103 for
+the three nodes of ``pcpg run``. Measured on the three idle nodes of ``pcpg run``
+(oncoming; 300 waits with timeout 0, 2-core EPYC, load 6): 0.50 ms wall (0.57 ms CPU)
+a wait with every entity, 0.14 ms (0.11 ms CPU) with the subscriptions, timers, guard
+conditions and clients only.
 Its handlers also trigger the executor's guard condition after every callback, so the
 wait after a batch of callbacks returns at once with nothing to do: two full waits per
 wake-up (3-4 per lockstep tick in one process).
@@ -22,8 +23,9 @@ another thread or rclpy's SIGINT guard is served within that time instead of at 
 A wait of the per-tick tier never blocks past the next full one. Callbacks, their order
 within one wait (per node: waitables, timers, subscriptions, guard conditions, clients,
 services), tasks and the exceptions (``TimeoutException`` and the others) are rclpy
-7.1's: the handlers are its ``_make_handler``'s, only the choice of what is waited on
-differs. Nothing is lost: a request, message or event not in a wait stays queued in
+7.1's; services, clients, waitables and coroutine callbacks get its ``_make_handler``'s
+``Task``, a plain subscription or timer callback the same steps as a call
+(:class:`_Call`). Nothing is lost: a request, message or event not in a wait stays queued in
 rmw until a wait that holds its entity (at most :data:`SLOW_PERIOD` s later).
 """
 
