@@ -141,6 +141,8 @@ def main(argv: list[str] | None = None) -> int:
     kc = kernel_corrector
     kc.kernel_safe_best_response = timed(kc.kernel_safe_best_response,
                                          "  kernel_safe_best_response")
+    # (the corrector takes the slim set-up only with the kernel's own response)
+    glue.kernel_safe_best_response = kc.kernel_safe_best_response  # type: ignore[attr-defined]
     kc.ego_arrays = timed(kc.ego_arrays, "   ego_arrays")
     kc.respond = timed(kc.respond,  # type: ignore[attr-defined]
                        "   respond (compiled)")
