@@ -75,7 +75,7 @@ def test_a_bad_params_file_stops_the_node_naming_the_key(name, section, text, me
     assert "Traceback" not in out.stderr
 
 
-@pytest.mark.parametrize("executor", ["single", "events"])
+@pytest.mark.parametrize("executor", ["lean", "single", "events"])
 def test_three_processes_run_oncoming_in_lockstep_to_the_end(executor, ros_env, processes):
     """predictor, corrector and sim as three processes, in a namespace, on sim time, on
     either executor (``--executor``), with the ROS-free run's outcome."""

@@ -36,7 +36,9 @@ LOCKSTEP_TIMEOUT = 60.0
 
 @pytest.mark.parametrize(("method", "seed", "executor"), [("pcpg", 0, "single"),
                                                         ("pg", 1, "single"),
-                                                        ("pcpg", 0, "events")])
+                                                        ("pcpg", 0, "events"),
+                                                        ("pcpg", 0, "lean"),
+                                                        ("pg", 1, "lean")])
 def test_ros_run_equals_the_ros_free_simulation(method, seed, executor):
     ros = run_ros("oncoming", seed=seed, method=method, timeout=LOCKSTEP_TIMEOUT,
                   executor=executor)
