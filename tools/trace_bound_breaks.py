@@ -98,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
 
     safety.BoundMonitor.check = traced_check  # type: ignore[method-assign]
     solver.PotentialSolver.solve = traced_solve  # type: ignore[method-assign]
-    solver.PotentialSolver._local = traced_local  # type: ignore[method-assign]
+    solver.PotentialSolver._local = traced_local  # type: ignore[method-assign,assignment]
     world.World.others_commands = traced_others  # type: ignore[method-assign]
     scenario = study_scenario(args.scenario, None, dict(args.set))
     sample = scenario.sample(np.random.default_rng([args.seed, args.run]))
