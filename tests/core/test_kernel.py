@@ -246,6 +246,26 @@ def test_cache_directory_precedence(tmp_path, monkeypatch):
     assert Path(jit.cache_dir()).is_dir()
 
 
+def test_the_cache_is_keyed_on_every_kernel_source(tmp_path):
+    """numba re-validates a cached function against its own file only; the kernel's cache
+    directory is named by a hash of all its files, so an edit of a callee in another file
+    (safe.py for response.py's respond) never loads the old machine code."""
+    package = Path(jit.__file__).parent
+    assert jit.cache_dir().name == f"kernel-{jit.sources_fingerprint()}"
+    copy = tmp_path / "kernel"
+    copy.mkdir()
+    for src in package.glob("*.py"):
+        (copy / src.name).write_bytes(src.read_bytes())
+    before = jit.sources_fingerprint(copy)
+    assert before == jit.sources_fingerprint()
+    with (copy / "safe.py").open("a") as f:
+        f.write("# an edit\n")
+    assert jit.sources_fingerprint(copy) != before
+    # a child process inherits NUMBA_CACHE_DIR = that subdirectory and keeps it
+    assert jit._kernel_dir(jit.cache_dir(), jit.sources_fingerprint()) == jit.cache_dir()
+    assert jit._kernel_dir(tmp_path, "0" * 16) == tmp_path / f"kernel-{'0' * 16}"
+
+
 def test_the_kernel_path_is_chosen_by_the_options_or_the_cache():
     from pcpg_planner.core.nlp import ProblemCache
     from pcpg_planner.core.options import SolverOptions

@@ -12,12 +12,18 @@ a second. The cache directory must be writable; it is, in order of precedence:
 
 The directory is chosen once, when this module is first imported (numba reads it when a
 cached function is defined), and handed to numba through its ``NUMBA_CACHE_DIR`` setting.
+The machine code goes to a subdirectory ``kernel-<fingerprint>`` of it, named by a hash of
+every source file of this package (:func:`sources_fingerprint`): numba invalidates a cached
+function only when its *own* file changes, so a caller in ``response.py`` would otherwise
+keep the compiled code of an edited callee in ``safe.py`` (numba's documented limitation);
+with the fingerprint an edit anywhere in the kernel recompiles the whole kernel once.
 numba is imported only here and only when the kernel is used: the reference path needs no
 compiler and no numba.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import tempfile
 from collections.abc import Callable
@@ -61,7 +67,23 @@ def _choose_cache_dir() -> Path:
     return fallback
 
 
-_CACHE_DIR = _choose_cache_dir()
+def sources_fingerprint(folder: Path | None = None) -> str:
+    """The first 16 hex digits of the sha256 of the kernel's sources: every ``*.py`` in
+    ``folder`` (default: this package), names and bytes, in name order."""
+    digest = hashlib.sha256()
+    for path in sorted((folder or Path(__file__).parent).glob("*.py")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+def _kernel_dir(base: Path, fingerprint: str) -> Path:
+    # a child process inherits NUMBA_CACHE_DIR set below: it is already the subdirectory
+    name = f"kernel-{fingerprint}"
+    return base if base.name == name else base / name
+
+
+_CACHE_DIR = _kernel_dir(_choose_cache_dir(), sources_fingerprint())
+_CACHE_DIR.mkdir(parents=True, exist_ok=True)
 os.environ["NUMBA_CACHE_DIR"] = str(_CACHE_DIR)
 _numba: Any = None
 _IMPORT_ERROR: ImportError | None = None
@@ -74,7 +96,8 @@ else:
 
 
 def cache_dir() -> Path:
-    """The directory numba caches the kernel's machine code in."""
+    """The directory numba caches the kernel's machine code in (the chosen directory's
+    ``kernel-<fingerprint>`` subdirectory)."""
     return _CACHE_DIR
 
 
