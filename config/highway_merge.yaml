@@ -383,9 +383,9 @@
       # 101's run 47: at 110 m, 1.9 m short of the lag headway) and braked for a gap
       # far behind: it reached the stop line slow with the platoon still passing,
       # merged at the lane end, abandoned the gap and ran past it. Off: the policy as
-      # before (chosen on seed 101, method pcpg: on its runs 0-149 and 151 without it
-      # 150/151 merged, 1 off the road; with it 151/151 merged, none off the road, 0
-      # collisions, 0 of 7534 Theorem 2 ticks broken). Unit: -; range true/false.
+      # before (chosen on seed 101, method pcpg: on its runs 0-299 without it 299/300
+      # merged, 1 off the road; with it 300/300 merged, none off the road, 0
+      # collisions, 0 of 14682 Theorem 2 ticks broken). Unit: -; range true/false.
       ahead_target: true
       # Car following in the main lane, within this bumper-to-bumper distance: a
       # merged ego's desired speed is ego_speed, raised to the speed of a faster car

@@ -258,9 +258,9 @@ class HighwayMergeConfig:
         "run 47: at 110 m, 1.9 m short of the lag headway) and braked for a gap far "
         "behind: it reached the stop line slow with the platoon still passing, merged "
         "at the lane end, abandoned the gap and ran past it. Off: the policy as before "
-        "(chosen on seed 101, method pcpg: on its runs 0-149 and 151 without it 150/151 "
-        "merged, 1 off the road; with it 151/151 merged, none off the road, 0 "
-        "collisions, 0 of 7534 Theorem 2 ticks broken).")
+        "(chosen on seed 101, method pcpg: on its runs 0-299 without it 299/300 merged, 1 "
+        "off the road; with it 300/300 merged, none off the road, 0 collisions, 0 of "
+        "14682 Theorem 2 ticks broken).")
     follow_range: float = param(
         30.0, unit="m", lo=0.0, hi=500.0,
         doc="Car following in the main lane, within this bumper-to-bumper distance: a "
