@@ -75,8 +75,14 @@ def test_a_killed_and_restarted_corrector_leaves_no_collision(ros_env, processes
     # ones, so the restarted corrector answered every tick from its first on
     answered_after = 30 - held - (killed_at // STEP_NS + 1)
     assert answered_after >= 10
-    listen.spin_until(lambda: LAST_TICK_NS in listen.status, 10, "the last tick's status")
-    assert listen.status[LAST_TICK_NS][0] in ("OK", "WARN")  # planning normally again
+    # the last tick the restarted corrector answered (its inputs are best effort: under
+    # load a lost odometry message leaves a tick unanswered, held by the sim, so the run's
+    # last tick need not be one: the likely cause of 1 failure in 18 runs beside two busy
+    # processes at 638686e, not confirmed)
+    last = max(listen.commands)
+    assert last > killed_at + 9 * STEP_NS
+    listen.spin_until(lambda: last in listen.status, 10, "the last answered tick's status")
+    assert listen.status[last][0] in ("OK", "WARN")  # planning normally again
 
 
 def test_a_killed_predictor_makes_the_corrector_brake_flagged(ros_env, processes,
