@@ -81,6 +81,21 @@ def test_the_wire_order_and_groups():
                                  "lane_reference_agents", "desired_speed"]
 
 
+def test_the_stage_time_is_written_after_the_solve_time_and_only_when_told():
+    told = dataclasses.replace(CORRECTOR, stage_time_s=0.0031)
+    values = text_of(told)
+    assert list(values)[:2] == ["corrector_time_s", "stage_time_s"]
+    assert values["stage_time_s"] == "0.0031"
+    assert CorrectorStatus.from_values(values).stage_time_s == 0.0031
+    values = text_of(dataclasses.replace(PREDICTOR, stage_time_s=np.float64(0.5)))
+    assert list(values)[:2] == ["solve_time_s", "stage_time_s"] and values["stage_time_s"] == "0.5"
+    # not told (a status written before the key existed): no key, and it reads as None
+    assert "stage_time_s" not in text_of(PREDICTOR) and "stage_time_s" not in text_of(CORRECTOR)
+    assert PredictorStatus.from_values(text_of(PREDICTOR)).stage_time_s is None
+    with pytest.raises(MsgsError, match=r"'stage_time_s' = 'soon' is not a valid float"):
+        PredictorStatus.from_values({**text_of(PREDICTOR), "stage_time_s": "soon"})
+
+
 def test_numpy_scalars_are_written_as_plain_numbers():
     status = dataclasses.replace(PREDICTOR, potential=np.float64(1.5),
                                  iterations=np.int64(3), converged=np.bool_(True))

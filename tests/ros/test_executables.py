@@ -101,6 +101,9 @@ def test_three_processes_run_oncoming_in_lockstep_to_the_end(executor, ros_env, 
     scenario = load_scenario("oncoming", CONFIG)
     _, metrics = simulate(scenario, scenario.sample(np.random.default_rng([0, 1])), "pcpg")
     assert summary["metrics"]["min_distance"] == pytest.approx(metrics.min_distance, abs=1e-9)
+    # each status tells its node's whole stage call, which holds its reported solve
+    staged, over = np.array(summary["stage_overhead_ms"]), np.array(summary["overhead_ms"])
+    assert np.isfinite(staged).all() and (staged <= over).all()
     assert "Traceback" not in err
     for proc in processes[:2]:  # Ctrl-C ends a node quietly
         proc.send_signal(signal.SIGINT)

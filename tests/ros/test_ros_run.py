@@ -59,6 +59,12 @@ def test_ros_run_equals_the_ros_free_simulation(method, seed, executor):
         np.testing.assert_allclose(got.prediction.accelerations, want.prediction.accelerations,
                                    atol=1e-9)
         assert got.diagnostics.safe == want.diagnostics.safe
+    # each status tells its node's whole stage call (stage_time_s), which holds its
+    # reported solve: the overhead over the stages is at most the overhead over the solves
+    staged = np.array(ros.summary["stage_overhead_ms"])
+    over = np.array(ros.summary["overhead_ms"])
+    assert np.isfinite(staged).all() and (staged <= over).all()
+    assert ros.summary["stage_ms_median"] >= ros.summary["decision_ms_median"]
 
 
 def test_ros_run_of_the_intersection_uses_path_agents_and_equals_the_ros_free_run(tmp_path):

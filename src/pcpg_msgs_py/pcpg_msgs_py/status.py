@@ -12,7 +12,9 @@ its readers loudly instead of reading as a default.
 The keys are the field names, in field order, except for two groups: ``dropped`` is
 written as ``dropped_inputs`` (the total) followed by one ``dropped.<reason>`` per reason,
 and ``lane_references`` (None while no ``pcpg/lane_references`` message was applied) as
-``lane_reference_stamp``, ``lane_reference_agents`` and ``desired_speed``.
+``lane_reference_stamp``, ``lane_reference_agents`` and ``desired_speed``; and an optional
+field (``stage_time_s``: None) is left out, so a status written before the field existed
+(the golden bags) reads back, and writes out, as it was.
 """
 
 from __future__ import annotations
@@ -45,6 +47,8 @@ _DROPPED_PREFIX = "dropped."
 _LANE = "lane_references"
 _LANE_KEYS = {"lane_reference_stamp": "float", "lane_reference_agents": "int",
               "desired_speed": "float"}
+#: fields that may be None (then not written) and may be absent when read, with their kind
+_OPTIONAL = {"stage_time_s": "float"}
 
 S = TypeVar("S", bound="_Status")
 
@@ -99,6 +103,8 @@ class _Status:
             value = getattr(self, f.name)
             if f.name == _DROPPED:
                 value = {str(k): int(v) for k, v in sorted(value.items())}
+            elif f.name in _OPTIONAL:
+                value = None if value is None else _coerce(_OPTIONAL[f.name], value)
             elif f.name != _LANE:
                 value = _coerce(str(f.type), value)
             object.__setattr__(self, f.name, value)
@@ -114,6 +120,9 @@ class _Status:
             elif f.name == _LANE:
                 if value is not None:
                     out.update({k: getattr(value, k) for k in _LANE_KEYS})
+            elif f.name in _OPTIONAL:
+                if value is not None:
+                    out[f.name] = value
             else:
                 out[f.name] = value
         return out
@@ -135,10 +144,13 @@ class _Status:
             raise MsgsError(f"{where} have unknown key(s) {unknown}; the schema "
                             f"{cls.__name__} knows {sorted(plain)}, {_DROPPED_TOTAL}, "
                             f"{_DROPPED_PREFIX}<reason> and {list(_LANE_KEYS)}.")
-        needed = sorted(k for k in (*plain, _DROPPED_TOTAL) if k not in values)
+        needed = sorted(k for k in (*plain, _DROPPED_TOTAL)
+                        if k not in values and k not in _OPTIONAL)
         if needed:
             raise MsgsError(f"{where} lack the key(s) {needed}.")
-        args: dict[str, Any] = {k: _parse(k, fields[k], values[k], where) for k in plain}
+        args: dict[str, Any] = {
+            k: _parse(k, _OPTIONAL.get(k, fields[k]), values[k], where)
+            for k in plain if k in values}
         dropped = {k[len(_DROPPED_PREFIX):]: _parse(k, "int", v, where)
                    for k, v in values.items() if k.startswith(_DROPPED_PREFIX)}
         total = _parse(_DROPPED_TOTAL, "int", values[_DROPPED_TOTAL], where)
@@ -164,6 +176,9 @@ class PredictorStatus(_Status):
     NAME: ClassVar[str] = PREDICTOR_STATUS
 
     solve_time_s: float  #: [s] wall time of the predictor's decision
+    #: [s] wall time of the node's whole call of its core stage (``Predictor.predict``:
+    #: game build, screens and solve, the work a ROS-free run does too); None: not told
+    stage_time_s: float | None = None
     players: int  #: agents in the predicted game (0: no prediction)
     iterations: int  #: iterations of the potential minimisation
     local_solves: int  #: local solves of the multi-start
@@ -183,7 +198,11 @@ class CorrectorStatus(_Status):
 
     NAME: ClassVar[str] = CORRECTOR_STATUS
 
-    corrector_time_s: float  #: [s] wall time of the corrector's decision
+    corrector_time_s: float  #: [s] wall time of the corrector's safe best response
+    #: [s] wall time of the node's whole call of its core stage (``Corrector.correct``:
+    #: game build, omega, the safe best response and the rollouts, the work a ROS-free run
+    #: does too); None: not told
+    stage_time_s: float | None = None
     players: int  #: agents in the corrected game
     iterations: int  #: iterations of the safe best response
     omega_norm: float  #: [m/s^2] norm of the observed prediction error omega

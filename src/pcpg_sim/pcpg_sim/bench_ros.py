@@ -34,6 +34,12 @@ def _stats(values: Sequence[float | None]) -> dict[str, float | int | None]:
             "p99_ms": float(np.percentile(known, 99)), "max_ms": float(known.max())}
 
 
+def _median(values: Sequence[float | None]) -> float | None:
+    """The median of the known values (None: none known)."""
+    known = [v for v in values if v is not None and np.isfinite(v)]
+    return float(np.median(known)) if known else None
+
+
 def overhead_figures(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """The per-tick figures of one transport pooled over its ``runs`` (the sim summaries,
     each with ``cpu_time_s`` the CPU time of the graph's processes over its ticks).
@@ -43,21 +49,31 @@ def overhead_figures(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
     statuses report them (the sim's own work, the other agents' decisions and the
     reading of the planner's outputs, comes after the round trip). The first tick of
     each run (the graph's first message on each topic) is left out of the statistics and
-    reported as ``first_tick_ms``."""
+    reported as ``first_tick_ms``.
+
+    ``overhead_stages``: the same over the two nodes' whole stage calls (their statuses'
+    ``stage_time_s``), so the planner work that a ROS-free run does too (the corrector's
+    game build, omega and rollouts, the predictor's stage glue) is not counted as ROS
+    overhead; ``stage_ms_median`` is their sum's median. ``overhead`` subtracts only the
+    reported solve times (the figure of the earlier passes, kept)."""
     overhead: list[float | None] = []
+    staged: list[float | None] = []
     first: list[float | None] = []
     ticks = unanswered = 0
     cpu = 0.0
     for r in runs:
         first.append(r["overhead_ms"][0] if r["overhead_ms"] else None)
         overhead.extend(r["overhead_ms"][1:])
+        staged.extend(r.get("stage_overhead_ms", [])[1:])
         ticks += r["ticks"]
         unanswered += r["unanswered_ticks"]
         cpu += r["cpu_time_s"]
     return {
         "runs": len(runs), "ticks": ticks, "unanswered_ticks": unanswered,
         "overhead": _stats(overhead), "first_tick_ms": first,
+        "overhead_stages": _stats(staged),
         "decision_ms_median": float(np.median([r["decision_ms_median"] for r in runs])),
+        "stage_ms_median": _median([r.get("stage_ms_median") for r in runs]),
         "others_ms_median": float(np.median([x for r in runs for x in r["others_ms"]])),
         "cpu_ms_per_tick": 1e3 * cpu / ticks if ticks else None,
         "wall_time_s": [r["wall_time_s"] for r in runs],
@@ -112,6 +128,8 @@ def run_ros_bench(*, seed: int = 0, runs: int = 3, processes: bool = True,
             if errors[name]:
                 fig["processes"]["errors"] = errors[name]
             fig["one_over_three"] = _ratio(fig["in_process"], fig["processes"])
+            fig["one_over_three_stages"] = _ratio(fig["in_process"], fig["processes"],
+                                                  "overhead_stages")
         by[name] = fig
     first = executors[0]
     out: dict[str, Any] = {"domain_id": os.environ.get("ROS_DOMAIN_ID", "0"), "seed": seed,
@@ -126,10 +144,10 @@ def run_ros_bench(*, seed: int = 0, runs: int = 3, processes: bool = True,
     return out
 
 
-def _ratio(a: dict[str, Any], b: dict[str, Any]) -> float | None:
-    """The median overhead of figures ``a`` over that of ``b`` (None: either unknown)."""
-    x = a.get("overhead", {}).get("median_ms")
-    y = b.get("overhead", {}).get("median_ms")
+def _ratio(a: dict[str, Any], b: dict[str, Any], key: str = "overhead") -> float | None:
+    """The median ``key`` of figures ``a`` over that of ``b`` (None: either unknown)."""
+    x = a.get(key, {}).get("median_ms")
+    y = b.get(key, {}).get("median_ms")
     return x / y if x is not None and y else None
 
 

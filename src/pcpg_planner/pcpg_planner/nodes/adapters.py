@@ -131,12 +131,14 @@ def lane_reference_status(refs: LaneReferences | None,
 
 
 def predictor_status(result: PredictorResult, *, dropped: Mapping[str, int], fallbacks: int,
-                     lane: LaneReferenceStatus | None) -> tuple[str, str, PredictorStatus]:
+                     lane: LaneReferenceStatus | None, stage_time: float | None = None
+                     ) -> tuple[str, str, PredictorStatus]:
     """(level, message, status) of one predictor tick: ERROR with the reason when no
-    prediction was made, WARN when the solve did not converge or ran out of time."""
+    prediction was made, WARN when the solve did not converge or ran out of time.
+    ``stage_time``: the wall time of the node's stage call [s] (None: none was made)."""
     s = result.solve
     status = PredictorStatus(
-        solve_time_s=result.time,
+        solve_time_s=result.time, stage_time_s=stage_time,
         players=0 if result.prediction is None else len(result.prediction.ids),
         iterations=s.iterations if s else 0, local_solves=s.local_solves if s else 0,
         potential=s.value if s else math.nan, converged=bool(s and s.success),
@@ -151,12 +153,14 @@ def predictor_status(result: PredictorResult, *, dropped: Mapping[str, int], fal
 
 
 def corrector_status(d: Diagnostics, *, dropped: Mapping[str, int], skipped: int,
-                     fallbacks: int, missing_ego: int,
-                     lane: LaneReferenceStatus | None) -> CorrectorStatus:
+                     fallbacks: int, missing_ego: int, lane: LaneReferenceStatus | None,
+                     stage_time: float | None = None) -> CorrectorStatus:
     """The status of one corrector tick from the decision's diagnostics and the node's
-    counters (``Diagnostics()`` for a tick that got no decision)."""
+    counters (``Diagnostics()`` for a tick that got no decision); ``stage_time``: the wall
+    time of the node's stage call [s] (None: none was made)."""
     return CorrectorStatus(
-        corrector_time_s=d.corrector_time, players=d.players, iterations=d.iterations,
+        corrector_time_s=d.corrector_time, stage_time_s=stage_time, players=d.players,
+        iterations=d.iterations,
         omega_norm=d.omega_norm, safe=d.safe, margin_m=d.margin, fallback=d.fallback,
         bound_held=d.bound_held, bound_violations=d.bound_violations,
         bound_ticks=d.bound_ticks, empirical_c=d.empirical_c,

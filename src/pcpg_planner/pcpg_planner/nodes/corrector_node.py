@@ -372,8 +372,10 @@ class CorrectorNode(PlannerNode):
         ego, others = snapshot_to_core(snapshot)
         self.references.apply(self.stage.beliefs, snapshot.stamp, ego.id)
         others = nearest_players(ego, others, self.max_players)
+        start = time.perf_counter()
         decision = self.stage.correct(snapshot.stamp, ego, others, prediction,
-            deadline=time.perf_counter() + self.time_budget, observed=observed)
+                                      deadline=start + self.time_budget, observed=observed)
+        stage_time = time.perf_counter() - start  # the whole stage: stage_time_s
         command = EgoCommand(snapshot.stamp, tuple(decision.command))
         if snapshot.ego is not None:  # always (snapshot_to_core checked it)
             self._ego = (snapshot.ego, command.acceleration)
@@ -391,18 +393,19 @@ class CorrectorNode(PlannerNode):
         if decision.diagnostics.fallback:
             self.get_logger().warning(f"t={snapshot.stamp:.3f} s: safe fallback: {text}",
                                       throttle_duration_sec=2.0)
-        self._status(snapshot.stamp, level, text, decision.diagnostics, drops)
+        self._status(snapshot.stamp, level, text, decision.diagnostics, drops, stage_time)
         if self.markers and self.pub_markers.get_subscription_count() > 0:  # lazy
             self.pub_markers.publish(self.marker_stream.next(make_markers(
                 snapshot, prediction=data, corrected=corrected,
                 safety_radius=0.5 * self.config.safe_distance, node="corrector")))
 
     def _status(self, stamp: float, level: str, text: str, diagnostics: Diagnostics,
-                drops: dict[str, int]) -> None:
+                drops: dict[str, int], stage_time: float | None = None) -> None:
         status = corrector_status(
             diagnostics, dropped=drops, skipped=self.skipped, fallbacks=self.fallbacks,
             missing_ego=self.missing_ego,
-            lane=lane_reference_status(self.references.current, self.stage.beliefs))
+            lane=lane_reference_status(self.references.current, self.stage.beliefs),
+            stage_time=stage_time)
         self.pub_diagnostics.publish(diagnostics_cdr(
             stamp, [(CORRECTOR_STATUS, level, text, status.to_values())],
             hardware_id=self.get_fully_qualified_name()))

@@ -159,12 +159,14 @@ class PredictorNode(PlannerNode):
             self._status(now, PredictorResult(stamp=now, prediction=None, solve=None,
                                               time=0.0, fallback=why))
 
-    def _status(self, stamp: float, result: PredictorResult) -> None:
+    def _status(self, stamp: float, result: PredictorResult,
+                stage_time: float | None = None) -> None:
         drops = input_drops({} if self.input is None else self.input.drops,
                             self.references.drops)
         level, text, status = predictor_status(
             result, dropped=drops, fallbacks=self.fallbacks,
-            lane=lane_reference_status(self.references.current, self.stage.beliefs))
+            lane=lane_reference_status(self.references.current, self.stage.beliefs),
+            stage_time=stage_time)
         level, text = with_drops(level, text, drop_note(drops, self._reported))
         self._reported = drops
         self.pub_diagnostics.publish(diagnostics_cdr(
@@ -177,8 +179,10 @@ class PredictorNode(PlannerNode):
         ego, others = snapshot_to_core(snapshot)
         self.references.apply(self.stage.beliefs, snapshot.stamp, ego.id)
         others = nearest_players(ego, others, self.max_players)
+        start = time.perf_counter()
         result = self.stage.predict(snapshot.stamp, ego, others,
-            deadline=time.perf_counter() + self.time_budget)
+                                    deadline=start + self.time_budget)
+        stage_time = time.perf_counter() - start  # the whole stage: stage_time_s
         msg: MultiDOFJointTrajectory | bytes
         if result.prediction is None:
             msg = MultiDOFJointTrajectory(joint_names=list(snapshot.ids))
@@ -192,7 +196,7 @@ class PredictorNode(PlannerNode):
             data = prediction_data(snapshot.stamp, self.config.dt, result.prediction)
             msg = trajectory_cdr(data)  # serialized here: no rclpy message objects
         self.pub_prediction.publish(msg)
-        self._status(snapshot.stamp, result)
+        self._status(snapshot.stamp, result, stage_time)
         if self.markers and self.pub_markers.get_subscription_count() > 0:  # lazy
             self.pub_markers.publish(self.marker_stream.next(make_markers(
                 snapshot, prediction=data, safety_radius=0.5 * self.config.safe_distance,

@@ -93,8 +93,9 @@ def ros_table(ros: dict[str, Any]) -> str:
     lines = [f"ROS graph, lockstep oncoming, load {ros['load_1min'][0]:.2f} -> "
              f"{ros['load_1min'][1]:.2f}: per-tick overhead over the solves (ms)", "",
              "| executor | transport | runs x ticks | overhead med/p90/p99/max (ms) | "
-             "decision med (ms) | CPU per tick (ms) | unanswered | collisions |",
-             "|---|---|---|---|---|---|---|---|"]
+             "over the stages med/p90 (ms) | decision med (ms) | stages med (ms) | "
+             "CPU per tick (ms) | unanswered | collisions |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     by = ros.get("by_executor") or {ros.get("executor", "single"): ros}
     for name, figs in by.items():
         for key, label in (("processes", "three processes"), ("in_process", "one process")):
@@ -102,20 +103,24 @@ def ros_table(ros: dict[str, Any]) -> str:
             if not fig or "overhead" not in fig:
                 if fig and fig.get("errors"):
                     lines.append(f"| {name} | {label} | {'; '.join(fig['errors'])} "
-                                 "| | | | | |")
+                                 "| | | | | | | |")
                 continue
             o = fig["overhead"]
+            st = fig.get("overhead_stages") or {}
             lines.append(f"| {name} | {label} | {fig['runs']} x "
                          f"{fig['ticks'] // max(fig['runs'], 1)} | "
                          f"{num(o['median_ms'])}/{num(o['p90_ms'])}/{num(o['p99_ms'])}/"
-                         f"{num(o['max_ms'])} | {num(fig['decision_ms_median'])} | "
+                         f"{num(o['max_ms'])} | {num(st.get('median_ms'))}/"
+                         f"{num(st.get('p90_ms'))} | {num(fig['decision_ms_median'])} | "
+                         f"{num(fig.get('stage_ms_median'))} | "
                          f"{num(fig['cpu_ms_per_tick'])} | {fig['unanswered_ticks']} | "
                          f"{fig['collisions']} |")
     lines.append("")
     for name, figs in by.items():
         if figs.get("one_over_three") is not None:
             lines.append(f"{name}: one process / three processes (median overhead): "
-                         f"{figs['one_over_three']:.2f}")
+                         f"{figs['one_over_three']:.2f}; over the stages: "
+                         f"{num(figs.get('one_over_three_stages'))}")
     first = ros.get("executor", "single")
     for name, ratios in (ros.get("over_first") or {}).items():
         lines.append(f"{name} / {first} (median overhead): three processes "

@@ -131,19 +131,28 @@ class TraceRecorder:
         minus that: transport, conversions, executor work (the other agents' own
         decisions, ``others_ms``, come after the round trip: :meth:`SimLoop.apply`).
         ``overhead_ms`` holds it per tick (None: unanswered, or a status missing),
-        ``overhead_ms_median`` its median."""
+        ``overhead_ms_median`` its median.
+
+        ``stage_overhead_ms`` (and ``stage_ms_median``, ``stage_overhead_ms_median``): the
+        same over the two nodes' whole stage calls (``stage_time_s``: the corrector's game
+        build, omega and rollouts and the predictor's stage glue count as planner work,
+        as in a ROS-free run), nan where a status does not tell it."""
         others = [t.others_time for t in self.ticks]
-        trips, decided, overhead = [], [], []
+        trips, decided, overhead, staged, stage_overhead = [], [], [], [], []
         for t in self.ticks:
             ns = seconds_to_ns(t.stamp)
             pred, corr = self.predictor_status.get(ns), self.corrector_status.get(ns)
-            decision = math.nan
+            decision = stages = math.nan
             if pred is not None and corr is not None:
                 decision = pred.solve_time_s + corr.corrector_time_s
                 decided.append(decision)
+                if pred.stage_time_s is not None and corr.stage_time_s is not None:
+                    stages = pred.stage_time_s + corr.stage_time_s
+                    staged.append(stages)
             if not math.isnan(t.round_trip):
                 trips.append(t.round_trip)
             overhead.append(t.round_trip - decision)  # nan unless both are known
+            stage_overhead.append(t.round_trip - stages)
 
         def ms(values: list[float], f: Any) -> float:
             values = [v for v in values if not math.isnan(v)]
@@ -155,8 +164,11 @@ class TraceRecorder:
                 "round_trip_ms_max": ms(trips, max),
                 "decision_ms_median": ms(decided, statistics.median),
                 "overhead_ms_median": ms(overhead, statistics.median),
+                "stage_ms_median": ms(staged, statistics.median),
+                "stage_overhead_ms_median": ms(stage_overhead, statistics.median),
                 "others_time_ms_median": ms(others, statistics.median),
                 "overhead_ms": [1e3 * v for v in overhead],
+                "stage_overhead_ms": [1e3 * v for v in stage_overhead],
                 "others_ms": [1e3 * v for v in others]}
 
 
