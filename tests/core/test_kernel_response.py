@@ -192,3 +192,65 @@ def test_without_the_reference_polish_the_decisions_stay_and_no_casadi_problem_i
     assert out[True][1] >= 1  # on, polishes are handed over (and the problem built)
     assert out[False][1] == 0
     assert np.array_equal(out[True][0].view(np.uint64), out[False][0].view(np.uint64))
+
+
+def test_fused_response_is_the_step_by_step_response_when_the_cheapest_actions_are_unsafe():
+    """The fused call computes the margins of single actions in cost order and the whole
+    grid's only after ``PROBES`` of them (:func:`~.response.respond`): on grids whose
+    first feasible action in cost order is the cheapest, among the next ``PROBES - 1``,
+    or further down (an other a few metres off the ego's own rollout, any radius), its
+    answers are the step-by-step flow's (which screens every action and sorts) bit for
+    bit, and every class occurs."""
+    from pcpg_planner.core.corrector import _ego_grid
+    from pcpg_planner.core.kernel.corrector import ego_arrays
+    from pcpg_planner.core.kernel.safe import screen
+
+    rng = np.random.default_rng(5)
+    cache = ProblemCache(CFG.max_iter)
+    ranks = []
+    for case in range(120):
+        model = Model.PLANAR if case % 2 else Model.PATH
+        game = random_game(rng, 2 + case % 3, model)
+        steps, m = CFG.horizon_steps, game.n_agents - 1
+        pos, _ = game.rollout(np.zeros(game.n_actions))
+        others = np.transpose(pos[0, :, 1:, :], (1, 0, 2)).copy()
+        others[0] = pos[0, :, 0, :] + rng.uniform(-9.0, 9.0, 2)
+        radii = rng.uniform(0.0, 2.0, (m, steps))
+        axes = np.array([a.heading for a in game.agents[1:]])
+        kw = {"game_like": game, "cache": cache, "safe_distance": CFG.safe_distance,
+              "use_constraints": True, "axes": axes, "substeps": 1 + 2 * (case % 2),
+              "options": SolverOptions(path="kernel")}
+        ego = game.agents[0]
+        _same(kernel_safe_best_response(ego, game.costs[0], others, radii, **kw),
+              kernel_safe_best_response(ego, game.costs[0], others, radii, **kw,
+                                        fused=False))
+        e = ego_arrays(game, others, radii, np.zeros((m, steps)), axes, CFG.safe_distance,
+                       kw["substeps"])
+        grid = np.clip(_ego_grid(model, CFG.accel_max, 25), -CFG.accel_max, CFG.accel_max)
+        f, mg = screen(grid, e)
+        feasible = (mg.min(axis=1) >= 0.0)[np.argsort(f, kind="stable")]
+        ranks.append(int(np.argmax(feasible)) if feasible.any() else -1)
+    ranks = np.array(ranks)
+    assert (ranks == 0).any() and ((ranks > 0) & (ranks < response.PROBES)).any()
+    assert (ranks >= response.PROBES).any() and (ranks == -1).any()
+
+
+def test_the_least_cost_passes_give_the_stable_sort_order():
+    """:func:`~.response._lt` is the sort order of numba's and NumPy's stable argsort
+    (NaNs last, ties by index, -0.0 equal to 0.0): repeated passes for the least value
+    not yet taken, the lowest index on ties, give ``np.argsort(kind="stable")``."""
+    rng = np.random.default_rng(11)
+    for case in range(200):
+        n = 1 + case % 40
+        vals = rng.choice([0.0, -0.0, 1.0, -1.0, np.nan, np.inf, -np.inf, 2.5], n) \
+            if case % 2 else rng.normal(0.0, 1.0, n)
+        taken = np.zeros(n, dtype=bool)
+        order = []
+        for _ in range(n):
+            best = -1
+            for b in range(n):
+                if not taken[b] and (best < 0 or response._lt(vals[b], vals[best])):
+                    best = b
+            taken[best] = True
+            order.append(best)
+        assert order == list(np.argsort(vals, kind="stable")), vals

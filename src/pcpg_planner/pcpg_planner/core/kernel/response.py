@@ -25,21 +25,24 @@ from ..game import FloatArray
 from .jit import njit
 from .safe import EgoArrays, _acc, _cost, _margins, _standstill, screen, sqp_polish
 
-__all__ = ["respond", "screen_grid"]
+__all__ = ["PROBES", "respond", "screen_grid"]
+
+#: How many single actions' margins :func:`respond` computes, in cost order, before it
+#: computes the whole grid's (SIMD) instead: on the bench's N = 2 and 5 grids the
+#: cheapest action is feasible in most calls (its margin is the only one needed), and
+#: where it is not, the feasible ones are often tens of actions further down the order.
+PROBES = 4
 
 
 @njit
-def screen_grid(actions: FloatArray, e: EgoArrays) -> tuple[FloatArray, FloatArray]:
-    """:func:`~.safe.screen` of a batch, the actions in the innermost loop: every action's
-    sums run in :func:`~.safe.screen`'s order (over the others, then the steps or the
-    points), so its values are the same bit for bit, while the loop over the actions
-    runs in SIMD lanes. A path ego's actions that would back it up take
-    :func:`~.safe.screen`'s own per-action code."""
+def _grid_costs(actions: FloatArray, e: EgoArrays
+                ) -> tuple[FloatArray, FloatArray, FloatArray, np.ndarray]:
+    """:func:`screen_grid`'s costs ``(B,)``, with each action's world acceleration
+    ``(B,)`` x2 and whether a path ego's action would back it up (its cost is then
+    :func:`~.safe.screen`'s own per-action code)."""
     b_n = actions.shape[0]
     m, steps = e.rel0.shape[0], e.cpos.size
-    n_pts = e.pk.size
     cost = np.empty(b_n)
-    margin = np.empty((b_n, m))
     ax = np.empty(b_n)
     ay = np.empty(b_n)
     moved = np.zeros(b_n, dtype=np.bool_)
@@ -57,6 +60,23 @@ def screen_grid(actions: FloatArray, e: EgoArrays) -> tuple[FloatArray, FloatArr
                 dx = r0 + c * ax[b]
                 dy = r1 + c * ay[b]
                 cost[b] += e.dd2 / (dx * dx + dy * dy + e.delta)
+    if e.standstill:
+        off = np.zeros(steps)
+        for b in range(b_n):
+            if moved[b]:
+                change = _standstill(e, actions[b, 0], off)
+                cost[b] = _cost(e, ax[b], ay[b], off, True) + change
+    return cost, ax, ay, moved
+
+
+@njit
+def _grid_margins(actions: FloatArray, e: EgoArrays, ax: FloatArray, ay: FloatArray,
+                  moved: np.ndarray) -> FloatArray:
+    """:func:`screen_grid`'s margins ``(B, M)``, the actions in the innermost loop."""
+    b_n = actions.shape[0]
+    m, steps = e.rel0.shape[0], e.cpos.size
+    n_pts = e.pk.size
+    margin = np.empty((b_n, m))
     dxs = np.zeros((steps + 1, b_n))  # (row T: weight 0, as in _margins)
     dys = np.zeros((steps + 1, b_n))
     out = np.empty(b_n)
@@ -101,11 +121,39 @@ def screen_grid(actions: FloatArray, e: EgoArrays) -> tuple[FloatArray, FloatArr
         sy = np.empty(steps + 1)
         for b in range(b_n):
             if moved[b]:
-                change = _standstill(e, actions[b, 0], off)
-                cost[b] = _cost(e, ax[b], ay[b], off, True) + change
+                _standstill(e, actions[b, 0], off)
                 _margins(e, ax[b], ay[b], row, sx, sy, off, True)
                 margin[b, :] = row
-    return cost, margin
+    return margin
+
+
+@njit
+def screen_grid(actions: FloatArray, e: EgoArrays) -> tuple[FloatArray, FloatArray]:
+    """:func:`~.safe.screen` of a batch, the actions in the innermost loop: every action's
+    sums run in :func:`~.safe.screen`'s order (over the others, then the steps or the
+    points), so its values are the same bit for bit, while the loop over the actions
+    runs in SIMD lanes. A path ego's actions that would back it up take
+    :func:`~.safe.screen`'s own per-action code."""
+    cost, ax, ay, moved = _grid_costs(actions, e)
+    return cost, _grid_margins(actions, e, ax, ay, moved)
+
+
+@njit
+def _lt(a: float, b: float) -> bool:
+    """numba's (and NumPy's) sort order of floats: NaNs last."""
+    return a < b or (math.isnan(b) and not math.isnan(a))
+
+
+@njit
+def _probe(actions: FloatArray, e: EgoArrays, b: int, ax: FloatArray, ay: FloatArray,
+           moved: np.ndarray, row: FloatArray, sx: FloatArray, sy: FloatArray,
+           off: FloatArray) -> float:
+    """Action ``b``'s least margin, :func:`~.safe.screen`'s per-action code (the same
+    bits as :func:`_grid_margins`' row of it, then :func:`_min_row`)."""
+    if moved[b]:
+        _standstill(e, actions[b, 0], off)
+    _margins(e, ax[b], ay[b], row, sx, sy, off, moved[b])
+    return _min_row(row) if row.size else math.inf
 
 
 @njit
@@ -164,42 +212,64 @@ def respond(grid: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatAr
     for b in range(b_n):
         for c in range(dim):
             cand[b, c] = min(max(grid[b, c], lo[c]), hi[c])
-    cost, margin_each = screen_grid(cand, e)
+    cost, ax, ay, moved = _grid_costs(cand, e)
+    # The starts: the feasible actions in the (stable) order of their costs, the first
+    # and then the next ones farther than ``far_cells`` from it, as a stable argsort of
+    # the feasible costs gives them; each found by a pass for the least cost (ties: the
+    # lowest index) among the actions not known to be infeasible, whose margin is then
+    # computed if it is not known yet (``state``: 0 not known, 1 feasible, 2 not). Most
+    # grids' cheapest actions are feasible, so most margins are never needed; after
+    # PROBES margins of single actions every margin is computed. Without a start (no
+    # action is feasible) every margin is known: each action was probed or computed.
     margin = np.empty(b_n)
-    for b in range(b_n):
-        margin[b] = _min_row(margin_each[b]) if m else math.inf
-    iters = 0
-    n_feas = 0
-    for b in range(b_n):
-        if (not use_constraints) or margin[b] >= 0.0:
-            n_feas += 1
-    if n_feas:
-        idx = np.empty(n_feas, dtype=np.int64)
-        q = 0
+    state = np.zeros(b_n, dtype=np.int8)
+    if not use_constraints:
+        state[:] = 1
+    row = np.empty(m)
+    sx = np.empty(e.cpos.size + 1)
+    sy = np.empty(e.cpos.size + 1)
+    off = np.zeros(e.cpos.size)
+    chosen = np.zeros(b_n, dtype=np.bool_)
+    pick = np.empty(max(local_solves, 1), dtype=np.int64)
+    n_starts = 0
+    probes = 0
+    while n_starts < local_solves:
+        best = -1
         for b in range(b_n):
-            if (not use_constraints) or margin[b] >= 0.0:
-                idx[q] = b
-                q += 1
-        sub = np.empty(n_feas)
-        for q in range(n_feas):
-            sub[q] = cost[idx[q]]
-        order = idx[np.argsort(sub, kind="mergesort")]
-        first = order[0]
+            if state[b] == 2 or chosen[b]:
+                continue
+            if n_starts:
+                dmax = 0.0
+                for c in range(dim):
+                    dmax = max(dmax, abs(cand[b, c] - cand[pick[0], c]))
+                if not dmax > far_cells:
+                    continue
+            if best < 0 or _lt(cost[b], cost[best]):
+                best = b
+        if best < 0:
+            break
+        if state[best] == 0:
+            if probes < PROBES:
+                margin[best] = _probe(cand, e, best, ax, ay, moved, row, sx, sy, off)
+                state[best] = 1 if margin[best] >= 0.0 else 2
+                probes += 1
+            else:  # every margin (none is unknown after this)
+                margin_each = _grid_margins(cand, e, ax, ay, moved)
+                for q in range(b_n):
+                    margin[q] = _min_row(margin_each[q]) if m else math.inf
+                    state[q] = 1 if margin[q] >= 0.0 else 2
+            continue
+        chosen[best] = True
+        pick[n_starts] = best
+        n_starts += 1
+    iters = 0
+    if n_starts:
+        first = pick[0]
         best_x = cand[first].copy()
         best_f = float(cost[first])
         starts = np.empty((local_solves, dim))
-        starts[0] = cand[first]
-        n_starts = 1
-        for q in range(1, n_feas):
-            if n_starts >= local_solves:
-                break
-            k = order[q]
-            dmax = 0.0
-            for c in range(dim):
-                dmax = max(dmax, abs(cand[k, c] - cand[first, c]))
-            if dmax > far_cells:
-                starts[n_starts] = cand[k]
-                n_starts += 1
+        for q in range(n_starts):
+            starts[q] = cand[pick[q]]
         if m > 0:
             have_gain = False
             gain = 0.0
