@@ -126,7 +126,6 @@ class CorrectorNode(PlannerNode):
 
     def __init__(self, name: str = "pcpg_corrector", **kwargs: object) -> None:
         self.input: OdometryInput | TrackInput | None = None
-        self._jumps: object = None
         self.pub_cmd: Publisher | None = None  # advertised once a predictor is matched
         self.ticks: TickPairing[Snapshot, bytes | MultiDOFJointTrajectory] = TickPairing()
         super().__init__(name, NODE_PARAMS, **kwargs)
@@ -190,9 +189,6 @@ class CorrectorNode(PlannerNode):
         self.input = None
 
     def drop_stage(self) -> None:
-        if self._jumps is not None:
-            self._jumps.unregister()  # type: ignore[attr-defined]
-            self._jumps = None
         if self.pub_cmd is not None:
             self.destroy_publisher(self.pub_cmd)
             self.pub_cmd = None

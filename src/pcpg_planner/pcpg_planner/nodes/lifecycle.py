@@ -89,6 +89,9 @@ class PlannerNode(LifecycleNode):
         self._declare_error: ConfigError | None = None
         self._configured: list[Entity] = []  # created by configure, destroyed by cleanup
         self._started: list[Entity] = []  # created by activate, destroyed by deactivate
+        #: the stage's clock-jump watch (:func:`~pcpg_planner.nodes.rate.watch_clock_jumps`),
+        #: set by :meth:`configure_stage`, unregistered by cleanup
+        self._jumps: Any = None
         autostart = getattr(self, "_parameter_overrides", {}).get("autostart")
         autostart = True if autostart is None or not isinstance(autostart.value, bool) \
             else autostart.value
@@ -225,6 +228,9 @@ class PlannerNode(LifecycleNode):
         self._stop()
         _destroy(self, self._configured)
         self._configured = []
+        if self._jumps is not None:
+            self._jumps.unregister()
+            self._jumps = None
         self.drop_stage()
 
     def _created_by(self, build: Any, *args: Any) -> list[Entity]:

@@ -80,7 +80,6 @@ class PredictorNode(PlannerNode):
 
     def __init__(self, name: str = "pcpg_predictor", **kwargs: object) -> None:
         self.input: OdometryInput | TrackInput | None = None
-        self._jumps: object = None
         super().__init__(name, NODE_PARAMS, **kwargs)
 
     def configure_stage(self, config: PlannerConfig, opts: dict[str, Any],
@@ -126,9 +125,6 @@ class PredictorNode(PlannerNode):
         self.input = None
 
     def drop_stage(self) -> None:
-        if self._jumps is not None:
-            self._jumps.unregister()  # type: ignore[attr-defined]
-            self._jumps = None
         for name in ("stage", "references", "pub_prediction", "pub_diagnostics",
                      "pub_markers"):
             self.__dict__.pop(name, None)
