@@ -19,6 +19,7 @@ import dataclasses
 import math
 import time
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -75,6 +76,8 @@ class Predictor(Stage):
         self.solver = paths.potential_solver(config, self.cache, self.options)
         #: the kernel path's slim tick (core/kernel/stage.py; None on the reference path)
         self._glue = paths.kernel_stage(self.options)
+        #: the others' typical costs of recent ticks (the kernel path's tick inputs)
+        self._costs: Any = self._glue.CostMemo() if self._glue is not None else None
         self.memory = PredictorMemory()
 
     def reset(self) -> None:

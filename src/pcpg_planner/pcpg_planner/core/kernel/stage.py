@@ -1,4 +1,5 @@
-"""The predictor's tick and the games of a tick, slimmed for the kernel path.
+"""The tick's inputs, the predictor's tick and the games of a tick, slimmed for the
+kernel path.
 
 Around its compiled potential solve, a kernel decision spent most of its predictor
 stage in Python both paths share (docs/performance.md, "Glue around the compiled
@@ -7,18 +8,24 @@ through five cached properties, each taking a lock on first use), the action box
 agent, the prediction's rollout. On the kernel path (:attr:`Predictor._glue`) they are
 computed here instead:
 
+* :func:`kernel_inputs` is :meth:`Beliefs.game_inputs` (the same states, costs and lane
+  memory) with the states of straight lanes made without the dataclass's checks of
+  arrays that pass them, the others' typical costs kept across ticks (:class:`CostMemo`),
+  as :class:`TickStates`, which carry the tick's first game's parts to its second;
 * :func:`kernel_game` is :meth:`Game.build` with the game's cached properties filled in
-  at once (its parameter rows, its structure, its rollout constants, the constants cache
-  entry the tick's other games share), the structural parts (the action map of an
-  all-planar game, the step coefficients) built once per game structure;
+  at once (its parameter rows, its structure, its rollout constants, the zero-action
+  rollout in one compiled call), the structural parts (the action map of an all-planar
+  game, the step coefficients) built once per game structure, and the tick's second game
+  (the corrector's, with the full box) made from the first one's parts;
 * :func:`kernel_predict` is :meth:`Predictor.predict` for the potential minimiser (the
   ``pcpg`` predictor kind) without fault injection;
-* :func:`kernel_prediction` is :func:`~pcpg_planner.core.decision.prediction_of`.
+* :func:`kernel_prediction` is :func:`~pcpg_planner.core.decision.prediction_of`, its
+  rollout in one compiled call.
 
 Every value is computed by the same floating-point operations on the same operands as
 the generic code (the same elementwise expressions, the same NumPy product for the world
 accelerations), so the decisions are the same bit for bit (``tools/kernel_decisions.py
-compare``; tests/core/test_kernel_glue.py).
+compare``; tests/core/test_kernel_glue.py, tests/core/test_kernel_stage.py).
 """
 
 from __future__ import annotations
@@ -27,20 +34,23 @@ import functools
 import math
 import time
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
+from ..beliefs import Beliefs, GameInputs
 from ..config import PlannerConfig
 from ..decision import Observation, Prediction, PredictorResult, is_fresh
 from ..game import AgentState, ConstantsCache, CostParams, FloatArray, Game, Model, _Roll
 from ..game_structure import readonly, steps
+from ..lanes import LanePath
+from .jit import njit
 
 if TYPE_CHECKING:
-    from ..beliefs import GameInputs
     from ..predictor import Predictor
 
-__all__ = ["corrected", "kernel_game", "kernel_predict", "kernel_prediction"]
+__all__ = ["CostMemo", "TickStates", "corrected", "kernel_game", "kernel_inputs", "kernel_predict",
+           "kernel_prediction"]
 
 
 @functools.lru_cache(maxsize=64)
@@ -73,26 +83,97 @@ def _times(count: int, dt: float) -> FloatArray:
     return out
 
 
+@njit
+def _zero_rollout(par: FloatArray, times: FloatArray, amap3: FloatArray, start: np.ndarray,
+                  path: np.ndarray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``Game._roll_of``'s arrays of one game in one compiled call: the action map
+    ``(n_actions, N, 2)`` (the planar entries of ``amap3``, a path agent's row its
+    heading, ``par[:, 4:6]``), the zero-action positions ``p0 + (k dt) v0`` and
+    velocities ``v0`` ``(T, N, 2)``: the generic code's elementwise NumPy expressions,
+    operation for operation (a product, then a sum: no fused multiply-add)."""
+    n = par.shape[0]
+    steps_n = times.size
+    amap = amap3.copy()
+    for i in range(n):
+        if path[i]:
+            amap[start[i], i, 0] = par[i, 4]
+            amap[start[i], i, 1] = par[i, 5]
+    pos0 = np.empty((steps_n, n, 2))
+    vel0 = np.empty((steps_n, n, 2))
+    for k in range(steps_n):
+        for i in range(n):
+            for c in range(2):
+                pos0[k, i, c] = par[i, c] + times[k] * par[i, 2 + c]
+                vel0[k, i, c] = par[i, 2 + c]
+    return amap, pos0, vel0
+
+
+@njit
+def _rollout(pos0: FloatArray, vel0: FloatArray, cpos: FloatArray, cvel: FloatArray,
+             acc: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``Game.rollout_accel``'s positions and velocities ``(T, N, 2)`` of one joint action
+    of world accelerations ``acc`` ``(N, 2)``: ``pos0 + c_k a`` and ``vel0 + e_k a``,
+    elementwise as the generic code's NumPy expressions."""
+    steps_n, n = pos0.shape[0], pos0.shape[1]
+    pos = np.empty((steps_n, n, 2))
+    vel = np.empty((steps_n, n, 2))
+    for k in range(steps_n):
+        for i in range(n):
+            for c in range(2):
+                pos[k, i, c] = pos0[k, i, c] + cpos[k] * acc[i, c]
+                vel[k, i, c] = vel0[k, i, c] + cvel[k] * acc[i, c]
+    return pos, vel
+
+
+@functools.lru_cache(maxsize=64)
+def _layout(models: tuple[Model, ...]) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Per game structure: each agent's first action component, whether it moves on its
+    path, and whether any does (read-only)."""
+    dims = [m.dim for m in models]
+    start = np.cumsum([0, *dims[:-1]]).astype(np.int64)
+    path = np.array([m is Model.PATH for m in models], dtype=np.bool_)
+    for arr in (start, path):
+        arr.setflags(write=False)
+    return start, path, bool(path.any())
+
+
 def _roll(game: Game, par: FloatArray) -> _Roll:
     """``game._roll_of`` (the closed-form rollout constants), the same operations."""
     models = game.models
-    dims, _, na, amap_planar = _structure(models)
+    _, _, na, amap_planar = _structure(models)
     n = len(models)
-    if all(m is Model.PLANAR for m in models):
-        amap = amap_planar.reshape(na, 2 * n)
-    else:
-        amap3 = amap_planar.copy()
-        s = 0
-        for i, a in enumerate(game.agents):
-            if a.model is Model.PATH:
-                amap3[s, i, :] = a.heading
-            s += dims[i]
-        amap = amap3.reshape(na, 2 * n)
     _, cpos, cvel = steps(game.horizon_steps, game.dt)
-    v0 = par[:, 2:4]
-    pos0 = par[None, :, 0:2] + _times(game.horizon_steps, game.dt)[:, None, None] * v0[None]
-    vel0 = np.repeat(v0[None], cpos.size, axis=0)
+    times = _times(game.horizon_steps, game.dt)
+    start, path, any_path = _layout(models)
+    amap3, pos0, vel0 = _zero_rollout(par, times, amap_planar, start, path)
+    amap = (amap3 if any_path else amap_planar).reshape(na, 2 * n)
     return readonly(_Roll(amap, cpos, cvel, pos0, vel0))
+
+
+class TickStates(list[AgentState]):
+    """One tick's states as :func:`kernel_inputs` builds them (a list of
+    :class:`AgentState`, the decision maker first), with what the tick's games share:
+    the costs list and the configuration of the first game :func:`kernel_game` built of
+    them, and that game's fields and constants (``parts``); a later game of the same
+    states, costs and configuration (the corrector's, with the full box) is made from
+    them instead of built again."""
+
+    __slots__ = ("config", "costs", "parts")
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.costs: Sequence[CostParams] | None = None
+        self.config: PlannerConfig | None = None
+        self.parts: dict[str, object] | None = None
+
+
+def _game(parts: dict[str, object], lower: FloatArray, upper: FloatArray) -> Game:
+    """A :class:`Game` of ``parts`` (its fields and cached properties) and the box."""
+    game = object.__new__(Game)  # a frozen dataclass: its fields are its __dict__'s
+    d = game.__dict__
+    d.update(parts)
+    d["lower"], d["upper"] = lower, upper
+    return game
 
 
 def kernel_game(agents: Sequence[AgentState], costs: Sequence[CostParams],
@@ -100,33 +181,126 @@ def kernel_game(agents: Sequence[AgentState], costs: Sequence[CostParams],
                 upper: FloatArray | None = None,
                 constants: ConstantsCache | None = None) -> Game:
     """:meth:`Game.build` (the same checks and game) with its cached properties filled
-    in (see the module notes)."""
-    game = Game.build(agents, costs, config, lower=lower, upper=upper, constants=constants)
-    d = game.__dict__  # a frozen dataclass's own cache, as Game.solo fills it
-    models = tuple(a.model for a in game.agents)
+    in (see the module notes); of :class:`TickStates`, the tick's second game from the
+    first one's parts."""
+    tick = agents if type(agents) is TickStates else None
+    if tick is not None and tick.parts is not None and tick.costs is costs \
+            and tick.config is config and tick.parts["constants"] is constants:
+        na = cast(int, tick.parts["n_actions"])
+        return _game(tick.parts,
+                     np.full(na, -config.accel_max) if lower is None
+                     else np.asarray(lower, float),
+                     np.full(na, config.accel_max) if upper is None
+                     else np.asarray(upper, float))
+    n = len(agents)
+    if n != len(costs) or not n or len({a.id for a in agents}) != n:
+        return Game.build(agents, costs, config)  # (raises: Game.build's message)
+    models = tuple(a.model for a in agents)
     dims, _, na, _ = _structure(models)
-    d["models"], d["dims"], d["n_actions"] = models, dims, na
-    d["curved"] = curved = any(a.lane is not None for a in game.agents)
+    curved = any(a.lane is not None for a in agents)
     rows = []
-    for a, c in zip(game.agents, game.costs):  # Game.params (tolist: the same doubles)
+    for a, c in zip(agents, costs):  # Game.params (tolist: the same doubles)
         lane_point = a.position if a.lane_point is None else a.lane_point
         rows.append(a.position.tolist() + a.velocity.tolist() + a.heading.tolist()
                     + lane_point.tolist() + [c.desired_speed, c.theta, c.q_lon, c.q_lat,
                                              c.r_lon, c.r_lat])
     par = np.asarray(rows, dtype=float)
     par.setflags(write=False)
-    d["params"] = par
-    if curved or game.covered:  # the rest as Game computes it
-        return game
-    shared: dict[str, object] = {}
-    if constants is not None:  # Game._shared's key
-        shared = constants.get((par.tobytes(), models, game.horizon_steps, game.dt))
-    d["_shared"] = shared
-    roll = shared.get("roll")
-    if roll is None:
-        roll = shared["roll"] = _roll(game, par)
-    d["_roll"] = roll
+    parts: dict[str, object] = {  # Game.build's fields, then its cached properties
+        "agents": tuple(agents), "costs": tuple(costs), "dt": config.dt,
+        "horizon_steps": config.horizon_steps, "comfort_distance": config.comfort_distance,
+        "delta": config.delta, "constants": constants,
+        "footprint_circles": config.footprint_circles,
+        "models": models, "dims": dims, "n_actions": na, "curved": curved, "params": par}
+    game = _game(parts,
+                 np.full(na, -config.accel_max) if lower is None else np.asarray(lower, float),
+                 np.full(na, config.accel_max) if upper is None else np.asarray(upper, float))
+    if not curved and not game.covered:  # else the rest as Game computes it
+        # (its `_shared` constants, keyed by the parameters, are looked up on first use:
+        # the tick's second game takes the rollout constants from the first)
+        parts["_roll"] = game.__dict__["_roll"] = _roll(game, par)
+    if tick is not None:
+        tick.costs, tick.config, tick.parts = costs, config, parts
     return game
+
+
+class CostMemo:
+    """The others' typical costs of recent ticks, one object per theta and desired speed
+    (a :class:`CostParams` is immutable: a tick may take last tick's), for one
+    configuration; kept by the caller of :func:`kernel_inputs` across ticks."""
+
+    __slots__ = ("config", "costs")
+
+    def __init__(self) -> None:
+        self.config: PlannerConfig | None = None
+        self.costs: dict[tuple[float, float], CostParams] = {}
+
+
+def _typical(beliefs: Beliefs, state: AgentState, memo: CostMemo) -> CostParams:
+    """:meth:`Beliefs.typical_cost` of an agent nothing was told of (the typical cost,
+    from ``memo``); of another, the beliefs' own."""
+    if state.id in beliefs.settings or state.id in beliefs.known_costs:
+        return beliefs.typical_cost(state)
+    cfg = beliefs.config
+    speed = (cfg.assumed_desired_speed if cfg.assumed_speed_mode == "fixed"
+             else max(0.0, state.speed_along))
+    key = (cfg.assumed_theta, speed)
+    if memo.config is not cfg or len(memo.costs) > 64:
+        memo.config, memo.costs = cfg, {}
+    cost = memo.costs.get(key)
+    if cost is None:
+        cost = memo.costs[key] = CostParams.typical(cfg, theta=key[0], desired_speed=speed)
+    return cost
+
+
+def _state(beliefs: Beliefs, obs: Observation, is_self: bool) -> AgentState:
+    """:meth:`Beliefs.state` (the same lane memory and state) of an agent on a straight
+    lane, without the dataclass's checks of arrays that pass them (an observation they
+    would refuse, or a polyline lane, goes to the beliefs' own)."""
+    lanes = beliefs.lanes
+    lane = lanes.get(obs.id)
+    if lane is None or isinstance(lane, LanePath):
+        return beliefs.state(obs, is_self=is_self)
+    if next(reversed(lanes)) != obs.id:
+        beliefs._keep_lane(obs.id, lane)  # most recently used
+    point, head = lane
+    model = beliefs.model_of(obs.id, is_self=is_self)
+    vel = np.asarray(obs.velocity, float)
+    if model is Model.PATH:  # a path agent's velocity is along its path
+        vel = float(vel @ head) * head
+    told = beliefs.settings.get(obs.id)
+    length = obs.length if told is None or told.length is None else told.length
+    width = obs.width if told is None or told.width is None else told.width
+    pos = np.asarray(obs.position, float)
+    if pos.shape == vel.shape == head.shape == point.shape == (2,) \
+            and head.dtype == point.dtype == np.float64:
+        h0, h1 = head.tolist()
+        norm = math.hypot(h0, h1)  # AgentState.__post_init__'s checks and heading
+        p0, p1 = pos.tolist()
+        v0, v1 = vel.tolist()
+        if math.isfinite(norm) and norm >= 1e-9 and math.isfinite(p0 + p1 + v0 + v1):
+            state = object.__new__(AgentState)
+            state.__dict__.update(id=obs.id, position=pos, velocity=vel,
+                                  heading=head / norm, lane_point=point, model=model,
+                                  length=length, width=width, lane=None)
+            return state
+    return AgentState(id=obs.id, position=obs.position, velocity=vel, heading=head,
+                      lane_point=point, model=model, length=length, width=width, lane=None)
+
+
+def kernel_inputs(beliefs: Beliefs, ego: Observation, others: Sequence[Observation],
+                  memo: CostMemo) -> GameInputs:
+    """:meth:`Beliefs.game_inputs` (the same states, costs and lane memory) as
+    :class:`TickStates`; ``memo`` (the caller's, kept across ticks) holds the others'
+    typical costs."""
+    states = TickStates()
+    states.append(_state(beliefs, ego, True))
+    for o in others:
+        states.append(_state(beliefs, o, False))
+    costs = [beliefs.own_cost(ego.id)]
+    for s in states[1:]:
+        costs.append(_typical(beliefs, s, memo))
+    return states, costs
 
 
 def corrected(states: Sequence[AgentState], a_plus: dict[str, FloatArray],
@@ -154,11 +328,12 @@ def kernel_prediction(game: Game, ids: tuple[str, ...], actions: dict[str, Float
     if joint is None:
         joint = np.concatenate([actions[i] for i in ids])
     c = game._roll
-    acc = (joint[None] @ c.amap).reshape(1, len(ids), 2)  # Game.world_accel
-    pos = c.pos0[None] + c.cpos[None, :, None, None] * acc[:, None]
-    vel = c.vel0[None] + c.cvel[None, :, None, None] * acc[:, None]
-    return Prediction(ids=ids, actions={k: v.copy() for k, v in actions.items()},
-                      positions=pos[0], velocities=vel[0], accelerations=acc[0])
+    acc = (joint[None] @ c.amap).reshape(len(ids), 2)  # Game.world_accel (a NumPy product)
+    pos, vel = _rollout(c.pos0, c.vel0, c.cpos, c.cvel, acc)
+    out = object.__new__(Prediction)  # a frozen dataclass: its fields are its __dict__'s
+    out.__dict__.update(ids=ids, actions={k: v.copy() for k, v in actions.items()},
+                        positions=pos, velocities=vel, accelerations=acc)
+    return out
 
 
 def kernel_predict(stage: Predictor, stamp: float, ego: Observation,
@@ -170,7 +345,8 @@ def kernel_predict(stage: Predictor, stamp: float, ego: Observation,
     cfg = stage.config
     if deadline is None:
         deadline = t_start + cfg.time_budget
-    states, costs = inputs if inputs is not None else stage.beliefs.game_inputs(ego, others)
+    states, costs = inputs if inputs is not None else kernel_inputs(
+        stage.beliefs, ego, others, stage._costs)
     pm = stage.memory
     fresh = is_fresh(pm.stamp, stamp, cfg.dt)
     dims, slices, na, _ = _structure(tuple(s.model for s in states))
@@ -219,7 +395,7 @@ def kernel_predict(stage: Predictor, stamp: float, ego: Observation,
     a_plus = {s.id: x[sl].copy() for s, sl in zip(states, slices)}
     pm.predicted = {k: v.copy() for k, v in a_plus.items()}
     ids = tuple(s.id for s in states)
-    prediction = (kernel_prediction(game, ids, a_plus, np.concatenate(list(a_plus.values())))
+    prediction = (kernel_prediction(game, ids, a_plus, x)  # (x: the a_plus joined)
                   if not game.curved else _generic_prediction(game, ids, a_plus))
     return stage._result(stamp, prediction, result, t_start, deadline, "")
 
