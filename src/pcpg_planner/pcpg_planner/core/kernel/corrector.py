@@ -150,7 +150,7 @@ def kernel_safe_best_response(
     cell = 2.0 * amax / max(grid_points - 1, 1)
     if fused and grid_points > 1 and local_solves >= 1:  # the whole response, compiled
         status, x, f, mg, its = respond(
-            grid, lo, lo_polish, hi, e, use_constraints, cache.max_iter, local_solves,
+            grid, lo, lo_polish, hi, *e, use_constraints, cache.max_iter, local_solves,
             2 * amax / (grid_points - 1) * 2, opts.corrector_fast_path,
             opts.corrector_skip_factor, opts.corrector_skip_abs, opts.violation_weight,
             2.0 * float(e.cpos[-1]) * 0.5 * cell * math.sqrt(dim),

@@ -206,7 +206,7 @@ def kernel_respond(config: PlannerConfig, game: Game, states: Sequence[AgentStat
         lon0=np.ascontiguousarray(lon_d @ u))  # the same NumPy product as ego_arrays
     cell = 2.0 * bound_a / (GRID_POINTS - 1)
     status, x, f, mg, its = respond(
-        grid, lo, lo_polish, hi, e, use, cache.max_iter, LOCAL_SOLVES,
+        grid, lo, lo_polish, hi, *e, use, cache.max_iter, LOCAL_SOLVES,
         2 * bound_a / (GRID_POINTS - 1) * 2, options.corrector_fast_path,
         options.corrector_skip_factor, options.corrector_skip_abs, options.violation_weight,
         2.0 * float(e.cpos[-1]) * 0.5 * cell * math.sqrt(dim),

@@ -193,18 +193,42 @@ def _polish(x0: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatArra
 
 @njit
 def respond(grid: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatArray,
-            e: EgoArrays, use_constraints: bool, max_iter: int, local_solves: int,
+            amap: FloatArray, u: FloatArray, nrm: FloatArray, quad: FloatArray,
+            theta: float, cpos: FloatArray, rel0: FloatArray, interp: FloatArray,
+            pk: np.ndarray, pw: FloatArray, need: FloatArray, half: FloatArray,
+            axes: FloatArray, capsules: bool, chord: bool, dd2: float, delta: float,
+            standstill: bool, v0: float, dt: float, vd: float, r_lon: float, q_lon: float,
+            lon0: FloatArray, use_constraints: bool, max_iter: int, local_solves: int,
             far_cells: float, fast_path: bool, skip_factor: float, skip_abs: float,
             violation_weight: float, gate: float, hand_off: bool
             ) -> tuple[int, FloatArray, float, float, int]:
     """The safe best response over the screened ``grid`` (clipped here to the box,
-    as ``np.clip``):
+    as ``np.clip``), the ego's problem given as :class:`~.safe.EgoArrays`' fields in
+    their order (``respond(grid, lo, lo_polish, hi, *e, use_constraints, ...)``: a call
+    from Python unboxes plain arrays and numbers much faster than one tuple of 24
+    fields, by about 2 us warm and 20 us with cold caches, as in the bench, where the
+    reference planner runs between two kernel decisions):
     ``(status, action, cost, margin, iterations)``; ``status`` 1: a polish needs the
     reference problem (with ``hand_off``; the rest is then meaningless; without, a
     polish that does not converge is not used, as the Python flow with
     ``SolverOptions.kernel_reference_polish`` off). ``far_cells`` is the distance
     (inf norm) beyond which a second start counts as another basin; ``gate`` the miss
-    beyond which the minimum-loss strategy is not polished."""
+    beyond which the minimum-loss strategy is not polished; ``local_solves`` >= 1."""
+    e = EgoArrays(amap, u, nrm, quad, theta, cpos, rel0, interp, pk, pw, need, half,
+                  axes, capsules, chord, dd2, delta, standstill, v0, dt, vd, r_lon, q_lon,
+                  lon0)
+    return _respond(grid, lo, lo_polish, hi, e, use_constraints, max_iter, local_solves,
+                    far_cells, fast_path, skip_factor, skip_abs, violation_weight, gate,
+                    hand_off)
+
+
+@njit
+def _respond(grid: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatArray,
+             e: EgoArrays, use_constraints: bool, max_iter: int, local_solves: int,
+             far_cells: float, fast_path: bool, skip_factor: float, skip_abs: float,
+             violation_weight: float, gate: float, hand_off: bool
+             ) -> tuple[int, FloatArray, float, float, int]:
+    """:func:`respond` of the ego's problem ``e``."""
     m = e.rel0.shape[0]
     b_n = grid.shape[0]
     dim = grid.shape[1]
