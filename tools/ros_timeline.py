@@ -4,9 +4,12 @@ Runs ``pcpg bench --ros``'s three-process lockstep oncoming run (``pcpg-predicto
 ``pcpg-corrector``, ``pcpg-sim``) with a probe in each process (a ``sitecustomize`` put
 on ``PYTHONPATH``, active only with ``PCPG_PROBE`` set) that stamps, with the system-wide
 monotonic clock, the entry and exit of the callbacks on a tick's critical path and the
-return of every ``publish``; then prints, per step of the path, the median over the ticks
-(the first and the last left out) [ms]. The steps between the solves are the overhead ``pcpg bench
---ros`` reports; the probe adds a few microseconds per stamp.
+call and return of every ``publish``; then prints, per step of the path, the median over
+the ticks (the first and the last left out) [ms], and the round trip outside the two
+stages in three segments (the sim's first publish to the predictor's stage, that stage to
+the corrector's, that one to the sim's command callback), whose sum per tick is the
+overhead over the stages ``pcpg bench --ros`` reports; the probe adds a few microseconds
+per stamp.
 
     ROS_DOMAIN_ID=17 .venv/bin/python tools/ros_timeline.py [--run 0] [--executor events]
     .venv/bin/python tools/ros_timeline.py --codecs   # per-message write/read cost [us]
@@ -21,6 +24,7 @@ from __future__ import annotations
 import argparse
 import collections
 import itertools
+import math
 import os
 import statistics
 import sys
@@ -46,8 +50,10 @@ def _install():
     import rclpy.publisher as P
     publish = P.Publisher.publish
     def pub(self, msg):
+        topic = self.topic_name.rsplit("/", 1)[-1]
+        _log.append(("pub>:" + topic, _pc()))
         publish(self, msg)
-        _log.append(("pub:" + self.topic_name.rsplit("/", 1)[-1], _pc()))
+        _log.append(("pub:" + topic, _pc()))
     P.Publisher.publish = pub
     import rclpy.time_source as ts
     _wrap(ts.TimeSource, "clock_callback", "clock")
@@ -79,9 +85,21 @@ PATH = (("sim", "publish_tick>"), ("sim", "pub:odom"), ("pred", "clock>"), ("pre
         ("sim", "on_cmd>"))
 
 
+#: the three parts of a tick outside the two stages: (from, to) of each, per tick
+SEGMENTS = {
+    "sim's first publish -> predictor's stage (hop 1)": (("sim", "pub>:clock"),
+                                                         ("pred", "predict>")),
+    "predictor's stage -> corrector's stage (hop 2)": (("pred", "predict<"),
+                                                       ("corr", "correct>")),
+    "corrector's stage -> sim's command callback (hop 3)": (("corr", "correct<"),
+                                                            ("sim", "on_cmd>")),
+}
+
+
 def _ticks(folder: Path) -> list[dict[tuple[str, str], float]]:
     """Per tick, the first time of each (process, event) after the sim's publish_tick."""
-    events, roles = [], {}
+    events: list[tuple[float, str, str]] = []
+    roles: dict[str, str] = {}
     for f in folder.glob("*.txt"):
         rows = [line.split() for line in f.read_text().splitlines()]
         names = {name for name, _ in rows}
@@ -177,9 +195,25 @@ def main(argv: list[str] | None = None) -> int:
         values = steps[(a, b)]
         if values:
             print(f"  {a[0]}:{a[1]:<15} -> {b[0]}:{b[1]:<15} {statistics.median(values):7.3f}")
+    print("the round trip outside the two stages, in three segments (their sum is the "
+          "overhead over the stages):")
+    total = []
+    for label, (a, b) in SEGMENTS.items():
+        values = [1e3 * (t[b] - t[a]) for t in ticks if a in t and b in t]
+        if values:
+            print(f"  {label:<52} {statistics.median(values):7.3f}")
+    for t in ticks:
+        if all(a in t and b in t for a, b in SEGMENTS.values()):
+            total.append(sum(1e3 * (t[b] - t[a]) for a, b in SEGMENTS.values()))
+    if total:
+        print(f"  {'sum':<52} {statistics.median(total):7.3f}")
     over = [v for v in summary["overhead_ms"][1:] if v is not None]
     print(f"overhead median (round trip minus the reported solves): "
           f"{statistics.median(over):.3f} ms")
+    staged = [v for v in summary.get("stage_overhead_ms", [])[1:] if not math.isnan(v)]
+    if staged:
+        print(f"overhead median over the stages (round trip minus stage_time_s): "
+              f"{statistics.median(staged):.3f} ms")
     return 0
 
 
