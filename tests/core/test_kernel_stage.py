@@ -168,3 +168,39 @@ def test_kernel_prediction_is_prediction_of(seed):
             for f in ("positions", "velocities", "accelerations"):
                 a, b = getattr(got, f), getattr(want, f)
                 assert a.shape == b.shape and np.array_equal(_bits(a), _bits(b)), f
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 9])
+def test_corrected_is_corrected_actions(n):
+    """Eq. 18 of both branches (Python floats up to SMALL_GAME agents, one NumPy clip
+    above) against the generic per-agent clip, with the box's ends, ties, signed zeros
+    and NaNs among the sums."""
+    from pcpg_planner.core.corrector import corrected_actions
+
+    rng = np.random.default_rng(n)
+    amax = 3.0
+    special = [0.0, -0.0, 3.0, -3.0, 1.5, -1.5, np.nan, np.inf, -np.inf]
+    for _ in range(40):
+        g = random_game(rng, n, Model.PLANAR)
+        states = [dataclasses.replace(a, model=Model.PATH) if rng.random() < 0.4 else a
+                  for a in g.agents]
+        a_plus, omega = {}, {}
+        for s in states:
+            a = rng.uniform(-amax, amax, s.model.dim)
+            w = rng.normal(0.0, 2.0, s.model.dim)
+            for v in (a, w):
+                pick = rng.random(v.size) < 0.3
+                v[pick] = rng.choice(special, pick.sum())
+            a_plus[s.id], omega[s.id] = a, w
+        with np.errstate(invalid="ignore"):  # inf - inf among the sums
+            got = stage.corrected(states, a_plus, omega, amax)
+            want_of = {s.id: corrected_actions(a_plus[s.id], omega[s.id],
+                                               np.full(s.model.dim, -amax),
+                                               np.full(s.model.dim, amax))
+                       for s in states[1:]}
+        assert list(got) == [s.id for s in states]
+        assert got[states[0].id] is a_plus[states[0].id]
+        for s in states[1:]:
+            want = want_of[s.id]
+            assert got[s.id].dtype == np.float64 and got[s.id].shape == want.shape
+            assert np.array_equal(_bits(got[s.id]), _bits(want)), (a_plus[s.id], omega[s.id])

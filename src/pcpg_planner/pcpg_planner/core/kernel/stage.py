@@ -85,44 +85,44 @@ def _times(count: int, dt: float) -> FloatArray:
 
 @njit
 def _zero_rollout(par: FloatArray, times: FloatArray, amap3: FloatArray, start: np.ndarray,
-                  path: np.ndarray) -> tuple[FloatArray, FloatArray, FloatArray]:
+                  path: np.ndarray, any_path: bool) -> tuple[FloatArray, FloatArray]:
     """``Game._roll_of``'s arrays of one game in one compiled call: the action map
-    ``(n_actions, N, 2)`` (the planar entries of ``amap3``, a path agent's row its
-    heading, ``par[:, 4:6]``), the zero-action positions ``p0 + (k dt) v0`` and
-    velocities ``v0`` ``(T, N, 2)``: the generic code's elementwise NumPy expressions,
-    operation for operation (a product, then a sum: no fused multiply-add)."""
+    ``(n_actions, N, 2)`` of a game with a path agent (the planar entries of ``amap3``, a
+    path agent's row its heading, ``par[:, 4:6]``; else empty: ``amap3`` is the map), and
+    the zero-action positions ``p0 + (k dt) v0`` and velocities ``v0``, ``(2, T, N, 2)``:
+    the generic code's elementwise NumPy expressions, operation for operation (a
+    product, then a sum: no fused multiply-add)."""
     n = par.shape[0]
     steps_n = times.size
-    amap = amap3.copy()
-    for i in range(n):
-        if path[i]:
-            amap[start[i], i, 0] = par[i, 4]
-            amap[start[i], i, 1] = par[i, 5]
-    pos0 = np.empty((steps_n, n, 2))
-    vel0 = np.empty((steps_n, n, 2))
+    amap = amap3.copy() if any_path else np.empty((0, 0, 0))
+    if any_path:
+        for i in range(n):
+            if path[i]:
+                amap[start[i], i, 0] = par[i, 4]
+                amap[start[i], i, 1] = par[i, 5]
+    out = np.empty((2, steps_n, n, 2))
     for k in range(steps_n):
         for i in range(n):
             for c in range(2):
-                pos0[k, i, c] = par[i, c] + times[k] * par[i, 2 + c]
-                vel0[k, i, c] = par[i, 2 + c]
-    return amap, pos0, vel0
+                out[0, k, i, c] = par[i, c] + times[k] * par[i, 2 + c]
+                out[1, k, i, c] = par[i, 2 + c]
+    return amap, out
 
 
 @njit
 def _rollout(pos0: FloatArray, vel0: FloatArray, cpos: FloatArray, cvel: FloatArray,
-             acc: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """``Game.rollout_accel``'s positions and velocities ``(T, N, 2)`` of one joint action
-    of world accelerations ``acc`` ``(N, 2)``: ``pos0 + c_k a`` and ``vel0 + e_k a``,
-    elementwise as the generic code's NumPy expressions."""
+             acc: FloatArray) -> FloatArray:
+    """``Game.rollout_accel``'s positions and velocities ``(2, T, N, 2)`` of one joint
+    action of world accelerations ``acc`` ``(N, 2)``: ``pos0 + c_k a`` and
+    ``vel0 + e_k a``, elementwise as the generic code's NumPy expressions."""
     steps_n, n = pos0.shape[0], pos0.shape[1]
-    pos = np.empty((steps_n, n, 2))
-    vel = np.empty((steps_n, n, 2))
+    out = np.empty((2, steps_n, n, 2))
     for k in range(steps_n):
         for i in range(n):
             for c in range(2):
-                pos[k, i, c] = pos0[k, i, c] + cpos[k] * acc[i, c]
-                vel[k, i, c] = vel0[k, i, c] + cvel[k] * acc[i, c]
-    return pos, vel
+                out[0, k, i, c] = pos0[k, i, c] + cpos[k] * acc[i, c]
+                out[1, k, i, c] = vel0[k, i, c] + cvel[k] * acc[i, c]
+    return out
 
 
 @functools.lru_cache(maxsize=64)
@@ -137,17 +137,25 @@ def _layout(models: tuple[Model, ...]) -> tuple[np.ndarray, np.ndarray, bool]:
     return start, path, bool(path.any())
 
 
+@functools.lru_cache(maxsize=64)
+def _full_box(count: int, amax: float) -> tuple[FloatArray, FloatArray]:
+    """``np.full(count, -amax)`` and ``np.full(count, amax)`` (read-only: copied per game)."""
+    lo, hi = np.full(count, -amax), np.full(count, amax)
+    for arr in (lo, hi):
+        arr.setflags(write=False)
+    return lo, hi
+
+
 def _roll(game: Game, par: FloatArray) -> _Roll:
     """``game._roll_of`` (the closed-form rollout constants), the same operations."""
     models = game.models
     _, _, na, amap_planar = _structure(models)
-    n = len(models)
     _, cpos, cvel = steps(game.horizon_steps, game.dt)
-    times = _times(game.horizon_steps, game.dt)
     start, path, any_path = _layout(models)
-    amap3, pos0, vel0 = _zero_rollout(par, times, amap_planar, start, path)
-    amap = (amap3 if any_path else amap_planar).reshape(na, 2 * n)
-    return readonly(_Roll(amap, cpos, cvel, pos0, vel0))
+    amap3, both = _zero_rollout(par, _times(game.horizon_steps, game.dt), amap_planar,
+                                start, path, any_path)
+    amap = (amap3 if any_path else amap_planar).reshape(na, 2 * len(models))
+    return readonly(_Roll(amap, cpos, cvel, both[0], both[1]))
 
 
 class TickStates(list[AgentState]):
@@ -186,12 +194,10 @@ def kernel_game(agents: Sequence[AgentState], costs: Sequence[CostParams],
     tick = agents if type(agents) is TickStates else None
     if tick is not None and tick.parts is not None and tick.costs is costs \
             and tick.config is config and tick.parts["constants"] is constants:
-        na = cast(int, tick.parts["n_actions"])
+        full = _full_box(cast(int, tick.parts["n_actions"]), config.accel_max)
         return _game(tick.parts,
-                     np.full(na, -config.accel_max) if lower is None
-                     else np.asarray(lower, float),
-                     np.full(na, config.accel_max) if upper is None
-                     else np.asarray(upper, float))
+                     full[0].copy() if lower is None else np.asarray(lower, float),
+                     full[1].copy() if upper is None else np.asarray(upper, float))
     n = len(agents)
     if n != len(costs) or not n or len({a.id for a in agents}) != n:
         return Game.build(agents, costs, config)  # (raises: Game.build's message)
@@ -212,9 +218,9 @@ def kernel_game(agents: Sequence[AgentState], costs: Sequence[CostParams],
         "delta": config.delta, "constants": constants,
         "footprint_circles": config.footprint_circles,
         "models": models, "dims": dims, "n_actions": na, "curved": curved, "params": par}
-    game = _game(parts,
-                 np.full(na, -config.accel_max) if lower is None else np.asarray(lower, float),
-                 np.full(na, config.accel_max) if upper is None else np.asarray(upper, float))
+    full = _full_box(na, config.accel_max)
+    game = _game(parts, full[0].copy() if lower is None else np.asarray(lower, float),
+                 full[1].copy() if upper is None else np.asarray(upper, float))
     if not curved and not game.covered:  # else the rest as Game computes it
         # (its `_shared` constants, keyed by the parameters, are looked up on first use:
         # the tick's second game takes the rollout constants from the first)
@@ -281,7 +287,8 @@ def _state(beliefs: Beliefs, obs: Observation, is_self: bool) -> AgentState:
         if math.isfinite(norm) and norm >= 1e-9 and math.isfinite(p0 + p1 + v0 + v1):
             state = object.__new__(AgentState)
             state.__dict__.update(id=obs.id, position=pos, velocity=vel,
-                                  heading=head / norm, lane_point=point, model=model,
+                                  heading=np.array([h0 / norm, h1 / norm]),  # h / norm
+                                  lane_point=point, model=model,
                                   length=length, width=width, lane=None)
             return state
     return AgentState(id=obs.id, position=obs.position, velocity=vel, heading=head,
@@ -303,13 +310,29 @@ def kernel_inputs(beliefs: Beliefs, ego: Observation, others: Sequence[Observati
     return states, costs
 
 
+#: up to this many agents, :func:`corrected` sums and clips in Python floats (cheaper
+#: than NumPy's calls on a few numbers; the same IEEE operations either way)
+SMALL_GAME = 4
+
+
 def corrected(states: Sequence[AgentState], a_plus: dict[str, FloatArray],
               omega: dict[str, FloatArray], amax: float) -> dict[str, FloatArray]:
     """Eq. 18 for the others, ``clip(a+ + omega)`` to the action box, the decision
     maker's ``a+`` as it is (:func:`~pcpg_planner.core.corrector.corrected_actions`
-    agent by agent, here in one sum and one clip of the others' joint action)."""
+    agent by agent, here in one sum and one clip of the others' joint action, or in
+    Python floats for a small game: ``np.clip`` is ``min(max(x, lo), hi)`` with a NaN
+    kept, a tie giving the bound, as below)."""
     out = {states[0].id: a_plus[states[0].id]}
-    if len(states) > 1:
+    if len(states) <= SMALL_GAME:
+        lo = -amax
+        for s in states[1:]:
+            vals = []
+            for a, w in zip(a_plus[s.id].tolist(), omega[s.id].tolist()):
+                v = a + w
+                v = v if (v > lo or math.isnan(v)) else lo
+                vals.append(v if (v < amax or math.isnan(v)) else amax)
+            out[s.id] = np.array(vals)
+    elif len(states) > 1:
         ids = [s.id for s in states[1:]]
         x = np.clip(np.concatenate([a_plus[k] for k in ids])
                     + np.concatenate([omega[k] for k in ids]), -amax, amax)
@@ -322,17 +345,19 @@ def corrected(states: Sequence[AgentState], a_plus: dict[str, FloatArray],
 
 
 def kernel_prediction(game: Game, ids: tuple[str, ...], actions: dict[str, FloatArray],
-                      joint: FloatArray | None = None) -> Prediction:
+                      joint: FloatArray | None = None, *, own: bool = False) -> Prediction:
     """:func:`~pcpg_planner.core.decision.prediction_of` of a straight-lane game;
-    ``joint`` is the joint action of ``actions`` where the caller has it."""
+    ``joint`` is the joint action of ``actions`` where the caller has it; ``own``: the
+    prediction may keep ``actions`` (the caller's copies) instead of copying them."""
     if joint is None:
         joint = np.concatenate([actions[i] for i in ids])
     c = game._roll
     acc = (joint[None] @ c.amap).reshape(len(ids), 2)  # Game.world_accel (a NumPy product)
-    pos, vel = _rollout(c.pos0, c.vel0, c.cpos, c.cvel, acc)
+    both = _rollout(c.pos0, c.vel0, c.cpos, c.cvel, acc)
     out = object.__new__(Prediction)  # a frozen dataclass: its fields are its __dict__'s
-    out.__dict__.update(ids=ids, actions={k: v.copy() for k, v in actions.items()},
-                        positions=pos, velocities=vel, accelerations=acc)
+    out.__dict__.update(ids=ids, actions=actions if own else {k: v.copy() for k, v
+                                                              in actions.items()},
+                        positions=both[0], velocities=both[1], accelerations=acc)
     return out
 
 
@@ -392,10 +417,10 @@ def kernel_predict(stage: Predictor, stamp: float, ego: Observation,
         return stage._result(stamp, None, result, t_start, deadline,
                              "predictor did not converge: no local solve succeeded")
     x = result.actions
-    a_plus = {s.id: x[sl].copy() for s, sl in zip(states, slices)}
-    pm.predicted = {k: v.copy() for k, v in a_plus.items()}
-    ids = tuple(s.id for s in states)
-    prediction = (kernel_prediction(game, ids, a_plus, x)  # (x: the a_plus joined)
+    pm.predicted = a_plus = {s.id: x[sl].copy() for s, sl in zip(states, slices)}
+    ids = tuple(a_plus)  # (the states' ids, unique: Game.build's check)
+    prediction = (kernel_prediction(game, ids, {k: v.copy() for k, v in a_plus.items()},
+                                    x, own=True)  # (x: the a_plus joined)
                   if not game.curved else _generic_prediction(game, ids, a_plus))
     return stage._result(stamp, prediction, result, t_start, deadline, "")
 
