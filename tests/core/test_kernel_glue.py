@@ -8,6 +8,7 @@ the reachable sets, a rate-limited decision maker, the corrector's hand-off on, 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -130,11 +131,13 @@ def test_kernel_game_has_the_generic_games_constants(model):
         assert np.array_equal(_bits(mine.potential(x)), _bits(ref.potential(x)))
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(12))
 def test_compiled_others_are_the_generic_expressions(seed):
     """glue._others against the generic flow's NumPy (rollout, standstill_offsets,
-    max_box_error, reach_radii's e_m, the ego's relative positions) on random mixed
-    games, with stopped path cars, zero actions and the box's ends (signed-zero ties)."""
+    max_box_error, reach_radii's e_m, the ego's relative positions, its box as
+    kernel_respond built it, its lane vectors) on random mixed games, with stopped path
+    cars, zero actions and the box's ends (signed-zero ties), sub-boxes with signed
+    zeros and a NaN end, a path ego at rest, slow or at speed."""
     from pcpg_planner.core.corrector import standstill_offsets
     from pcpg_planner.core.kernel.potential import self_quad
     from pcpg_planner.core.safety import max_box_error
@@ -163,9 +166,37 @@ def test_compiled_others_are_the_generic_expressions(seed):
         bound = np.where(rng.random(n - 1) < 0.5, cfg.reach_scale * cfg.error_bound,
                          np.inf)
         first = np.array([sl.start for sl in game.slices()[1:]], dtype=np.int64)
-        pos, rel0, e_m, quad, lon_d = glue._others(
+        ego = agents[0]
+        dim, path_ego = ego.model.dim, ego.model is Model.PATH
+        lower, upper = game.lower.copy(), game.upper.copy()
+        pick = rng.random()  # K2-like sub-boxes, signed zeros, a NaN end
+        if pick < 0.5:
+            lower[:dim] = rng.uniform(-amax, 0.0, dim) * (rng.random(dim) < 0.7)
+            upper[:dim] = rng.uniform(0.0, amax, dim) * (rng.random(dim) < 0.7)
+            lower[:dim][rng.random(dim) < 0.3] = -0.0
+        elif pick < 0.6:
+            lower[rng.integers(dim)] = np.nan
+        v_ego = max(ego.speed_along, 0.0) * rng.choice([0.0, 0.1, 1.0])
+        rows = np.column_stack([speeds, axes, bound]).reshape(n - 1, 4)
+        (pos, rel0, e_m, quad, lon_d, axes_out, lo, hi, lo_polish, amap, u, nrm,
+         bound_a) = glue._others(
             x, acc, roll.pos0, roll.cpos, roll.cvel, np.ascontiguousarray(game.params[:1]),
-            path, speeds, axes, first, bound, float(amax), float(dt))
+            path, rows, first, float(amax), float(dt), roll.amap, lower, upper, dim,
+            path_ego, float(v_ego))
+        assert np.array_equal(_bits(axes_out), _bits(axes))
+        lo_w, hi_w = np.array(lower[:dim]), np.array(upper[:dim])  # kernel_respond's were
+        if path_ego:
+            lo_w = np.minimum(np.maximum(lo_w, -v_ego / dt), hi_w)
+        lp_w = np.minimum(np.maximum(lo_w, -v_ego / (steps * dt)), hi_w) if path_ego else lo_w
+        for mine, want in ((lo, lo_w), (hi, hi_w), (lo_polish, lp_w)):
+            assert np.array_equal(_bits(mine), _bits(want)), (mine, want)
+        b_w = max(abs(v) for v in (*lo_w.tolist(), *hi_w.tolist()))
+        assert np.float64(bound_a).tobytes() == np.float64(b_w).tobytes() or (
+            math.isnan(bound_a) and math.isnan(b_w))
+        u_w = game.params[0, 4:6]
+        assert np.array_equal(_bits(amap), _bits(roll.amap[:dim, 0:2]))
+        assert np.array_equal(_bits(u), _bits(u_w))
+        assert np.array_equal(_bits(nrm), _bits(np.array([-u_w[1], u_w[0]])))
         want = np.transpose(game.rollout(x)[0][0, :, 1:, :], (1, 0, 2)).copy()
         for j, (s, sl) in enumerate(zip(others, game.slices()[1:])):
             if s.model is Model.PATH:
@@ -180,7 +211,7 @@ def test_compiled_others_are_the_generic_expressions(seed):
         assert np.array_equal(_bits(rel0), _bits(roll.pos0[None, :, 0, :] - want))
         assert np.array_equal(_bits(lon_d), _bits(roll.pos0[:, 0, :] - game.params[0, 6:8]))
         assert np.array_equal(_bits(quad), _bits(self_quad(
-            np.ascontiguousarray(game.params[:1]), roll.cpos, roll.cvel, roll.pos0)))
+            np.ascontiguousarray(game.params[:1]), roll.cpos, roll.cvel, roll.pos0)[:, 0]))
 
 
 def test_compiled_minimum_and_maximum_are_numpys():

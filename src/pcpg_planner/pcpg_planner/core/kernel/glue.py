@@ -41,7 +41,6 @@ from .corrector import _interp, kernel_safe_best_response
 from .jit import njit
 from .potential import self_quad
 from .response import respond
-from .safe import EgoArrays
 
 __all__ = ["kernel_respond", "takes"]
 
@@ -84,23 +83,34 @@ def _minimum(a: float, b: float) -> float:
 
 @njit
 def _others(joint: FloatArray, acc: FloatArray, pos0: FloatArray, cpos: FloatArray,
-            cvel: FloatArray, ego_par: FloatArray, path: np.ndarray, speeds: FloatArray,
-            axes: FloatArray, first: np.ndarray, bound: FloatArray, amax: float, dt: float
-            ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+            cvel: FloatArray, ego_par: FloatArray, path: np.ndarray, rows: FloatArray,
+            first: np.ndarray, amax: float, dt: float, amap: FloatArray,
+            lower: FloatArray, upper: FloatArray, dim: int, path_ego: bool, v_ego: float
+            ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+                       FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+                       FloatArray, FloatArray, float]:
     """The others' corrected positions ``(M, T, 2)`` (``Game.rollout``'s, a path car's
     floored at its standstill, ``standstill_offsets``), the ego's zero-action position
     minus them, reach_radii's ``e_m`` ``(M, T)`` (``min(bound dt (m + 1), e_max)``, with
-    ``max_box_error``'s ``e_max``), the ego's own-cost quadratic (:func:`self_quad`) and
-    its zero-action offsets from its lane point ``(T, 2)`` (``ego_arrays``' ``lon0``
-    before its product with the lane direction):
-    each the generic flow's elementwise NumPy expression, operation for operation."""
+    ``max_box_error``'s ``e_max``), the ego's own-cost quadratic (:func:`self_quad`'s
+    column of the ego) and its zero-action offsets from its lane point ``(T, 2)``
+    (``ego_arrays``' ``lon0`` before its product with the lane direction), the others'
+    axes ``(M, 2)``; then the ego's box ``lo``, ``hi`` and ``lo_polish`` (a path ego's
+    floored at its standstill within one step and within the horizon), its ``amap``
+    rows ``(dim, 2)``, lane direction and normal, and ``bound_a``, the box's largest
+    magnitude (Python's ``max`` of the ``abs``): each the generic flow's elementwise
+    NumPy (or Python) expression, operation for operation. ``rows`` holds per other its
+    speed along its path (path cars; else 0), its heading and Theorem 2's bound."""
     m = path.size
     steps = cpos.size
     out = np.empty((m, steps, 2))
     rel0 = np.empty((m, steps, 2))
     e_m = np.empty((m, steps))
     off = np.empty(steps)
+    axes = np.empty((m, 2))
     for j in range(m):
+        axes[j, 0] = rows[j, 1]
+        axes[j, 1] = rows[j, 2]
         for k in range(steps):
             for c in range(2):
                 out[j, k, c] = pos0[k, j + 1, c] + cpos[k] * acc[j + 1, c]
@@ -108,7 +118,7 @@ def _others(joint: FloatArray, acc: FloatArray, pos0: FloatArray, cpos: FloatArr
         if path[j]:  # dt * cumsum(max(-(v0 + (m dt) a), 0)): its first term as it is
             tot = 0.0
             for k in range(steps):
-                x = -(speeds[j] + (k * dt) * a0)
+                x = -(rows[j, 0] + (k * dt) * a0)
                 y = _maximum(x, 0.0)
                 tot = y if k == 0 else tot + y
                 off[k] = dt * tot
@@ -123,7 +133,7 @@ def _others(joint: FloatArray, acc: FloatArray, pos0: FloatArray, cpos: FloatArr
             f1a, f1b = abs(a1 - (-amax)), abs(amax - a1)
             emax = np.hypot(_maximum(f0a, f0b), _maximum(f1a, f1b))
         for k in range(steps):
-            x = bound[j] * dt * (k + 1)
+            x = rows[j, 3] * dt * (k + 1)
             e_m[j, k] = _minimum(x, emax)
             for c in range(2):
                 rel0[j, k, c] = pos0[k, 0, c] - out[j, k, c]
@@ -131,7 +141,36 @@ def _others(joint: FloatArray, acc: FloatArray, pos0: FloatArray, cpos: FloatArr
     for k in range(steps):
         for c in range(2):
             lon_d[k, c] = pos0[k, 0, c] - ego_par[0, 6 + c]
-    return out, rel0, e_m, self_quad(ego_par, cpos, cvel, pos0), lon_d
+    lo = lower[:dim].copy()
+    hi = upper[:dim].copy()
+    lo_polish = lo
+    if path_ego:  # np.minimum(np.maximum(lo, -v / dt), hi), then with -v / (T dt)
+        floor, floor_t = -v_ego / dt, -v_ego / (steps * dt)
+        lo_polish = np.empty(dim)
+        for c in range(dim):
+            lo[c] = _minimum(_maximum(lo[c], floor), hi[c])
+        for c in range(dim):
+            lo_polish[c] = _minimum(_maximum(lo[c], floor_t), hi[c])
+    # max(abs(v) for v in (*lo, *hi)): Python's max takes a later value only if it is
+    # greater (a NaN neither replaces nor is replaced), spelt out for that reason
+    bound_a = abs(lo[0])
+    for c in range(1, dim):
+        if abs(lo[c]) > bound_a:  # noqa: PLR1730
+            bound_a = abs(lo[c])
+    for c in range(dim):
+        if abs(hi[c]) > bound_a:  # noqa: PLR1730
+            bound_a = abs(hi[c])
+    ego_amap = np.empty((dim, 2))
+    for c in range(dim):
+        ego_amap[c, 0] = amap[c, 0]
+        ego_amap[c, 1] = amap[c, 1]
+    u = np.empty(2)
+    u[0], u[1] = ego_par[0, 4], ego_par[0, 5]
+    nrm = np.empty(2)
+    nrm[0], nrm[1] = -u[1], u[0]
+    quad = self_quad(ego_par, cpos, cvel, pos0)[:, 0].copy()
+    return (out, rel0, e_m, quad, lon_d, axes, lo, hi, lo_polish, ego_amap, u, nrm,
+            bound_a)
 
 
 def kernel_respond(config: PlannerConfig, game: Game, states: Sequence[AgentState],
@@ -144,24 +183,27 @@ def kernel_respond(config: PlannerConfig, game: Game, states: Sequence[AgentStat
     known."""
     t0 = time.perf_counter()
     cfg = config
-    steps, dt, amax = cfg.horizon_steps, cfg.dt, cfg.accel_max
+    steps, dt = cfg.horizon_steps, cfg.dt
     roll = game._roll
     n = len(states)
     m = n - 1
-    others = states[1:]
     joint = np.concatenate([a_hat[s.id] for s in states])
     acc = (joint[None] @ roll.amap).reshape(n, 2)  # Game.world_accel (a NumPy product)
     path, first, any_path = _layout(game.models)
-    speeds = (np.array([max(s.speed_along, 0.0) if s.model is Model.PATH else 0.0
-                        for s in others]) if any_path else np.zeros(m))
-    axes = np.array([s.heading for s in others]).reshape(m, 2)
     b_obs = cfg.reach_scale * cfg.error_bound
-    bound = np.array([b_obs if s.id in observed else math.inf for s in others])
+    rows = np.array([(max(s.speed_along, 0.0) if s.model is Model.PATH else 0.0,
+                      *s.heading, b_obs if s.id in observed else math.inf)
+                     for s in states[1:]]).reshape(m, 4)
     ego, cost = states[0], costs[0]
+    dim = ego.model.dim
+    path_ego = ego.model is Model.PATH
+    # (the ego's speed is read only by a path ego's standstill rule)
+    v_ego = max(ego.speed_along, 0.0) if path_ego else 0.0
     params = game.params
-    others_pos, rel0, e_m, quad, lon_d = _others(
-        joint, acc, roll.pos0, roll.cpos, roll.cvel, params[:1], path, speeds, axes,
-        first, bound, float(amax), float(dt))
+    others_pos, rel0, e_m, quad, lon_d, axes, lo, hi, lo_polish, amap, u, nrm, bound_a = \
+        _others(joint, acc, roll.pos0, roll.cpos, roll.cvel, params[:1], path, rows,
+                first, float(cfg.accel_max), float(dt), roll.amap, game.lower,
+                game.upper, dim, path_ego, v_ego)
     # reach_radii: the same NumPy product of the same e_m
     reach = dt * dt * (e_m @ _reach_weights(steps).T) if use else np.zeros((m, steps))
     if any_path:
@@ -170,46 +212,31 @@ def kernel_respond(config: PlannerConfig, game: Game, states: Sequence[AgentStat
         halves = np.where(col, reach, 0.0)
     else:
         radii, halves = reach, None
-
-    dim = ego.model.dim
-    lo = np.array(game.lower[:dim])
-    hi = np.array(game.upper[:dim])
-    path_ego = ego.model is Model.PATH
-    v_ego = max(ego.speed_along, 0.0)
-    if path_ego:  # a car on a path cannot brake below standstill within one step
-        lo = np.minimum(np.maximum(lo, -v_ego / dt), hi)
-    lo_polish = np.minimum(np.maximum(lo, -v_ego / (steps * dt)), hi) if path_ego else lo
-    bound_a = max(abs(v) for v in (*lo.tolist(), *hi.tolist()))
     grid = _ego_grid(ego.model, bound_a, GRID_POINTS)
 
     n_sub = max(1, int(cfg.safety_substeps))
     if m and steps > 1:
         interp, pk, pw = _interp(steps, n_sub)
-        need = ((cfg.safe_distance + radii) @ interp.T)[:, 1:]
+        need = np.ascontiguousarray(((cfg.safe_distance + radii) @ interp.T)[:, 1:])
         half = (np.zeros((m, interp.shape[0] - 1)) if halves is None
-                else (halves @ interp.T)[:, 1:])
+                else np.ascontiguousarray((halves @ interp.T)[:, 1:]))
     else:
         interp = np.zeros((1 if steps else 0, steps))
         pk, pw = np.zeros(interp.shape[0], dtype=np.int64), np.zeros(interp.shape[0])
         need = half = np.zeros((m, 0))
-    u = params[0, 4:6]
-    e = EgoArrays(
-        amap=np.array(roll.amap[:dim, 0:2]), u=np.array(u), nrm=np.array([-u[1], u[0]]),
-        quad=quad[:, 0].copy(), theta=float(cost.theta), cpos=roll.cpos,
-        rel0=rel0,
-        interp=interp, pk=pk, pw=pw, need=np.ascontiguousarray(need),
-        half=np.ascontiguousarray(half), axes=axes,
-        capsules=bool(halves is not None and (halves > 0.0).any()), chord=n_sub > 1,
-        dd2=float(game.comfort_distance**2), delta=float(game.delta),
-        standstill=path_ego, v0=v_ego, dt=float(dt), vd=float(cost.desired_speed),
-        r_lon=float(cost.r_lon), q_lon=float(cost.q_lon),
-        lon0=np.ascontiguousarray(lon_d @ u))  # the same NumPy product as ego_arrays
     cell = 2.0 * bound_a / (GRID_POINTS - 1)
-    status, x, f, mg, its = respond(
-        grid, lo, lo_polish, hi, *e, use, cache.max_iter, LOCAL_SOLVES,
+    cpos = roll.cpos
+    status, x, f, mg, its = respond(  # the fields of EgoArrays, in its order
+        grid, lo, lo_polish, hi, amap, u, nrm, quad, float(cost.theta), cpos, rel0,
+        interp, pk, pw, need, half, axes,
+        bool(halves is not None and (halves > 0.0).any()), n_sub > 1,
+        float(game.comfort_distance**2), float(game.delta), path_ego, v_ego, float(dt),
+        float(cost.desired_speed), float(cost.r_lon), float(cost.q_lon),
+        np.ascontiguousarray(lon_d @ params[0, 4:6]),  # ego_arrays' NumPy product
+        use, cache.max_iter, LOCAL_SOLVES,
         2 * bound_a / (GRID_POINTS - 1) * 2, options.corrector_fast_path,
         options.corrector_skip_factor, options.corrector_skip_abs, options.violation_weight,
-        2.0 * float(e.cpos[-1]) * 0.5 * cell * math.sqrt(dim),
+        2.0 * float(cpos[-1]) * 0.5 * cell * math.sqrt(dim),
         options.kernel_reference_polish)
     if status == 0:
         return SafeResponse(action=x, cost=f, safe=bool(mg >= -1e-7) if m else True,
