@@ -204,3 +204,75 @@ def test_corrected_is_corrected_actions(n):
             want = want_of[s.id]
             assert got[s.id].dtype == np.float64 and got[s.id].shape == want.shape
             assert np.array_equal(_bits(got[s.id]), _bits(want)), (a_plus[s.id], omega[s.id])
+
+
+def _box_newton_steps(x0, lo, hi, g, max_iter, tol):
+    """The kernel's projected Newton method with an array per step (its flow before the
+    buffers), in Python around the compiled derivatives, potential and Newton step."""
+    from pcpg_planner.core.kernel.potential import _clip, _newton_step, derivatives, potential_one
+
+    x = _clip(x0, lo, hi)
+    na = x.size
+    _, grad, hess = derivatives(x, g)
+    f = potential_one(x, g)
+    scale = max([1.0, *np.abs(grad).tolist()])
+    eps0 = max([0.0, *(1e-3 * (hi - lo)).tolist()])
+    err = 0.0
+    for it in range(max_iter + 1):
+        if not (np.isfinite(f) and np.all(np.isfinite(grad))):
+            return x, f, False, it
+        err = max([0.0, *np.abs(x - np.minimum(np.maximum(x - grad, lo), hi)).tolist()])
+        if err <= tol * scale:
+            return x, f, True, it
+        if it == max_iter:
+            break
+        eps = min(eps0, err)
+        free = [k for k in range(na) if not ((x[k] <= lo[k] + eps and grad[k] > 0.0)
+                                             or (x[k] >= hi[k] - eps and grad[k] < 0.0))]
+        d = -grad
+        if free:
+            step = _newton_step(np.ascontiguousarray(hess[np.ix_(free, free)]),
+                                np.ascontiguousarray(grad[free]))
+            d[free] = -step
+        alpha, found = 1.0, False
+        for _ in range(40):
+            xn = _clip(x + alpha * d, lo, hi)
+            fn = potential_one(xn, g)
+            slope = 0.0
+            for k in range(na):
+                slope += grad[k] * (xn[k] - x[k])
+            if fn <= f + 1e-4 * slope:
+                found = True
+                break
+            alpha *= 0.5
+        if not found or np.array_equal(xn, x):
+            return x, f, err <= 1e-6 * scale, it
+        x, f = xn, fn
+        _, grad, hess = derivatives(x, g)
+    return x, f, err <= 1e-6 * scale, max_iter
+
+
+@pytest.mark.parametrize("model", [Model.PLANAR, Model.PATH])
+def test_box_newton_with_buffers_is_the_step_by_step_flow(model):
+    """The compiled projected Newton method (its iterates and derivatives in buffers)
+    against its flow with an array per step, on random and close games of 1-5 agents,
+    boxed and not: the same point, value, verdict and iteration count, bit for bit."""
+    from pcpg_planner.core.kernel.potential import arrays_of, box_newton
+
+    from .test_kernel import close_game
+
+    rng = np.random.default_rng(17)
+    for trial in range(60):
+        n = int(rng.integers(1, 6))
+        g = (close_game(rng, n, model) if trial % 2
+             else random_game(rng, n, model, boxed=True))
+        arrays = arrays_of(g)
+        lo = np.ascontiguousarray(g.lower, dtype=float)
+        hi = np.ascontiguousarray(g.upper, dtype=float)
+        for x0 in (rng.uniform(-3.0, 3.0, g.n_actions), np.zeros(g.n_actions)):
+            for max_iter in (1, 20):
+                got = box_newton(x0, lo, hi, arrays, max_iter, 1e-9)
+                want = _box_newton_steps(x0, lo, hi, arrays, max_iter, 1e-9)
+                assert np.array_equal(_bits(got[0]), _bits(want[0]))
+                assert _bits(got[1]).tolist() == _bits(want[1]).tolist()
+                assert (got[2], got[3]) == (want[2], want[3])

@@ -162,10 +162,22 @@ def derivatives(x: FloatArray, g: GameArrays) -> tuple[float, FloatArray, FloatA
     """``F(x)``, its gradient and its exact Hessian (as :func:`newton.potential_derivatives`)."""
     n = g.start.size
     na = x.size
-    acc = np.empty((n, 2))
+    grad = np.empty(na)
+    hess = np.empty((na, na))
+    f = _derivatives_into(x, g, np.empty((n, 2)), np.empty((n, 2)),
+                          np.empty((2 * n, 2 * n)), grad, hess)
+    return f, grad, hess
+
+
+@njit
+def _derivatives_into(x: FloatArray, g: GameArrays, acc: FloatArray, ga: FloatArray,
+                      ha: FloatArray, grad: FloatArray, hess: FloatArray) -> float:
+    """:func:`derivatives` into the caller's buffers: ``acc`` and ``ga`` ``(N, 2)``, ``ha``
+    ``(2N, 2N)`` (scratch), ``grad`` and ``hess`` (every entry written); returns F."""
+    n = g.start.size
     _accel(x, g, acc)
-    ga = np.zeros((n, 2))  # gradient with respect to the world accelerations
-    ha = np.zeros((2 * n, 2 * n))  # Hessian with respect to them
+    ga[:] = 0.0  # gradient with respect to the world accelerations
+    ha[:] = 0.0  # Hessian with respect to them
     f = 0.0
     q = g.quad
     for i in range(n):
@@ -210,8 +222,6 @@ def derivatives(x: FloatArray, g: GameArrays) -> tuple[float, FloatArray, FloatA
                 ha[2 * a, 2 * b + 1] += sg * h01
                 ha[2 * a + 1, 2 * b] += sg * h01
                 ha[2 * a + 1, 2 * b + 1] += sg * h11
-    grad = np.empty(na)
-    hess = np.empty((na, na))
     # chain rule through the action map: rows of agent i are e_x, e_y (planar) or u_i
     for i in range(n):
         si = g.start[i]
@@ -243,7 +253,7 @@ def derivatives(x: FloatArray, g: GameArrays) -> tuple[float, FloatArray, FloatA
                 hess[si, sj + 1] = b01
                 hess[si + 1, sj] = b10
                 hess[si + 1, sj + 1] = b11
-    return f, grad, hess
+    return f
 
 
 @njit
@@ -356,17 +366,27 @@ def _newton_step(h: FloatArray, g: FloatArray) -> FloatArray:
 def box_newton(x0: FloatArray, lo: FloatArray, hi: FloatArray, g: GameArrays,
                max_iter: int, tol: float) -> tuple[FloatArray, float, bool, int]:
     """Projected Newton on the box, step for step :func:`newton.box_newton`:
-    ``(x, F(x), success, iterations)``."""
-    x = _clip(x0, lo, hi)
-    na = x.size
-    _, grad, hess = derivatives(x, g)
-    f = potential_one(x, g)
+    ``(x, F(x), success, iterations)``. The iterates, the derivatives and the line
+    search's trial points are kept in buffers allocated once per solve (the same
+    operations on the same numbers as with an array per step: tests/core/test_kernel.py)."""
+    na = x0.size
+    n = g.start.size
+    acc, ga, ha = np.empty((n, 2)), np.empty((n, 2)), np.empty((2 * n, 2 * n))
+    grad, hess = np.empty(na), np.empty((na, na))
+    x, xn, d = np.empty(na), np.empty(na), np.empty(na)
+    free = np.empty(na, dtype=np.int64)
+    for k in range(na):  # _clip(x0, lo, hi)
+        x[k] = min(max(x0[k], lo[k]), hi[k])
+    _derivatives_into(x, g, acc, ga, ha, grad, hess)
+    _accel(x, g, acc)  # potential_one(x, g)
+    f = _potential_acc(g, acc)
     scale = 1.0
     eps0 = 0.0
     for k in range(na):
         scale = max(scale, abs(grad[k]))
         eps0 = max(eps0, 1e-3 * (hi[k] - lo[k]))
     sigma = 1e-4
+    err = 0.0
     for it in range(max_iter + 1):
         finite = np.isfinite(f)
         for k in range(na):
@@ -381,7 +401,6 @@ def box_newton(x0: FloatArray, lo: FloatArray, hi: FloatArray, g: GameArrays,
         if it == max_iter:
             break
         eps = min(eps0, err)
-        free = np.empty(na, dtype=np.int64)
         nf = 0
         for k in range(na):
             active = ((x[k] <= lo[k] + eps and grad[k] > 0.0)
@@ -389,7 +408,8 @@ def box_newton(x0: FloatArray, lo: FloatArray, hi: FloatArray, g: GameArrays,
             if not active:
                 free[nf] = k
                 nf += 1
-        d = -grad
+        for k in range(na):
+            d[k] = -grad[k]
         if nf:
             hf = np.empty((nf, nf))
             gf = np.empty(nf)
@@ -402,11 +422,12 @@ def box_newton(x0: FloatArray, lo: FloatArray, hi: FloatArray, g: GameArrays,
                 d[free[a]] = -step[a]
         alpha = 1.0
         found = False
-        xn = x
         fn = f
         for _ in range(40):
-            xn = _clip(x + alpha * d, lo, hi)
-            fn = potential_one(xn, g)
+            for k in range(na):  # _clip(x + alpha * d, lo, hi)
+                xn[k] = min(max(x[k] + alpha * d[k], lo[k]), hi[k])
+            _accel(xn, g, acc)  # potential_one(xn, g)
+            fn = _potential_acc(g, acc)
             slope = 0.0
             for k in range(na):
                 slope += grad[k] * (xn[k] - x[k])
@@ -421,6 +442,7 @@ def box_newton(x0: FloatArray, lo: FloatArray, hi: FloatArray, g: GameArrays,
             same = same and xn[k] == x[k]
         if same:
             return x, f, err <= 1e-6 * scale, it
-        x, f = xn, fn
-        _, grad, hess = derivatives(x, g)
+        x, xn = xn, x  # (the old iterate's buffer takes the next trial points)
+        f = fn
+        _derivatives_into(x, g, acc, ga, ha, grad, hess)
     return x, f, err <= 1e-6 * scale, max_iter
