@@ -32,7 +32,7 @@ from typing import Any, TypeVar, cast
 
 from ..errors import PCPGError
 
-__all__ = ["CACHE_ENV", "KernelUnavailableError", "cache_dir", "njit"]
+__all__ = ["CACHE_ENV", "KernelUnavailableError", "cache_dir", "njit", "njit_ieee"]
 
 #: Environment variable naming the kernel's cache directory.
 CACHE_ENV = "PCPG_KERNEL_CACHE_DIR"
@@ -107,6 +107,16 @@ def njit(func: _F) -> _F:
     if _numba is None:
         return func
     return cast(_F, _numba.njit(cache=True, nogil=True)(func))
+
+
+def njit_ieee(func: _F) -> _F:
+    """:func:`njit` with NumPy's error model: a float division by zero gives inf or NaN
+    (IEEE 754, as NumPy's) instead of raising ZeroDivisionError, so the compiler can
+    vectorise a loop with a division (Python's model branches on every divisor). The
+    same values wherever no divisor is zero."""
+    if _numba is None:
+        return func
+    return cast(_F, _numba.njit(cache=True, nogil=True, error_model="numpy")(func))
 
 
 def require() -> None:

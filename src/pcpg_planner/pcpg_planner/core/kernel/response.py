@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from ..game import FloatArray
-from .jit import njit
+from .jit import njit, njit_ieee
 from .safe import EgoArrays, _acc, _cost, _margins, _standstill, screen, sqp_polish
 
 __all__ = ["PROBES", "respond", "screen_grid"]
@@ -34,12 +34,14 @@ __all__ = ["PROBES", "respond", "screen_grid"]
 PROBES = 4
 
 
-@njit
+@njit_ieee
 def _grid_costs(actions: FloatArray, e: EgoArrays
                 ) -> tuple[FloatArray, FloatArray, FloatArray, np.ndarray]:
     """:func:`screen_grid`'s costs ``(B,)``, with each action's world acceleration
     ``(B,)`` x2 and whether a path ego's action would back it up (its cost is then
-    :func:`~.safe.screen`'s own per-action code)."""
+    :func:`~.safe.screen`'s own per-action code). NumPy's error model (:func:`njit_ieee`)
+    lets the loop over the actions divide in SIMD lanes; its divisors
+    ``|d|^2 + delta`` are never zero (``PlannerConfig.delta`` >= 1e-6)."""
     b_n = actions.shape[0]
     m, steps = e.rel0.shape[0], e.cpos.size
     cost = np.empty(b_n)
