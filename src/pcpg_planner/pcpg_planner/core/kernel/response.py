@@ -23,7 +23,16 @@ import numpy as np
 
 from ..game import FloatArray
 from .jit import njit, njit_ieee
-from .safe import EgoArrays, _acc, _cost, _margins, _standstill, screen, sqp_polish
+from .safe import (
+    EgoArrays,
+    _acc,
+    _cost,
+    _margins,
+    _standstill,
+    polish_points,
+    screen,
+    sqp_from,
+)
 
 __all__ = ["PROBES", "respond", "screen_grid"]
 
@@ -179,14 +188,15 @@ def _evaluate(x: FloatArray, e: EgoArrays) -> tuple[float, float]:
 
 @njit
 def _polish(x0: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatArray,
-            e: EgoArrays, constrained: bool, max_iter: int
-            ) -> tuple[FloatArray, bool, int, float, float]:
+            e: EgoArrays, constrained: bool, max_iter: int, cp: FloatArray,
+            pr: FloatArray) -> tuple[FloatArray, bool, int, float, float]:
     """The Python flow's ``polish`` without the reference problem: ``(x, ok, iterations,
-    cost, margin)`` (``ok`` False: the kernel SQP did not converge)."""
+    cost, margin)`` (``ok`` False: the kernel SQP did not converge); ``cp``, ``pr`` are
+    the decision's :func:`~.safe.polish_points` (``sqp_polish`` computes them per call)."""
     start = np.empty(x0.size)
     for c in range(x0.size):
         start[c] = max(x0[c], lo_polish[c])
-    x, ok, its = sqp_polish(start, lo_polish, hi, e, constrained, max_iter)
+    x, ok, its = sqp_from(start, lo_polish, hi, e, constrained, max_iter, cp, pr)
     for c in range(x.size):
         x[c] = min(max(x[c], lo[c]), hi[c])
     f, mg = _evaluate(x, e)
@@ -293,21 +303,26 @@ def _respond(grid: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatA
         first = pick[0]
         best_x = cand[first].copy()
         best_f = float(cost[first])
+        # best_x's cost and margin as _evaluate gives them, where known: the grid's
+        # (screen's bits, tests/core/test_kernel_response.py), or the polish's own
+        best_mg = margin[first]
+        known = use_constraints  # (without constraints no margin was computed)
         starts = np.empty((local_solves, dim))
         for q in range(n_starts):
             starts[q] = cand[pick[q]]
         if m > 0:
+            cp, pr = polish_points(e)
             have_gain = False
             gain = 0.0
             for s in range(n_starts):
                 x0 = starts[s]
                 if fast_path and have_gain:
-                    f0, _ = _evaluate(x0, e)
+                    f0 = cost[pick[s]]  # _evaluate(x0)'s cost
                     if f0 - best_f > (skip_factor * gain
                                       + skip_abs * max(1.0, abs(best_f))):
                         continue
                 x, ok, it, f, mg = _polish(x0, lo, lo_polish, hi, e, use_constraints,
-                                           max_iter)
+                                           max_iter, cp, pr)
                 if not ok and hand_off:
                     return 1, best_x, 0.0, 0.0, iters
                 iters += it
@@ -316,7 +331,9 @@ def _respond(grid: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatA
                     gain = max(0.0, best_f - f) if ok and ok_x else math.inf
                     have_gain = True
                 if ok and ok_x and f < best_f:
-                    best_x, best_f = x, f
+                    best_x, best_f, best_mg, known = x, f, mg, True
+        if known:
+            return 0, best_x, best_f, best_mg, iters
         f, mg = _evaluate(best_x, e)
         return 0, best_x, f, mg, iters
     best = 0
@@ -335,7 +352,9 @@ def _respond(grid: FloatArray, lo: FloatArray, lo_polish: FloatArray, hi: FloatA
                 break
     hopeless = fast_path and use_constraints and top < -gate
     if m > 0 and not hopeless:
-        x, ok, it, _, mg = _polish(best_x, lo, lo_polish, hi, e, use_constraints, max_iter)
+        cp, pr = polish_points(e)
+        x, ok, it, _, mg = _polish(best_x, lo, lo_polish, hi, e, use_constraints, max_iter,
+                                   cp, pr)
         if not ok and hand_off:
             return 1, best_x, 0.0, 0.0, iters
         iters += it

@@ -27,7 +27,7 @@ import numpy as np
 from ..game import FloatArray
 from .jit import njit
 
-__all__ = ["EgoArrays", "screen", "sqp_polish"]
+__all__ = ["EgoArrays", "polish_points", "screen", "sqp_from", "sqp_polish"]
 
 #: Stationarity tolerance of the SQP polish: the inf-norm of the Lagrangian's gradient
 #: (CasADi's ``tol_du`` of the reference problems, SolverOptions.sqp_tol_du default).
@@ -384,15 +384,10 @@ def _merit_terms(e: EgoArrays, pr: FloatArray, cp: FloatArray, a: FloatArray,
 
 
 @njit
-def sqp_polish(x0: FloatArray, lo: FloatArray, hi: FloatArray, e: EgoArrays,
-               constrained: bool, max_iter: int) -> tuple[FloatArray, bool, int]:
-    """Local SQP of the ego's safe problem from ``x0``: ``(x, converged, iterations)``.
-
-    Converged: the QP step is below ``1e-10`` (relative) or the Lagrangian's gradient
-    below :data:`KKT_TOL`, with every constraint met to ``1e-9``; not converged: an
-    infeasible QP, a line search that cannot lower the merit function, or ``max_iter``
-    iterations."""
-    dim = x0.size
+def polish_points(e: EgoArrays) -> tuple[FloatArray, FloatArray]:
+    """The constraint points as affine functions of the ego's world acceleration, point
+    ``t`` of other ``j`` being ``pr[j, t] + cp[t] a``: ``(cp (S + 1,), pr (M, S + 1, 2))``
+    (the same for every polish of one decision)."""
     m = e.rel0.shape[0]
     n_pts = e.interp.shape[0]
     cp = e.interp @ e.cpos  # (S + 1,)
@@ -404,6 +399,30 @@ def sqp_polish(x0: FloatArray, lo: FloatArray, hi: FloatArray, e: EgoArrays,
                 for k in range(e.cpos.size):
                     s += e.interp[t, k] * e.rel0[j, k, c]
                 pr[j, t, c] = s
+    return cp, pr
+
+
+@njit
+def sqp_polish(x0: FloatArray, lo: FloatArray, hi: FloatArray, e: EgoArrays,
+               constrained: bool, max_iter: int) -> tuple[FloatArray, bool, int]:
+    """Local SQP of the ego's safe problem from ``x0``: ``(x, converged, iterations)``.
+
+    Converged: the QP step is below ``1e-10`` (relative) or the Lagrangian's gradient
+    below :data:`KKT_TOL`, with every constraint met to ``1e-9``; not converged: an
+    infeasible QP, a line search that cannot lower the merit function, or ``max_iter``
+    iterations."""
+    cp, pr = polish_points(e)
+    return sqp_from(x0, lo, hi, e, constrained, max_iter, cp, pr)
+
+
+@njit
+def sqp_from(x0: FloatArray, lo: FloatArray, hi: FloatArray, e: EgoArrays,
+             constrained: bool, max_iter: int, cp: FloatArray, pr: FloatArray
+             ) -> tuple[FloatArray, bool, int]:
+    """:func:`sqp_polish` given the decision's :func:`polish_points`."""
+    dim = x0.size
+    m = e.rel0.shape[0]
+    n_pts = e.interp.shape[0]
     n_con = m * (n_pts - 1) if constrained else 0
     val = np.empty(max(n_con, 1))
     cgrad = np.empty((max(n_con, 1), 2))
