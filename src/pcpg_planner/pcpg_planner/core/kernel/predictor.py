@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import functools
 import time
+from typing import Any
 
 import numpy as np
 
@@ -270,6 +271,9 @@ class KernelPotentialSolver:
                                                                    self.options)
         #: run the minimisation after the candidate screen in one compiled call
         self.fused = True
+        #: per game structure, the fused call's arguments fixed by the structure, the
+        #: configuration and the options (with the config and options they are of)
+        self._fixed: dict[tuple[Model, ...], tuple[Any, ...]] = {}
 
     def candidates(self, game: Game, warm_start: FloatArray | None,
                    g: GameArrays | None = None) -> FloatArray:
@@ -297,19 +301,25 @@ class KernelPotentialSolver:
         lo = np.ascontiguousarray(game.lower, dtype=float)
         hi = np.ascontiguousarray(game.upper, dtype=float)
         if self.fused:  # all of it in one compiled call, unless a Newton solve fails
+            na = game.n_actions
+            use_warm = warm_start is not None and (
+                warm_start.shape if isinstance(warm_start, np.ndarray)
+                else np.shape(warm_start)) == (na,)
+            warm = (np.asarray(warm_start, float) if use_warm else np.zeros(na))
+            fixed = self._fixed.get(game.models)
+            if fixed is None or fixed[0] is not cfg or fixed[1] is not opts:
+                start, path = _structure(game.models)
+                fixed = self._fixed[game.models] = (
+                    cfg, opts, start, path, float(cfg.accel_max), _seed_table(na, cfg.seeds),
+                    cfg.local_solves, min(cfg.max_iter, opts.newton_max_iter),
+                    cfg.nash_screen_points, opts.potential_fast_path,
+                    opts.potential_skip_factor, opts.potential_skip_abs)
             roll = game._roll
-            use_warm = warm_start is not None and np.shape(warm_start) == (game.n_actions,)
-            warm = (np.asarray(warm_start, float) if use_warm
-                    else np.zeros(game.n_actions))
-            start, path = _structure(game.models)
             status, x, f, success, iters, solves = _solve_fused(
-                game.params, roll.cpos, roll.cvel, roll.pos0, start, path,
-                float(game.comfort_distance**2), float(game.delta), float(cfg.accel_max),
-                warm, use_warm, _seed_table(game.n_actions, cfg.seeds), lo, hi,
-                cfg.local_solves, min(cfg.max_iter, opts.newton_max_iter),
-                cfg.nash_screen_points,
-                opts.potential_fast_path, opts.potential_skip_factor,
-                opts.potential_skip_abs)
+                game.params, roll.cpos, roll.cvel, roll.pos0, fixed[2], fixed[3],
+                float(game.comfort_distance**2), float(game.delta), fixed[4], warm,
+                use_warm, fixed[5], lo, hi, fixed[6], fixed[7], fixed[8], fixed[9],
+                fixed[10], fixed[11])
             if status == 0:
                 return SolveResult(actions=x, value=f, success=success, iterations=iters,
                                    local_solves=solves, fallback_used=False,

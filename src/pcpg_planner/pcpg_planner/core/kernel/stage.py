@@ -34,7 +34,7 @@ import functools
 import math
 import time
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any, NamedTuple, cast
 
 import numpy as np
 
@@ -42,7 +42,7 @@ from ..beliefs import Beliefs, GameInputs
 from ..config import PlannerConfig
 from ..decision import Observation, Prediction, PredictorResult, is_fresh
 from ..game import AgentState, ConstantsCache, CostParams, FloatArray, Game, Model, _Roll
-from ..game_structure import readonly, steps
+from ..game_structure import steps
 from ..lanes import LanePath
 from .jit import njit
 
@@ -125,16 +125,31 @@ def _rollout(pos0: FloatArray, vel0: FloatArray, cpos: FloatArray, cvel: FloatAr
     return out
 
 
+class _Layout(NamedTuple):
+    """What the games of one structure, horizon and step share (read-only arrays)."""
+
+    dims: tuple[int, ...]  #: each agent's action components
+    n_actions: int
+    amap3: FloatArray  #: (n_actions, N, 2): the planar agents' action map entries
+    start: np.ndarray  #: (N,) each agent's first action component
+    path: np.ndarray  #: (N,) whether it moves on its path
+    any_path: bool
+    times: FloatArray  #: (T,) k dt
+    cpos: FloatArray  #: (T,) c_k
+    cvel: FloatArray  #: (T,) e_k
+
+
 @functools.lru_cache(maxsize=64)
-def _layout(models: tuple[Model, ...]) -> tuple[np.ndarray, np.ndarray, bool]:
-    """Per game structure: each agent's first action component, whether it moves on its
-    path, and whether any does (read-only)."""
-    dims = [m.dim for m in models]
+def _layout(models: tuple[Model, ...], count: int, dt: float) -> _Layout:
+    """The :class:`_Layout` of ``models`` over ``count`` steps of ``dt``."""
+    dims, _, na, amap3 = _structure(models)
     start = np.cumsum([0, *dims[:-1]]).astype(np.int64)
     path = np.array([m is Model.PATH for m in models], dtype=np.bool_)
     for arr in (start, path):
         arr.setflags(write=False)
-    return start, path, bool(path.any())
+    _, cpos, cvel = steps(count, dt)
+    return _Layout(dims, na, amap3, start, path, bool(path.any()), _times(count, dt), cpos,
+                   cvel)
 
 
 @functools.lru_cache(maxsize=64)
@@ -146,16 +161,15 @@ def _full_box(count: int, amax: float) -> tuple[FloatArray, FloatArray]:
     return lo, hi
 
 
-def _roll(game: Game, par: FloatArray) -> _Roll:
-    """``game._roll_of`` (the closed-form rollout constants), the same operations."""
-    models = game.models
-    _, _, na, amap_planar = _structure(models)
-    _, cpos, cvel = steps(game.horizon_steps, game.dt)
-    start, path, any_path = _layout(models)
-    amap3, both = _zero_rollout(par, _times(game.horizon_steps, game.dt), amap_planar,
-                                start, path, any_path)
-    amap = (amap3 if any_path else amap_planar).reshape(na, 2 * len(models))
-    return readonly(_Roll(amap, cpos, cvel, both[0], both[1]))
+def _roll(lay: _Layout, par: FloatArray) -> _Roll:
+    """``game._roll_of`` (the closed-form rollout constants) of the game of ``lay`` and
+    parameter rows ``par``, the same operations."""
+    amap3, both = _zero_rollout(par, lay.times, lay.amap3, lay.start, lay.path, lay.any_path)
+    amap = (amap3 if lay.any_path else lay.amap3).reshape(lay.n_actions, 2 * par.shape[0])
+    pos0, vel0 = both[0], both[1]
+    for arr in (amap, pos0, vel0):
+        arr.setflags(write=False)
+    return _Roll(amap, lay.cpos, lay.cvel, pos0, vel0)
 
 
 class TickStates(list[AgentState]):
@@ -202,7 +216,8 @@ def kernel_game(agents: Sequence[AgentState], costs: Sequence[CostParams],
     if n != len(costs) or not n or len({a.id for a in agents}) != n:
         return Game.build(agents, costs, config)  # (raises: Game.build's message)
     models = tuple(a.model for a in agents)
-    dims, _, na, _ = _structure(models)
+    lay = _layout(models, config.horizon_steps, config.dt)
+    na = lay.n_actions
     curved = any(a.lane is not None for a in agents)
     rows = []
     for a, c in zip(agents, costs):  # Game.params (tolist: the same doubles)
@@ -217,14 +232,15 @@ def kernel_game(agents: Sequence[AgentState], costs: Sequence[CostParams],
         "horizon_steps": config.horizon_steps, "comfort_distance": config.comfort_distance,
         "delta": config.delta, "constants": constants,
         "footprint_circles": config.footprint_circles,
-        "models": models, "dims": dims, "n_actions": na, "curved": curved, "params": par}
+        "models": models, "dims": lay.dims, "n_actions": na, "curved": curved,
+        "params": par}
     full = _full_box(na, config.accel_max)
     game = _game(parts, full[0].copy() if lower is None else np.asarray(lower, float),
                  full[1].copy() if upper is None else np.asarray(upper, float))
-    if not curved and not game.covered:  # else the rest as Game computes it
+    if not curved and config.footprint_circles <= 1:  # else the rest as Game computes it
         # (its `_shared` constants, keyed by the parameters, are looked up on first use:
         # the tick's second game takes the rollout constants from the first)
-        parts["_roll"] = game.__dict__["_roll"] = _roll(game, par)
+        parts["_roll"] = game.__dict__["_roll"] = _roll(lay, par)
     if tick is not None:
         tick.costs, tick.config, tick.parts = costs, config, parts
     return game
