@@ -101,7 +101,7 @@ def test_a_reference_sets_both_planners_lanes_and_desired_speed(graph) -> None:
     assert level == "OK"
     assert values["desired_speed"] == "8.0" and values["lane_reference_agents"] == "2"
     assert values["lane_reference_stamp"] == repr(g.stamp(2))
-    assert g.pstatus[seconds_to_ns(g.stamp(2))][2]["desired_speed"] == "8.0"
+    assert g.predictor_status(g.stamp(2))[2]["desired_speed"] == "8.0"
 
     # the command is the core's for the same ticks with the reference set by hand, and
     # not the one without it

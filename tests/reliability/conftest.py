@@ -3,8 +3,9 @@ node over real DDS topics (this worker's domain, localhost only, a namespace per
 and the ROS graph fixtures of tests/ros (executables, child environment, waits).
 
 The driver stamps its ticks on the nodes' own (wall) clock, so ``max_age`` sees real ages:
-tick k of a graph is stamped ``t0 + k dt`` with ``t0`` the next whole second (the ticks run
-faster than real time, so their age stays <= 0 unless a test backdates one).
+tick k of a graph is stamped ``t0 + k dt`` with ``t0`` :data:`HEADROOM` after the next whole
+second, so a tick's age stays < 0 unless a test backdates one, also where the ticks run
+slower than real time (a loaded machine).
 """
 
 from __future__ import annotations
@@ -53,6 +54,12 @@ FUZZ_EXAMPLES = 10_000 if os.environ.get("HYPOTHESIS_PROFILE") == "soak" else 20
 """Examples per fuzz test: 200 in CI, 10 000 with ``HYPOTHESIS_PROFILE=soak``."""
 
 DT = 0.5
+HEADROOM = 30.0
+"""[s] How far ahead of the wall clock a graph's tick 0 is stamped. With ``t0`` the next
+whole second alone, a first tick (its problems built) that took 2 s on a loaded machine
+left tick 1 1.4 s old, over the nodes' 1 s ``max_age``, and braked (a clean-clone CI run
+beside two busy processes and other sessions, 2026-12-25); the nodes take stamps ahead of
+their clock as they come."""
 _graphs = itertools.count()
 WAIT = 60.0
 """[s] How long a graph waits for a condition (matching, a tick's answer) before the test
@@ -125,7 +132,7 @@ class Graph:
         self.taken: dict[int, int] = {}
         self._counted: list[Any] = []
         self.count_inputs()
-        self.t0 = math.ceil(time.time())  # ticks run ahead of the clock: age <= 0
+        self.t0 = math.ceil(time.time()) + HEADROOM  # ticks ahead of the clock: age < 0
         subs = (2 if with_predictor else 1) if wait_for_matching else 0
         self.spin_until(lambda: self.pub_ego.get_subscription_count() >= subs
                         and self.pub_agents.get_subscription_count() >= subs, WAIT, "matching")
@@ -161,6 +168,16 @@ class Graph:
 
     def stamp(self, k: float) -> float:
         return self.t0 + k * DT
+
+    def predictor_status(self, stamp: float, timeout: float = WAIT
+                         ) -> tuple[str, str, dict[str, str]]:
+        """The predictor's status of the tick stamped ``stamp``, once it is in: the
+        predictor publishes it after its prediction, so it can arrive after the
+        corrector's answer that :meth:`tick` waits for."""
+        ns = seconds_to_ns(stamp)
+        self.spin_until(lambda: ns in self.pstatus, timeout,
+                        f"the predictor's status of t={stamp}")
+        return self.pstatus[ns]
 
     def spin_until(self, condition: Any, timeout: float, what: str) -> None:
         end = time.monotonic() + timeout

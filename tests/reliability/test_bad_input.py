@@ -54,7 +54,7 @@ def test_a_bad_agent_value_is_dropped_named_and_counted(graph_factory, reason, p
     assert valid(cmd)
     assert level == "WARN" and f"dropped input: {reason} x1" in text
     assert values[f"dropped.{reason}"] == "1" and values["players"] == "1"
-    assert reason in g.pstatus[seconds_to_ns(g.stamp(2))][1]  # the predictor says so too
+    assert reason in g.predictor_status(g.stamp(2))[1]  # the predictor says so too
     still_up(g, 3)
 
 

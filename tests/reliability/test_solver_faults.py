@@ -11,7 +11,6 @@ import time
 import numpy as np
 import pytest
 
-from pcpg_msgs_py import seconds_to_ns
 from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.errors import ConfigError
 from pcpg_planner.testing.faults import FaultPlan
@@ -48,7 +47,7 @@ def test_injected_faults_fall_back_flagged_and_the_next_tick_recovers(graph_fact
             np.testing.assert_allclose(cmd, BRAKE)
             if k < 7:  # a predictor fault: the predictor names it (ERROR), and the
                 # corrector, given an empty prediction, says the predictor failed
-                plevel, ptext, _ = g.pstatus[seconds_to_ns(g.stamp(k))]
+                plevel, ptext, _ = g.predictor_status(g.stamp(k))
                 assert plevel == "ERROR" and expected[k] in ptext
                 assert "predictor failed" in text
             else:
@@ -63,7 +62,7 @@ def test_injected_faults_fall_back_flagged_and_the_next_tick_recovers(graph_fact
         if k in overran:  # over the budget, reported, and the command is the same
             assert wall > BUDGET, (k, wall)
             if k == 5:
-                plevel, ptext, pvalues = g.pstatus[seconds_to_ns(g.stamp(k))]
+                plevel, ptext, pvalues = g.predictor_status(g.stamp(k))
                 assert pvalues["budget_exceeded"] == "true" and plevel == "WARN", ptext
         # every command, the overrun ticks' included, is the twin's, bit for bit
         assert cmd == twin_cmd, (k, cmd, twin_cmd)
