@@ -6,9 +6,11 @@ output (kernel path, the reference planner on the same ticks).
 
 Prints the run's record (command inputs, commit, machine, load at start and end, times)
 and one row per size and model: kernel and reference wall times (median / p90 / p99 /
-max of the decision's total, medians of the predictor and corrector solves), the CPU
-medians of the whole step and of each stage, the speed-ups (wall, and CPU of the step
-and of each stage), the same-minimum rate and the global hit rates. A figure the run did
+max of the decision's total, medians of the predictor and corrector solves), the wall
+medians of the whole ``planner.step`` (``total`` leaves out its inputs, the corrector's
+game and a+, the monitor and the result objects), the CPU medians of the whole step and
+of each stage, the speed-ups (wall of the total and of the step, and CPU of the step and
+of each stage), the same-minimum rate and the global hit rates. A figure the run did
 not compute is "-". Several JSON files are tabled one after the other.
 """
 
@@ -22,6 +24,7 @@ from typing import Any
 
 COLUMNS = ("N", "model", "load", "kernel total ms", "kernel pred. / corr. ms",
            "reference total ms", "ref. pred. / corr. ms", "speedup (wall)",
+           "step wall kernel / ref. ms", "speedup (step wall)",
            "step CPU kernel / ref. ms", "speedup (CPU)", "pred. / corr. CPU speedup",
            "same minimum", "global hit kernel / ref.")
 
@@ -70,6 +73,8 @@ def rows(result: dict[str, Any]) -> list[list[str]]:
                 _stats(ref, "total"),
                 f"{_med(ref, 'predictor')} / {_med(ref, 'corrector')}",
                 _x(fig.get("speedup")),
+                f"{_med(fig, 'step')} / {_med(ref, 'step')}",
+                _x(fig.get("speedup_step")),
                 f"{_med(fig, 'step_cpu')} / {_med(ref, 'step_cpu')}",
                 _x(fig.get("speedup_cpu")),
                 f"{_x(fig.get('speedup_cpu_predictor'))} / "
@@ -95,8 +100,9 @@ def table(result: dict[str, Any]) -> str:
     if "kernel_warm_up_s" in result:
         head.append(f"kernel warm-up (compile or cache load): "
                     f"{result['kernel_warm_up_s']:.2f} s")
-    head += ["", "Times in ms; total: median/p90/p99/max of the decision's wall time; "
-                 "CPU: median process time of the whole step or stage.", ""]
+    head += ["", "Times in ms; total: median/p90/p99/max of the decision's wall time (the "
+                 "two stages' timed parts); step wall: median wall time of the whole "
+                 "planner.step; CPU: median process time of the whole step or stage.", ""]
     lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
     lines += ["| " + " | ".join(r) + " |" for r in rows(result)]
     return "\n".join(head + lines)

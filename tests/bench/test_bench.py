@@ -118,8 +118,13 @@ def test_pcpg_bench_json_shape(capsys, tmp_path):
     assert {"machine", "sizes", "memory", "commit", "started_utc", "ended_utc"} <= set(out)
     assert out["machine"]["cores"] >= 1
     size = out["sizes"]["2"]
-    for part in ("total", "predictor", "corrector", *CPU_PARTS):
+    for part in ("total", "predictor", "corrector", "step", *CPU_PARTS):
         assert set(size[part]) == STATS
+    # the whole step's wall time holds the two stages' timed parts (total) of each tick,
+    # so its order statistics are at least theirs
+    for fig in (size, size["path"], size["reference"], size["path"]["reference"]):
+        for k in ("median_s", "max_s"):
+            assert fig["step"][k] >= fig["total"][k]
     for part in CPU_PARTS:
         assert 0.0 < size[part]["median_s"] <= size[part]["max_s"]
     # the two stages are parts of the step
@@ -135,10 +140,12 @@ def test_pcpg_bench_json_shape(capsys, tmp_path):
     assert out["solver_path"] == "kernel" and out["kernel_warm_up_s"] > 0.0
     for fig in (size, size["path"]):
         assert fig["solver_path"] == "kernel"
-        for part in ("total", "predictor", "corrector", *CPU_PARTS):
+        for part in ("total", "predictor", "corrector", "step", *CPU_PARTS):
             assert set(fig["reference"][part]) == STATS
         assert fig["speedup"] == pytest.approx(fig["reference"]["total"]["median_s"]
                                                / fig["total"]["median_s"])
+        assert fig["speedup_step"] == pytest.approx(fig["reference"]["step"]["median_s"]
+                                                    / fig["step"]["median_s"])
         assert fig["speedup_predictor"] > 0.0 and fig["speedup_corrector"] > 0.0
         for part, key in zip(CPU_PARTS, ("speedup_cpu", "speedup_cpu_predictor",
                                          "speedup_cpu_corrector")):
@@ -160,7 +167,10 @@ def test_pcpg_bench_json_shape(capsys, tmp_path):
     assert cells[3] == "/".join(f"{1e3 * size['total'][k]:.2f}"
                                 for k in ("median_s", "p90_s", "p99_s", "max_s"))
     assert cells[7] == f"{size['speedup']:.1f}x"
-    assert cells[11] == f"{100 * size['same_minimum_rate']:.1f}%"
+    assert cells[8] == (f"{1e3 * size['step']['median_s']:.2f} / "
+                        f"{1e3 * size['reference']['step']['median_s']:.2f}")
+    assert cells[9] == f"{size['speedup_step']:.1f}x"
+    assert cells[13] == f"{100 * size['same_minimum_rate']:.1f}%"
     assert f"commit {out['commit'] or '?'}" in table
 
 

@@ -229,6 +229,9 @@ class _Sample:
     fallback: bool = False  #: the planner's safe fallback command was used
     budget_exceeded: bool = False
     cpu: float = math.nan  #: CPU time of the whole step (this process) [s]
+    #: wall time of the whole step [s]: ``predictor + corrector`` leaves out the step's
+    #: inputs, the corrector's game and a+, the monitor and the result objects
+    wall: float = math.nan
     #: CPU time of the whole predictor and corrector stages of the step [s]
     predictor_cpu: float = math.nan
     corrector_cpu: float = math.nan
@@ -269,10 +272,11 @@ class _StageClock:
 
 
 def _sample(dec: Decision, cpu: float, game: Game | None, path: str,
-            clock: _StageClock) -> _Sample:
+            clock: _StageClock, wall: float) -> _Sample:
     d = dec.diagnostics
     return _Sample(d.predictor_time, d.corrector_time, d.iterations, d.potential, game,
                    fallback=bool(d.fallback), budget_exceeded=d.budget_exceeded, cpu=cpu,
+                   wall=wall,
                    solver_path=path, predictor_cpu=clock.cpu["predict"],
                    corrector_cpu=clock.cpu["correct"])
 
@@ -315,18 +319,19 @@ def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
             if reference is not None:
                 reference.reset()
         obs = [a.observation() for a in agents]
-        cpu0 = time.process_time()
+        cpu0, wall0 = time.process_time(), time.perf_counter()
         dec = planner.step(tick * config.dt, obs[0], obs[1:])
-        cpu = time.process_time() - cpu0
+        cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
         if done >= warmup and store:
             out.append(_sample(dec, cpu, solver.last_game if keep_games else None,
-                               planner.options.path, clock))
+                               planner.options.path, clock, wall))
         if reference is not None and same_game is not None and ref_clock is not None:
-            cpu0 = time.process_time()
+            cpu0, wall0 = time.process_time(), time.perf_counter()
             ref = reference.step(tick * config.dt, obs[0], obs[1:])
-            cpu = time.process_time() - cpu0
+            cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
             if done >= warmup and store:
-                out[-1].ref = _sample(ref, cpu, None, reference.options.path, ref_clock)
+                out[-1].ref = _sample(ref, cpu, None, reference.options.path, ref_clock,
+                                      wall)
                 if solver.last_game is not None and not math.isnan(dec.diagnostics.potential):
                     out[-1].same_game_reference = same_game.solve(
                         solver.last_game, solver.last_warm_start).value
@@ -343,6 +348,8 @@ def _timings(samples: Sequence[_Sample]) -> dict[str, Any]:
         "total": summary_stats([s.predictor + s.corrector for s in samples]),
         "predictor": summary_stats([s.predictor for s in samples]),
         "corrector": summary_stats([s.corrector for s in samples]),
+        # wall time of the whole planner.step (total is the two stages' timed parts)
+        "step": summary_stats([s.wall for s in samples]),
         # CPU time of the whole step (process time, so other processes' load inflates it
         # far less than the wall times above; BLAS is single-threaded, core/blas.py)
         "step_cpu": summary_stats([s.cpu for s in samples]),
@@ -370,7 +377,7 @@ def _comparison(samples: Sequence[_Sample]) -> dict[str, Any]:
     refs = [s.ref for s in samples if s.ref is not None]
     out: dict[str, Any] = {"reference": _timings(refs)}
     mine = _timings(samples)
-    for part in ("total", "predictor", "corrector"):
+    for part in ("total", "predictor", "corrector", "step"):
         ref_med, med = out["reference"][part]["median_s"], mine[part]["median_s"]
         key = "speedup" if part == "total" else f"speedup_{part}"
         out[key] = ref_med / med if med > 0 else math.nan
@@ -544,7 +551,9 @@ def run_bench(agents: Sequence[int] = (2, 3, 5, 10, 20), *, decisions: int = 200
     (``solver_path``); for a path other than the reference, ``reference`` holds the
     reference planner's ``total``, ``predictor``, ``corrector`` and ``step_cpu`` on the
     same ticks, ``speedup`` (and ``speedup_predictor``, ``speedup_corrector``) the
-    reference median over this path's (``speedup_cpu``: of the step's CPU time;
+    reference median over this path's (``speedup_step``: of the whole step's wall time,
+    ``step``, where ``total`` is the two stages' timed parts; ``speedup_cpu``: of the
+    step's CPU time;
     ``speedup_cpu_predictor``, ``speedup_cpu_corrector``: of each whole stage's,
     ``predictor_cpu`` and ``corrector_cpu``; ``reference.global_hit_rate``: the reference
     solver's on the same games), and
