@@ -279,12 +279,8 @@ class PCPGPlanner:
             deadline = time.perf_counter() + self.config.time_budget
         others = self.players(ego, others)
         # both stages read one set of beliefs and the predictor changes none of it, so the
-        # tick's states and costs are built (and validated) once, for both (on the kernel
-        # path as core/kernel/stage.py's TickStates, which also carry the first game's
-        # parts to the second)
-        p = self.predictor
-        inputs = (self.beliefs.game_inputs(ego, others) if p._glue is None
-                  else p._glue.kernel_inputs(self.beliefs, ego, others, p._costs))
+        # tick's states and costs are built (and validated) once, for both
+        inputs = self.predictor.inputs(ego, others)
         predicted = self.predictor.predict(stamp, ego, others, deadline=deadline,
                                            inputs=inputs)
         decision = self.corrector.correct(stamp, ego, others, predicted, deadline=deadline,

@@ -89,6 +89,16 @@ class Predictor(Stage):
         """Drop the last ``a+``: the next tick has the full box and a cold start."""
         self.memory.predicted = {}
 
+    def inputs(self, ego: Observation, others: Sequence[Observation]) -> GameInputs:
+        """The tick's states and costs: ``self.beliefs.game_inputs(ego, others)``, on the
+        kernel path built slimmer with the same values (core/kernel/stage.py's
+        ``kernel_inputs``, whose ``TickStates`` also carry the first game's parts to the
+        tick's second)."""
+        if self._glue is None:
+            return self.beliefs.game_inputs(ego, others)
+        out: GameInputs = self._glue.kernel_inputs(self.beliefs, ego, others, self._costs)
+        return out
+
     def predict(self, stamp: float, ego: Observation, others: Sequence[Observation],
                 *, deadline: float | None = None,
                 inputs: GameInputs | None = None) -> PredictorResult:

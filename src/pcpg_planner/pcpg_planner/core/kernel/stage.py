@@ -386,8 +386,7 @@ def kernel_predict(stage: Predictor, stamp: float, ego: Observation,
     cfg = stage.config
     if deadline is None:
         deadline = t_start + cfg.time_budget
-    states, costs = inputs if inputs is not None else kernel_inputs(
-        stage.beliefs, ego, others, stage._costs)
+    states, costs = inputs if inputs is not None else stage.inputs(ego, others)
     pm = stage.memory
     fresh = is_fresh(pm.stamp, stamp, cfg.dt)
     dims, slices, na, _ = _structure(tuple(s.model for s in states))
