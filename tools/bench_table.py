@@ -92,7 +92,8 @@ def table(result: dict[str, Any]) -> str:
     head = [
         f"commit {result.get('commit') or '?'}, solver path {result['solver_path']}, "
         f"{result['decisions_per_size']} timed decisions per size and model after "
-        f"{result['warmup']} warm-up, seed {result['seed']}",
+        f"{result['warmup']} warm-up, seed {result['seed']}, the paths timed "
+        f"{result.get('timing', 'interleaved')}",
         f"machine: {m['cpu']}, {m['cores']} cores; load (1 min) {m['load_1min']:.2f} at "
         f"the start, {m.get('load_1min_end', math.nan):.2f} at the end; "
         f"{result.get('started_utc', '?')} to {result.get('ended_utc', '?')}",

@@ -78,7 +78,7 @@ def record(out: str, sizes: list[int], decisions: int, seed: int) -> None:
                      float(d.converged), float(d.bound_held), d.bound_violations,
                      d.bound_ticks, d.empirical_c],
                     dec.prediction.positions.ravel(), dec.corrected.positions.ravel()]))
-                bench._advance(agents, dec.command, rng, model, cfg.dt, cfg.accel_max)
+                bench.advance(agents, dec.command, rng, model, cfg.dt, cfg.accel_max)
                 tick += 1
             rows_of[f"{n}_{model.value}"] = np.array(rows)
     np.savez(out, **rows_of)

@@ -39,7 +39,7 @@ from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.planner import PCPGPlanner
 from pcpg_planner.core.solver import PotentialSolver
-from pcpg_sim.bench import RecordingSolver, _advance, bench_config, same_minimum, scene
+from pcpg_sim.bench import RecordingSolver, advance, bench_config, same_minimum, scene
 
 
 def main() -> int:
@@ -144,7 +144,7 @@ def _planner_ticks(planner: PCPGPlanner, recorder: RecordingSolver, args: argpar
             assert recorder.last_game is not None
             yield done, recorder.last_game, recorder.last_warm_start
         done += 1
-        _advance(agents, dec.command, rng, model, cfg.dt, cfg.accel_max)
+        advance(agents, dec.command, rng, model, cfg.dt, cfg.accel_max)
         tick += 1
 
 

@@ -52,7 +52,7 @@ def _run(n: int, model: Model, ticks: int, *, method: str = "pcpg",
             _bits(dec.prediction.positions), _bits(dec.prediction.velocities),
             _bits(dec.prediction.accelerations), _bits(dec.corrected.positions),
             _bits(dec.corrected.velocities)]))
-        bench._advance(agents, dec.command, rng, scene_model, cfg.dt, cfg.accel_max)
+        bench.advance(agents, dec.command, rng, scene_model, cfg.dt, cfg.accel_max)
         tick += 1
     return out
 

@@ -3,14 +3,7 @@ memory on seeded synthetic scenes; with ``ros``, the ROS graph's per-tick overhe
 
 A benchmark, not a test: it measures and reports, it asserts nothing about time.
 
-Scenes (seeded, one generator per size and model):
-
-* ``planar`` (oncoming/merge models): the ego drives +y at 5 m/s from the origin; the
-  others are oncoming vehicles in the ego's lane or the next (lateral offset
-  U[-2, 2] m or +-3.5 m, 25-70 m ahead, 3-7 m/s) and same-direction vehicles in the
-  adjacent lanes (+-3.5 m, 10-40 m ahead or behind, 4-6 m/s);
-* ``path`` (intersection model): the ego comes from the south (+y); the others come from
-  all four approaches, 12-45 m from the centre, 4-12 m/s, offset 1.75 m to their right.
+Scenes: :mod:`pcpg_sim.bench_scenes` (seeded, one generator per size and model).
 
 Each episode runs ``episode_ticks`` closed-loop ticks: the ego is a ``pcpg`` planner, the
 others drift with a random jerk-limited acceleration (so the corrector's omega is not zero).
@@ -45,6 +38,7 @@ from pcpg_planner.core.solver import (
     best_response_dynamics,
     reference_minimum,
 )
+from pcpg_sim.bench_scenes import Agent, advance, scene
 
 __all__ = [
     "HIT_TOLERANCE",
@@ -159,67 +153,6 @@ class RecordingSolver:
 
 
 @dataclasses.dataclass
-class _Agent:
-    id: str
-    position: FloatArray
-    velocity: FloatArray
-    heading: FloatArray
-    accel: FloatArray
-
-    def observation(self) -> Observation:
-        return Observation(self.id, self.position.copy(), self.velocity.copy(),
-                           heading=self.heading.copy())
-
-
-def scene(rng: np.random.Generator, n: int, model: Model) -> list[_Agent]:
-    """One seeded scene of ``n`` agents (the ego first); see the module notes."""
-    agents = [_Agent("ego", np.zeros(2), np.array([0.0, 5.0]), np.array([0.0, 1.0]),
-                     np.zeros(2))]
-    for j in range(1, n):
-        if model is Model.PLANAR:
-            if j % 2 == 1 or n == 2:  # oncoming
-                lane = rng.uniform(-2.0, 2.0) if rng.random() < 0.7 else rng.choice([-3.5, 3.5])
-                pos = np.array([lane, rng.uniform(25.0, 70.0)])
-                vel = np.array([0.0, -rng.uniform(3.0, 7.0)])
-                head = np.array([0.0, -1.0])
-            else:  # same direction, adjacent lane (merge-like)
-                pos = np.array([rng.choice([-3.5, 3.5]), rng.uniform(-40.0, 40.0)])
-                if abs(pos[1]) < 10.0:
-                    pos[1] = 10.0 * np.sign(pos[1] or 1.0)
-                vel = np.array([0.0, rng.uniform(4.0, 6.0)])
-                head = np.array([0.0, 1.0])
-        else:
-            dirs = (np.array([0.0, -1.0]), np.array([1.0, 0.0]), np.array([-1.0, 0.0]),
-                    np.array([0.0, 1.0]))
-            head = dirs[(j - 1) % 4]
-            right = np.array([head[1], -head[0]])
-            pos = -head * rng.uniform(12.0, 45.0) + 1.75 * right
-            pos = pos + head * 8.0 * ((j - 1) // 4)  # queue behind on the same approach
-            vel = head * rng.uniform(4.0, 12.0)
-        agents.append(_Agent(f"v{j}", pos, vel, head, np.zeros(2)))
-    if model is Model.PATH:
-        agents[0].position = np.array([1.75, -rng.uniform(15.0, 35.0)])
-    return agents
-
-
-def _advance(agents: list[_Agent], ego_cmd: FloatArray, rng: np.random.Generator,
-             model: Model, dt: float, amax: float) -> None:
-    for i, a in enumerate(agents):
-        if i == 0:
-            acc = np.asarray(ego_cmd, float)
-        else:  # a jerk-limited random walk of the acceleration
-            a.accel = np.clip(a.accel + rng.normal(0.0, 0.5, 2) * dt, -1.0, 1.0)
-            acc = a.accel
-        if model is Model.PATH:
-            acc = float(np.clip(acc @ a.heading, -amax, amax)) * a.heading
-        acc = np.clip(acc, -amax, amax)
-        a.position = a.position + a.velocity * dt
-        a.velocity = a.velocity + acc * dt
-        if model is Model.PATH and a.velocity @ a.heading < 0.0:
-            a.velocity = np.zeros(2)  # path agents do not reverse
-
-
-@dataclasses.dataclass
 class _Sample:
     predictor: float
     corrector: float
@@ -281,12 +214,23 @@ def _sample(dec: Decision, cpu: float, game: Game | None, path: str,
                    corrector_cpu=clock.cpu["correct"])
 
 
+@dataclasses.dataclass
+class _Tick:
+    """One tick of the driving planner, kept for the reference planner's pass."""
+    fresh: bool  #: the first tick of an episode (the planners are reset before it)
+    t: float
+    obs: list[Observation]
+    sample: _Sample | None  #: the timed sample it belongs to (None: warm-up or not stored)
+    game: Game | None
+    warm_start: FloatArray | None
+
+
 def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
                episode_ticks: int, config: PlannerConfig, keep_games: bool,
                on_tick: Callable[[int], None] | None = None,
                cache: ProblemCache | None = None, store: bool = True,
-               options: SolverOptions | None = None, compare: bool = False
-               ) -> list[_Sample]:
+               options: SolverOptions | None = None, compare: bool = False,
+               interleave: bool = False) -> list[_Sample]:
     """``count`` closed-loop decisions after ``warmup``; with ``store=False`` nothing is
     kept (the memory run must not measure its own list of samples).
 
@@ -296,7 +240,14 @@ def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
     commands), and its figures are the samples' ``ref``; and the reference potential
     solver solves the first planner's very game of each tick from the same warm start
     (``same_game_reference``: the two planners' own games differ once their answers
-    have, through the warm start and the K2 box)."""
+    have, through the warm start and the K2 box).
+
+    The two planners are timed in blocks by default: the driving planner's whole run
+    first (its ticks kept), then the reference planner's over the same ticks, resets
+    and warm-up, then the same-game solves; a node runs one path alone, so each path is
+    timed with only its own code and data in the caches. ``interleave`` times them
+    alternately, tick by tick, as before (each path's call then follows the other's).
+    The outputs are the same either way; only the times differ."""
     rng = np.random.default_rng([seed, n, 0 if model is Model.PLANAR else 1])
     opts = options if options is not None else SolverOptions()
     cache = cache if cache is not None else ProblemCache(config.max_iter, opts)
@@ -309,38 +260,59 @@ def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
     ref_clock = _StageClock(reference) if reference is not None else None
     same_game = PotentialSolver(config, cache) if compare else None
     out: list[_Sample] = []
+    ticks: list[_Tick] = []
     done = 0
-    agents: list[_Agent] = []
+    agents: list[Agent] = []
     tick = episode_ticks
     while done < warmup + count:
-        if tick >= episode_ticks:
+        fresh = tick >= episode_ticks
+        if fresh:
             agents, tick = scene(rng, n, model), 0
             planner.reset()
-            if reference is not None:
-                reference.reset()
         obs = [a.observation() for a in agents]
         cpu0, wall0 = time.process_time(), time.perf_counter()
         dec = planner.step(tick * config.dt, obs[0], obs[1:])
         cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
+        sample = None
         if done >= warmup and store:
-            out.append(_sample(dec, cpu, solver.last_game if keep_games else None,
-                               planner.options.path, clock, wall))
-        if reference is not None and same_game is not None and ref_clock is not None:
-            cpu0, wall0 = time.process_time(), time.perf_counter()
-            ref = reference.step(tick * config.dt, obs[0], obs[1:])
-            cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
-            if done >= warmup and store:
-                out[-1].ref = _sample(ref, cpu, None, reference.options.path, ref_clock,
-                                      wall)
-                if solver.last_game is not None and not math.isnan(dec.diagnostics.potential):
-                    out[-1].same_game_reference = same_game.solve(
-                        solver.last_game, solver.last_warm_start).value
+            sample = _sample(dec, cpu, solver.last_game if keep_games else None,
+                             planner.options.path, clock, wall)
+            out.append(sample)
+        if reference is not None and ref_clock is not None:
+            keep = sample is not None and not math.isnan(dec.diagnostics.potential)
+            warm = solver.last_warm_start
+            ticks.append(_Tick(fresh, tick * config.dt, obs, sample,
+                               solver.last_game if keep else None,
+                               None if warm is None or not keep else np.array(warm)))
+            if interleave:
+                _reference_pass(reference, ref_clock, ticks[-1:], same_game)
+                ticks.clear()
         done += 1
         if on_tick is not None:
             on_tick(done)
-        _advance(agents, dec.command, rng, model, config.dt, config.accel_max)
+        advance(agents, dec.command, rng, model, config.dt, config.accel_max)
         tick += 1
+    if reference is not None and ref_clock is not None and ticks:
+        _reference_pass(reference, ref_clock, ticks, same_game)
     return out
+
+
+def _reference_pass(reference: PCPGPlanner, clock: _StageClock, ticks: Sequence[_Tick],
+                    same_game: PotentialSolver | None) -> None:
+    """The reference planner over ``ticks`` (timed into each sample's ``ref``), then the
+    reference solver on each kept tick's very game and warm start."""
+    for tk in ticks:
+        if tk.fresh:
+            reference.reset()
+        cpu0, wall0 = time.process_time(), time.perf_counter()
+        ref = reference.step(tk.t, tk.obs[0], tk.obs[1:])
+        cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
+        if tk.sample is not None:
+            tk.sample.ref = _sample(ref, cpu, None, reference.options.path, clock, wall)
+    if same_game is not None:
+        for tk in ticks:
+            if tk.sample is not None and tk.game is not None:
+                tk.sample.same_game_reference = same_game.solve(tk.game, tk.warm_start).value
 
 
 def _timings(samples: Sequence[_Sample]) -> dict[str, Any]:
@@ -406,11 +378,12 @@ def run_size(n: int, model: Model, *, decisions: int = 200, warmup: int = 20, se
              episode_ticks: int = 20, config: PlannerConfig | None = None,
              reference: bool | None = None, br_decisions: int = 50,
              br_budget: float = 30.0, path: str = "reference",
-             compare: bool | None = None) -> dict[str, Any]:
+             compare: bool | None = None, interleave: bool = False) -> dict[str, Any]:
     """Figures of one size and model (see :func:`run_bench` for the keys).
 
     ``path`` is the planner's solver path; ``compare`` (default: when the path is not the
-    reference) also runs the reference planner on the same ticks (:func:`_comparison`).
+    reference) also runs the reference planner on the same ticks (:func:`_comparison`),
+    timed in blocks or, with ``interleave``, tick by tick (:func:`_decisions`).
     Best-response dynamics runs on up to ``br_decisions`` of the timed games, evenly
     spaced, and stops taking new games after ``br_budget`` s (at least one game)."""
     cfg = config or bench_config()
@@ -421,7 +394,8 @@ def run_size(n: int, model: Model, *, decisions: int = 200, warmup: int = 20, se
     load = machine()["load_1min"]
     samples = _decisions(n, model, decisions, warmup=warmup, seed=seed,
                          episode_ticks=episode_ticks, config=cfg, keep_games=True,
-                         options=SolverOptions(path=path), compare=compare)
+                         options=SolverOptions(path=path), compare=compare,
+                         interleave=interleave)
     out: dict[str, Any] = {"model": model.value, "solver_path": path,
                            "decisions": len(samples), **_timings(samples),
                            "global_hit_rate": None, "reference_decisions": 0,
@@ -540,7 +514,7 @@ def run_bench(agents: Sequence[int] = (2, 3, 5, 10, 20), *, decisions: int = 200
               use_tracemalloc: bool = False, ros: bool = False, ros_runs: int = 3,
               ros_executors: Sequence[str] = ("lean",),
               progress: Callable[[str], None] | None = None,
-              path: str = "kernel") -> dict[str, Any]:
+              path: str = "kernel", interleave: bool = False) -> dict[str, Any]:
     """The whole benchmark as a JSON-ready dict.
 
     ``sizes[str(N)]`` holds the planar figures (``total``, ``predictor``, ``corrector``
@@ -561,10 +535,13 @@ def run_bench(agents: Sequence[int] = (2, 3, 5, 10, 20), *, decisions: int = 200
     whose very game (and warm start) the reference solver minimises to the same potential
     within 1e-6 relative (``same_minimum_games`` of them; ``lower_when_different``: the
     share of the others where this path's is lower; ``same_potential_rate_own_games``:
-    the same rate for the two planners' own games, which drift apart).
+    the same rate for the two planners' own games, which drift apart). ``timing`` says
+    how the two paths were timed: ``"blocks"`` (each path's run of a size whole, the
+    default) or ``"interleaved"`` (tick by tick, ``interleave``).
     """
     out: dict[str, Any] = {"machine": machine(), "decisions_per_size": decisions,
                            "warmup": warmup, "seed": seed, "solver_path": path,
+                           "timing": "interleaved" if interleave else "blocks",
                            "commit": source_commit(),
                            "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                            "sizes": {}}
@@ -580,7 +557,7 @@ def run_bench(agents: Sequence[int] = (2, 3, 5, 10, 20), *, decisions: int = 200
             if progress:
                 progress(f"size {n} {model.value}")
             fig = run_size(n, model, decisions=decisions, warmup=warmup, seed=seed,
-                           br_decisions=br_decisions, path=path)
+                           br_decisions=br_decisions, path=path, interleave=interleave)
             if model is models[0]:
                 entry.update(fig)
             else:

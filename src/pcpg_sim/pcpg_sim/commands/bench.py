@@ -51,7 +51,8 @@ def _table(result: dict[str, Any]) -> str:
     m = result["machine"]
     lines = [f"machine: {m['cpu']}, {m['cores']} cores, load {m['load_1min']:.2f}; "
              f"{result['decisions_per_size']} decisions per size after {result['warmup']} "
-             f"warm-up; solver path {result['solver_path']}", "",
+             f"warm-up; solver path {result['solver_path']}, the paths timed "
+             f"{result.get('timing', 'interleaved')}", "",
              "| N | model | total med/p90/p99/max (ms) | predictor med (ms) | corrector med (ms)"
              " | step CPU med/p99 (ms) | iters | hit rate | reference total med/p99 (ms) |"
              " speedup | same minimum | BR med (ms) | BR opts | BR/potential |",
@@ -184,7 +185,7 @@ def _run(args: argparse.Namespace) -> int:
                        memory_decisions=args.memory, use_tracemalloc=args.tracemalloc,
                        ros=args.ros, ros_runs=args.ros_runs,
                        ros_executors=args.ros_executors, progress=progress,
-                       path=args.path)
+                       path=args.path, interleave=args.interleave)
     if args.json:
         print(json.dumps(result, default=float))
     else:
@@ -231,6 +232,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
                    help="solver path timed (default kernel: the compiled decision kernel, "
                         "with the reference path run on the same ticks for the speed-up "
                         "and same-minimum figures; reference: the NumPy/CasADi path alone)")
+    p.add_argument("--interleave", action="store_true",
+                   help="time the kernel and the reference tick by tick, alternately (each "
+                        "path's call then follows the other's; default: each path's run of "
+                        "a size timed whole, over the same ticks, as a node runs one path)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=_run)
