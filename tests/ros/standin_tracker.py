@@ -7,7 +7,10 @@ publishes, best effort (``qos_profile_sensor_data``), the ego's odometry at ``--
 the ego's grid (k / ego_hz) and the tracked agents' at ``--agent-hz`` stamped
 ``--skew`` s after their grid (k / agent_hz + skew); agent ``--gap-agent`` is not
 published while its stamp is in [``--gap-from``, ``--gap-to``) (a track lost). Every
-agent moves at constant velocity from sim time 0, so a jump moves the scene back too.
+agent moves at constant velocity from sim time 0, so a jump moves the scene back too;
+with ``--mirror-after-jump`` the agents' lateral positions are mirrored (x -> -x) from
+the jump on: another stretch of a looped log, whose agents keep other lanes than the
+lanes the planners latched before it.
 It ignores the planner (open loop) and stops after ``--duration`` s of wall time. Its
 clock starts once both odometry publishers have ``--subscribers`` matched readers
 (best-effort samples sent before a reader matched are lost, not retransmitted).
@@ -44,8 +47,10 @@ SCENE = {
 }
 
 
-def odometry(agent_id: str, stamp: float) -> Odometry:
+def odometry(agent_id: str, stamp: float, *, mirror: bool = False) -> Odometry:
     (x, y), (vx, vy) = SCENE[agent_id]
+    if mirror and agent_id != "ego":
+        x, vx = -x, -vx
     obs = Observation(agent_id, stamp, (x + vx * stamp, y + vy * stamp), (vx, vy),
                       yaw=math.atan2(vy, vx))
     return to_odometry(obs)
@@ -67,6 +72,7 @@ def main() -> None:
     ap.add_argument("--gap-from", type=float, default=102.0)
     ap.add_argument("--gap-to", type=float, default=103.5)
     ap.add_argument("--subscribers", type=int, default=2)
+    ap.add_argument("--mirror-after-jump", action="store_true")
     ap.add_argument("--log", required=True)
     args = ap.parse_args()
 
@@ -110,7 +116,8 @@ def main() -> None:
             for agent in ("car_a", "car_b"):
                 if agent == args.gap_agent and args.gap_from <= stamp < args.gap_to:
                     continue
-                pub_agents.publish(odometry(agent, stamp))
+                pub_agents.publish(odometry(agent, stamp,
+                                            mirror=jumped and args.mirror_after_jump))
                 log.write(json.dumps({"agent": agent, "stamp": stamp, "sim": sim,
                                       "wall": time.time()}) + "\n")
 
