@@ -3,14 +3,20 @@
 unconfigured -> configure -> inactive (nothing out, inputs flowing) -> activate (commands
 and predictions) -> deactivate (nothing out) -> cleanup -> shutdown, with each trigger
 (lockstep ticks; the rate timer fed by a free-running feed); a configure with a bad
-parameter fails cleanly and a good value set while unconfigured then configures."""
+parameter fails cleanly and a good value set while unconfigured then configures; an
+inactive corrector (configured, and deactivated) beside an active predictor and a running
+feed advertises ``ego/cmd_accel`` (as a managed node's publishers are, from configure) and
+publishes nothing on it or on any of its other topics."""
 
 from __future__ import annotations
 
+import collections
 import time
 from typing import Any
 
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import AccelStamped
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState, GetState
 from nav_msgs.msg import Odometry
@@ -18,8 +24,20 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.context import Context
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.parameter import Parameter
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
 
-from pcpg_msgs_py import EGO_ODOM, PREDICTION, qos_profile, seconds_to_ns
+from pcpg_msgs_py import (
+    CMD,
+    CORRECTED,
+    CORRECTOR_STATUS,
+    DIAGNOSTICS,
+    EGO_ODOM,
+    MARKERS,
+    PREDICTION,
+    qos_profile,
+    seconds_to_ns,
+)
 from pcpg_planner.core.errors import ConfigError
 from pcpg_planner.nodes.corrector_node import CorrectorNode
 
@@ -251,3 +269,94 @@ def test_the_rate_trigger_plans_only_while_active(graph_factory):
     feed(g, 1.5, t0=t0)  # six periods: the timers are gone with the inputs
     assert outputs(g) == before
     assert [state(g, n) for n in NODES] == ["inactive", "inactive"]
+
+
+QUIET_PREDICTIONS = 8
+"""Predictions an inactive corrector gets in each quiet stretch below (each one that an
+active corrector answers at once, in the same executor, with a command, a corrected
+prediction, a status and markers)."""
+
+
+@pytest.mark.parametrize("trigger", ["lockstep", "rate"])
+def test_an_inactive_corrector_publishes_nothing_while_a_predictor_runs(graph_factory,
+                                                                        trigger):
+    run = {"planner.time_budget": 10.0, "max_age": 0.0, "trigger": trigger, "rate_hz": 4.0}
+    g = graph_factory(predictor=run,  # autostart: active, planning the feed
+                      corrector={**run, "autostart": False, "publish_markers": True},
+                      wait_for_matching=False)
+    heard: collections.Counter[str] = collections.Counter()  # every message, by kind
+    for kind, msg_type, topic in (("command", AccelStamped, CMD),
+                                  ("corrected", MultiDOFJointTrajectory, CORRECTED),
+                                  ("prediction", MultiDOFJointTrajectory, PREDICTION)):
+        g.driver.create_subscription(msg_type, topic, lambda m, k=kind: heard.update([k]),
+                                     qos_profile(topic))
+    g.driver.create_subscription(DiagnosticArray, DIAGNOSTICS, lambda m: heard.update(
+        "status" for s in m.status if s.name == CORRECTOR_STATUS), qos_profile(DIAGNOSTICS))
+    g.driver.create_subscription(MarkerArray, MARKERS, lambda m: heard.update(
+        "markers" for _ in m.markers[:1] if m.markers[0].ns.startswith("corrector/")),
+        qos_profile(MARKERS))
+    kinds = ("command", "corrected", "status", "markers")
+
+    def corrector_out() -> tuple[int, ...]:
+        return tuple(heard[k] for k in kinds)
+
+    t0 = time.time()
+    k = 0
+
+    def predictions(n: int) -> None:
+        """Feed until ``n`` more predictions are heard (lockstep: one tick each)."""
+        nonlocal k
+        want = heard["prediction"] + n
+        if trigger == "rate":
+            def enough() -> bool:
+                """predictions"""
+                return heard["prediction"] >= want
+            feed(g, 60.0, until=enough, t0=t0)
+            return
+        while heard["prediction"] < want:
+            g.tick(k, wait=False)
+            g.spin_until(lambda n=heard["prediction"]: heard["prediction"] > n, 30.0,
+                         f"the prediction of tick {k}")
+            k += 1
+
+    g.spin_until(lambda: g.pub_ego.get_subscription_count() == 1, 30.0, "the predictor")
+    assert change(g, "pcpg_corrector", "configure")
+    assert state(g, "pcpg_corrector") == "inactive"
+    # configured: ego/cmd_accel is advertised (the predictor's publisher matched), as a
+    # managed node's publishers are from configure on; nothing is published on it
+    command_topic = f"{g.ns}/{CMD}"
+    g.spin_until(lambda: g.driver.count_publishers(command_topic) == 1, 15.0,
+                 "ego/cmd_accel advertised")
+    g.count_inputs()
+    predictions(QUIET_PREDICTIONS)
+    quiet_window(g, 1.5)  # lockstep: the corrector's watchdog (prediction_timeout 1 s)
+    assert corrector_out() == (0, 0, 0, 0), heard
+    quiet = heard["prediction"]
+
+    # active: the same feed is answered (the counters can count)
+    assert change(g, "pcpg_corrector", "activate")
+    g.spin_until(lambda: g.pub_ego.get_subscription_count() == 2, 10.0, "its inputs")
+    g.count_inputs()
+    while heard["command"] < 3:
+        predictions(1)
+    assert min(corrector_out()) >= 1, heard
+
+    # deactivated while the predictor and the feed go on: nothing more after what was in
+    # flight at the transition
+    assert change(g, "pcpg_corrector", "deactivate")
+    assert state(g, "pcpg_corrector") == "inactive"
+    g.spin_until(lambda: g.pub_ego.get_subscription_count() == 1, 10.0, "its inputs dropped")
+    g.count_inputs()
+    landed = corrector_out()
+    predictions(1)  # what was in flight lands
+    settled = corrector_out()
+    assert all(b - a <= 1 for a, b in zip(landed, settled, strict=True)), (landed, settled)
+    predictions(QUIET_PREDICTIONS)
+    quiet_window(g, 1.5)
+    assert corrector_out() == settled, (settled, heard)
+    assert g.driver.count_publishers(command_topic) == 1  # still advertised, silent
+    assert heard["prediction"] - quiet >= QUIET_PREDICTIONS + 1
+    print(f"\ninactive corrector ({trigger}, pytest -s): {quiet} predictions while "
+          f"configured, {heard['prediction'] - quiet} after (active and deactivated); "
+          f"corrector's {dict(zip(kinds, settled, strict=True))} all while active, none "
+          "while inactive")

@@ -8,7 +8,9 @@ the corrected prediction, the safety-conscious best response. Publishes the comm
 ``ego/cmd_accel`` (stamped t, the tick it answers), the corrected prediction of the others
 with the ego's response on ``pcpg/corrected_prediction``, diagnostics and markers. A tick
 whose partner never comes is skipped (counted, warned) once a newer pair is complete.
-``ego/cmd_accel`` is advertised only once a ``pcpg/prediction`` publisher is matched.
+``ego/cmd_accel`` is advertised only once a ``pcpg/prediction`` publisher is matched
+(configured: also while inactive, when nothing is published on it; see
+:mod:`~pcpg_planner.nodes.lifecycle`).
 Faults get the core's braking fallback, flagged ERROR: a snapshot whose prediction has not
 come ``prediction_timeout`` s (wall) after it (the predictor is down or late), a snapshot
 older than ``max_age``, a failed or empty prediction, a failed corrector solve, and a tick

@@ -10,7 +10,14 @@ What a node holds in each primary state, and what each transition does:
   (``FAILURE``, one ERROR line naming the key; the node stays unconfigured), never the
   process.
 - **inactive**: all of that, and no odometry subscription: nothing is planned or
-  published (no command, no prediction, no diagnostics).
+  published (no command, no prediction, no diagnostics). The publishers exist and are
+  advertised (the corrector's ``ego/cmd_accel`` once a ``pcpg/prediction`` publisher is
+  matched), as a ROS 2 managed node's are from configure on (``rclcpp_lifecycle``'s
+  lifecycle publishers are created in ``on_configure`` and drop what is published while
+  inactive); here nothing reaches them: every decision comes from an odometry input or
+  a timer that only activate creates, behind the gate :attr:`PlannerNode.active`
+  (tests/nodes/test_lifecycle.py: zero messages from an inactive corrector beside an
+  active predictor and a running feed, both triggers).
 - **activate**: the odometry inputs are created (a fresh input: nothing from before the
   activation is planned) and the stage forgets its last tick (not its lanes); decisions
   are planned and published from the first complete snapshot on.
