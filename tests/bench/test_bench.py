@@ -202,22 +202,26 @@ def test_kernel_and_reference_planners_see_the_same_ticks():
     assert all(bench.same_minimum(s.potential, s.same_game_reference) for s in samples)
 
 
-def test_blocks_and_interleaved_timing_give_the_same_figures():
-    """Timing the two paths in blocks (the default) or tick by tick changes only the
-    times: every potential, iteration count and same-game minimum is the same, bit for
-    bit, across episodes (``episode_ticks`` = 3: two resets in the 7 ticks)."""
+def test_blocks_interleaved_and_prebuilt_give_the_same_figures():
+    """Timing the two paths in blocks (the default) or tick by tick, with or without the
+    size's problems prebuilt, changes only the times: every potential, iteration count
+    and same-game minimum is the same, bit for bit, across episodes (``episode_ticks``
+    = 3: two resets in the 7 ticks)."""
     runs = [bench._decisions(2, Model.PLANAR, 6, warmup=1, seed=4, episode_ticks=3,
                              config=bench.bench_config(), keep_games=True,
                              options=SolverOptions(path="kernel"), compare=True,
-                             interleave=interleave)
-            for interleave in (False, True)]
-    blocks, alternate = runs
-    assert len(blocks) == len(alternate) == 6
-    for a, b in zip(blocks, alternate):
-        assert a.ref is not None and b.ref is not None
-        assert (a.potential, a.ref.potential, a.ref.iterations, a.same_game_reference) == (
-            b.potential, b.ref.potential, b.ref.iterations, b.same_game_reference)
-        assert not math.isnan(a.same_game_reference)
+                             interleave=interleave, prebuild=prebuild)
+            for interleave, prebuild in ((False, True), (True, True), (False, False))]
+
+    def figures(samples):
+        assert all(s.ref is not None and not math.isnan(s.same_game_reference)
+                   for s in samples)
+        return [(s.potential, s.iterations, s.ref.potential, s.ref.iterations,
+                 s.same_game_reference) for s in samples]
+
+    blocks = figures(runs[0])
+    assert len(blocks) == 6
+    assert figures(runs[1]) == blocks and figures(runs[2]) == blocks
 
 
 def test_pcpg_bench_table_and_argument_checks(capsys):

@@ -38,6 +38,7 @@ from pcpg_planner.core.solver import (
     best_response_dynamics,
     reference_minimum,
 )
+from pcpg_planner.nodes.warmup import warm_sizes
 from pcpg_sim.bench_scenes import Agent, advance, scene
 
 __all__ = [
@@ -230,7 +231,7 @@ def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
                on_tick: Callable[[int], None] | None = None,
                cache: ProblemCache | None = None, store: bool = True,
                options: SolverOptions | None = None, compare: bool = False,
-               interleave: bool = False) -> list[_Sample]:
+               interleave: bool = False, prebuild: bool = True) -> list[_Sample]:
     """``count`` closed-loop decisions after ``warmup``; with ``store=False`` nothing is
     kept (the memory run must not measure its own list of samples).
 
@@ -247,7 +248,14 @@ def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
     and warm-up, then the same-game solves; a node runs one path alone, so each path is
     timed with only its own code and data in the caches. ``interleave`` times them
     alternately, tick by tick, as before (each path's call then follows the other's).
-    The outputs are the same either way; only the times differ."""
+    The outputs are the same either way; only the times differ.
+
+    ``prebuild`` first builds and solves the predictor's problems of this game size on
+    every solver path (:func:`~pcpg_planner.nodes.warmup.warm_sizes`, into the problem
+    cache both planners share), as a node does at start for every size up to its
+    player cap; without it a path's first fallback to SQP builds the problem inside a
+    timed decision (5.7 s of CPU at N = 50 planar), or inside the other path's ticks
+    when they are interleaved."""
     rng = np.random.default_rng([seed, n, 0 if model is Model.PLANAR else 1])
     opts = options if options is not None else SolverOptions()
     cache = cache if cache is not None else ProblemCache(config.max_iter, opts)
@@ -255,6 +263,8 @@ def _decisions(n: int, model: Model, count: int, *, warmup: int, seed: int,
     solver = RecordingSolver(planner.solver)
     planner.solver = solver
     clock = _StageClock(planner)
+    if prebuild:  # as a node does at start for its capped sizes (nodes/warmup.py)
+        warm_sizes(planner.predictor, [n - 1])
     reference = (PCPGPlanner(config, method="pcpg", model=model, cache=cache,
                              options=SolverOptions()) if compare else None)
     ref_clock = _StageClock(reference) if reference is not None else None

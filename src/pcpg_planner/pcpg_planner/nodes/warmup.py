@@ -10,6 +10,7 @@ trace of them (no memory, no lanes, no counted solve).
 from __future__ import annotations
 
 import time
+from collections.abc import Iterable
 
 import numpy as np
 
@@ -19,7 +20,7 @@ from pcpg_planner.core.nlp import ProblemCache
 from pcpg_planner.core.options import SolverOptions
 from pcpg_planner.core.predictor import Predictor
 
-__all__ = ["kernel_note", "warm_kernel", "warm_tick", "warm_up"]
+__all__ = ["kernel_note", "warm_kernel", "warm_sizes", "warm_tick", "warm_up"]
 
 Stage = Predictor | Corrector
 
@@ -44,16 +45,25 @@ def warm_up(stage: Stage, max_others: int) -> None:
     answers are dropped, so no decision depends on them."""
     if max_others <= 0:
         return
+    warm_sizes(stage, range(max_others + 1))
+
+
+def warm_sizes(stage: Stage, counts: Iterable[int]) -> None:
+    """:func:`warm_up`'s dummy ticks for the games of each count of others in
+    ``counts`` alone (every solver path, and for a corrector every count of near
+    others): what a caller that knows its game sizes runs before timing or serving
+    them, e.g. ``pcpg bench`` for the size it times."""
     ego = Observation(id="ego", position=np.zeros(2), velocity=np.array([0.0, 5.0]))
     correct = isinstance(stage, Corrector)
     scratch = ProblemCache(stage.config.max_iter, stage.options) if correct else None
+    sizes = list(counts)
     for path in ("sqp", "ipopt") if correct else ("sqp", "ipopt", "newton"):
         options = stage.options.for_solver_path(path)
         forced = _copy(stage, options)
         source = None if scratch is None else Predictor(
             stage.config, model=stage.model, cache=scratch, options=options,
             others_model=stage.beliefs.others_model)
-        for n in range(max_others + 1):
+        for n in sizes:
             # the corrector solves the safe problem with the constraints of the `near`
             # others only when the rest cannot reach the ego (one problem per subset
             # size): one tick per count of near others builds and solves each; the
