@@ -92,6 +92,7 @@ from pcpg_planner.core.config import PlannerConfig
 from pcpg_planner.core.correction import Corrector
 from pcpg_planner.core.decision import (
     Diagnostics,
+    Observation,
     Prediction,
     PredictorResult,
     nearest_players,
@@ -130,6 +131,8 @@ class CorrectorNode(PlannerNode):
         self.input: OdometryInput | TrackInput | None = None
         self.pub_cmd: Publisher | None = None  # advertised once a predictor is matched
         self.ticks: TickPairing[Snapshot, bytes | MultiDOFJointTrajectory] = TickPairing()
+        #: (snapshot, max_players, ego, others) of the tick waiting for its prediction
+        self._prepared: tuple[Snapshot, int, Observation, list[Observation]] | None = None
         super().__init__(name, NODE_PARAMS, **kwargs)
 
     def configure_stage(self, config: PlannerConfig, opts: dict[str, Any],
@@ -217,8 +220,26 @@ class CorrectorNode(PlannerNode):
     def on_snapshot(self, snapshot: Snapshot) -> None:
         if not self.active:
             return
-        if self.ticks.add_snapshot(seconds_to_ns(snapshot.stamp), snapshot, time.monotonic()):
-            self._answer_complete()
+        ns = seconds_to_ns(snapshot.stamp)
+        if not self.ticks.add_snapshot(ns, snapshot, time.monotonic()):
+            return  # the tick is done
+        if ns not in self.ticks.predictions and snapshot.ego is not None:
+            # its prediction is still on the way: the players now, beside its solve
+            self._prepared = (snapshot, self.max_players, *self._players(snapshot))
+        self._answer_complete()
+
+    def _players(self, snapshot: Snapshot) -> tuple[Observation, list[Observation]]:
+        """The tick's (ego, others) as the stage takes them (:func:`snapshot_to_core`, the
+        ``max_players`` nearest): prepared when the snapshot came, if it is the snapshot
+        prepared and the cap is the same, so the work waits beside the predictor's solve
+        instead of after the prediction's arrival (the same pure functions of the
+        snapshot either way)."""
+        prepared, self._prepared = self._prepared, None
+        if prepared is not None and prepared[0] is snapshot \
+                and prepared[1] == self.max_players:
+            return prepared[2], prepared[3]
+        ego, others = snapshot_to_core(snapshot)
+        return ego, nearest_players(ego, others, self.max_players)
 
     def on_prediction(self, msg: bytes | MultiDOFJointTrajectory) -> None:
         """One ``pcpg/prediction``: serialized (the raw subscription) or a message."""
@@ -367,9 +388,8 @@ class CorrectorNode(PlannerNode):
                 prediction = None if data is None else core_prediction(data)
             except MsgsError as exc:
                 self.get_logger().warning(f"Unreadable prediction at {snapshot.stamp} s: {exc}")
-        ego, others = snapshot_to_core(snapshot)
+        ego, others = self._players(snapshot)
         self.references.apply(self.stage.beliefs, snapshot.stamp, ego.id)
-        others = nearest_players(ego, others, self.max_players)
         start = time.perf_counter()
         decision = self.stage.correct(snapshot.stamp, ego, others, prediction,
                                       deadline=start + self.time_budget, observed=observed)
