@@ -12,6 +12,7 @@ overhead over the stages ``pcpg bench --ros`` reports; the probe adds a few micr
 per stamp.
 
     ROS_DOMAIN_ID=17 .venv/bin/python tools/ros_timeline.py [--run 0] [--executor events]
+    ROS_DOMAIN_ID=17 .venv/bin/python tools/ros_timeline.py --fine   # the steps of hop 2
     .venv/bin/python tools/ros_timeline.py --codecs   # per-message write/read cost [us]
 
 ``--codecs`` instead times, per message of the oncoming graph (2 agents, 4 steps), the
@@ -68,9 +69,17 @@ def _install():
     _wrap(corrector_node.CorrectorNode, "on_prediction", "on_prediction")
     _wrap(sim_node.SimNode, "publish_tick", "publish_tick")
     _wrap(sim_node.SimNode, "on_cmd", "on_cmd")
+    if os.environ.get("PCPG_PROBE_FINE"):  # --fine: the glue on either side of hop 2
+        _wrap(predictor_node, "prediction_data", "pdata")
+        _wrap(predictor_node, "trajectory_cdr", "pcdr")
+        _wrap(corrector_node, "trajectory_from_cdr", "cread")
+        _wrap(corrector_node.CorrectorNode, "_decide", "cdecide")
+        _wrap(corrector_node, "accel_cdr", "cacc")
 
 if os.environ.get("PCPG_PROBE"):
     _install()
+    import gc
+    gc.callbacks.append(lambda phase, info: _log.append((f"gc{phase}", _pc())))
     @atexit.register
     def _dump():
         with open(os.path.join(os.environ["PCPG_PROBE"], f"{os.getpid()}.txt"), "w") as fh:
@@ -85,6 +94,13 @@ PATH = (("sim", "publish_tick>"), ("sim", "pub:odom"), ("pred", "clock>"), ("pre
         ("sim", "on_cmd>"))
 
 
+#: ``--fine``: the predictor's prediction written, the corrector's read and glue
+FINE_PATH = (("pred", "predict<"), ("pred", "pdata>"), ("pred", "pcdr<"),
+             ("pred", "pub>:prediction"), ("corr", "on_prediction>"), ("corr", "cdecide>"),
+             ("corr", "cread>"), ("corr", "cread<"), ("corr", "correct>"),
+             ("corr", "correct<"), ("corr", "cacc<"), ("corr", "pub>:cmd_accel"),
+             ("sim", "on_cmd>"))
+
 #: the three parts of a tick outside the two stages: (from, to) of each, per tick
 SEGMENTS = {
     "sim's first publish -> predictor's stage (hop 1)": (("sim", "pub>:clock"),
@@ -94,6 +110,31 @@ SEGMENTS = {
     "corrector's stage -> sim's command callback (hop 3)": (("corr", "correct<"),
                                                             ("sim", "on_cmd>")),
 }
+
+
+def _collections(folder: Path) -> dict[str, list[float]]:
+    """Per process, the garbage collections [ms] between the sim's second tick out and its
+    last (the ticks the figures are taken over)."""
+    rows = {f.stem: [line.split() for line in f.read_text().splitlines()]
+            for f in folder.glob("*.txt")}
+    ticks = sorted(float(t) for r in rows.values() for name, t in r if name == "publish_tick>")
+    out: dict[str, list[float]] = {}
+    for pid, r in rows.items():
+        names = {name for name, _ in r}
+        role = ("sim" if "publish_tick>" in names else "pred" if "on_snapshot>" in names
+                else "corr" if "on_prediction>" in names else None)
+        if role is None or len(ticks) < 3:
+            continue
+        start, took = None, []
+        for name, t in r:
+            if name == "gcstart":
+                start = float(t)
+            elif name == "gcstop" and start is not None:
+                if ticks[1] <= start <= ticks[-1]:
+                    took.append(1e3 * (float(t) - start))
+                start = None
+        out[role] = took
+    return out
 
 
 def _ticks(folder: Path) -> list[dict[tuple[str, str], float]]:
@@ -166,6 +207,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--executor", choices=("lean", "single", "events"), default="lean",
                    help="the nodes' --executor (default lean)")
     p.add_argument("--codecs", action="store_true", help="time the message codecs instead")
+    p.add_argument("--fine", action="store_true",
+                   help="the steps around hop 2 instead (the prediction's write, the "
+                        "corrector's read and glue; a few more stamps)")
     args = p.parse_args(argv)
     if args.codecs:
         codecs()
@@ -177,6 +221,8 @@ def main(argv: list[str] | None = None) -> int:
         logs = Path(tmp) / "logs"
         logs.mkdir()
         os.environ["PCPG_PROBE"] = str(logs)
+        if args.fine:
+            os.environ["PCPG_PROBE_FINE"] = "1"
         os.environ["PYTHONPATH"] = os.pathsep.join(
             [tmp, *filter(None, [os.environ.get("PYTHONPATH")])])
         summary = _three_processes(seed=0, run=args.run, timeout=120.0,
@@ -185,13 +231,15 @@ def main(argv: list[str] | None = None) -> int:
             print(summary["error"], file=sys.stderr)
             return 1
         ticks = _ticks(logs)[1:-1]
+        collected = _collections(logs)
+    path = FINE_PATH if args.fine else PATH
     steps = collections.defaultdict(list)
     for tick in ticks:
-        for a, b in itertools.pairwise(PATH):
+        for a, b in itertools.pairwise(path):
             if a in tick and b in tick:
                 steps[(a, b)].append(1e3 * (tick[b] - tick[a]))
     print(f"{len(ticks)} ticks; median [ms] of each step of the critical path")
-    for a, b in itertools.pairwise(PATH):
+    for a, b in itertools.pairwise(path):
         values = steps[(a, b)]
         if values:
             print(f"  {a[0]}:{a[1]:<15} -> {b[0]}:{b[1]:<15} {statistics.median(values):7.3f}")
@@ -207,6 +255,8 @@ def main(argv: list[str] | None = None) -> int:
             total.append(sum(1e3 * (t[b] - t[a]) for a, b in SEGMENTS.values()))
     if total:
         print(f"  {'sum':<52} {statistics.median(total):7.3f}")
+    print("garbage collections during these ticks: " + ", ".join(
+        f"{role} {len(took)} ({sum(took):.3f} ms)" for role, took in sorted(collected.items())))
     over = [v for v in summary["overhead_ms"][1:] if v is not None]
     print(f"overhead median (round trip minus the reported solves): "
           f"{statistics.median(over):.3f} ms")
