@@ -9,7 +9,8 @@ trip and stages [ms], the unanswered ticks and the runs whose first tick has no 
 
 A variant is ``NAME[,KEY=VALUE]...``: ``reliable`` (the planners read the odometry
 reliably: the qos_overrides ``pcpg run`` passes), ``env:VAR=VALUE`` (an environment
-variable of the three processes), ``executor=lean|single|events``.
+variable of the three processes), ``sim:NAME=VALUE`` (a parameter of the sim),
+``executor=lean|single|events``.
 
     ROS_DOMAIN_ID=17 .venv/bin/python tools/ros_ab.py --rounds 8 base base,reliable
     ROS_DOMAIN_ID=17 .venv/bin/python tools/ros_ab.py base base2   # the noise: one code twice
@@ -35,13 +36,16 @@ NS = "/pcpg_bench"
 
 def _variant(spec: str) -> dict[str, Any]:
     _, *opts = spec.split(",")
-    out: dict[str, Any] = {"name": spec, "env": {}, "reliable": False, "executor": "lean"}
+    out: dict[str, Any] = {"name": spec, "env": {}, "sim": [], "reliable": False,
+                           "executor": "lean"}
     for opt in opts:
         if opt == "reliable":
             out["reliable"] = True
         elif opt.startswith("env:"):
             key, _, value = opt[4:].partition("=")
             out["env"][key] = value
+        elif opt.startswith("sim:"):
+            out["sim"] += ["-p", opt[4:].replace("=", ":=", 1)]
         elif opt.startswith("executor="):
             out["executor"] = opt.partition("=")[2]
         else:
@@ -67,7 +71,8 @@ def _run(v: dict[str, Any], run: int, timeout: float) -> dict[str, Any]:
                 [_exe(name), *common, "-p", "use_sim_time:=true", "-p", "trigger:=lockstep",
                  *qos], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         sim = subprocess.Popen([_exe("pcpg-sim"), *common, "-p", "seed:=0", "-p",
-                                f"run:={run}", "-p", f"timeout:={timeout}"], env=env,
+                                f"run:={run}", "-p", f"timeout:={timeout}", *v["sim"]],
+                               env=env,
                                stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
         procs.append(sim)
         out, _ = sim.communicate(timeout=120 + 30 * timeout)

@@ -25,9 +25,10 @@ def _tool():
 
 
 def test_a_variant_names_its_options():
-    v = _tool()._variant("quiet,reliable,env:PCPG_X=1,executor=single")
-    assert v == {"name": "quiet,reliable,env:PCPG_X=1,executor=single",
-                 "env": {"PCPG_X": "1"}, "reliable": True, "executor": "single"}
+    v = _tool()._variant("quiet,reliable,env:PCPG_X=1,sim:drain_timeout=2,executor=single")
+    assert v == {"name": "quiet,reliable,env:PCPG_X=1,sim:drain_timeout=2,executor=single",
+                 "env": {"PCPG_X": "1"}, "sim": ["-p", "drain_timeout:=2"], "reliable": True,
+                 "executor": "single"}
     with pytest.raises(SystemExit, match="unknown option 'fast'"):
         _tool()._variant("base,fast")
 
