@@ -21,6 +21,13 @@ with warnings.catch_warnings():  # lark's DeprecationWarning, once, outside any 
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "config" / "oncoming.yaml"
+
+#: "No period skipped" in the rate-trigger tests: the longest gap between decisions, in
+#: periods, stays under two. A decision the timer runs late (a core taken by other work)
+#: leaves a gap of one period plus its delay, and the next one comes on time; a skipped
+#: period leaves two. 1.8 tolerates a 0.4 s delay at 2 Hz (1.5 did not: 0.755 s beside
+#: two busy processes and a helper's benchmark, 03:35 UTC) and still catches the skip.
+SKIP_GAP = 1.8
 BIN = Path(sys.executable).parent
 
 

@@ -57,7 +57,7 @@ from pcpg_msgs_py import (
 )
 from pcpg_msgs_py.stamps import time_to_ns
 
-from .conftest import CONFIG, executable
+from .conftest import CONFIG, SKIP_GAP, executable
 
 pytestmark = [pytest.mark.ros, pytest.mark.serial, pytest.mark.slow]
 
@@ -176,7 +176,7 @@ def test_a_forward_jump_resets_the_planners_and_they_keep_answering(ros_env, pro
     assert len(after) >= 10, after
     rate = (len(after) - 1) / (after[-1] - after[0])
     gap = max(b - a for a, b in itertools.pairwise(after))
-    assert rate >= 0.95 * RATE_HZ and gap <= 1.5 * PERIOD, (rate, gap, after)
+    assert rate >= 0.95 * RATE_HZ and gap <= SKIP_GAP * PERIOD, (rate, gap, after)
     assert after[0] - jump_to <= 2 * PERIOD, (after[0], jump_to)
     first_wall = min(wall for wall, ns in commands if new(ns))
     assert first_wall - jump_wall <= 2 * PERIOD, first_wall - jump_wall

@@ -31,7 +31,7 @@ from rclpy.node import Node
 from pcpg_msgs_py import CMD, CORRECTOR_STATUS, parse_status, qos_profile, read_diagnostics
 from pcpg_msgs_py.stamps import time_to_ns
 
-from .conftest import CONFIG, executable
+from .conftest import CONFIG, SKIP_GAP, executable
 
 pytestmark = [pytest.mark.ros, pytest.mark.serial, pytest.mark.slow]
 
@@ -144,7 +144,7 @@ def test_rate_trigger_plans_a_foreign_feed_through_a_clock_jump(ros_env, process
     for k in (0, 1):
         rate, gap = _rate(stamps[k])
         assert stamps[k][-1] - stamps[k][0] > 3.0, stamps
-        assert rate >= 0.95 * RATE_HZ and gap <= 1.5 * PERIOD, (k, rate, gap, stamps[k])
+        assert rate >= 0.95 * RATE_HZ and gap <= SKIP_GAP * PERIOD, (k, rate, gap, stamps[k])
     # after the jump: the first command within two periods, in stamps and in wall time
     assert stamps[1][0] - jump_to <= 2 * PERIOD, (stamps[1][0], jump_to)
     first_wall = min(wall for wall, ns in commands if timeline(wall, ns * 1e-9) == 1)
