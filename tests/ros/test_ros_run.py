@@ -140,49 +140,6 @@ def test_lockstep_timeout_holds_the_last_command_and_warns(context):
         node.destroy_node()
 
 
-def test_an_unanswered_first_tick_is_sent_again_and_the_run_goes_on(context):
-    """A best-effort odometry reader that matched the sim's writers only after tick 0
-    went out never gets it, and in lockstep nobody answers: the sim sends tick 0 again
-    (the same bytes) after ``first_tick_resend`` s. Here a stand-in corrector ignores
-    the first copy of tick 0, as that late reader would, and answers every copy after:
-    the run ends with every tick answered, one resend, well inside ``timeout``."""
-    from nav_msgs.msg import Odometry
-
-    from pcpg_msgs_py import AGENTS_ODOM, EGO_ODOM, EgoCommand
-    from pcpg_msgs_py.cdr import accel_cdr, odometry_from_cdr
-
-    late = Node("late_corrector", context=context)
-    pub = late.create_publisher(AccelStamped, CMD, qos_profile(CMD))
-    copies: dict[float, list[bytes]] = {}  # tick stamp -> the ego odometry copies seen
-
-    def on_ego(data: bytes) -> None:
-        stamp = odometry_from_cdr(data).stamp
-        copies.setdefault(stamp, []).append(bytes(data))
-        if stamp > 0.0 or len(copies[stamp]) > 1:  # tick 0's first copy: not matched yet
-            pub.publish(accel_cdr(EgoCommand(stamp, (0.0, 0.0))))
-
-    late.create_subscription(Odometry, EGO_ODOM, on_ego, qos_profile(EGO_ODOM), raw=True)
-    late.create_subscription(Odometry, AGENTS_ODOM, lambda data: None,
-                             qos_profile(AGENTS_ODOM), raw=True)  # the sim waits for both
-    sim = SimNode(context=context, parameter_overrides=[
-        Parameter("timeout", value=LOCKSTEP_TIMEOUT), Parameter("first_tick_resend", value=0.2),
-        Parameter("subscribers", value=1), Parameter("collect_decisions", value=False),
-        Parameter("scenario.duration", value=2.0)])
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(late)
-    executor.add_node(sim)
-    executor.spin_until_future_complete(sim.finished, timeout_sec=LOCKSTEP_TIMEOUT / 2)
-    assert sim.finished.done()
-    summary = sim.summary
-    assert summary["ticks"] == 4 and summary["unanswered_ticks"] == 0, summary
-    assert summary["first_tick_resends"] == 1, summary
-    assert sorted(copies) == [0.0, 0.5, 1.0, 1.5]
-    assert len(copies[0.0]) == 2 and copies[0.0][0] == copies[0.0][1]  # the same bytes
-    assert all(len(copies[t]) == 1 for t in (0.5, 1.0, 1.5))  # only the first tick
-    for node in (late, sim):
-        node.destroy_node()
-
-
 def test_the_first_tick_waits_until_every_reader_matched_its_writers(context):
     """A start condition of :func:`unmatched`: while one reader of ``pcpg/prediction``
     has not matched the writer (here never: it asks for transient local of a volatile

@@ -79,7 +79,7 @@ STACK_KEYS = frozenset({
     "trigger", "rate_hz", "track_timeout", "max_extrapolation", "jump_threshold",
     # sim
     "scenario_name", "seed", "run", "lockstep", "timeout", "speed", "subscribers",
-    "collect_decisions", "drain_timeout", "first_tick_resend"})
+    "collect_decisions", "drain_timeout"})
 """Top-level parameters of the stack's nodes (a test checks it against their lists)."""
 _ROS_KEYS = frozenset({"use_sim_time", "start_type_description_service",
                        "start_parameter_event_publisher"})

@@ -5,9 +5,7 @@ Each tick t it publishes ``/clock`` = t, one ``agents/odom`` per surrounding age
 the world (once the ego's command for t is in, so not inside the round trip); the ego's
 acceleration comes from ``ego/cmd_accel``. Lockstep (default): the world steps when the
 command answering t arrives, or after ``timeout`` s of wall time with a warning, holding
-the last command; a first tick still unanswered after ``first_tick_resend`` s is sent again
-(a best-effort reader that matched the sim's writers only after tick 0 went out never gets
-it otherwise). Free-run: it steps on a wall timer every dt / ``speed`` s with the
+the last command. Free-run: it steps on a wall timer every dt / ``speed`` s with the
 newest command. The first tick waits until ``subscribers`` odometry subscribers and a
 command publisher are matched (a planner node has its odometry subscriptions only while
 active, so an inactive one is not counted) and every condition in ``start_conditions``
@@ -97,12 +95,6 @@ NODE_PARAMS = (
               "command before stepping with the last command (and a warning): a liveness "
               "watchdog, far above a decision on a loaded machine, since holding changes "
               "the run (pcpg_sim.lockstep).", unit="s", lo=1e-3, hi=3600.0),
-    NodeParam("first_tick_resend", 5.0, "Lockstep: wall time after which the first tick, "
-              "still unanswered, is sent again (the same messages; again each time as long "
-              "passes, until it is answered or `timeout` runs out): a best-effort odometry "
-              "reader that had not matched the sim's writers when tick 0 went out gets it "
-              "then. A planner that had it drops the copy (stale_stamp); 0: off.",
-              unit="s", lo=0.0, hi=3600.0),
     NodeParam("speed", 1.0, "Free-run: sim seconds per wall second.", lo=0.01, hi=1000.0),
     NodeParam("subscribers", 2, "Odometry subscribers (predictor, corrector, recorders) "
               "to wait for before the first tick.", lo=0, hi=64),
@@ -154,8 +146,6 @@ class SimNode(Node):
         self.summary: dict[str, Any] | None = None
         self.trace: RunTrace | None = None
         self._latest: np.ndarray | None = None  # the command answering the current tick
-        self._tick_out: tuple[bytes, list[bytes], bytes] | None = None  # its messages
-        self.first_tick_resends = 0  #: times tick 0 was sent again (``first_tick_resend``)
         self._running = self._done = False
         self._t0 = self._wall = self._done_at = 0.0
         self._cpu = 0.0  # process CPU time [s] at the first tick, then over the ticks
@@ -248,11 +238,6 @@ class SimNode(Node):
         agents = [odometry_cdr(message_observation(o, t)) for o in obs[1:]]
         ego = odometry_cdr(message_observation(obs[0], t))
         self.loop.sent = time.perf_counter()
-        self._tick_out = (clock, agents, ego)
-        self._send(self._tick_out)
-
-    def _send(self, out: tuple[bytes, list[bytes], bytes]) -> None:
-        clock, agents, ego = out
         self.pub_clock.publish(clock)
         for data in agents:
             self.pub_agents.publish(data)
@@ -284,20 +269,6 @@ class SimNode(Node):
               and now - self.loop.sent >= self.opts["timeout"]):
             self._warn_unanswered(self.opts["timeout"])
             self.advance(None)
-        elif self._resend_due(now) and self._tick_out is not None:
-            self.first_tick_resends += 1
-            self.get_logger().warning(
-                f"No command for the first tick (t={self.loop.stamp:.3f} s) within "
-                f"{now - self.loop.sent:.1f} s: sent again (a best-effort reader may not "
-                f"have matched the sim's writers when it went out).")
-            self._send(self._tick_out)
-
-    def _resend_due(self, now: float) -> bool:
-        """Whether the first tick, unanswered, is due to be sent again."""
-        every = self.opts["first_tick_resend"]
-        return (every > 0.0 and self._running and not self._done and self.opts["lockstep"]
-                and self.loop.world.tick == 0 and self._latest is None
-                and now - self.loop.sent >= every * (self.first_tick_resends + 1))
 
     def _warn_unanswered(self, waited: float) -> None:
         self.get_logger().warning(f"No command for t={self.loop.stamp:.3f} s within "
@@ -364,7 +335,6 @@ class SimNode(Node):
             "mode": "lockstep" if self.opts["lockstep"] else "free-run",
             "sample": self.sample, "steps": self.scenario.steps, "wall_time_s": self._wall,
             "cpu_time_s": self._cpu,  # this process's, all of its threads and nodes
-            "first_tick_resends": self.first_tick_resends,
             **timing, "metrics": dataclasses.asdict(metrics)}
         self.get_logger().info(f"Run finished: {timing['ticks']} ticks, collision "
                                f"{metrics.collision}, min distance {metrics.min_distance:.2f} m.")
