@@ -29,57 +29,25 @@ from __future__ import annotations
 
 import itertools
 import json
-import os
 import re
-import subprocess
-import sys
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import AccelStamped
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from pcpg_msgs_py import (
-    CMD,
     CORRECTED,
-    CORRECTOR_STATUS,
     PREDICTION,
-    from_trajectory,
-    parse_status,
-    qos_profile,
-    read_diagnostics,
 )
-from pcpg_msgs_py.stamps import time_to_ns
 
-from .conftest import CONFIG, SKIP_GAP, executable
+from .av_feed import PERIOD, RATE_HZ, Graph, run_feed
+from .conftest import SKIP_GAP
 
 pytestmark = [pytest.mark.ros, pytest.mark.serial, pytest.mark.slow]
 
-STANDIN = Path(__file__).with_name("standin_tracker.py")
-NS = f"/fwd_{os.getpid()}"
-REMAPS = ["-r", f"__ns:={NS}", "-r", "ego/odom:=localization/odometry",
-          "-r", "agents/odom:=perception/tracks", "-r", "/clock:=clock"]
-EGO, AGENTS = f"{NS}/localization/odometry", f"{NS}/perception/tracks"
-COMMANDS, DIAGNOSTICS = f"{NS}/control/accel_cmd", f"{NS}/diagnostics"
-RATE_HZ = 2.0  # the default
-PERIOD = 1.0 / RATE_HZ
+GRAPH = Graph.named("fwd")
 START, JUMP_AFTER, JUMP, DURATION = 100.0, 7.0, 20.0, 14.0
 LATERAL_M, LATERAL_ACCEL = 0.5, 0.5  # [m], [m/s^2]: an agent kept in its new lane
 IN_FLIGHT = 1.0  # [s] wall: an old timeline's decision may still land after the jump
-
-
-def _spin_until(executor, condition, timeout, what):
-    end = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > end:
-            pytest.fail(f"timed out after {timeout} s waiting for {what}")
-        executor.spin_once(timeout_sec=0.05)
 
 
 def _lateral(data) -> tuple[float, float]:
@@ -92,62 +60,15 @@ def _lateral(data) -> tuple[float, float]:
 
 def test_a_forward_jump_resets_the_planners_and_they_keep_answering(ros_env, processes,
                                                                    tmp_path):
-    common = ["--ros-args", "--params-file", str(CONFIG), *REMAPS, "-p", "use_sim_time:=true",
-              "-p", "publish_markers:=false"]
-    logs = {name: tmp_path / f"{name}.log" for name in ("pcpg-predictor", "pcpg-corrector")}
-    for name, extra in (("pcpg-predictor", []),
-                        ("pcpg-corrector", ["-r", "ego/cmd_accel:=control/accel_cmd"])):
-        with open(logs[name], "w") as log:
-            processes.append(subprocess.Popen([executable(name), *common, *extra],
-                                              env=ros_env, stdout=log, stderr=subprocess.STDOUT))
-    planners = list(processes)
-    context = Context()
-    context.init(args=[])
-    listener = Node("listener", context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(listener)
-    commands: list[tuple[float, int]] = []  # (wall receipt, stamp ns)
-    statuses: list[tuple[float, int, object]] = []
-    trajectories: dict[str, list[tuple[float, object]]] = {PREDICTION: [], CORRECTED: []}
-    listener.create_subscription(AccelStamped, COMMANDS, lambda m: commands.append(
-        (time.time(), time_to_ns(m.header.stamp))), qos_profile(CMD))
-    listener.create_subscription(DiagnosticArray, DIAGNOSTICS, lambda m: statuses.extend(
-        (time.time(), time_to_ns(m.header.stamp), parse_status(CORRECTOR_STATUS, values))
-        for name, (_, _, values) in read_diagnostics(m).items() if name == CORRECTOR_STATUS),
-        10)
-    for topic, table in trajectories.items():
-        listener.create_subscription(
-            MultiDOFJointTrajectory, f"{NS}/{topic}", lambda m, t=table: m.points and t.append(
-                (time.time(), from_trajectory(m))), qos_profile(topic))
-    try:
-        _spin_until(executor, lambda: listener.count_subscribers(EGO) >= 2
-                    and listener.count_subscribers(AGENTS) >= 2
-                    and listener.count_publishers(COMMANDS) >= 1, 120,
-                    "both planners on the remapped topics")
-        record = tmp_path / "standin.jsonl"
-        standin = subprocess.Popen(
-            [sys.executable, str(STANDIN), "--ego-topic", EGO, "--agents-topic", AGENTS,
-             "--clock-topic", f"{NS}/clock", "--start", str(START),
-             "--jump-after", str(JUMP_AFTER), "--jump", str(JUMP),
-             "--duration", str(DURATION), "--gap-agent", "none", "--mirror-after-jump",
-             "--log", str(record)],
-            env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        processes.append(standin)
-        _spin_until(executor, lambda: standin.poll() is not None, DURATION + 60,
-                    "the stand-in tracker's run")
-        assert standin.returncode == 0, standin.stdout.read()
-        end = time.monotonic() + 2.0  # the last decision's messages in flight
-        _spin_until(executor, lambda: time.monotonic() > end, 5.0, "the last messages")
-    finally:
-        listener.destroy_node()
-        context.try_shutdown()
-    running = [proc.poll() for proc in planners]  # nothing crashed during the run
-    for proc in planners:
-        proc.terminate()
-        proc.wait(timeout=20)
-    text = {name: path.read_text() for name, path in logs.items()}
-    assert running == [None, None], (running, text)
-    assert [proc.returncode for proc in planners] == [0, 0], text
+    feed = run_feed(ros_env, processes, tmp_path, GRAPH,
+                    ["--start", str(START), "--jump-after", str(JUMP_AFTER), "--jump", str(JUMP),
+                     "--duration", str(DURATION), "--gap-agent", "none",
+                     "--mirror-after-jump"],
+                    duration=DURATION, trajectories=(PREDICTION, CORRECTED))
+    commands, statuses, trajectories, text, record = (
+        feed.commands, feed.statuses, feed.trajectories, feed.text, feed.record)
+    assert feed.running == [None, None], (feed.running, text)
+    assert feed.returncodes == [0, 0], text
     assert not [name for name, log in text.items() if "Traceback" in log], text
 
     events = [json.loads(line) for line in record.read_text().splitlines()]
@@ -166,7 +87,7 @@ def test_a_forward_jump_resets_the_planners_and_they_keep_answering(ros_env, pro
     assert not late, late
 
     # one WARN per node, naming the jump forward and its size
-    for name in logs:
+    for name in text:
         (size,) = re.findall(r"The clock jumped forward by ([0-9.]+) s", text[name])
         assert abs(float(size) - JUMP) < 0.1, text[name]
         assert "The clock jumped back" not in text[name], text[name]

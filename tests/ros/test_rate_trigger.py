@@ -14,48 +14,21 @@ from __future__ import annotations
 
 import itertools
 import json
-import os
 import re
-import subprocess
-import sys
-import time
-from pathlib import Path
 
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import AccelStamped
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 
-from pcpg_msgs_py import CMD, CORRECTOR_STATUS, parse_status, qos_profile, read_diagnostics
-from pcpg_msgs_py.stamps import time_to_ns
-
-from .conftest import CONFIG, SKIP_GAP, executable
+from .av_feed import PERIOD, RATE_HZ, Graph, run_feed
+from .conftest import SKIP_GAP
 
 pytestmark = [pytest.mark.ros, pytest.mark.serial, pytest.mark.slow]
 
-STANDIN = Path(__file__).with_name("standin_tracker.py")
-NS = f"/car_{os.getpid()}"
 #: the README's "Into an existing AV graph" remaps (relative names in a namespace), and
 #: /clock inside it: a /clock of another test session on the same domain must not move it
-REMAPS = ["-r", f"__ns:={NS}", "-r", "ego/odom:=localization/odometry",
-          "-r", "agents/odom:=perception/tracks", "-r", "/clock:=clock"]
-EGO, AGENTS = f"{NS}/localization/odometry", f"{NS}/perception/tracks"
-COMMANDS, DIAGNOSTICS = f"{NS}/control/accel_cmd", f"{NS}/diagnostics"
-RATE_HZ = 2.0  # the default
-PERIOD = 1.0 / RATE_HZ
+GRAPH = Graph.named("car")
 TRACK_TIMEOUT = 1.0  # the default
 START, JUMP_AFTER, JUMP, DURATION = 100.0, 9.0, -5.0, 16.0
 GAP = ("car_b", 104.0, 105.5)
-
-
-def _spin_until(executor, condition, timeout, what):
-    end = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > end:
-            pytest.fail(f"timed out after {timeout} s waiting for {what}")
-        executor.spin_once(timeout_sec=0.05)
 
 
 def _rate(stamps):
@@ -65,53 +38,12 @@ def _rate(stamps):
 
 
 def test_rate_trigger_plans_a_foreign_feed_through_a_clock_jump(ros_env, processes, tmp_path):
-    common = ["--ros-args", "--params-file", str(CONFIG), *REMAPS, "-p", "use_sim_time:=true",
-              "-p", "publish_markers:=false"]
-    logs = {name: tmp_path / f"{name}.log" for name in ("pcpg-predictor", "pcpg-corrector")}
-    for name, extra in (("pcpg-predictor", []),
-                        ("pcpg-corrector", ["-r", "ego/cmd_accel:=control/accel_cmd"])):
-        with open(logs[name], "w") as log:
-            processes.append(subprocess.Popen([executable(name), *common, *extra],
-                                              env=ros_env, stdout=log, stderr=subprocess.STDOUT))
-    context = Context()
-    context.init(args=[])
-    listener = Node("listener", context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(listener)
-    commands: list[tuple[float, int]] = []  # (wall receipt, stamp ns)
-    statuses: list[tuple[float, int, object]] = []
-    listener.create_subscription(AccelStamped, COMMANDS, lambda m: commands.append(
-        (time.time(), time_to_ns(m.header.stamp))), qos_profile(CMD))
-    listener.create_subscription(DiagnosticArray, DIAGNOSTICS, lambda m: statuses.extend(
-        (time.time(), time_to_ns(m.header.stamp), parse_status(CORRECTOR_STATUS, values))
-        for name, (_, _, values) in read_diagnostics(m).items() if name == CORRECTOR_STATUS),
-        10)
-    try:
-        _spin_until(executor, lambda: listener.count_subscribers(EGO) >= 2
-                    and listener.count_subscribers(AGENTS) >= 2
-                    and listener.count_publishers(COMMANDS) >= 1, 120,
-                    "both planners on the remapped topics")
-        record = tmp_path / "standin.jsonl"
-        standin = subprocess.Popen(
-            [sys.executable, str(STANDIN), "--ego-topic", EGO, "--agents-topic", AGENTS,
-             "--clock-topic", f"{NS}/clock",
-             "--start", str(START), "--jump-after", str(JUMP_AFTER), "--jump", str(JUMP),
-             "--duration", str(DURATION), "--gap-agent", GAP[0], "--gap-from", str(GAP[1]),
-             "--gap-to", str(GAP[2]), "--log", str(record)],
-            env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        processes.append(standin)
-        _spin_until(executor, lambda: standin.poll() is not None, DURATION + 60,
-                    "the stand-in tracker's run")
-        assert standin.returncode == 0, standin.stdout.read()
-        end = time.monotonic() + 2.0  # the last decision's messages in flight
-        _spin_until(executor, lambda: time.monotonic() > end, 5.0, "the last messages")
-    finally:
-        listener.destroy_node()
-        context.try_shutdown()
-    for proc in processes[:2]:
-        proc.terminate()
-        proc.wait(timeout=20)
-    text = {name: path.read_text() for name, path in logs.items()}
+    feed = run_feed(ros_env, processes, tmp_path, GRAPH,
+                    ["--start", str(START), "--jump-after", str(JUMP_AFTER), "--jump", str(JUMP),
+                     "--duration", str(DURATION), "--gap-agent", GAP[0],
+                     "--gap-from", str(GAP[1]), "--gap-to", str(GAP[2])],
+                    duration=DURATION)
+    commands, statuses, text, record = feed.commands, feed.statuses, feed.text, feed.record
 
     events = [json.loads(line) for line in record.read_text().splitlines()]
     (jump,) = [e for e in events if "jump_wall" in e]
@@ -149,7 +81,7 @@ def test_rate_trigger_plans_a_foreign_feed_through_a_clock_jump(ros_env, process
     assert stamps[1][0] - jump_to <= 2 * PERIOD, (stamps[1][0], jump_to)
     first_wall = min(wall for wall, ns in commands if timeline(wall, ns * 1e-9) == 1)
     assert first_wall - jump_wall <= 2 * PERIOD, first_wall - jump_wall
-    for name in logs:  # one WARN per node, naming the jump
+    for name in text:  # one WARN per node, naming the jump
         (size,) = re.findall(r"The clock jumped back by ([0-9.]+) s", text[name])
         assert abs(float(size) + JUMP) < 0.1, text[name]
 
