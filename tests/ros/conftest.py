@@ -3,6 +3,7 @@ and waits on conditions (never fixed sleeps)."""
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import subprocess
 import sys
@@ -10,6 +11,7 @@ import time
 import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 
@@ -29,6 +31,15 @@ CONFIG = ROOT / "config" / "oncoming.yaml"
 #: two busy processes and a helper's benchmark, 03:35 UTC) and still catches the skip.
 SKIP_GAP = 1.8
 BIN = Path(sys.executable).parent
+
+
+def load_tool(name: str) -> ModuleType:
+    """The script ``tools/<name>.py`` imported as a module (tools/ is not a package)."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "tools" / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def executable(name: str) -> str:

@@ -3,7 +3,6 @@ and each gets its figures (every tick answered, the options applied)."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
@@ -11,17 +10,15 @@ from pathlib import Path
 
 import pytest
 
+from .conftest import load_tool
+
 pytestmark = pytest.mark.ros
 
 TOOL = Path(__file__).resolve().parents[2] / "tools" / "ros_ab.py"
 
 
 def _tool():
-    spec = importlib.util.spec_from_file_location("ros_ab", TOOL)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_tool("ros_ab")
 
 
 def test_a_variant_names_its_options():

@@ -3,7 +3,6 @@ every round in one process and as three, and sends a valid std_msgs/String."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
@@ -13,16 +12,15 @@ import pytest
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
+from .conftest import load_tool
+
 pytestmark = pytest.mark.ros
 
 TOOL = Path(__file__).resolve().parents[2] / "tools" / "ros_ring.py"
 
 
 def test_the_payload_is_a_serialized_string_of_the_size_asked():
-    spec = importlib.util.spec_from_file_location("ros_ring", TOOL)
-    assert spec is not None and spec.loader is not None
-    ring = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(ring)
+    ring = load_tool("ros_ring")
     data = ring._payload(1380)
     assert len(data) == 1389  # about a 2-agent, 4-step pcpg/prediction (1388 bytes)
     assert deserialize_message(data, String).data == "x" * 1380
